@@ -1,0 +1,1 @@
+fovea_add_module(NAME eval PUBLIC_DEPS fovea::core)

@@ -1,0 +1,1 @@
+fovea_add_module(NAME receiver PUBLIC_DEPS fovea::core)

@@ -1,0 +1,1 @@
+fovea_add_module(NAME sensor PUBLIC_DEPS fovea::core)

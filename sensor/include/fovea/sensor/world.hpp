@@ -1,0 +1,61 @@
+#pragma once
+// What the simulated scanner looks at: a world answers one ray at a time. Built-in scenes
+// (analytic primitives, animated) and range-sequence replay both implement it, so the same
+// scanner, receiver and loop run on either.
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "fovea/core/geometry.hpp"
+#include "fovea/core/saliency.hpp"
+
+namespace fovea::sensor {
+
+/// The answer to one ray.
+struct WorldHit {
+  bool hit = false;            ///< false: nothing within max range
+  double range_m = 0.0;        ///< Euclidean distance along the ray
+  float reflectivity = 0.0f;   ///< surface reflectivity in [0, 1]
+  double cos_incidence = 1.0;  ///< |cos| of the angle between ray and surface normal
+  std::int16_t object = -1;    ///< id of the object hit (kNoObject = -1 when none)
+  bool moving = false;         ///< the object hit moves in this world (ground truth)
+  bool has_truth = true;       ///< false when the world cannot tell (replay without masks)
+};
+
+struct WorldInfo {
+  std::string name;
+  std::string description;
+  std::uint32_t frames = 0;       ///< frames the world defines (scene length, recording length)
+  double frame_rate_hz = 25.0;
+  double fov_h_deg = 90.0;        ///< the field the world was made for (sensor default)
+  double fov_v_deg = 62.5;
+  double max_range_m = 20.0;
+  bool has_truth = false;         ///< per-ray truth and moving_extent are available
+  bool camera_moving = false;
+};
+
+class World {
+ public:
+  virtual ~World() = default;
+  virtual const WorldInfo& info() const = 0;
+
+  /// Casts the ray (azimuth, elevation) given in sensor axes, with the sensor at its true pose
+  /// at `time_s`, during sensor frame `frame` (replay uses the frame to pick the recording
+  /// frame; analytic scenes use the time). Thread-safe: const and free of hidden state.
+  virtual WorldHit cast(double time_s, std::uint32_t frame, double azimuth_rad,
+                        double elevation_rad) const = 0;
+
+  /// The sensor's true pose (world_from_sensor) at `time_s`; nullopt when unknown.
+  virtual std::optional<Pose> true_pose(double time_s, std::uint32_t frame) const = 0;
+
+  /// Union of the vertical extents (elevation, sensor axes) of every moving object visible in
+  /// the horizontal field of view `fov_h_rad` at `time_s`: exact for analytic scenes, from the
+  /// recording's mask for replay. Empty when no moving object is in view; nullopt when the
+  /// world has no ground truth for that frame.
+  virtual std::optional<std::vector<ElevationInterval>> moving_extent(
+      double time_s, std::uint32_t frame, double fov_h_rad, double fov_v_rad) const = 0;
+};
+
+}  // namespace fovea::sensor

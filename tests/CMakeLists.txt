@@ -1,0 +1,20 @@
+# One GoogleTest binary per module folder: tests/<module>/*.cpp -> test_<module>.
+# Tests link every fovea library that exists (they use public headers only) and may use the
+# fixture helpers in tests/support/.
+set(fovea_modules core io sensor replay receiver viz attention planner eval loop)
+set(fovea_libs "")
+foreach(m ${fovea_modules})
+  if(TARGET fovea_${m})
+    list(APPEND fovea_libs fovea::${m})
+  endif()
+endforeach()
+foreach(m ${fovea_modules} apps)
+  file(GLOB srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${m}/*.cpp)
+  if(srcs)
+    fovea_add_test(NAME ${m} SOURCES ${srcs} LIBS ${fovea_libs} opencv_imgcodecs)
+    target_compile_definitions(test_${m} PRIVATE FOVEA_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  endif()
+endforeach()
+if(TARGET fovea)
+  set_property(GLOBAL PROPERTY fovea_app_path $<TARGET_FILE:fovea>)
+endif()
