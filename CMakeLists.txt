@@ -30,6 +30,8 @@ add_subdirectory(attention)
 add_subdirectory(planner)
 add_subdirectory(eval)
 add_subdirectory(loop)
+add_subdirectory(protocol)
+add_subdirectory(runtime)
 add_subdirectory(apps)
 
 if(FOVEA_BUILD_TESTS)

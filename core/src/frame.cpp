@@ -2,6 +2,16 @@
 
 namespace fovea {
 
+Frame deep_copy(const Frame& frame) {
+  Frame copy = frame;
+  copy.range_m = frame.range_m.clone();
+  copy.intensity = frame.intensity.clone();
+  copy.valid = frame.valid.clone();
+  copy.truth = frame.truth.clone();
+  copy.missing = frame.missing.clone();
+  return copy;
+}
+
 std::vector<Eigen::Vector3f> frame_points(const Frame& frame) {
   std::vector<Eigen::Vector3f> points;
   points.reserve(static_cast<std::size_t>(cv::countNonZero(frame.valid)));

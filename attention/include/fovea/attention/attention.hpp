@@ -2,6 +2,10 @@
 // Attention (paper Section 4, Figure 1): a uniform frame in, a saliency map out. Algorithms are
 // chosen by name so new ones plug in without touching the loop. Each reports its own compute
 // time per frame (SaliencyMap::compute_ms) against the paper's 50 ms budget.
+//
+// Thread safety: an Attention instance is not thread-safe; call it from one thread at a time.
+// Distinct instances share nothing. Nothing here throws on the real-time path: bad frames are
+// answered with a zero saliency map and counted by the implementation.
 
 #include <memory>
 #include <string>
@@ -23,14 +27,20 @@ class Attention {
   /// Invalid pixels (frame.valid == 0) or missing cells neither update state nor count as
   /// salient. A frame whose size differs from the previous one resets the state.
   virtual SaliencyMap process(const Frame& frame) = 0;
+  /// As process(), writing into `out` and reusing its buffers (no allocation once `out` has
+  /// the frame's size). `out` must not share its saliency Mat with a map the caller still
+  /// reads: it is overwritten in place. The default implementation assigns process(frame).
+  virtual void process_into(const Frame& frame, SaliencyMap& out) { out = process(frame); }
   /// Forgets everything learnt.
   virtual void reset() = 0;
 };
 
 struct AttentionConfig {
-  std::string algorithm = "background";  ///< one of attention_names()
+  std::string algorithm = "background";  ///< one of attention_algorithms()' names
   BackgroundModelConfig background;      ///< for "background"
-  void validate() const;                 ///< throws ConfigError naming the field
+  /// Throws ConfigError("attention.algorithm", ...) for an unknown name, and the selected
+  /// algorithm's own ConfigError ("attention.background.<field>") for a bad parameter.
+  void validate() const;
 };
 
 /// Names accepted by make_attention, with a one-line description each.
@@ -40,7 +50,8 @@ struct AttentionAlgorithmInfo {
 };
 std::vector<AttentionAlgorithmInfo> attention_algorithms();
 
-/// Throws ConfigError("attention.algorithm", ...) listing the valid names when unknown.
+/// Validates `config` and creates the named algorithm. Throws ConfigError("attention.algorithm",
+/// ...) listing the valid names when unknown, or the algorithm's ConfigError.
 std::unique_ptr<Attention> make_attention(const AttentionConfig& config);
 
 }  // namespace fovea::attention

@@ -49,6 +49,9 @@ struct Frame {
   bool has_truth() const noexcept { return !truth.empty(); }
 };
 
+/// A copy that shares no pixel buffers with `frame` (cv::Mat copies are shallow).
+Frame deep_copy(const Frame& frame);
+
 /// Points in sensor coordinates of every valid grid cell, row-major.
 std::vector<Eigen::Vector3f> frame_points(const Frame& frame);
 

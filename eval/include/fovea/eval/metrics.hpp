@@ -1,5 +1,8 @@
 #pragma once
 // The paper's performance indicators (Section 5.2), defined exactly (see docs/evaluation.md).
+// Pure functions of their arguments; thread-safe. Inputs of the wrong shape throw
+// std::invalid_argument naming the function and what was wrong (evaluation runs offline, not
+// in the control loop).
 
 #include <optional>
 #include <vector>
@@ -12,6 +15,8 @@ namespace fovea::eval {
 
 /// Mean saliency over ground-truth moving-object pixels (truth 255) and over background pixels
 /// (truth 0); unknown pixels (any other value) are left out. nullopt where there are none.
+/// A NaN saliency pixel counts as 0 (not salient), as the planner reads it.
+/// Throws std::invalid_argument when saliency and truth differ in size.
 struct SaliencyScores {
   std::optional<double> object;
   std::optional<double> background;
@@ -20,6 +25,10 @@ SaliencyScores saliency_scores(const cv::Mat1f& saliency, const cv::Mat1b& truth
 
 /// Thresholding saliency at `threshold`: precision, recall and IoU of moving-object pixels
 /// (unknown pixels left out). Each nullopt when its denominator is zero.
+/// A pixel is predicted moving when saliency >= threshold (NaN counts as 0). With TP, FP, FN
+/// counted over truth-255 (TP, FN) and truth-0 (FP) pixels: precision = TP / (TP + FP),
+/// recall = TP / (TP + FN), IoU = TP / (TP + FP + FN).
+/// Throws std::invalid_argument when the sizes differ or threshold is not finite.
 struct SegmentationScores {
   std::optional<double> precision;
   std::optional<double> recall;
@@ -35,18 +44,25 @@ SegmentationScores segmentation_scores(const cv::Mat1f& saliency, const cv::Mat1
 ///   share      = achieved / maximum  (= n / N)
 ///   guaranteed = (V / N) / (largest gap between neighbouring lines inside E, E's ends counted)
 /// nullopt when E is empty (no object in view).
+/// E is the union of `extent` clipped to [-V/2, V/2] (overlapping or touching intervals merged,
+/// intervals of zero length after clipping dropped); a line lies in E when it is inside one of
+/// E's closed intervals. The largest gap is taken over every interval of E, from its top through
+/// its lines (sorted) to its bottom; an interval holding no line contributes its whole length.
+/// Radians throughout. Throws std::invalid_argument when there are no lines, a line elevation
+/// or an interval end is not finite, an interval has top < bottom, or fov_v_rad is not > 0.
 struct IncreaseScores {
   double achieved = 0.0;
   double maximum = 0.0;
   double share = 0.0;
   double guaranteed = 0.0;
-  int lines_on_object = 0;
+  int lines_on_object = 0;  ///< n
 };
 std::optional<IncreaseScores> frame_rate_increase(const std::vector<double>& line_elevation_rad,
                                                   const std::vector<ElevationInterval>& extent,
                                                   double fov_v_rad);
 
 /// Mean and sample standard deviation of a series (sd 0 for one value; both nullopt if empty).
+/// sd = sqrt(sum (x - mean)^2 / (count - 1)). Values are used as given (a NaN propagates).
 struct Summary {
   std::optional<double> mean;
   std::optional<double> sd;
@@ -55,6 +71,9 @@ struct Summary {
 Summary summarize(const std::vector<double>& values);
 
 /// Median and 99th percentile (nearest rank) of a series of durations.
+/// median: the middle value of the sorted series, the mean of the two middle ones for an even
+/// count; p99: the value of rank ceil(0.99 count) (1-based) in the sorted series; max: the
+/// largest. All nullopt for an empty series.
 struct TimeSummary {
   std::optional<double> median;
   std::optional<double> p99;

@@ -1,0 +1,177 @@
+// `fovea client`: the robot: subscribes, measures, saves, steers (docs/protocol.md).
+
+#include <charconv>
+#include <cstdio>
+#include <fstream>
+#include <memory>
+
+#include "commands.hpp"
+#include "fovea/core/units.hpp"
+#include "fovea/runtime/client.hpp"
+#include "fovea/runtime/run_control.hpp"
+
+namespace fovea::app {
+namespace {
+
+struct ClientOptions {
+  std::string node;
+  std::string name = "fovea-client";
+  std::string save;
+  bool ply = false;
+  bool overwrite = false;
+  std::vector<std::string> streams;
+  std::string attention;
+  std::vector<std::string> params;
+  std::string heuristics;
+  std::string roi;
+  std::uint32_t roi_frames = 0;
+  bool withdraw = false;
+  std::uint64_t frames = 0;
+  double duration_s = 0.0;
+  bool stats = false;
+  double stats_every_s = 5.0;
+  std::string stats_json;
+};
+
+double parse_number(const std::string& text, const std::string& option) {
+  double value = 0;
+  const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), value);
+  if (text.empty() || ec != std::errc{} || end != text.data() + text.size()) {
+    throw CLI::ValidationError(option, "'" + text + "' is not a number");
+  }
+  return value;
+}
+
+std::vector<protocol::UserInput> inputs_of(const ClientOptions& o) {
+  std::vector<protocol::UserInput> inputs;
+  if (!o.attention.empty() || !o.params.empty()) {
+    protocol::UserInput in;
+    in.kind = protocol::UserInputKind::set_attention;
+    in.algorithm = o.attention.empty() ? "background" : o.attention;
+    for (const std::string& p : o.params) {
+      const auto eq = p.find('=');
+      if (eq == std::string::npos || eq == 0) {
+        throw CLI::ValidationError("--param", "'" + p + "' is not NAME=VALUE");
+      }
+      in.parameters.push_back({p.substr(0, eq), parse_number(p.substr(eq + 1), "--param")});
+    }
+    inputs.push_back(in);
+  }
+  if (!o.heuristics.empty()) {
+    if (o.heuristics != "on" && o.heuristics != "off") {
+      throw CLI::ValidationError("--heuristics", "must be on or off");
+    }
+    protocol::UserInput in;
+    in.kind = protocol::UserInputKind::set_heuristics;
+    in.heuristics = o.heuristics == "on";
+    inputs.push_back(in);
+  }
+  if (!o.roi.empty()) {
+    const auto colon = o.roi.find(':');
+    if (colon == std::string::npos)
+      throw CLI::ValidationError("--roi", "must be TOP_DEG:BOTTOM_DEG");
+    protocol::UserInput in;
+    in.kind = protocol::UserInputKind::roi_band;
+    in.band.top_rad = deg_to_rad(parse_number(o.roi.substr(0, colon), "--roi"));
+    in.band.bottom_rad = deg_to_rad(parse_number(o.roi.substr(colon + 1), "--roi"));
+    in.frames = o.roi_frames;
+    inputs.push_back(in);
+  }
+  if (o.withdraw) {
+    protocol::UserInput in;
+    in.kind = protocol::UserInputKind::withdraw;
+    inputs.push_back(in);
+  }
+  return inputs;
+}
+
+void run_client(const ClientOptions& o) {
+  runtime::ClientConfig config;
+  config.node = runtime::parse_endpoint(o.node, "--node", false);
+  config.name = o.name;
+  if (!o.streams.empty()) {
+    config.streams = 0;
+    for (const auto& s : o.streams) {
+      if (s == "frames")
+        config.streams |= protocol::kStreamFrames;
+      else if (s == "saliency")
+        config.streams |= protocol::kStreamSaliency;
+      else if (s == "roi")
+        config.streams |= protocol::kStreamRoi;
+      else
+        throw CLI::ValidationError("--streams", "'" + s + "': use frames, saliency, roi");
+    }
+  }
+  if (!o.save.empty()) config.save_dir = o.save;
+  config.save_ply = o.ply;
+  config.overwrite = o.overwrite;
+  config.inputs = inputs_of(o);
+  runtime::RobotClient client(config);
+  client.start();
+  std::printf("fovea client: connected to %s\n", runtime::to_string(config.node).c_str());
+  std::fflush(stdout);
+  runtime::RunLimits limits;
+  if (o.duration_s > 0) limits.duration = std::chrono::duration<double>(o.duration_s);
+  if (o.stats) limits.report_every = std::chrono::duration<double>(o.stats_every_s);
+  std::size_t replies_shown = 0;
+  auto show_replies = [&] {
+    const auto s = client.stats();
+    for (; replies_shown < s.replies.size(); ++replies_shown) {
+      const auto& r = s.replies[replies_shown];
+      std::printf("input #%u %s: %s\n", r.request_id, r.accepted ? "accepted" : "REFUSED",
+                  r.reason.c_str());
+    }
+  };
+  const auto reason = runtime::run_until(
+      limits,
+      [&] {
+        show_replies();
+        const auto s = client.stats();
+        return (o.frames > 0 && s.frames >= o.frames) || !s.connected;
+      },
+      [&] {
+        std::printf("%s\n", runtime::format_stats(client.stats()).c_str());
+        std::fflush(stdout);
+      });
+  client.stop();
+  show_replies();
+  const auto stats = client.stats();
+  std::printf("fovea client: stopped (%s%s)\n%s\n", runtime::to_string(reason),
+              stats.connected ? "" : (", " + stats.last_error).c_str(),
+              runtime::format_stats(stats).c_str());
+  if (!o.stats_json.empty()) {
+    std::ofstream out(o.stats_json);
+    out << runtime::to_json(stats) << "\n";
+    if (!out) throw std::runtime_error("cannot write " + o.stats_json);
+  }
+}
+
+}  // namespace
+
+void add_client_command(CLI::App& app) {
+  auto o = std::make_shared<ClientOptions>();
+  auto* cmd = app.add_subcommand("client", "the robot: subscribe to a node, measure, save, steer");
+  cmd->add_option("--node", o->node, "HOST:PORT of the node")->required();
+  cmd->add_option("--name", o->name, "client name shown by the node")->capture_default_str();
+  cmd->add_option("--streams", o->streams, "frames, saliency, roi (default: all)")->delimiter(',');
+  cmd->add_option("--save", o->save, "save frames as a range sequence in this folder");
+  cmd->add_flag("--ply", o->ply, "also save one PLY point cloud per frame (needs --save)");
+  cmd->add_flag("--overwrite", o->overwrite, "replace a sequence already in the --save folder");
+  cmd->add_option("--attention", o->attention, "user input: attention algorithm to use");
+  cmd->add_option("--param", o->params, "user input: NAME=VALUE attention/planner parameter");
+  cmd->add_option("--heuristics", o->heuristics, "user input: on or off");
+  cmd->add_option("--roi", o->roi, "user input: sample TOP_DEG:BOTTOM_DEG densely");
+  cmd->add_option("--roi-frames", o->roi_frames,
+                  "uniform frames the --roi band lasts (0: until withdrawn)");
+  cmd->add_flag("--withdraw", o->withdraw, "user input: back to the node's start-up settings");
+  cmd->add_option("--frames", o->frames, "stop after this many frames (0: no limit)");
+  cmd->add_option("--duration", o->duration_s, "stop after this many seconds (0: no limit)");
+  cmd->add_flag("--stats", o->stats, "print statistics every few seconds");
+  cmd->add_option("--stats-every", o->stats_every_s, "seconds between statistics")
+      ->capture_default_str()
+      ->check(CLI::Range(0.1, 3600.0));
+  cmd->add_option("--stats-json", o->stats_json, "write the statistics as JSON at exit");
+  cmd->callback([o] { run_client(*o); });
+}
+
+}  // namespace fovea::app

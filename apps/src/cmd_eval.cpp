@@ -1,0 +1,67 @@
+#include <fstream>
+#include <iostream>
+#include <memory>
+
+#include "commands.hpp"
+#include "evaluate.hpp"
+#include "fovea/eval/report.hpp"
+#include "options.hpp"
+
+namespace fovea::app {
+namespace {
+
+struct EvalCommandOptions {
+  std::vector<std::string> sources;
+  LoopOptions loop;
+  int warmup = 10;
+  std::uint64_t frames = 0;
+  std::string json;
+  std::string figures;
+};
+
+void run_eval(const EvalCommandOptions& o) {
+  EvaluateOptions options;
+  options.config = loop_config(o.loop);
+  options.warmup_frames = o.warmup;
+  if (o.frames > 0) options.frames = o.frames;
+  if (!o.figures.empty()) options.figures = o.figures;
+
+  std::vector<eval::SourceEvaluation> results;
+  nlohmann::json json = nlohmann::json::array();
+  for (const auto& source : o.sources) {
+    EvaluatedSource evaluated = evaluate_one(source, options);
+    json.push_back(eval::to_json(evaluated.evaluation));
+    results.push_back(std::move(evaluated.evaluation));
+  }
+  std::cout << "\nTable 2 (attention " << options.config.attention.algorithm << ", planner "
+            << options.config.planner.algorithm << ", warm-up " << o.warmup
+            << " frames; mean (sd) over the sequence)\n\n"
+            << eval::table2_markdown(results) << "\nStage times per frame\n\n"
+            << eval::timing_markdown(results);
+  if (!o.json.empty()) {
+    std::ofstream out(o.json);
+    out << json.dump(2) << "\n";
+    if (!out) throw std::runtime_error("cannot write " + o.json);
+    std::cout << "\nwrote " << o.json << "\n";
+  }
+}
+
+}  // namespace
+
+void add_eval_command(CLI::App& app) {
+  auto options = std::make_shared<EvalCommandOptions>();
+  auto* cmd = app.add_subcommand(
+      "eval", "run sources with and without heuristics and score them (paper Section 5.2)");
+  cmd->add_option("sources", options->sources, "built-in scenes (name or number) or folders")
+      ->required();
+  add_loop_options(cmd, options->loop);
+  cmd->add_option("--warmup", options->warmup, "sensor frames left out at the start")
+      ->capture_default_str()
+      ->check(CLI::Range(0, 100000));
+  cmd->add_option("--frames", options->frames, "sensor frames to run (0 = each source's length)");
+  cmd->add_option("--json", options->json, "write the results as JSON");
+  cmd->add_option("--figures", options->figures, "folder for Figure 4 and Figure 5 PNGs");
+  cmd->callback([options] { run_eval(*options); });
+}
+
+}  // namespace fovea::app

@@ -1,0 +1,104 @@
+// `fovea node`: the foveation system between a sensor and robot clients (docs/protocol.md).
+
+#include <cstdio>
+#include <fstream>
+#include <memory>
+
+#include "commands.hpp"
+#include "fovea/runtime/node.hpp"
+#include "fovea/runtime/run_control.hpp"
+#include "options.hpp"
+
+namespace fovea::app {
+namespace {
+
+struct NodeOptions {
+  std::string sensor;
+  std::string listen = "127.0.0.1:0";
+  LoopOptions loop;
+  double plan_margin_ms = 1.0;
+  std::size_t client_queue = 4;
+  bool no_reconnect = false;
+  std::uint64_t frames = 0;
+  double duration_s = 0.0;
+  double connect_timeout_s = 5.0;
+  bool stats = false;
+  double stats_every_s = 5.0;
+  std::string stats_json;
+};
+
+void run_node(const NodeOptions& o) {
+  runtime::NodeConfig config;
+  config.sensor = runtime::parse_endpoint(o.sensor, "--sensor", false);
+  config.listen = runtime::parse_endpoint(o.listen, "--listen");
+  config.loop = loop_config(o.loop);
+  config.plan_margin_ms = o.plan_margin_ms;
+  config.client_queue_frames = o.client_queue;
+  config.reconnect = !o.no_reconnect;
+  runtime::FoveationNode node(config);
+  node.start();
+  std::printf("fovea node: listening for clients on %s:%u, sensor %s\n", config.listen.host.c_str(),
+              static_cast<unsigned>(node.port()), runtime::to_string(config.sensor).c_str());
+  std::fflush(stdout);
+  if (!node.wait_connected(
+          std::chrono::milliseconds(static_cast<int>(o.connect_timeout_s * 1000)))) {
+    const auto status = node.sensor_status();
+    node.stop();
+    throw std::runtime_error(status.last_error.empty()
+                                 ? "no sensor at " + runtime::to_string(config.sensor)
+                                 : status.last_error);
+  }
+  runtime::RunLimits limits;
+  if (o.duration_s > 0) limits.duration = std::chrono::duration<double>(o.duration_s);
+  if (o.stats) limits.report_every = std::chrono::duration<double>(o.stats_every_s);
+  const auto reason = runtime::run_until(
+      limits,
+      [&] {
+        if (o.frames > 0 && node.stats().frames >= o.frames) return true;
+        // Without reconnection, the run ends with the sensor link.
+        return !config.reconnect && !node.sensor_status().connected;
+      },
+      [&] {
+        std::printf("%s\n", runtime::format_stats(node.stats()).c_str());
+        std::fflush(stdout);
+      });
+  node.stop();
+  const auto stats = node.stats();
+  std::printf("fovea node: stopped (%s)\n%s\n", runtime::to_string(reason),
+              runtime::format_stats(stats).c_str());
+  if (!o.stats_json.empty()) {
+    std::ofstream out(o.stats_json);
+    out << runtime::to_json(stats) << "\n";
+    if (!out) throw std::runtime_error("cannot write " + o.stats_json);
+  }
+}
+
+}  // namespace
+
+void add_node_command(CLI::App& app) {
+  auto o = std::make_shared<NodeOptions>();
+  auto* cmd = app.add_subcommand("node", "the foveation system: sensor link, attention, clients");
+  cmd->add_option("--sensor", o->sensor, "HOST:PORT of the sensor")->required();
+  cmd->add_option("--listen", o->listen, "HOST:PORT for robot clients (port 0: any free port)")
+      ->capture_default_str();
+  add_loop_options(cmd, o->loop);
+  cmd->add_option("--plan-margin-ms", o->plan_margin_ms,
+                  "a plan with less wall time left before its slot is not sent")
+      ->capture_default_str();
+  cmd->add_option("--client-queue", o->client_queue, "frames queued per client (latest wins)")
+      ->capture_default_str();
+  cmd->add_flag("--no-reconnect", o->no_reconnect, "stop when the sensor goes away");
+  cmd->add_option("--connect-timeout", o->connect_timeout_s, "seconds to reach the sensor at start")
+      ->capture_default_str()
+      ->check(CLI::Range(0.1, 600.0));
+  cmd->add_option("--frames", o->frames, "stop after this many frames (0: no limit)");
+  cmd->add_option("--duration", o->duration_s, "stop after this many seconds (0: no limit)");
+  cmd->add_flag("--stats", o->stats, "print statistics every few seconds");
+  cmd->add_option("--stats-every", o->stats_every_s, "seconds between statistics")
+      ->capture_default_str()
+      ->check(CLI::Range(0.1, 3600.0));
+  cmd->add_option("--stats-json", o->stats_json, "write the statistics as JSON at exit");
+  cmd->callback([o] { run_node(*o); });
+}
+
+}  // namespace fovea::app

@@ -1,0 +1,89 @@
+// `fovea sensor`: the simulated scanner as a network device (docs/protocol.md).
+
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+#include <memory>
+
+#include "commands.hpp"
+#include "fovea/loop/evaluation.hpp"
+#include "fovea/runtime/run_control.hpp"
+#include "fovea/runtime/sensor_server.hpp"
+
+namespace fovea::app {
+namespace {
+
+struct SensorOptions {
+  std::string listen = "127.0.0.1:0";
+  std::string scene;
+  std::string replay;
+  double speed = 1.0;
+  std::uint64_t frames = 0;
+  double duration_s = 0.0;
+  bool stats = false;
+  double stats_every_s = 5.0;
+  std::string stats_json;
+};
+
+void run_sensor(const SensorOptions& o) {
+  if (o.scene.empty() == o.replay.empty()) {
+    throw CLI::ValidationError("--scene/--replay",
+                               "give exactly one of --scene SCENE or --replay DIR");
+  }
+  runtime::SensorServerConfig config;
+  config.listen = runtime::parse_endpoint(o.listen, "--listen");
+  config.speed = o.speed;
+  if (o.frames > 0) config.frames = o.frames;
+  const loop::SourceSpec spec = loop::resolve_source(o.scene.empty() ? o.replay : o.scene);
+  runtime::SensorServer server(loop::make_source(spec), config);
+  server.start();
+  std::printf(
+      "fovea sensor: %s listening on %s:%u (%d lines x %d samples per frame, %.0f Hz, "
+      "speed %.3g)\n",
+      spec.name.c_str(), config.listen.host.c_str(), static_cast<unsigned>(server.port()),
+      server.geometry().lines_per_frame(), server.geometry().active_samples_per_line(),
+      server.geometry().config().frame_rate_hz, config.speed);
+  std::fflush(stdout);
+  runtime::RunLimits limits;
+  if (o.duration_s > 0) limits.duration = std::chrono::duration<double>(o.duration_s);
+  if (o.stats) limits.report_every = std::chrono::duration<double>(o.stats_every_s);
+  const auto reason = runtime::run_until(
+      limits, [&] { return server.wait_finished(std::chrono::milliseconds(0)); },
+      [&] {
+        std::printf("%s\n", runtime::format_stats(server.stats()).c_str());
+        std::fflush(stdout);
+      });
+  server.stop();
+  const auto stats = server.stats();
+  std::printf("fovea sensor: stopped (%s)\n%s\n", runtime::to_string(reason),
+              runtime::format_stats(stats).c_str());
+  if (!o.stats_json.empty()) {
+    std::ofstream out(o.stats_json);
+    out << runtime::to_json(stats) << "\n";
+    if (!out) throw std::runtime_error("cannot write " + o.stats_json);
+  }
+}
+
+}  // namespace
+
+void add_sensor_command(CLI::App& app) {
+  auto o = std::make_shared<SensorOptions>();
+  auto* cmd = app.add_subcommand("sensor", "the simulated scanner as a network device (TCP)");
+  cmd->add_option("--listen", o->listen, "HOST:PORT to listen on (port 0: any free port)")
+      ->capture_default_str();
+  cmd->add_option("--scene", o->scene, "built-in scene (name or paper sequence number)");
+  cmd->add_option("--replay", o->replay, "range-sequence folder to replay");
+  cmd->add_option("--speed", o->speed, "sensor seconds per wall-clock second (pacing factor)")
+      ->capture_default_str();
+  cmd->add_option("--frames", o->frames,
+                  "stop after this many frame slots (0: the source's length)");
+  cmd->add_option("--duration", o->duration_s, "stop after this many seconds (0: no limit)");
+  cmd->add_flag("--stats", o->stats, "print statistics every few seconds");
+  cmd->add_option("--stats-every", o->stats_every_s, "seconds between statistics")
+      ->capture_default_str()
+      ->check(CLI::Range(0.1, 3600.0));
+  cmd->add_option("--stats-json", o->stats_json, "write the statistics as JSON at exit");
+  cmd->callback([o] { run_sensor(*o); });
+}
+
+}  // namespace fovea::app

@@ -1,0 +1,53 @@
+#include "options.hpp"
+
+#include <charconv>
+#include <sstream>
+
+namespace fovea::app {
+
+void add_loop_options(CLI::App* command, LoopOptions& options) {
+  auto& c = options.config;
+  command->add_option("--attention", c.attention.algorithm, "attention algorithm")
+      ->capture_default_str();
+  command->add_option("--planner", c.planner.algorithm, "planner algorithm")
+      ->capture_default_str();
+  command->add_flag("--no-heuristics", options.no_heuristics,
+                    "plain per-pixel Gaussian model (paper's 'without heuristics')");
+  command->add_option("--pipeline-depth", c.pipeline_depth,
+                      "plan from uniform frame 2k steers zoomed frame 2(k+depth)+1; paper: 1")
+      ->capture_default_str();
+  command->add_option("--outside-share", c.planner.wta.outside_share,
+                      "share of zoomed lines kept outside the region of interest")
+      ->capture_default_str();
+  command->add_option("--margin-deg", c.planner.wta.margin_deg,
+                      "region of interest grown by this at each end, degrees")
+      ->capture_default_str();
+  command->add_option("--threshold", c.planner.wta.threshold,
+                      "per-row saliency threshold of the winner-takes-all planner")
+      ->capture_default_str();
+}
+
+loop::LoopConfig loop_config(const LoopOptions& options) {
+  loop::LoopConfig config = options.config;
+  if (options.no_heuristics) config.attention.background.heuristics = false;
+  config.validate();
+  return config;
+}
+
+std::vector<std::uint64_t> parse_frame_list(const std::string& text) {
+  std::vector<std::uint64_t> frames;
+  std::stringstream in(text);
+  std::string item;
+  while (std::getline(in, item, ',')) {
+    std::uint64_t value = 0;
+    const auto [end, ec] = std::from_chars(item.data(), item.data() + item.size(), value);
+    if (item.empty() || ec != std::errc{} || end != item.data() + item.size()) {
+      throw CLI::ValidationError("--frames", "'" + item + "' is not a frame number");
+    }
+    frames.push_back(value);
+  }
+  if (frames.empty()) throw CLI::ValidationError("--frames", "no frame numbers given");
+  return frames;
+}
+
+}  // namespace fovea::app

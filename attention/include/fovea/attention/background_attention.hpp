@@ -1,0 +1,83 @@
+#pragma once
+// The "background" attention algorithm's diagnostic face: what make_attention("background")
+// returns, seen through an interface that also exposes its counters and a snapshot of the
+// learnt model (as MOG2's getBackgroundImage does). The implementation is private
+// (attention/src/background_attention.cpp); the algorithm is described in background_model.hpp
+// and in the paper's Section 4.
+//
+// Per-pixel state and the odometry. The model's pixel (row i, column j) looks along
+// ray(col_azimuth_rad[j], row_elevation_rad[i]) in sensor axes. frame.odometry is
+// world_from_sensor at the frame's mid time; the sensor's motion between two processed frames
+// is current_from_previous = current^-1 * previous. A frame without odometry, or whose pose is
+// not a valid rigid transform (is_valid_pose false: NaN, scaled rotation), skips step 2, and so
+// does the frame after it (its previous pose is unknown); invalid poses are counted.
+//
+// Reset. A frame whose grid differs from the previous processed frame (size, or any row
+// elevation / column azimuth by more than 1e-9 rad) resets the model first: its pixels no
+// longer look where the model learnt them. reset() does the same on request; counters are kept.
+//
+// Malformed frames (valid, missing or angle vectors whose sizes do not match range_m; a
+// non-finite angle; an empty range_m) are rejected without touching the state: the answer is a zero
+// saliency map of range_m's size, and the frame is counted.
+//
+// Thread safety: not thread-safe (one thread at a time). Allocation: the model and its scratch
+// are allocated on the first frame (and on a grid change); afterwards process_into() allocates
+// nothing of its own. OpenCV's connectedComponentsWithStats, called only on frames with
+// foreground candidates, uses internal scratch and resizes its statistics output when the
+// number of components changes. process() allocates the map it returns. The algorithm owns no
+// threads; that OpenCV call may use OpenCV's own pool unless the application limits it
+// (cv::setNumThreads), with identical results either way.
+
+#include <cstdint>
+#include <memory>
+
+#include <opencv2/core.hpp>
+
+#include "fovea/attention/attention.hpp"
+#include "fovea/attention/background_model.hpp"
+
+namespace fovea::attention {
+
+/// Pixel counts of the last processed frame, by what the algorithm decided (steps in
+/// background_model.hpp). Every count is of valid pixels.
+struct BackgroundFrameCounts {
+  int valid = 0;                ///< valid pixels (valid != 0, not missing, finite range > 0)
+  int learnt = 0;               ///< valid pixels without a model yet: learnt, never candidates
+  int candidates = 0;           ///< step 1: deviating from the model
+  int camera_motion = 0;        ///< step 2: candidates explained by the odometry (relearnt at once)
+  int foreground = 0;           ///< step 3: candidates closer than the model (both sides when
+                                ///< closer_farther or heuristics is off)
+  int farther = 0;              ///< step 3: candidates farther than the model (relearnt fast)
+  int accepted = 0;             ///< step 5: foreground pixels in accepted components (salient)
+  int noise = 0;                ///< step 5: foreground pixels in too small components
+  int misclassified = 0;        ///< step 5: foreground pixels in too large or too thin components
+  int accepted_components = 0;  ///< step 5: number of accepted components (0 without filter)
+  bool odometry_used = false;   ///< step 2 ran on this frame
+  bool scene_motion = false;    ///< step 4 fired on this frame
+};
+
+/// Counters since construction (reset() keeps them).
+struct BackgroundModelStats {
+  std::uint64_t frames = 0;                   ///< frames processed (malformed ones excluded)
+  std::uint64_t model_resets = 0;             ///< grid changes that reset the model
+  std::uint64_t scene_motion_events = 0;      ///< frames on which step 4 fired
+  std::uint64_t invalid_odometry_frames = 0;  ///< frames whose odometry pose was not valid
+  std::uint64_t malformed_frames = 0;         ///< frames rejected as malformed
+  BackgroundFrameCounts last;                 ///< the last processed frame
+};
+
+class BackgroundAttention : public Attention {
+ public:
+  virtual BackgroundModelStats stats() const = 0;
+  /// Copy of the model's mean range, metres, on the last frame's grid; 0 where the pixel has
+  /// never been valid. Empty before the first frame. Allocates (diagnostics, tests, viz).
+  virtual cv::Mat1f background_range_m() const = 0;
+  /// Copy of the model's standard deviation (not floored), metres; 0 where no model.
+  virtual cv::Mat1f background_sigma_m() const = 0;
+};
+
+/// Validates `config` (throws its ConfigError) and creates the algorithm make_attention
+/// creates for "background", with its diagnostic interface.
+std::unique_ptr<BackgroundAttention> make_background_attention(const BackgroundModelConfig& config);
+
+}  // namespace fovea::attention

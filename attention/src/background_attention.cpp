@@ -1,0 +1,622 @@
+// Background-model motion attention (paper Section 4): a per-pixel Gaussian model of range
+// with the paper's heuristics for a moving sensor. The step numbers (1-7) are those of
+// background_model.hpp, which follow the paper's order.
+//
+// Data layout. The per-pixel model is struct-of-arrays in one contiguous buffer: three planes of
+// width * height floats (mean, variance, samples learnt). With a single Gaussian per pixel every
+// plane is read and written with unit stride, so the row loops map straight onto SIMD lanes;
+// array-of-structs (MOG2's layout, which suits its variable number of mixture components) would
+// need strided loads and shuffles here. The frame's decisions live in one byte per pixel (a
+// Label), plus the foreground mask step 5 hands to OpenCV, so a frame streams the model twice
+// (classify reads it, and carries the means when the odometry is used; update_and_score reads
+// and writes it) and little else.
+//
+// Per frame:
+//   classify          steps 1-3, writes a Label per pixel, the mask and the band of rows
+//                     holding foreground
+//   (step 4)          counts of classify decide overall scene motion
+//   filter_components step 5 on the mask's band, rewrites the labels of foreground pixels
+//   update_and_score  steps 6-7, turns each Label into a learning rate, updates, scores the
+//                     band (elsewhere nothing is accepted, saliency 0)
+// classify and update_and_score are branch-free row loops over restrict pointers that GCC
+// vectorises (SSE2 baseline); nothing is allocated after the first frame of a grid except by
+// OpenCV inside connectedComponentsWithStats (its scratch; our output Mats are reused).
+//
+// Float arithmetic: the kernels work in float, in a fixed order of operations, without
+// fast-math, so a scalar per-pixel reference that follows the same formulas gives bit-identical
+// results (tests/attention/test_parity.cpp holds one).
+
+#include <algorithm>
+#include <bit>
+#include <chrono>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <optional>
+#include <vector>
+
+#include <opencv2/imgproc.hpp>
+
+#include "fovea/attention/background_attention.hpp"
+#include "fovea/core/geometry.hpp"
+
+namespace fovea::attention {
+namespace {
+
+// What steps 1-5 decided for a pixel (the label plane).
+using Label = std::uint8_t;
+constexpr Label kInvalid = 0;        // not valid: no update, never salient
+constexpr Label kLearnt = 1;         // first valid range of the pixel: the model starts here
+constexpr Label kMatch = 2;          // fits the model: default rate (step 6)
+constexpr Label kCamera = 3;         // step 2: explained by odometry, mean := r
+constexpr Label kForeground = 4;     // step 3: foreground candidate, awaiting step 5
+constexpr Label kFarther = 5;        // step 3: background moved away, relearnt at farther_rate
+constexpr Label kAccepted = 6;       // step 5: in an accepted component, salient
+constexpr Label kNoise = 7;          // step 5: too small a component, default rate
+constexpr Label kMisclassified = 8;  // step 5: too large or too thin a component, fast relearn
+constexpr Label kCarried = 9;  // step 2: a match moved by the odometry: default rate, no variance
+
+constexpr double kAngleTolerance = 1e-9;
+constexpr float kMaxRange = std::numeric_limits<float>::max();
+
+// Per-frame constants of the kernels, in float.
+struct KernelParams {
+  float match_sigmas = 0, min_sigma_m = 0, initial_var = 0, history = 0, inv_scale = 0;
+  float tolerance_m = 0, farther_rate = 0, fast_rate = 0, scene_rate = 0;
+  bool halting = false;      // accepted foreground stops learning (closer/farther on)
+  bool two_sided = false;    // foreground on both sides of the model (closer/farther off)
+  bool components = false;   // step 5 runs; otherwise every foreground pixel is accepted
+  bool scene = false;        // step 4 fired on this frame
+  bool carry_model = false;  // step 2 carries the means to the new viewpoint
+  float carry_noise_m = 0;   // a carry larger than this keeps the variance from learning
+};
+
+// current_from_previous in float. Its first two rotation columns are pre-applied to the column
+// rays (ClassifyRow::ray_*); the third column and the translation are here.
+struct MotionParams {
+  float r02 = 0, r12 = 0, r22 = 0, tx = 0, ty = 0, tz = 0;
+};
+
+// Pixel counts accumulated by classify_row.
+struct ClassifyCounts {
+  int valid = 0, learnt = 0, candidates = 0, camera = 0, foreground = 0, farther = 0;
+};
+
+// One row of every plane classify_row reads or writes. The planes never overlap (restrict),
+// which lets the compiler vectorise without run-time alias checks.
+struct ClassifyRow {
+  const float* __restrict range;
+  const std::uint8_t* __restrict valid;
+  const std::uint8_t* __restrict missing;
+  float* __restrict mean;  // written only when step 2 carries the model
+  const float* __restrict variance;
+  const float* __restrict samples;
+  const float* __restrict ray_x;  // per column: R (cos az, sin az, 0), step 2 only
+  const float* __restrict ray_y;
+  const float* __restrict ray_z;
+  std::uint8_t* __restrict label;
+  std::uint8_t* __restrict mask;
+  float cos_el, sin_el;  // the row's elevation
+};
+
+struct UpdateRow {
+  const float* __restrict range;
+  const std::uint8_t* __restrict label;
+  float* __restrict mean;
+  float* __restrict variance;
+  float* __restrict samples;
+  float* __restrict saliency;
+};
+
+// Branch-free select: c ? a : b. A ternary on computed floats becomes a branch, and GCC 12
+// will not if-convert the correlated branches of the kernels below; the bitwise blend is what
+// the SIMD code does anyway.
+inline float select(bool c, float a, float b) noexcept {
+  const std::uint32_t m = 0u - static_cast<std::uint32_t>(c);
+  return std::bit_cast<float>((std::bit_cast<std::uint32_t>(a) & m) |
+                              (std::bit_cast<std::uint32_t>(b) & ~m));
+}
+
+// Steps 1-3 for one row (formulas in BackgroundAttentionImpl::classify).
+template <bool kOdometry>
+void classify_row(int width, ClassifyRow q, KernelParams p, MotionParams motion,
+                  ClassifyCounts& counts) {
+  const float ce = q.cos_el;
+  const float sx = q.sin_el * motion.r02, sy = q.sin_el * motion.r12, sz = q.sin_el * motion.r22;
+  const float tx = motion.tx, ty = motion.ty, tz = motion.tz;
+  const Label foreground_label = p.components ? kForeground : kAccepted;
+  int valid = 0, learnt = 0, candidates = 0, camera = 0, foreground = 0, farther = 0;
+  for (int x = 0; x < width; ++x) {
+    const float r = q.range[x], m = q.mean[x], v = q.variance[x], n = q.samples[x];
+    const bool ok = (q.valid[x] != 0) & (q.missing[x] == 0) & (r > 0.0f) & (r <= kMaxRange);
+    const bool modelled = n > 0.0f;
+    // Step 1: deviation beyond match_sigmas * sigma.
+    const float d = r - m;
+    const float threshold = p.match_sigmas * std::max(std::sqrt(v), p.min_sigma_m);
+    const bool candidate = ok & modelled & (std::fabs(d) > threshold);
+    // Step 2: explained by the sensor's own motion.
+    bool explained = false;
+    bool carried = false;
+    if constexpr (kOdometry) {
+      const float px = m * (ce * q.ray_x[x] + sx) + tx;
+      const float py = m * (ce * q.ray_y[x] + sy) + ty;
+      const float pz = m * (ce * q.ray_z[x] + sz) + tz;
+      const float predicted = std::sqrt(px * px + py * py + pz * pz);
+      explained = candidate & (std::fabs(r - predicted) < p.tolerance_m + threshold);
+      // The pixel's background is carried to the new viewpoint before it learns.
+      const bool carry = p.carry_model & ok & modelled & !explained;
+      q.mean[x] = select(carry, predicted, m);
+      carried = carry & !candidate & (std::fabs(predicted - m) > p.carry_noise_m);
+    }
+    // Step 3: closer is foreground, farther is background change.
+    const bool moving = candidate & !explained;
+    const bool fg = moving & (p.two_sided | (d < 0.0f));
+    const bool far = moving & !fg;
+    const bool learn = ok & !modelled;
+
+    Label l = ok ? kMatch : kInvalid;
+    l = learn ? kLearnt : l;
+    l = carried ? kCarried : l;
+    l = explained ? kCamera : l;
+    l = far ? kFarther : l;
+    l = fg ? foreground_label : l;
+    q.label[x] = l;
+    q.mask[x] = fg ? 255 : 0;
+
+    valid += ok;
+    learnt += learn;
+    candidates += candidate;
+    camera += explained;
+    foreground += fg;
+    farther += far;
+  }
+  counts.valid += valid;
+  counts.learnt += learnt;
+  counts.candidates += candidates;
+  counts.camera += camera;
+  counts.foreground += foreground;
+  counts.farther += farther;
+}
+
+// Steps 6-7 for one row (formulas in BackgroundAttentionImpl::update_and_score). kScore false:
+// the row holds no accepted pixel, so only the model is updated and the saliency row is zero.
+template <bool kScore>
+void update_row(int width, UpdateRow q, KernelParams p) {
+  // deviation = max(-e, k e): |e| when two-sided (k = 1), max(-e, 0) on the closer side (k = 0).
+  const float k = p.two_sided ? 1.0f : 0.0f;
+  const float accepted_factor = p.halting ? 0.0f : 1.0f;
+  const bool accepted_gain = !p.halting;
+  const bool scene = p.scene;
+  for (int x = 0; x < width; ++x) {
+    const Label l = q.label[x];
+    const float m = q.mean[x], v = q.variance[x], n = q.samples[x];
+    const bool valid = l != kInvalid;
+    const float r = select(valid, q.range[x], m);  // an invalid range never enters the sums
+    const bool learn = l == kLearnt;
+    const bool camera = l == kCamera;
+    const bool carried = l == kCarried;
+    const bool normal = (l == kMatch) | (l == kNoise) | carried;
+    const bool accepted = l == kAccepted;
+    const bool relearn = scene & valid & !learn & !camera;
+    // Step 6: the learning rate the steps decided.
+    const float default_rate = 1.0f / std::min(n + 1.0f, p.history);
+    float a = select(normal, default_rate, 0.0f);
+    a = select(accepted, accepted_factor * default_rate, a);
+    a = select(l == kFarther, p.farther_rate, a);
+    a = select(l == kMisclassified, p.fast_rate, a);
+    a = select(relearn, p.scene_rate, a);
+    a = select(camera, 1.0f, a);
+    const bool gain = ((normal & !carried) | (accepted & accepted_gain)) & !relearn;
+    const float d = r - m;
+    const float m2 = select(learn, r, m + a * d);
+    const float v2 = select(learn, p.initial_var, v + select(gain, a, 0.0f) * (d * d - v));
+    const float n2 = select(learn, 1.0f, std::min(n + select(a > 0.0f, 1.0f, 0.0f), p.history));
+    q.mean[x] = m2;
+    q.variance[x] = v2;
+    q.samples[x] = n2;
+    if constexpr (kScore) {
+      // Step 7: the new range against the updated model.
+      const float e = r - m2;
+      const float deviation = std::max(-e, k * e);
+      const float z = deviation / std::max(std::sqrt(v2), p.min_sigma_m);
+      const float s = std::min(std::max((z - p.match_sigmas) * p.inv_scale, 0.0f), 1.0f);
+      q.saliency[x] = select(accepted & !scene, s, 0.0f);
+    } else {
+      q.saliency[x] = 0.0f;
+    }
+  }
+}
+
+class BackgroundAttentionImpl final : public BackgroundAttention {
+ public:
+  explicit BackgroundAttentionImpl(const BackgroundModelConfig& config) : config_(config) {
+    config_.validate();
+  }
+
+  std::string_view name() const override { return "background"; }
+
+  SaliencyMap process(const Frame& frame) override {
+    SaliencyMap out;
+    process_into(frame, out);
+    return out;
+  }
+
+  void process_into(const Frame& frame, SaliencyMap& out) override;
+
+  void reset() override {
+    std::fill(model_.begin(), model_.end(), 0.0f);
+    previous_pose_.reset();
+  }
+
+  BackgroundModelStats stats() const override { return stats_; }
+  cv::Mat1f background_range_m() const override { return plane_copy(0, false); }
+  cv::Mat1f background_sigma_m() const override { return plane_copy(1, true); }
+
+ private:
+  std::size_t pixels() const { return static_cast<std::size_t>(width_) * height_; }
+  float* mean() { return model_.data(); }
+  float* variance() { return model_.data() + pixels(); }
+  float* samples() { return model_.data() + 2 * pixels(); }
+
+  static bool well_formed(const Frame& frame);
+  bool same_grid(const Frame& frame) const;
+  void adopt_grid(const Frame& frame);
+  std::optional<Pose> motion_since_previous(const Frame& frame);
+  KernelParams kernel_params() const;
+  template <bool kOdometry>
+  void classify(const Frame& frame, const KernelParams& p, const MotionParams& motion,
+                BackgroundFrameCounts& counts);
+  void filter_components(BackgroundFrameCounts& counts);
+  void update_and_score(const Frame& frame, const KernelParams& p, cv::Mat1f& saliency);
+  cv::Mat1f plane_copy(int plane, bool square_root) const;
+
+  BackgroundModelConfig config_;
+  int width_ = 0;
+  int height_ = 0;
+  std::vector<double> row_elevation_rad_, col_azimuth_rad_;  // the grid the model lives on
+  std::vector<float> row_cos_, row_sin_, col_cos_, col_sin_;
+  std::vector<float> ray_x_, ray_y_, ray_z_;  // per column: R (cos az, sin az, 0), this frame
+
+  std::vector<float> model_;  // [mean | variance | samples], each width * height (see top)
+  std::vector<Label> label_;  // this frame's decision per pixel
+  std::vector<std::uint8_t> no_missing_;  // a row of zeros for frames without a missing mask
+  cv::Mat1b foreground_mask_;
+  cv::Mat1i component_of_;
+  cv::Mat component_stats_, component_centroids_;
+  std::vector<Label> component_label_;
+  int first_foreground_row_ = -1;  // rows [first, last] hold every foreground pixel; -1: none
+  int last_foreground_row_ = -1;
+
+  std::optional<Pose> previous_pose_;
+  BackgroundModelStats stats_;
+};
+
+bool BackgroundAttentionImpl::well_formed(const Frame& frame) {
+  const cv::Size size = frame.range_m.size();
+  if (frame.range_m.empty() || frame.valid.size() != size) return false;
+  if (!frame.missing.empty() && frame.missing.size() != size) return false;
+  if (frame.row_elevation_rad.size() != static_cast<std::size_t>(size.height) ||
+      frame.col_azimuth_rad.size() != static_cast<std::size_t>(size.width)) {
+    return false;
+  }
+  const auto finite = [](double a) { return std::isfinite(a); };
+  return std::all_of(frame.row_elevation_rad.begin(), frame.row_elevation_rad.end(), finite) &&
+         std::all_of(frame.col_azimuth_rad.begin(), frame.col_azimuth_rad.end(), finite);
+}
+
+bool BackgroundAttentionImpl::same_grid(const Frame& frame) const {
+  if (frame.width() != width_ || frame.height() != height_) return false;
+  const auto close = [](double a, double b) { return std::abs(a - b) <= kAngleTolerance; };
+  return std::equal(row_elevation_rad_.begin(), row_elevation_rad_.end(),
+                    frame.row_elevation_rad.begin(), close) &&
+         std::equal(col_azimuth_rad_.begin(), col_azimuth_rad_.end(), frame.col_azimuth_rad.begin(),
+                    close);
+}
+
+// A new grid (the first frame, or a size / angle change): allocates the model and scratch
+// (the only allocations of the algorithm) and forgets everything learnt.
+void BackgroundAttentionImpl::adopt_grid(const Frame& frame) {
+  if (width_ != 0) ++stats_.model_resets;
+  width_ = frame.width();
+  height_ = frame.height();
+  row_elevation_rad_ = frame.row_elevation_rad;
+  col_azimuth_rad_ = frame.col_azimuth_rad;
+  const auto h = static_cast<std::size_t>(height_);
+  const auto w = static_cast<std::size_t>(width_);
+  row_cos_.resize(h);
+  row_sin_.resize(h);
+  for (std::size_t i = 0; i < h; ++i) {
+    row_cos_[i] = static_cast<float>(std::cos(row_elevation_rad_[i]));
+    row_sin_[i] = static_cast<float>(std::sin(row_elevation_rad_[i]));
+  }
+  col_cos_.resize(w);
+  col_sin_.resize(w);
+  for (std::size_t j = 0; j < w; ++j) {
+    col_cos_[j] = static_cast<float>(std::cos(col_azimuth_rad_[j]));
+    col_sin_[j] = static_cast<float>(std::sin(col_azimuth_rad_[j]));
+  }
+  ray_x_.assign(w, 0.0f);
+  ray_y_.assign(w, 0.0f);
+  ray_z_.assign(w, 0.0f);
+  no_missing_.assign(w, 0);
+  model_.assign(3 * pixels(), 0.0f);
+  label_.assign(pixels(), kInvalid);
+  foreground_mask_.create(height_, width_);
+  component_of_.create(height_, width_);
+  // At most one 8-connected component per 2 x 2 block, plus the background label.
+  component_label_.reserve((h + 1) / 2 * ((w + 1) / 2) + 1);
+  previous_pose_.reset();
+}
+
+// Step 2's input: the sensor's motion since the previous processed frame, current_from_previous
+// = current^-1 * previous (both world_from_sensor). Invalid poses count as no odometry, and
+// the frame after one has no previous pose.
+std::optional<Pose> BackgroundAttentionImpl::motion_since_previous(const Frame& frame) {
+  std::optional<Pose> current;
+  if (frame.odometry) {
+    if (is_valid_pose(frame.odometry->world_from_sensor)) {
+      current = frame.odometry->world_from_sensor;
+    } else {
+      ++stats_.invalid_odometry_frames;
+    }
+  }
+  std::optional<Pose> motion;
+  if (current && previous_pose_) motion = current->inverse() * *previous_pose_;
+  previous_pose_ = current;
+  return motion;
+}
+
+KernelParams BackgroundAttentionImpl::kernel_params() const {
+  const BackgroundModelConfig& c = config_;
+  KernelParams p;
+  p.match_sigmas = static_cast<float>(c.match_sigmas);
+  p.min_sigma_m = static_cast<float>(c.min_sigma_m);
+  p.initial_var = static_cast<float>(c.initial_sigma_m * c.initial_sigma_m);
+  p.history = static_cast<float>(c.history_frames);
+  p.inv_scale = static_cast<float>(1.0 / c.saliency_scale_sigmas);
+  p.tolerance_m = static_cast<float>(c.odometry_tolerance_m);
+  p.farther_rate = static_cast<float>(c.farther_rate);
+  p.fast_rate = static_cast<float>(c.fast_relearn_rate);
+  p.scene_rate = static_cast<float>(c.scene_relearn_rate);
+  p.halting = c.heuristics && c.closer_farther;
+  p.two_sided = !p.halting;
+  p.components = c.heuristics && c.component_filter;
+  p.carry_model = c.odometry_carries_model;  // only read when step 2 runs
+  p.carry_noise_m = static_cast<float>(0.1 * c.min_sigma_m);
+  return p;
+}
+
+// Steps 1-3 for every pixel, one row at a time; writes the pixel's Label and the foreground
+// mask of step 5. A pixel is valid when frame.valid != 0, it is not missing, and its range is
+// finite and > 0; anything else is kInvalid and leaves the model alone.
+//
+// Step 1 (paper: "per-pixel differencing of range measurements, and comparison with the
+// underlying statistical distribution"): a valid pixel with a model is a candidate when
+// |r - mean| > match_sigmas * sigma, sigma = max(sqrt(variance), min_sigma_m). A valid pixel
+// without a model (never valid before) is learnt, not a candidate.
+//
+// Step 2 (paper: "disregarding motion estimates being close to the speed suggested by the
+// odometry, and instantly relearn the background"): the model's background point in the
+// previous sensor frame is p = mean * ray, ray = (ce ca, ce sa, se) for the row's elevation
+// (ce, se) and the column's azimuth (ca, sa). In the current frame it is p' = R p + t
+// (current_from_previous), its predicted range |p'|; R ray = ce R (ca, sa, 0) + se R e_z, the
+// first term tabled per column for the frame. A candidate with |r - |p'|| < odometry_tolerance_m
+// + match_sigmas * sigma is camera motion. This per-pixel approximation keeps the point on its
+// old ray instead of re-projecting it into the new image (a later improvement).
+// Beyond the paper's text (odometry_carries_model, default on): every valid pixel with a model
+// that the odometry does not explain has its mean replaced by |p'| before step 6 learns, so the
+// model moves with the sensor: camera motion smaller than the match band (a slow sensor, or a
+// young model with its wide initial sigma) no longer piles up as lag, and the background kept
+// behind a halted foreground object follows the sensor too (otherwise the object leaves a
+// trail of "closer" pixels behind it). Candidates are still found against the uncarried mean
+// (steps 1 and 3 as in the paper). Where the carry moved a match's mean by more than
+// min_sigma_m / 10 the frame teaches the mean only (kCarried): the residual then holds the
+// approximation's own error (at the field's edges up to the motion itself: a forward move t
+// leaves t (1 / cos - cos) of the off-axis angle), and feeding a drift into the variance runs
+// away (each sawtooth of lag up to 3 sigma raises sigma). Measured without the carry: 40
+// frames at 0.1 m per frame from a fresh model left sigma 0.9 m at the centre and 1.9 m in the
+// corners; with it sigma stays at its initial 0.1 m until the sensor stops. With identity
+// motion |p'| = mean to float rounding (relative 1e-7), so a still sensor learns as before.
+// Invalid pixels are not carried (they are not touched at all).
+//
+// Step 3 (paper: closer "can be expected to be foreground objects", farther "suggest actual
+// change in background"): the remaining candidates split by the sign of r - mean. With
+// closer/farther off, or without heuristics, every candidate is foreground.
+template <bool kOdometry>
+void BackgroundAttentionImpl::classify(const Frame& frame, const KernelParams& p,
+                                       const MotionParams& motion, BackgroundFrameCounts& counts) {
+  const bool has_missing = !frame.missing.empty();
+  ClassifyCounts c;
+  first_foreground_row_ = -1;
+  last_foreground_row_ = -1;
+  for (int y = 0; y < height_; ++y) {
+    const std::size_t o = static_cast<std::size_t>(y) * width_;
+    const ClassifyRow row{frame.range_m.ptr<float>(y),
+                          frame.valid.ptr<std::uint8_t>(y),
+                          has_missing ? frame.missing.ptr<std::uint8_t>(y) : no_missing_.data(),
+                          mean() + o,
+                          variance() + o,
+                          samples() + o,
+                          ray_x_.data(),
+                          ray_y_.data(),
+                          ray_z_.data(),
+                          label_.data() + o,
+                          foreground_mask_.ptr<std::uint8_t>(y),
+                          row_cos_[static_cast<std::size_t>(y)],
+                          row_sin_[static_cast<std::size_t>(y)]};
+    const int before = c.foreground;
+    classify_row<kOdometry>(width_, row, p, motion, c);
+    if (c.foreground > before) {
+      if (first_foreground_row_ < 0) first_foreground_row_ = y;
+      last_foreground_row_ = y;
+    }
+  }
+  counts.valid = c.valid;
+  counts.learnt = c.learnt;
+  counts.candidates = c.candidates;
+  counts.camera_motion = c.camera;
+  counts.foreground = c.foreground;
+  counts.farther = c.farther;
+  if (!p.components) counts.accepted = c.foreground;
+}
+
+// Step 5 (paper: "We remove these artifacts by filtering connected components by size and
+// shape. These pixels are marked for fast relearning"): 8-connected components of the
+// foreground mask. Fewer than min_component_pixels: noise (default rate, not salient). More
+// than max_component_share of the image, or fill = area / bounding-box area below min_fill (the
+// slivers a moving depth edge leaves): misclassified (fast_relearn_rate, not salient). The rest
+// are accepted: salient, learning as step 3 decided (halted when closer/farther is on).
+// BBDT (CCL_GRANA) is asked for explicitly: with statistics it ran about 3x faster than
+// OpenCV 4.6's default (Spaghetti) on 450 x 80 masks, single-threaded.
+void BackgroundAttentionImpl::filter_components(BackgroundFrameCounts& counts) {
+  // Only the band of rows holding foreground is labelled (area, bounding box and fill do not
+  // change); the band's label Mat is a view into the preallocated one, so nothing reallocates.
+  const cv::Range band(first_foreground_row_, last_foreground_row_ + 1);
+  cv::Mat1i labels = component_of_.rowRange(band);
+  const int count =
+      cv::connectedComponentsWithStats(foreground_mask_.rowRange(band), labels, component_stats_,
+                                       component_centroids_, 8, CV_32S, cv::CCL_GRANA);
+  const double max_area = config_.max_component_share * static_cast<double>(pixels());
+  component_label_.assign(static_cast<std::size_t>(count), kInvalid);
+  for (int c = 1; c < count; ++c) {
+    const int* s = component_stats_.ptr<int>(c);
+    const double area = s[cv::CC_STAT_AREA];
+    const double box = static_cast<double>(s[cv::CC_STAT_WIDTH]) * s[cv::CC_STAT_HEIGHT];
+    Label l = kAccepted;
+    if (area < config_.min_component_pixels) {
+      l = kNoise;
+    } else if (area > max_area || area < config_.min_fill * box) {
+      l = kMisclassified;
+    } else {
+      ++counts.accepted_components;
+    }
+    component_label_[static_cast<std::size_t>(c)] = l;
+  }
+  // The band is continuous: full rows of a continuous Mat created by adopt_grid.
+  const int* component = labels.ptr<int>(0);
+  const std::size_t begin = static_cast<std::size_t>(band.start) * width_;
+  const std::size_t end = static_cast<std::size_t>(band.end) * width_;
+  for (std::size_t i = begin; i < end; ++i) {
+    if (label_[i] != kForeground) continue;
+    const Label l = component_label_[static_cast<std::size_t>(component[i - begin])];
+    label_[i] = l;
+    counts.accepted += l == kAccepted;
+    counts.noise += l == kNoise;
+    counts.misclassified += l == kMisclassified;
+  }
+}
+
+// Steps 6 and 7, one row at a time.
+//
+// Step 6 (paper: "updated according to a per-pixel learning-rate"): with the rate a the label
+// gives, mean += a (r - mean) and variance += a ((r - mean)^2 - variance), r - mean taken
+// before the update (as MOG2 does), and one more sample where a > 0 (saturating at the history,
+// which is all the default rate needs). Rates: default 1 / min(n, history) for matches and noise
+// components, n counting this sample; 0 for accepted foreground when closer/farther halts it
+// (default otherwise); farther_rate, fast_relearn_rate, scene_relearn_rate (every valid
+// modelled pixel on a scene-motion frame, step 4) and 1 (odometry-explained, mean := r) where a
+// heuristic relearns. Where a heuristic relearns or halts, the variance is left alone: the
+// deviation there is a change of surface, not range noise, and feeding it into the variance
+// would blind the pixel for many frames (a 1 m jump at rate 0.5 makes sigma 0.7 m). This departs
+// from the plain update on purpose; without heuristics every candidate updates both.
+// A learnt pixel starts at mean = r, variance = initial_sigma_m^2, one sample.
+//
+// Step 7 (paper: "comparing the newly acquired range measurements with the now updated
+// background model"): z = deviation / sigma of the updated model, the deviation taken on the
+// closer side only when closer/farther is on (|r - mean| otherwise); saliency =
+// clamp((z - match_sigmas) / saliency_scale_sigmas, 0, 1) on accepted pixels, 0 elsewhere and
+// on a scene-motion frame. No smoothing: it would spread saliency onto the background around an
+// object (the paper's background saliency, Table 2), and the planner already filters its
+// per-row maxima (Section 4.1).
+void BackgroundAttentionImpl::update_and_score(const Frame& frame, const KernelParams& p,
+                                               cv::Mat1f& saliency) {
+  for (int y = 0; y < height_; ++y) {
+    const std::size_t o = static_cast<std::size_t>(y) * width_;
+    const UpdateRow row{
+        frame.range_m.ptr<float>(y), label_.data() + o, mean() + o, variance() + o, samples() + o,
+        saliency.ptr<float>(y)};
+    // Accepted pixels are foreground pixels, which lie in the band classify found.
+    const bool score = !p.scene && y >= first_foreground_row_ && y <= last_foreground_row_;
+    if (score) {
+      update_row<true>(width_, row, p);
+    } else {
+      update_row<false>(width_, row, p);
+    }
+  }
+}
+
+void BackgroundAttentionImpl::process_into(const Frame& frame, SaliencyMap& out) {
+  const auto start = std::chrono::steady_clock::now();
+  const auto finish = [&] {
+    const auto elapsed = std::chrono::steady_clock::now() - start;
+    out.compute_ms = std::chrono::duration<double, std::milli>(elapsed).count();
+  };
+  out.frame = frame.number;
+  out.row_elevation_rad.assign(frame.row_elevation_rad.begin(), frame.row_elevation_rad.end());
+  if (!well_formed(frame)) {
+    ++stats_.malformed_frames;
+    out.saliency.create(frame.range_m.rows, frame.range_m.cols);
+    out.saliency.setTo(0.0f);
+    finish();
+    return;
+  }
+  if (!same_grid(frame)) adopt_grid(frame);
+  out.saliency.create(height_, width_);
+
+  const std::optional<Pose> motion = motion_since_previous(frame);
+  KernelParams p = kernel_params();
+  BackgroundFrameCounts counts;
+  if (motion && config_.heuristics && config_.use_odometry) {
+    const Eigen::Matrix3f r = motion->linear().cast<float>();
+    const Eigen::Vector3f t = motion->translation().cast<float>();
+    for (std::size_t j = 0; j < col_cos_.size(); ++j) {
+      ray_x_[j] = r(0, 0) * col_cos_[j] + r(0, 1) * col_sin_[j];
+      ray_y_[j] = r(1, 0) * col_cos_[j] + r(1, 1) * col_sin_[j];
+      ray_z_[j] = r(2, 0) * col_cos_[j] + r(2, 1) * col_sin_[j];
+    }
+    const MotionParams m{r(0, 2), r(1, 2), r(2, 2), t.x(), t.y(), t.z()};
+    classify<true>(frame, p, m, counts);
+    counts.odometry_used = true;
+  } else {
+    classify<false>(frame, p, MotionParams{}, counts);
+  }
+
+  // Step 4 (paper: "detection of overall scene motion"): the share of the valid pixels with a
+  // model that are still candidates after step 2.
+  const int moving = counts.foreground + counts.farther;
+  const int modelled = counts.valid - counts.learnt;
+  if (config_.heuristics && config_.scene_motion && modelled > 0 &&
+      moving > config_.scene_motion_share * modelled) {
+    p.scene = true;
+    counts.scene_motion = true;
+    counts.accepted = 0;
+    ++stats_.scene_motion_events;
+  } else if (p.components && counts.foreground > 0) {
+    filter_components(counts);
+  }
+  update_and_score(frame, p, out.saliency);
+
+  ++stats_.frames;
+  stats_.last = counts;
+  finish();
+}
+
+cv::Mat1f BackgroundAttentionImpl::plane_copy(int plane, bool square_root) const {
+  cv::Mat1f out(height_, width_);
+  const float* src = model_.data() + static_cast<std::size_t>(plane) * pixels();
+  for (int y = 0; y < height_; ++y) {
+    float* row = out.ptr<float>(y);
+    const float* in = src + static_cast<std::size_t>(y) * width_;
+    for (int x = 0; x < width_; ++x) row[x] = square_root ? std::sqrt(in[x]) : in[x];
+  }
+  return out;
+}
+
+}  // namespace
+
+std::unique_ptr<BackgroundAttention> make_background_attention(
+    const BackgroundModelConfig& config) {
+  return std::make_unique<BackgroundAttentionImpl>(config);
+}
+
+}  // namespace fovea::attention

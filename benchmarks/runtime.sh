@@ -1,0 +1,93 @@
+#!/usr/bin/env bash
+# The issue's real-time targets (paper Section 6.2, Table 3), measured with the three programs
+# as separate processes over loopback:
+#   realtime     25 Hz, 2,000 frames (80 s): deadline misses, plan latency p99, network p99
+#   accelerated  --speed S: samples/s sustained by sensor -> node -> one client, drops
+# Usage: benchmarks/runtime.sh [realtime|accelerated|all] [FOVEA_BINARY]
+#   env: FRAMES (2000), SPEEDS ("10 20"), ACCEL_FRAMES (1000), SCENE (0), OUT (a temp folder)
+# Prints a summary and leaves the JSON statistics in $OUT. Loopback only; every process is
+# bounded by --frames and --duration.
+set -euo pipefail
+mode="${1:-all}"
+fovea="${2:-$(dirname "$0")/../build/apps/fovea}"
+frames="${FRAMES:-2000}"
+speeds="${SPEEDS:-12 20}"
+accel_frames="${ACCEL_FRAMES:-1000}"
+scene="${SCENE:-0}"
+out="${OUT:-$(mktemp -d -t fovea-bench-XXXXXX)}"
+mkdir -p "$out"
+[ -x "$fovea" ] || { echo "runtime.sh: no fovea binary at $fovea" >&2; exit 2; }
+
+pids=()
+cleanup() { for p in "${pids[@]}"; do kill "$p" 2>/dev/null || true; done; }
+trap cleanup EXIT
+
+wait_port() {  # wait_port LOGFILE -> prints the port from "listening on ...:PORT"
+  for _ in $(seq 1 200); do
+    port=$(grep -oE 'listening (for clients )?on 127\.0\.0\.1:[0-9]+' "$1" 2>/dev/null | grep -oE '[0-9]+$' | head -1 || true)
+    [ -n "$port" ] && { echo "$port"; return 0; }
+    sleep 0.05
+  done
+  echo "runtime.sh: no port in $1" >&2; cat "$1" >&2; return 1
+}
+
+# run NAME SPEED FRAMES [NODE_ARGS...]: one sensor, one node, one client.
+run() {
+  local name="$1" speed="$2" n="$3"; shift 3
+  local dir="$out/$name"; mkdir -p "$dir"
+  local seconds; seconds=$(python3 -c "print(int($n * 0.04 / $speed + 30))")
+  "$fovea" sensor --scene "$scene" --listen 127.0.0.1:0 --speed "$speed" --frames "$n" \
+    --duration "$seconds" --stats-json "$dir/sensor.json" >"$dir/sensor.log" 2>&1 &
+  pids+=($!); local sensor_pid=$!
+  local sport; sport=$(wait_port "$dir/sensor.log")
+  "$fovea" node --sensor "127.0.0.1:$sport" --listen 127.0.0.1:0 --frames "$n" --no-reconnect \
+    --duration "$seconds" --client-queue 64 --stats --stats-every 10 --stats-json "$dir/node.json" "$@" \
+    >"$dir/node.log" 2>&1 &
+  pids+=($!); local node_pid=$!
+  local nport; nport=$(wait_port "$dir/node.log")
+  "$fovea" client --node "127.0.0.1:$nport" --duration "$seconds" \
+    --stats-json "$dir/client.json" >"$dir/client.log" 2>&1 &
+  pids+=($!); local client_pid=$!
+  wait "$sensor_pid" "$node_pid"
+  sleep 0.5
+  kill -INT "$client_pid" 2>/dev/null || true
+  wait "$client_pid" || true
+}
+
+report() {  # report NAME SPEED
+  python3 - "$out/$1" "$2" <<'PY'
+import json, sys
+d, speed = sys.argv[1], float(sys.argv[2])
+s = json.load(open(f"{d}/sensor.json")); n = json.load(open(f"{d}/node.json"))
+c = json.load(open(f"{d}/client.json"))
+t = n["timing_ms"]
+def f(x): return "-" if x is None else f"{x:.3f}"
+print(f"== {d} (speed {speed:g}) ==")
+print(f"frames: sensor {s['frames_streamed']}, node {n['frames']['total']}, client {c['frames']['total']}"
+      f" (dropped by node {c['dropped_by_node']}, gaps {c['frame_number_gaps']})")
+print(f"deadline misses: node {n['deadline_misses']['total']} {n['deadline_misses']}, sensor "
+      f"{s['deadline_misses']} (start-up fallbacks {s['startup_fallbacks']}); plans late {s['plans']['late']}")
+for key in ["data_receiver", "attention", "planner", "sensor_control_cycle", "plan_latency",
+            "plan_turnaround", "network_interface"]:
+    v = t[key]
+    print(f"  {key:22s} median {f(v['median'])}  p99 {f(v['p99'])}  max {f(v['max'])} ms  (n={v['count']})")
+print(f"  client latency         median {f(c['latency_ms']['median'])}  p99 {f(c['latency_ms']['p99'])}  "
+      f"max {f(c['latency_ms']['max'])} ms")
+rate = 1e6 * speed  # samples per second of sensor time x speed
+wall = s["elapsed_s"]
+print(f"samples sent {s['samples_sent']} in {wall:.2f} s: {s['samples_sent']/wall/1e6:.2f} M measured samples/s "
+      f"({rate/1e6:.0f} M sample slots/s); sensor max lag {s['max_lag_ms']:.2f} ms, dropped {s['dropped_messages']}")
+PY
+}
+
+if [ "$mode" = realtime ] || [ "$mode" = all ]; then
+  run realtime 1 "$frames"
+  report realtime 1
+fi
+if [ "$mode" = accelerated ] || [ "$mode" = all ]; then
+  for speed in $speeds; do
+    run "accelerated-x$speed" "$speed" "$accel_frames" --plan-margin-ms 0.2
+    report "accelerated-x$speed" "$speed"
+  done
+fi
+echo "statistics: $out"

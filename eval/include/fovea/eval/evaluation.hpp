@@ -1,0 +1,64 @@
+#pragma once
+// Per-frame scores of one run of the loop over a source and their summaries: the numbers of
+// the paper's Table 2 and the `fovea eval` JSON (docs/evaluation.md defines each).
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "fovea/eval/metrics.hpp"
+
+namespace fovea::eval {
+
+/// Scores of one uniform frame with ground truth and at least one moving-object pixel.
+struct UniformFrameScore {
+  std::uint64_t frame = 0;
+  SaliencyScores saliency;
+  SegmentationScores segmentation;
+};
+
+/// Scores of one zoomed frame whose scene shows a moving object.
+struct ZoomedFrameScore {
+  std::uint64_t frame = 0;
+  bool plan_fallback = false;            ///< scanned uniform: no plan in time
+  std::int64_t source_uniform_frame = -1;
+  IncreaseScores increase;
+};
+
+/// Wall-clock times per frame, milliseconds.
+struct StageSeries {
+  std::vector<double> scan_ms;       ///< simulator (every frame)
+  std::vector<double> receiver_ms;   ///< every frame
+  std::vector<double> attention_ms;  ///< uniform frames
+  std::vector<double> planner_ms;    ///< uniform frames
+};
+
+struct RunScores {
+  std::vector<UniformFrameScore> uniform;
+  std::vector<ZoomedFrameScore> zoomed;
+  std::uint64_t zoomed_frames_total = 0;  ///< zoomed frames after warm-up, object in view or not
+  std::uint64_t fallbacks = 0;            ///< zoomed slots scanned uniform (whole run)
+  StageSeries times;
+};
+
+struct RunSummary {
+  Summary object_saliency, background_saliency, precision, recall, iou;
+  Summary increase, max_increase, share_of_potential, guaranteed_increase;
+  TimeSummary scan_ms, receiver_ms, attention_ms, planner_ms;
+};
+RunSummary summarize_run(const RunScores& run);
+
+/// One source run with and without heuristics (the paper's Table 2 columns).
+struct SourceEvaluation {
+  std::string name;
+  std::string attention;     ///< algorithm name
+  std::string planner;       ///< algorithm name
+  std::uint64_t frames = 0;  ///< sensor frames run
+  int warmup_frames = 0;     ///< sensor frames left out of the scores at the start
+  bool has_truth = false;
+  RunScores with_heuristics;
+  RunScores without_heuristics;
+};
+
+}  // namespace fovea::eval

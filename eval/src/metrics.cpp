@@ -1,0 +1,155 @@
+#include "fovea/eval/metrics.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <functional>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+
+#include "fovea/core/frame.hpp"
+
+namespace fovea::eval {
+namespace {
+
+void require_same_size(const char* function, const cv::Mat1f& saliency, const cv::Mat1b& truth) {
+  if (saliency.size() != truth.size()) {
+    std::ostringstream why;
+    why << function << ": saliency is " << saliency.cols << "x" << saliency.rows << " but truth is "
+        << truth.cols << "x" << truth.rows;
+    throw std::invalid_argument(why.str());
+  }
+}
+
+// Saliency with NaN read as 0 (the planner's reading), as a separate buffer.
+cv::Mat1f without_nans(const cv::Mat1f& saliency) {
+  cv::Mat1f copy = saliency.clone();
+  if (!copy.empty()) cv::patchNaNs(copy, 0.0);
+  return copy;
+}
+
+std::optional<double> ratio(int numerator, int denominator) {
+  if (denominator == 0) return std::nullopt;
+  return static_cast<double>(numerator) / denominator;
+}
+
+}  // namespace
+
+SaliencyScores saliency_scores(const cv::Mat1f& saliency, const cv::Mat1b& truth) {
+  require_same_size("saliency_scores", saliency, truth);
+  SaliencyScores scores;
+  if (saliency.empty()) return scores;
+  const cv::Mat1f s = without_nans(saliency);
+  const cv::Mat1b object = truth == kTruthMoving;
+  const cv::Mat1b background = truth == kTruthBackground;
+  if (cv::countNonZero(object) > 0) scores.object = cv::mean(s, object)[0];
+  if (cv::countNonZero(background) > 0) scores.background = cv::mean(s, background)[0];
+  return scores;
+}
+
+SegmentationScores segmentation_scores(const cv::Mat1f& saliency, const cv::Mat1b& truth,
+                                       double threshold) {
+  require_same_size("segmentation_scores", saliency, truth);
+  if (!std::isfinite(threshold)) {
+    throw std::invalid_argument("segmentation_scores: threshold is not finite");
+  }
+  SegmentationScores scores;
+  if (saliency.empty()) return scores;
+  const cv::Mat1b predicted = without_nans(saliency) >= threshold;
+  const cv::Mat1b object = truth == kTruthMoving;
+  const cv::Mat1b background = truth == kTruthBackground;
+  const int tp = cv::countNonZero(predicted & object);
+  const int fp = cv::countNonZero(predicted & background);
+  const int fn = cv::countNonZero(object) - tp;
+  scores.precision = ratio(tp, tp + fp);
+  scores.recall = ratio(tp, tp + fn);
+  scores.iou = ratio(tp, tp + fp + fn);
+  return scores;
+}
+
+std::optional<IncreaseScores> frame_rate_increase(const std::vector<double>& line_elevation_rad,
+                                                  const std::vector<ElevationInterval>& extent,
+                                                  double fov_v_rad) {
+  if (!(std::isfinite(fov_v_rad) && fov_v_rad > 0.0)) {
+    throw std::invalid_argument("frame_rate_increase: fov_v_rad must be finite and > 0");
+  }
+  if (line_elevation_rad.empty()) {
+    throw std::invalid_argument("frame_rate_increase: the plan has no lines");
+  }
+  for (std::size_t i = 0; i < line_elevation_rad.size(); ++i) {
+    if (!std::isfinite(line_elevation_rad[i])) {
+      throw std::invalid_argument("frame_rate_increase: line " + std::to_string(i) +
+                                  " elevation is not finite");
+    }
+  }
+  const double half = 0.5 * fov_v_rad;
+  std::vector<ElevationInterval> clipped;
+  clipped.reserve(extent.size());
+  for (std::size_t i = 0; i < extent.size(); ++i) {
+    const ElevationInterval& iv = extent[i];
+    if (!std::isfinite(iv.top_rad) || !std::isfinite(iv.bottom_rad) || iv.top_rad < iv.bottom_rad) {
+      throw std::invalid_argument("frame_rate_increase: extent interval " + std::to_string(i) +
+                                  " is not finite or has top < bottom");
+    }
+    const ElevationInterval c{std::min(iv.top_rad, half), std::max(iv.bottom_rad, -half)};
+    if (c.top_rad > c.bottom_rad) clipped.push_back(c);
+  }
+  const std::vector<ElevationInterval> e = merge_intervals(std::move(clipped));
+  const double e_rad = total_extent_rad(e);
+  if (!(e_rad > 0.0)) return std::nullopt;
+
+  std::vector<double> lines = line_elevation_rad;
+  std::sort(lines.begin(), lines.end(), std::greater<>());  // top first
+  const auto n_total = static_cast<double>(lines.size());
+  int on_object = 0;
+  double largest_gap = 0.0;
+  for (const ElevationInterval& iv : e) {
+    // The lines in [bottom, top] form one run of the descending list.
+    const auto first = std::lower_bound(lines.begin(), lines.end(), iv.top_rad, std::greater<>());
+    const auto last = std::upper_bound(first, lines.end(), iv.bottom_rad, std::greater<>());
+    on_object += static_cast<int>(last - first);
+    double previous = iv.top_rad;
+    for (auto it = first; it != last; ++it) {
+      largest_gap = std::max(largest_gap, previous - *it);
+      previous = *it;
+    }
+    largest_gap = std::max(largest_gap, previous - iv.bottom_rad);
+  }
+
+  IncreaseScores scores;
+  scores.lines_on_object = on_object;
+  scores.achieved = (on_object / e_rad) / (n_total / fov_v_rad);
+  scores.maximum = fov_v_rad / e_rad;
+  scores.share = on_object / n_total;
+  scores.guaranteed = (fov_v_rad / n_total) / largest_gap;  // largest_gap >= |E| / (n + 1) > 0
+  return scores;
+}
+
+Summary summarize(const std::vector<double>& values) {
+  Summary summary;
+  summary.count = values.size();
+  if (values.empty()) return summary;
+  double sum = 0.0;
+  for (double v : values) sum += v;
+  const double mean = sum / static_cast<double>(values.size());
+  double squares = 0.0;
+  for (double v : values) squares += (v - mean) * (v - mean);
+  summary.mean = mean;
+  summary.sd =
+      values.size() > 1 ? std::sqrt(squares / static_cast<double>(values.size() - 1)) : 0.0;
+  return summary;
+}
+
+TimeSummary summarize_times(std::vector<double> values) {
+  TimeSummary summary;
+  if (values.empty()) return summary;
+  std::sort(values.begin(), values.end());
+  const std::size_t n = values.size();
+  summary.median = n % 2 == 1 ? values[n / 2] : 0.5 * (values[n / 2 - 1] + values[n / 2]);
+  const std::size_t rank = (99 * n + 99) / 100;  // ceil(0.99 n) in integers, 1-based
+  summary.p99 = values[rank - 1];
+  summary.max = values.back();
+  return summary;
+}
+
+}  // namespace fovea::eval

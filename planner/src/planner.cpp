@@ -1,0 +1,87 @@
+#include "fovea/planner/planner.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "fovea/core/errors.hpp"
+#include "line_layout.hpp"
+#include "wta_planner.hpp"
+
+namespace fovea::planner {
+
+void WtaConfig::validate() const {
+  require_in_range("planner.wta.row_filter_sigma_deg", row_filter_sigma_deg, 0.0, 10.0);
+  require_in_half_open("planner.wta.threshold", threshold, 0.0, 1.0);
+  require_in_range("planner.wta.margin_deg", margin_deg, 0.0, 30.0);
+  require_in_range("planner.wta.outside_share", outside_share, 0.0, 0.9);
+}
+
+namespace {
+std::string algorithm_names() {
+  std::string names;
+  for (const auto& info : planner_algorithms()) {
+    if (!names.empty()) names += ", ";
+    names += info.name;
+  }
+  return names;
+}
+}  // namespace
+
+void PlannerConfig::validate() const {
+  const auto known = planner_algorithms();
+  if (std::none_of(known.begin(), known.end(),
+                   [&](const PlannerAlgorithmInfo& info) { return info.name == algorithm; })) {
+    throw ConfigError("planner.algorithm", "unknown algorithm '" + algorithm +
+                                               "', must be one of: " + algorithm_names());
+  }
+  wta.validate();
+}
+
+std::vector<PlannerAlgorithmInfo> planner_algorithms() {
+  return {{"wta",
+           "winner-takes-all (paper Section 4.1): the vertical band of rows with the highest "
+           "total smoothed per-row maximum saliency gets the zoomed frame's lines"}};
+}
+
+std::unique_ptr<Planner> make_planner(const PlannerConfig& config) {
+  config.validate();
+  // validate() admits only the names listed in planner_algorithms(); "wta" is the only one.
+  return std::make_unique<detail::WtaPlanner>(config.wta);
+}
+
+std::vector<double> spread_lines(const std::vector<ElevationInterval>& intervals, int lines,
+                                 double min_spacing_rad, double half_fov_rad) {
+  std::vector<double> elevation_rad;
+  if (lines <= 0 || !(half_fov_rad > 0.0)) return elevation_rad;
+  std::vector<ElevationInterval> clipped;
+  clipped.reserve(intervals.size());
+  for (const ElevationInterval& iv : intervals) {
+    if (!std::isfinite(iv.top_rad) || !std::isfinite(iv.bottom_rad)) continue;
+    const double top = std::clamp(std::max(iv.top_rad, iv.bottom_rad), -half_fov_rad, half_fov_rad);
+    const double bottom =
+        std::clamp(std::min(iv.top_rad, iv.bottom_rad), -half_fov_rad, half_fov_rad);
+    clipped.push_back(ElevationInterval{top, bottom});
+  }
+  clipped = merge_intervals(std::move(clipped));
+  if (clipped.empty()) clipped.push_back(ElevationInterval{half_fov_rad, -half_fov_rad});
+
+  std::vector<double> lengths;
+  lengths.reserve(clipped.size());
+  for (const ElevationInterval& iv : clipped) lengths.push_back(iv.extent_rad());
+  std::vector<int> counts;
+  detail::split_by_weight(lengths, lines, counts);
+
+  std::vector<detail::Segment> segments;
+  segments.reserve(clipped.size());
+  for (std::size_t i = 0; i < clipped.size(); ++i) {
+    segments.push_back(
+        detail::Segment{clipped[i].top_rad, clipped[i].bottom_rad, counts[i], false});
+  }
+  const double spacing = std::min(std::max(min_spacing_rad, 0.0), 2.0 * half_fov_rad / lines);
+  detail::fit_segments(segments, spacing, half_fov_rad);
+  elevation_rad.reserve(static_cast<std::size_t>(lines));
+  detail::place_lines(segments, elevation_rad);
+  return elevation_rad;
+}
+
+}  // namespace fovea::planner

@@ -1,0 +1,280 @@
+#include "wta_planner.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <sstream>
+
+#include <opencv2/imgproc.hpp>
+
+#include "fovea/core/units.hpp"
+
+namespace fovea::planner::detail {
+namespace {
+
+// Why a map cannot be planned from, or nullopt. Only called for a non-empty map.
+std::optional<std::string> map_problem(const SaliencyMap& map) {
+  const auto rows = static_cast<std::size_t>(map.saliency.rows);
+  const auto& el = map.row_elevation_rad;
+  std::ostringstream why;
+  if (el.size() != rows) {
+    why << "saliency map has " << rows << " rows but " << el.size() << " row elevations";
+    return why.str();
+  }
+  for (std::size_t i = 0; i < rows; ++i) {
+    if (!std::isfinite(el[i])) {
+      why << "row " << i << " elevation is not finite";
+      return why.str();
+    }
+    if (i > 0 && !(el[i] < el[i - 1])) {
+      why << "row elevations must strictly decrease (top first): row " << i << " ("
+          << rad_to_deg(el[i]) << " deg) is not below row " << i - 1 << " ("
+          << rad_to_deg(el[i - 1]) << " deg)";
+      return why.str();
+    }
+  }
+  return std::nullopt;
+}
+
+void use_uniform_plan(const ScanGeometry& geometry, PlanResult& result) {
+  result.plan.kind = FrameKind::uniform;
+  result.plan.elevation_rad = uniform_plan(geometry).elevation_rad;
+  result.salient = false;
+  result.regions.clear();
+}
+
+}  // namespace
+
+WtaPlanner::WtaPlanner(const WtaConfig& config) : config_(config) { config_.validate(); }
+
+PlanResult WtaPlanner::plan(const SaliencyMap& map, const ScanGeometry& geometry,
+                            std::uint64_t sequence) {
+  const auto start = std::chrono::steady_clock::now();
+  PlanResult result;
+  result.plan.sequence = sequence;
+  result.plan.source_uniform_frame = static_cast<std::int64_t>(map.frame);
+  const auto finish = [&] {
+    result.compute_ms =
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+  };
+
+  if (map.saliency.empty()) {
+    use_uniform_plan(geometry, result);
+    finish();
+    return result;
+  }
+  if (auto problem = map_problem(map)) {
+    result.error = std::move(*problem);
+    use_uniform_plan(geometry, result);
+    finish();
+    return result;
+  }
+
+  // Steps 1-2: per-row maximum, smoothed with sigma converted to rows by the mean row spacing.
+  const int rows = map.saliency.rows;
+  const auto& el = map.row_elevation_rad;
+  row_bounds(el, geometry.fov_v_rad());
+  row_maxima(map.saliency);
+  const double spacing_deg =
+      rows > 1 ? rad_to_deg(el.front() - el.back()) / (rows - 1) : rad_to_deg(geometry.fov_v_rad());
+  smooth_rows(config_.row_filter_sigma_deg / spacing_deg);
+  result.row_score.assign(score_.begin(), score_.end());
+
+  // Steps 3-5: the winning run, its band, the lines.
+  if (const std::optional<Run> run = winning_run()) {
+    const double half = 0.5 * geometry.fov_v_rad();
+    const double margin = deg_to_rad(config_.margin_deg);
+    ElevationInterval band;
+    band.top_rad =
+        std::clamp(bound_rad_[static_cast<std::size_t>(run->first)] + margin, -half, half);
+    band.bottom_rad =
+        std::clamp(bound_rad_[static_cast<std::size_t>(run->last) + 1] - margin, -half, half);
+    lay_out_lines(band, geometry, result);
+  } else {
+    use_uniform_plan(geometry, result);
+  }
+  line_density(result);
+
+  // Defensive: the layout above is built to pass check_plan (the tests hold it to that, with
+  // error empty); should it ever not, send the uniform plan and say why rather than a plan the
+  // mirror would reject.
+  if (auto why = check_plan(result.plan, geometry)) {
+    result.error = "planner made an invalid plan (" + *why + "); uniform plan used instead";
+    use_uniform_plan(geometry, result);
+    line_density(result);
+  }
+  finish();
+  return result;
+}
+
+void WtaPlanner::row_bounds(const std::vector<double>& el, double fov_v_rad) {
+  const std::size_t n = el.size();
+  bound_rad_.resize(n + 1);
+  // The outermost rows cover as far beyond their centre as to their only neighbour's midpoint;
+  // a single row covers a whole field's height around itself.
+  const double first_gap = n > 1 ? el[0] - el[1] : fov_v_rad;
+  const double last_gap = n > 1 ? el[n - 2] - el[n - 1] : fov_v_rad;
+  bound_rad_[0] = el[0] + 0.5 * first_gap;
+  for (std::size_t i = 1; i < n; ++i) bound_rad_[i] = 0.5 * (el[i - 1] + el[i]);
+  bound_rad_[n] = el[n - 1] - 0.5 * last_gap;
+}
+
+void WtaPlanner::row_maxima(const cv::Mat1f& saliency) {
+  row_max_.resize(static_cast<std::size_t>(saliency.rows));
+  for (int r = 0; r < saliency.rows; ++r) {
+    const float* p = saliency[r];
+    // `v > m` is false for NaN, so NaN (and anything below 0) counts as 0.
+    float m = 0.0f;
+    for (int c = 0; c < saliency.cols; ++c) {
+      if (p[c] > m) m = p[c];
+    }
+    row_max_[static_cast<std::size_t>(r)] = std::min(static_cast<double>(m), 1.0);
+  }
+}
+
+void WtaPlanner::smooth_rows(double sigma_rows) {
+  const int n = static_cast<int>(row_max_.size());
+  score_.resize(row_max_.size());
+  if (!(sigma_rows > 0.0)) {
+    std::copy(row_max_.begin(), row_max_.end(), score_.begin());
+    return;
+  }
+  // OpenCV's Gaussian taps, cached per sigma; the 1-D convolution itself is a few lines here
+  // because cv::GaussianBlur would rebuild its kernel and filter engine (allocating) per call.
+  if (sigma_rows != kernel_sigma_rows_) {
+    const int radius = std::max(1, static_cast<int>(std::ceil(3.0 * sigma_rows)));
+    const cv::Mat taps = cv::getGaussianKernel(2 * radius + 1, sigma_rows, CV_64F);
+    kernel_.assign(taps.ptr<double>(), taps.ptr<double>() + taps.total());
+    kernel_sigma_rows_ = sigma_rows;
+  }
+  const int radius = static_cast<int>(kernel_.size() / 2);
+  padded_.resize(static_cast<std::size_t>(n + 2 * radius));
+  for (int j = 0; j < n + 2 * radius; ++j) {
+    padded_[static_cast<std::size_t>(j)] = row_max_[static_cast<std::size_t>(
+        cv::borderInterpolate(j - radius, n, cv::BORDER_REFLECT))];
+  }
+  for (int i = 0; i < n; ++i) {
+    double sum = 0.0;
+    for (std::size_t k = 0; k < kernel_.size(); ++k) {
+      sum += kernel_[k] * padded_[static_cast<std::size_t>(i) + k];
+    }
+    score_[static_cast<std::size_t>(i)] = sum;
+  }
+}
+
+std::optional<WtaPlanner::Run> WtaPlanner::winning_run() const {
+  std::optional<Run> best;
+  Run current;
+  bool inside = false;
+  const auto consider = [&] {
+    if (!best || current.total > best->total) best = current;  // ties: the earlier (upper) run
+  };
+  for (int i = 0; i < static_cast<int>(score_.size()); ++i) {
+    const double s = score_[static_cast<std::size_t>(i)];
+    if (s >= config_.threshold) {
+      if (!inside) current = Run{i, i, 0.0};
+      inside = true;
+      current.last = i;
+      current.total += s;
+    } else if (inside) {
+      consider();
+      inside = false;
+    }
+  }
+  if (inside) consider();
+  return best;
+}
+
+// Lines for a salient band. N lines in total: `inside` in the band, the rest above and below it
+// in proportion to the two lengths, each group at the centres of equal cells (line_layout.hpp).
+//
+// Optical resolution r: the band is widened (fit_segments) until its lines are >= r apart; r is
+// capped at the uniform spacing V / N, the most any N lines can get.
+// Step limit s = max_line_step_deg (when > 0): consecutive lines must be <= s apart. Band lines
+// are (from the steps below) <= s apart; an outside group of k lines over a length L steps L / k,
+// so it needs k >= ceil(L / s): it takes the lines it lacks from the band (the minimum number
+// that satisfies the limit). Across a group boundary the step is half of each cell, so it
+// holds too. If the band is then left with too few lines for its own step limit (possible only
+// with a large band and s near V / N), the outside lines are dropped: N lines over any band fit
+// the limit whenever the uniform plan does. A group without lines at either end of the field
+// is not crossed, so it needs none.
+void WtaPlanner::lay_out_lines(ElevationInterval band, const ScanGeometry& geometry,
+                               PlanResult& result) {
+  const int n_lines = geometry.lines_per_frame();
+  const double fov = geometry.fov_v_rad();
+  const double half = 0.5 * fov;
+  const double min_spacing =
+      std::min(deg_to_rad(geometry.config().optical_resolution_deg), fov / n_lines);
+  const double step = deg_to_rad(geometry.config().max_line_step_deg);
+
+  // A step limit below V / N cannot stretch N lines over more than N s: shrink the band about
+  // its centre. (The uniform plan breaks such a limit too; see Planner::plan.)
+  if (step > 0.0 && band.extent_rad() > n_lines * step) {
+    const double centre = 0.5 * (band.top_rad + band.bottom_rad);
+    band.top_rad = centre + 0.5 * n_lines * step;
+    band.bottom_rad = centre - 0.5 * n_lines * step;
+  }
+
+  int inside = std::clamp(static_cast<int>(std::lround((1.0 - config_.outside_share) * n_lines)), 1,
+                          n_lines);
+  segments_.assign(1, Segment{band.top_rad, band.bottom_rad, inside, true});
+  fit_segments(segments_, min_spacing, half);
+  const double top = segments_.front().top_rad;
+  const double bottom = segments_.front().bottom_rad;
+
+  const double above = half - top;
+  const double below = bottom + half;
+  int outside = n_lines - inside;
+  if (above + below <= 1e-12 * fov) outside = 0;  // the band is the whole field
+  int n_above = outside > 0 ? static_cast<int>(std::lround(outside * above / (above + below))) : 0;
+  int n_below = outside - n_above;
+  if (step > 0.0 && outside > 0) {
+    const auto needed = [&](double length) {
+      return static_cast<int>(std::ceil(length / step * (1.0 - 1e-12)));
+    };
+    if (n_above > 0) n_above = std::max(n_above, needed(above));
+    if (n_below > 0) n_below = std::max(n_below, needed(below));
+    if (n_lines - n_above - n_below < 1 || (top - bottom) / (n_lines - n_above - n_below) > step) {
+      n_above = n_below = 0;
+    }
+  }
+  inside = n_lines - n_above - n_below;
+
+  segments_.clear();
+  if (n_above > 0) segments_.push_back(Segment{half, top, n_above, false});
+  segments_.push_back(Segment{top, bottom, inside, true});
+  if (n_below > 0) segments_.push_back(Segment{bottom, -half, n_below, false});
+  fit_segments(segments_, min_spacing, half);  // the band again if it gained lines
+
+  result.plan.kind = FrameKind::zoomed;
+  result.plan.elevation_rad.clear();
+  result.plan.elevation_rad.reserve(static_cast<std::size_t>(n_lines));
+  place_lines(segments_, result.plan.elevation_rad);
+  result.salient = true;
+  result.regions.clear();
+  for (const Segment& s : segments_) {
+    if (s.marked) result.regions.push_back(ElevationInterval{s.top_rad, s.bottom_rad});
+  }
+}
+
+// Lines per degree in each row's cell (b[i+1], b[i]] (the last row's cell closed below): both
+// the cells and the lines run top first, so one merge-like pass counts them.
+void WtaPlanner::line_density(PlanResult& result) const {
+  const auto& lines = result.plan.elevation_rad;
+  const std::size_t rows = bound_rad_.size() - 1;
+  result.density_per_deg.assign(rows, 0.0f);
+  std::size_t j = 0;
+  while (j < lines.size() && lines[j] > bound_rad_[0]) ++j;
+  for (std::size_t i = 0; i < rows; ++i) {
+    const double lo = bound_rad_[i + 1];
+    const bool last = i + 1 == rows;
+    int count = 0;
+    while (j < lines.size() && (lines[j] > lo || (last && lines[j] >= lo))) {
+      ++count;
+      ++j;
+    }
+    result.density_per_deg[i] = static_cast<float>(count / rad_to_deg(bound_rad_[i] - lo));
+  }
+}
+
+}  // namespace fovea::planner::detail

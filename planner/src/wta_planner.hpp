@@ -1,0 +1,46 @@
+#pragma once
+// Winner-takes-all planner (paper Section 4.1). Private: created by make_planner("wta").
+
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "fovea/planner/planner.hpp"
+#include "line_layout.hpp"
+
+namespace fovea::planner::detail {
+
+/// See WtaConfig for the steps. Keeps its scratch buffers between calls (no allocation in them
+/// once sized); not thread-safe per instance.
+class WtaPlanner final : public Planner {
+ public:
+  explicit WtaPlanner(const WtaConfig& config);  // validates
+  std::string_view name() const override { return "wta"; }
+  PlanResult plan(const SaliencyMap& map, const ScanGeometry& geometry,
+                  std::uint64_t sequence) override;
+
+ private:
+  struct Run {
+    int first = 0, last = 0;
+    double total = 0.0;
+  };
+
+  void row_bounds(const std::vector<double>& elevation_rad, double fov_v_rad);
+  void row_maxima(const cv::Mat1f& saliency);
+  void smooth_rows(double sigma_rows);
+  std::optional<Run> winning_run() const;
+  void lay_out_lines(ElevationInterval band, const ScanGeometry& geometry, PlanResult& result);
+  void line_density(PlanResult& result) const;
+
+  WtaConfig config_;
+  // Scratch, one entry per map row unless noted.
+  std::vector<double> bound_rad_;  // rows + 1 cell boundaries: row i covers [b[i+1], b[i]]
+  std::vector<double> row_max_, score_;
+  std::vector<double> padded_;       // rows + 2 radius, reflected border
+  std::vector<double> kernel_;       // Gaussian taps, 2 radius + 1
+  double kernel_sigma_rows_ = -1.0;  // sigma kernel_ was made for
+  std::vector<Segment> segments_;
+};
+
+}  // namespace fovea::planner::detail

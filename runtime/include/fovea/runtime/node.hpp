@@ -1,0 +1,137 @@
+#pragma once
+// `fovea node`: the foveation system (paper Figure 1, violet; Figure 3) between a sensor and any
+// number of robot clients.
+//
+// Threads (paper Section 3: "multi-threading, queues and latency hiding"):
+//   receiver   Asio thread of the sensor link: connects (with backoff, again after the sensor
+//              goes away), decodes, assembles frames with receiver::FrameAssembler, sends
+//              plans. A frame cut short (the sensor vanished, samples lost) is finished,
+//              flagged incomplete and passed on like any other.
+//   attention  takes uniform frames from a bounded queue (latest wins: when attention falls
+//              behind, the older frame is dropped and its plan counted as a deadline miss),
+//              runs attention and the planner (or the user's band), hands the plan to the
+//              receiver thread, saliency and region of interest to the clients.
+//   clients    Asio thread of the robot link: accepts clients, answers their input, and
+//              writes to each from its own bounded latest-wins queue of client_queue_frames
+//              frames: a client that reads slowly or not at all has its oldest queued frames
+//              dropped and counted, and never delays the sensor path or other clients.
+//
+// Deadline (paper Section 3: 80 ms at 25 Hz). The plan from uniform frame u steers zoomed
+// frame plan_target_frame(u, pipeline_depth) and must reach the sensor before that slot
+// begins. Just before sending, the receiver thread estimates the sensor clock (the newest
+// sample time plus the wall time since it arrived, times the sensor's speed); when less than
+// plan_margin_ms of wall time would remain, the plan is not sent and a deadline miss counted
+// (the sensor counts the same slot as a miss when it scans it uniform).
+//
+// User input is validated on the client thread (decide_steering), answered at once, and
+// applied by the attention thread from the next uniform frame it processes; every frame sent
+// reports the input in force.
+//
+// Thread safety: all public functions may be called from any thread.
+
+#include <chrono>
+#include <cstdint>
+#include <memory>
+#include <string>
+
+#include "fovea/loop/foveation_loop.hpp"
+#include "fovea/runtime/endpoint.hpp"
+#include "fovea/runtime/stats.hpp"
+
+namespace fovea::runtime {
+
+struct NodeConfig {
+  Endpoint sensor{"127.0.0.1", 0};  ///< where the sensor listens (port required)
+  Endpoint listen{"127.0.0.1", 0};  ///< for clients; port 0: ephemeral
+  std::string name = "fovea-node";
+  loop::LoopConfig loop;                ///< receiver, attention, planner, pipeline depth
+  double plan_margin_ms = 1.0;          ///< wall time a plan must have left to be sent, [0, 1000]
+  std::size_t client_queue_frames = 4;  ///< per client, [1, 1024]
+  std::size_t attention_queue_frames = 2;  ///< [1, 64]
+  bool reconnect = true;                   ///< reconnect to the sensor when it goes away
+  double reconnect_initial_s = 0.05;       ///< first backoff, doubled per failure, (0, 60]
+  double reconnect_max_s = 2.0;            ///< [reconnect_initial_s, 600]
+  /// Throws ConfigError naming "node.<field>" (or the loop's field) and its allowed range.
+  void validate() const;
+};
+
+/// The sensor link as the node sees it.
+struct SensorLinkStatus {
+  bool connected = false;      ///< connected and accepted as controller
+  std::uint64_t connects = 0;  ///< successful controller sessions
+  std::string last_error;      ///< why the last attempt or session ended ("" when none)
+  bool refused = false;        ///< the sensor refused control (another node controls it)
+};
+
+struct NodeStats {
+  // frames
+  std::uint64_t frames = 0;  ///< assembled (uniform + zoomed)
+  std::uint64_t uniform_frames = 0;
+  std::uint64_t zoomed_frames = 0;
+  std::uint64_t incomplete_frames = 0;
+  std::uint64_t missing_samples = 0;
+  std::uint64_t zoomed_with_plan = 0;  ///< zoomed frames the sensor scanned with our plan
+  std::uint64_t zoomed_fallback = 0;   ///< zoomed frames scanned uniform
+  // plans and deadlines
+  std::uint64_t plans_computed = 0;
+  std::uint64_t plans_sent = 0;
+  std::uint64_t plans_acked = 0;
+  std::uint64_t plans_rejected = 0;   ///< by the sensor, any reason
+  std::uint64_t deadline_misses = 0;  ///< not sent (late) + rejected late + attention drops
+  std::uint64_t plans_not_sent_late = 0;
+  std::uint64_t plans_rejected_late = 0;
+  std::uint64_t attention_drops = 0;  ///< uniform frames dropped before attention
+  // links
+  std::uint64_t sensor_connects = 0;
+  std::uint64_t sensor_disconnects = 0;
+  std::uint64_t rejected_messages = 0;  ///< undecodable messages from sensor or clients
+  std::uint64_t stray_samples = 0;      ///< rejected by the assembler or of no open frame
+  // clients
+  std::uint64_t clients_connected = 0;  ///< now
+  std::uint64_t clients_total = 0;
+  std::uint64_t frames_offered = 0;    ///< frames queued toward subscribed clients
+  std::uint64_t frames_delivered = 0;  ///< written completely to a client socket
+  std::uint64_t frames_dropped = 0;    ///< dropped from a full client queue
+  std::uint64_t frames_discarded = 0;  ///< still queued when their client went away
+  std::uint64_t inputs_accepted = 0;
+  std::uint64_t inputs_refused = 0;
+  // timing (paper Table 3)
+  DurationSummary receiver_ms;         ///< decode + assemble CPU time per frame
+  DurationSummary attention_ms;        ///< attention per uniform frame
+  DurationSummary planner_ms;          ///< planning per uniform frame
+  DurationSummary control_cycle_ms;    ///< between two plan submissions
+  DurationSummary plan_latency_ms;     ///< sensor-measured: last sample sent -> plan received
+  DurationSummary plan_turnaround_ms;  ///< node: last sample received -> plan sent
+  DurationSummary network_ms;          ///< frame ready -> written to a client socket
+  SensorLinkStatus sensor;
+};
+
+class FoveationNode {
+ public:
+  /// Validates the config (ConfigError) and binds the client listener (std::runtime_error
+  /// naming the address). Does not connect yet.
+  explicit FoveationNode(const NodeConfig& config);
+  ~FoveationNode();  ///< stops
+  FoveationNode(const FoveationNode&) = delete;
+  FoveationNode& operator=(const FoveationNode&) = delete;
+
+  std::uint16_t port() const noexcept;  ///< the client listener's port
+  /// Starts the threads and the first connection attempt.
+  void start();
+  /// Closes every connection and joins the threads. Idempotent.
+  void stop();
+  /// Waits until the sensor link is up (true), or it failed and will not retry, or the timeout.
+  bool wait_connected(std::chrono::milliseconds timeout);
+  SensorLinkStatus sensor_status() const;
+  NodeStats stats() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+std::string format_stats(const NodeStats& stats);
+/// JSON object with the keys listed in docs/protocol.md ("Statistics").
+std::string to_json(const NodeStats& stats);
+
+}  // namespace fovea::runtime

@@ -1,0 +1,171 @@
+#include "fovea/runtime/user_input.hpp"
+
+#include <cmath>
+#include <functional>
+#include <map>
+
+#include "fovea/core/errors.hpp"
+#include "fovea/core/units.hpp"
+
+namespace fovea::runtime {
+namespace {
+
+/// How a parameter value lands in the settings; returns an error text or "".
+using Setter = std::function<std::string(SteeringSettings&, double)>;
+
+Setter real(double attention::BackgroundModelConfig::*field) {
+  return [field](SteeringSettings& s, double v) {
+    s.attention.background.*field = v;
+    return std::string();
+  };
+}
+Setter flag(bool attention::BackgroundModelConfig::*field) {
+  return [field](SteeringSettings& s, double v) {
+    if (v != 0.0 && v != 1.0) return std::string("must be 0 or 1");
+    s.attention.background.*field = v == 1.0;
+    return std::string();
+  };
+}
+Setter integer(int attention::BackgroundModelConfig::*field) {
+  return [field](SteeringSettings& s, double v) {
+    if (v != std::floor(v) || std::abs(v) > 1e9) return std::string("must be an integer");
+    s.attention.background.*field = static_cast<int>(v);
+    return std::string();
+  };
+}
+Setter wta(double planner::WtaConfig::*field) {
+  return [field](SteeringSettings& s, double v) {
+    s.planner.wta.*field = v;
+    return std::string();
+  };
+}
+
+const std::map<std::string, Setter>& setters() {
+  using B = attention::BackgroundModelConfig;
+  static const std::map<std::string, Setter> table = {
+      {"attention.background.match_sigmas", real(&B::match_sigmas)},
+      {"attention.background.min_sigma_m", real(&B::min_sigma_m)},
+      {"attention.background.initial_sigma_m", real(&B::initial_sigma_m)},
+      {"attention.background.history_frames", real(&B::history_frames)},
+      {"attention.background.saliency_scale_sigmas", real(&B::saliency_scale_sigmas)},
+      {"attention.background.heuristics", flag(&B::heuristics)},
+      {"attention.background.use_odometry", flag(&B::use_odometry)},
+      {"attention.background.odometry_tolerance_m", real(&B::odometry_tolerance_m)},
+      {"attention.background.closer_farther", flag(&B::closer_farther)},
+      {"attention.background.farther_rate", real(&B::farther_rate)},
+      {"attention.background.scene_motion", flag(&B::scene_motion)},
+      {"attention.background.scene_motion_share", real(&B::scene_motion_share)},
+      {"attention.background.component_filter", flag(&B::component_filter)},
+      {"attention.background.min_component_pixels", integer(&B::min_component_pixels)},
+      {"attention.background.max_component_share", real(&B::max_component_share)},
+      {"attention.background.min_fill", real(&B::min_fill)},
+      {"attention.background.fast_relearn_rate", real(&B::fast_relearn_rate)},
+      {"planner.wta.row_filter_sigma_deg", wta(&planner::WtaConfig::row_filter_sigma_deg)},
+      {"planner.wta.threshold", wta(&planner::WtaConfig::threshold)},
+      {"planner.wta.margin_deg", wta(&planner::WtaConfig::margin_deg)},
+      {"planner.wta.outside_share", wta(&planner::WtaConfig::outside_share)},
+  };
+  return table;
+}
+
+std::string degrees(double rad) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%+.2f", rad_to_deg(rad));
+  return buf;
+}
+
+SteeringDecision refuse(const SteeringSettings& current, std::string reason) {
+  return SteeringDecision{false, std::move(reason), current};
+}
+
+}  // namespace
+
+std::vector<std::string> steering_parameter_names() {
+  std::vector<std::string> names;
+  for (const auto& [name, setter] : setters()) names.push_back(name);
+  return names;
+}
+
+SteeringDecision decide_steering(const SteeringSettings& current, const SteeringSettings& startup,
+                                 const protocol::UserInput& input, const ScanGeometry& geometry) {
+  using protocol::UserInputKind;
+  SteeringSettings next = current;
+  switch (input.kind) {
+    case UserInputKind::set_attention: {
+      next.attention.algorithm = input.algorithm;
+      for (const protocol::Parameter& p : input.parameters) {
+        const auto it = setters().find(p.name);
+        if (it == setters().end()) {
+          return refuse(current, "unknown parameter \"" + p.name +
+                                     "\" (see docs/protocol.md, user_input, for the names)");
+        }
+        if (!std::isfinite(p.value)) return refuse(current, p.name + " is not finite");
+        const std::string problem = it->second(next, p.value);
+        if (!problem.empty()) return refuse(current, p.name + " " + problem);
+      }
+      try {
+        next.attention.validate();
+        next.planner.validate();
+      } catch (const ConfigError& e) {
+        return refuse(current, e.what());
+      }
+      return {true,
+              "attention \"" + next.attention.algorithm + "\" with " +
+                  std::to_string(input.parameters.size()) +
+                  " parameter(s), from the next uniform frame (the model restarts)",
+              next};
+    }
+    case UserInputKind::set_heuristics:
+      next.attention.background.heuristics = input.heuristics;
+      return {true,
+              std::string("heuristics ") + (input.heuristics ? "on" : "off") +
+                  " from the next uniform frame (the model restarts)",
+              next};
+    case UserInputKind::roi_band: {
+      const double half = 0.5 * geometry.fov_v_rad();
+      const double optical = deg_to_rad(geometry.config().optical_resolution_deg);
+      const auto& b = input.band;
+      if (!(std::isfinite(b.top_rad) && std::isfinite(b.bottom_rad) && b.top_rad > b.bottom_rad)) {
+        return refuse(current, "band: top must be above bottom");
+      }
+      if (b.top_rad > half + 1e-12 || b.bottom_rad < -half - 1e-12) {
+        return refuse(current, "band " + degrees(b.top_rad) + ".." + degrees(b.bottom_rad) +
+                                   " deg leaves the vertical field " + degrees(half) + ".." +
+                                   degrees(-half) + " deg");
+      }
+      if (b.extent_rad() < optical) {
+        return refuse(current, "band of " + degrees(b.extent_rad()) +
+                                   " deg is below the optical resolution " + degrees(optical) +
+                                   " deg");
+      }
+      if (input.frames > 1000000u) return refuse(current, "frames must be at most 1000000");
+      next.roi_active = true;
+      next.roi = b;
+      next.roi_frames = input.frames;
+      return {true,
+              "band " + degrees(b.top_rad) + ".." + degrees(b.bottom_rad) + " deg " +
+                  (input.frames == 0 ? std::string("until withdrawn")
+                                     : "for " + std::to_string(input.frames) + " uniform frames") +
+                  ", from the next uniform frame",
+              next};
+    }
+    case UserInputKind::withdraw: {
+      return {true, "back to the start-up settings from the next uniform frame", startup};
+    }
+  }
+  return refuse(current, "unknown input kind");
+}
+
+MirrorPlan roi_band_plan(const ElevationInterval& band, const ScanGeometry& geometry,
+                         std::uint64_t sequence, std::int64_t source_uniform_frame) {
+  MirrorPlan plan;
+  plan.kind = FrameKind::zoomed;
+  plan.sequence = sequence;
+  plan.source_uniform_frame = source_uniform_frame;
+  plan.elevation_rad = planner::spread_lines({band}, geometry.lines_per_frame(),
+                                             deg_to_rad(geometry.config().optical_resolution_deg),
+                                             0.5 * geometry.fov_v_rad());
+  return plan;
+}
+
+}  // namespace fovea::runtime

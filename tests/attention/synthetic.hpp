@@ -1,0 +1,113 @@
+#pragma once
+// Synthetic range frames for the attention tests: the default scanner's uniform grid
+// (450 x 80, 90 x 62.5 deg), a flat wall x = const in world coordinates seen from a sensor
+// pose, boxes of constant range pasted in front, and Gaussian range noise.
+
+#include <cmath>
+#include <cstdint>
+#include <optional>
+#include <random>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "fovea/core/frame.hpp"
+#include "fovea/core/geometry.hpp"
+#include "fovea/core/scan_geometry.hpp"
+
+namespace fovea::attention::testing {
+
+/// Row elevations and column azimuths of a uniform frame of the default scanner: rows as the
+/// uniform plan (ScanGeometry::uniform_elevation_rad), columns as the receiver's grid
+/// (az = fov_h / 2 - (c + 0.5) fov_h / width).
+struct Grid {
+  int width = 450;
+  int height = 80;
+  std::vector<double> elevation_rad;
+  std::vector<double> azimuth_rad;
+};
+
+inline Grid default_grid(int width = 450, int height = 80) {
+  const ScanGeometry geometry;
+  Grid g;
+  g.width = width;
+  g.height = height;
+  for (int i = 0; i < height; ++i)
+    g.elevation_rad.push_back(geometry.uniform_elevation_rad(i, height));
+  for (int j = 0; j < width; ++j) {
+    g.azimuth_rad.push_back(0.5 * geometry.fov_h_rad() - (j + 0.5) * geometry.fov_h_rad() / width);
+  }
+  return g;
+}
+
+inline Pose translation(double x, double y = 0.0, double z = 0.0) {
+  Pose p = Pose::Identity();
+  p.translation() = Eigen::Vector3d(x, y, z);
+  return p;
+}
+
+/// Range along every ray of `grid` to the plane x = wall_x_m (world), seen from the sensor at
+/// `world_from_sensor`. Every ray of the default field hits it (x component >= cos 45 cos 31).
+inline cv::Mat1f wall_range(const Grid& grid, double wall_x_m, const Pose& world_from_sensor) {
+  cv::Mat1f range(grid.height, grid.width);
+  const Eigen::Matrix3d r = world_from_sensor.linear();
+  const double origin_x = world_from_sensor.translation().x();
+  for (int i = 0; i < grid.height; ++i) {
+    for (int j = 0; j < grid.width; ++j) {
+      const Eigen::Vector3d d = r * ray_direction(grid.azimuth_rad[static_cast<std::size_t>(j)],
+                                                  grid.elevation_rad[static_cast<std::size_t>(i)]);
+      range(i, j) = static_cast<float>((wall_x_m - origin_x) / d.x());
+    }
+  }
+  return range;
+}
+
+/// Adds N(0, sigma_m^2) to every pixel.
+inline void add_noise(cv::Mat1f& range, std::mt19937& rng, double sigma_m) {
+  std::normal_distribution<float> noise(0.0f, static_cast<float>(sigma_m));
+  for (int i = 0; i < range.rows; ++i) {
+    for (int j = 0; j < range.cols; ++j) range(i, j) += noise(rng);
+  }
+}
+
+/// A frame on `grid` from a range image; valid wherever the range is > 0 and finite.
+inline Frame make_frame(const Grid& grid, std::uint64_t number, const cv::Mat1f& range,
+                        std::optional<Pose> odometry = std::nullopt) {
+  Frame f;
+  f.number = number;
+  f.start_time_s = number * 0.04;
+  f.end_time_s = f.start_time_s + 0.04;
+  f.row_elevation_rad = grid.elevation_rad;
+  f.col_azimuth_rad = grid.azimuth_rad;
+  f.range_m = range.clone();
+  f.intensity = cv::Mat1f(range.size(), 0.5f);
+  f.valid = cv::Mat1b(range.size(), std::uint8_t{0});
+  for (int i = 0; i < range.rows; ++i) {
+    for (int j = 0; j < range.cols; ++j) {
+      const float r = range(i, j);
+      if (std::isfinite(r) && r > 0.0f) f.valid(i, j) = 255;
+    }
+  }
+  if (odometry) f.odometry = StampedPose{f.start_time_s + 0.02, *odometry};
+  return f;
+}
+
+/// Mean of `values` over the non-zero pixels of `mask` (mask empty: over all pixels).
+inline double mean_in(const cv::Mat1f& values, const cv::Mat1b& mask = cv::Mat1b()) {
+  return cv::mean(values, mask)[0];
+}
+
+/// A mask of `size` with `rect` set.
+inline cv::Mat1b rect_mask(cv::Size size, cv::Rect rect) {
+  cv::Mat1b m(size, std::uint8_t{0});
+  m(rect).setTo(255);
+  return m;
+}
+
+inline cv::Mat1b invert(const cv::Mat1b& mask) {
+  cv::Mat1b out;
+  cv::bitwise_not(mask, out);
+  return out;
+}
+
+}  // namespace fovea::attention::testing

@@ -1,0 +1,326 @@
+// Parity of the optimised background model (row kernels over struct-of-arrays planes, labels,
+// branch-free selects) with a plain per-pixel reference written here from the algorithm's
+// description (background_model.hpp, background_attention.hpp), in the same float arithmetic.
+// Same formulas in the same order without fast-math give bit-identical results, so the test
+// demands exact equality of every saliency map and of the learnt model.
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+#include <optional>
+#include <random>
+#include <vector>
+
+#include <opencv2/imgproc.hpp>
+
+#include "fovea/attention/background_attention.hpp"
+#include "synthetic.hpp"
+
+namespace fovea::attention {
+namespace {
+
+using testing::add_noise;
+using testing::default_grid;
+using testing::Grid;
+using testing::make_frame;
+using testing::wall_range;
+
+// The reference: one struct per pixel, one decision per pixel, one switch per update. Assumes
+// well-formed frames on one grid.
+class Reference {
+ public:
+  explicit Reference(const BackgroundModelConfig& c) : c_(c) {}
+
+  cv::Mat1f process(const Frame& f) {
+    const int h = f.height(), w = f.width();
+    if (pixels_.empty()) pixels_.assign(static_cast<std::size_t>(h) * w, Pixel{});
+    const float match = static_cast<float>(c_.match_sigmas);
+    const float min_sigma = static_cast<float>(c_.min_sigma_m);
+    const float initial_var = static_cast<float>(c_.initial_sigma_m * c_.initial_sigma_m);
+    const float history = static_cast<float>(c_.history_frames);
+    const float inv_scale = static_cast<float>(1.0 / c_.saliency_scale_sigmas);
+    const float tolerance = static_cast<float>(c_.odometry_tolerance_m);
+    const bool halting = c_.heuristics && c_.closer_farther;
+    const bool components = c_.heuristics && c_.component_filter;
+    const float carry_noise = static_cast<float>(0.1 * c_.min_sigma_m);
+
+    // Step 2's motion: current^-1 * previous, both valid poses.
+    std::optional<Pose> current;
+    if (f.odometry && is_valid_pose(f.odometry->world_from_sensor)) {
+      current = f.odometry->world_from_sensor;
+    }
+    std::optional<Pose> motion;
+    if (current && previous_) motion = current->inverse() * *previous_;
+    previous_ = current;
+    const bool use_odometry = motion && c_.heuristics && c_.use_odometry;
+    Eigen::Matrix3f rot = Eigen::Matrix3f::Identity();
+    Eigen::Vector3f trans = Eigen::Vector3f::Zero();
+    if (use_odometry) {
+      rot = motion->linear().cast<float>();
+      trans = motion->translation().cast<float>();
+    }
+
+    std::vector<Kind> kind(pixels_.size(), Kind::invalid);
+    cv::Mat1b mask(h, w, std::uint8_t{0});
+    int valid = 0, learnt = 0, foreground = 0, farther = 0;
+    for (int i = 0; i < h; ++i) {
+      for (int j = 0; j < w; ++j) {
+        const std::size_t k = static_cast<std::size_t>(i) * w + j;
+        const float r = f.range_m(i, j);
+        const bool ok = f.valid(i, j) != 0 && (f.missing.empty() || f.missing(i, j) == 0) &&
+                        std::isfinite(r) && r > 0.0f;
+        if (!ok) continue;
+        ++valid;
+        Pixel& p = pixels_[k];
+        if (p.n == 0.0f) {  // step 1: no model yet
+          kind[k] = Kind::learnt;
+          ++learnt;
+          continue;
+        }
+        const float d = r - p.mean;
+        const float threshold = match * std::max(std::sqrt(p.var), min_sigma);
+        const bool candidate = std::fabs(d) > threshold;
+        if (use_odometry) {  // step 2: the model point p = mean * ray moved by R, t
+          const double az = f.col_azimuth_rad[static_cast<std::size_t>(j)];
+          const double el = f.row_elevation_rad[static_cast<std::size_t>(i)];
+          const float ca = static_cast<float>(std::cos(az)), sa = static_cast<float>(std::sin(az));
+          const float ce = static_cast<float>(std::cos(el)), se = static_cast<float>(std::sin(el));
+          float q[3];
+          for (int a = 0; a < 3; ++a) {
+            q[a] = ce * (rot(a, 0) * ca + rot(a, 1) * sa) + se * rot(a, 2);
+          }
+          const float px = p.mean * q[0] + trans.x();
+          const float py = p.mean * q[1] + trans.y();
+          const float pz = p.mean * q[2] + trans.z();
+          const float predicted = std::sqrt(px * px + py * py + pz * pz);
+          if (candidate && std::fabs(r - predicted) < tolerance + threshold) {
+            kind[k] = Kind::camera;
+            continue;
+          }
+          if (c_.odometry_carries_model) {  // the background is carried along
+            const bool moved = std::fabs(predicted - p.mean) > carry_noise;
+            p.mean = predicted;
+            if (!candidate) {
+              kind[k] = moved ? Kind::carried : Kind::match;
+              continue;
+            }
+          }
+        }
+        if (!candidate) {
+          kind[k] = Kind::match;
+          continue;
+        }
+        if (!halting || d < 0.0f) {  // step 3
+          kind[k] = Kind::foreground;
+          mask(i, j) = 255;
+          ++foreground;
+        } else {
+          kind[k] = Kind::farther;
+          ++farther;
+        }
+      }
+    }
+
+    const int modelled = valid - learnt;
+    const bool scene = c_.heuristics && c_.scene_motion && modelled > 0 &&
+                       foreground + farther > c_.scene_motion_share * modelled;  // step 4
+    if (!scene && !components) {
+      for (Kind& k : kind) k = k == Kind::foreground ? Kind::accepted : k;
+    } else if (!scene && foreground > 0) {  // step 5
+      cv::Mat1i labels;
+      cv::Mat stats, centroids;
+      cv::connectedComponentsWithStats(mask, labels, stats, centroids, 8, CV_32S);
+      for (int i = 0; i < h; ++i) {
+        for (int j = 0; j < w; ++j) {
+          const int l = labels(i, j);
+          if (l == 0) continue;
+          const double area = stats.at<int>(l, cv::CC_STAT_AREA);
+          const double box = static_cast<double>(stats.at<int>(l, cv::CC_STAT_WIDTH)) *
+                             stats.at<int>(l, cv::CC_STAT_HEIGHT);
+          Kind& k = kind[static_cast<std::size_t>(i) * w + j];
+          if (area < c_.min_component_pixels) {
+            k = Kind::noise;
+          } else if (area > c_.max_component_share * h * w || area < c_.min_fill * box) {
+            k = Kind::misclassified;
+          } else {
+            k = Kind::accepted;
+          }
+        }
+      }
+    }
+
+    cv::Mat1f saliency(h, w, 0.0f);
+    for (int i = 0; i < h; ++i) {
+      for (int j = 0; j < w; ++j) {
+        const std::size_t k = static_cast<std::size_t>(i) * w + j;
+        Pixel& p = pixels_[k];
+        const float r = f.range_m(i, j);
+        if (kind[k] == Kind::invalid) continue;
+        if (kind[k] == Kind::learnt) {
+          p = Pixel{r, initial_var, 1.0f};
+          continue;
+        }
+        const float default_rate = 1.0f / std::min(p.n + 1.0f, history);
+        float a = 0.0f;
+        bool gain = false;
+        switch (kind[k]) {  // step 6's rates
+          case Kind::match:
+          case Kind::noise:
+            a = default_rate;
+            gain = true;
+            break;
+          case Kind::carried:
+            a = default_rate;
+            break;
+          case Kind::accepted:
+            a = halting ? 0.0f : default_rate;
+            gain = !halting;
+            break;
+          case Kind::farther:
+            a = static_cast<float>(c_.farther_rate);
+            break;
+          case Kind::misclassified:
+            a = static_cast<float>(c_.fast_relearn_rate);
+            break;
+          case Kind::camera:
+            a = 1.0f;
+            break;
+          default:
+            break;
+        }
+        if (scene && kind[k] != Kind::camera) {
+          a = static_cast<float>(c_.scene_relearn_rate);
+          gain = false;
+        }
+        const float d = r - p.mean;
+        p.mean = p.mean + a * d;
+        if (gain) p.var = p.var + a * (d * d - p.var);
+        p.n = std::min(p.n + (a > 0.0f ? 1.0f : 0.0f), history);
+        if (kind[k] != Kind::accepted || scene) continue;
+        const float e = r - p.mean;  // step 7, against the updated model
+        const float deviation = halting ? std::max(-e, 0.0f) : std::fabs(e);
+        const float z = deviation / std::max(std::sqrt(p.var), min_sigma);
+        saliency(i, j) = std::min(std::max((z - match) * inv_scale, 0.0f), 1.0f);
+      }
+    }
+    return saliency;
+  }
+
+  cv::Mat1f mean(int h, int w) const {
+    cv::Mat1f m(h, w);
+    for (int k = 0; k < h * w; ++k) m(k / w, k % w) = pixels_[static_cast<std::size_t>(k)].mean;
+    return m;
+  }
+
+ private:
+  enum class Kind {
+    invalid,
+    learnt,
+    match,
+    carried,
+    camera,
+    foreground,
+    farther,
+    accepted,
+    noise,
+    misclassified
+  };
+  struct Pixel {
+    float mean = 0.0f, var = 0.0f, n = 0.0f;
+  };
+  BackgroundModelConfig c_;
+  std::vector<Pixel> pixels_;
+  std::optional<Pose> previous_;
+};
+
+// A busy sequence: warm-up, a moving box, specks, a sliver, a panel taken away, drop-outs and
+// missing cells, then the sensor driving and turning with odometry, a NaN pose and a jolt.
+std::vector<Frame> busy_sequence() {
+  const Grid grid = default_grid();
+  std::mt19937 rng(7);
+  std::vector<Frame> frames;
+  const cv::Rect panel(300, 30, 80, 30);
+  for (int k = 0; k < 70; ++k) {
+    Pose pose = Pose::Identity();
+    if (k >= 40) {
+      pose.translation() = Eigen::Vector3d(0.05 * (k - 39), 0.01 * (k - 39), 0.0);
+      pose.linear() = Eigen::AngleAxisd(0.004 * (k - 39), Eigen::Vector3d::UnitZ()).matrix();
+    }
+    const Pose seen = k >= 60 ? pose * testing::translation(0.4) : pose;  // jolt at 60
+    cv::Mat1f r = wall_range(grid, 6.0, seen);
+    add_noise(r, rng, 0.012);
+    if (k < 30) {
+      cv::Mat1f part = r(panel);
+      part -= 1.0f;
+    }
+    if (k >= 25) r(cv::Rect(50 + 5 * (k - 25), 20, 40, 30)).setTo(3.0f);
+    for (int s = 0; s < 6; ++s) {
+      cv::Mat1f speck = r(cv::Rect(20 + 70 * s, 5 + (k * 7 + s * 13) % 70, 2, 2));
+      speck -= 0.8f;
+    }
+    if (k == 35) {
+      for (int t = 0; t < 50; ++t) r(10 + t / 2, 250 + t) = 2.0f;
+    }
+    Frame f = make_frame(grid, static_cast<std::uint64_t>(k), r, pose);
+    if (k == 50) f.odometry->world_from_sensor.translation().x() = std::nan("");
+    if (k % 9 == 4) f.valid(cv::Rect(150, 40, 60, 20)).setTo(0);
+    if (k % 7 == 3) {
+      f.missing = cv::Mat1b(r.size(), std::uint8_t{0});
+      f.missing(cv::Rect(60, 50, 100, 10)).setTo(255);
+      f.range_m(cv::Rect(60, 50, 100, 10)).setTo(std::numeric_limits<float>::quiet_NaN());
+      f.complete = false;
+    }
+    frames.push_back(std::move(f));
+  }
+  return frames;
+}
+
+void expect_parity(const BackgroundModelConfig& c) {
+  const std::vector<Frame> frames = busy_sequence();
+  auto optimised = make_background_attention(c);
+  Reference reference(c);
+  double salient_sum = 0.0;
+  for (const Frame& f : frames) {
+    const cv::Mat1f expected = reference.process(f);
+    const SaliencyMap got = optimised->process(f);
+    ASSERT_EQ(cv::norm(got.saliency, expected, cv::NORM_INF), 0.0) << "frame " << f.number;
+    ASSERT_EQ(cv::norm(optimised->background_range_m(), reference.mean(f.height(), f.width()),
+                       cv::NORM_INF),
+              0.0)
+        << "frame " << f.number;
+    salient_sum += cv::sum(expected)[0];
+  }
+  EXPECT_GT(salient_sum, 1000.0);  // the sequence does exercise the salient path
+}
+
+TEST(BackgroundParity, DefaultHeuristics) { expect_parity(BackgroundModelConfig{}); }
+
+TEST(BackgroundParity, WithoutHeuristics) {
+  BackgroundModelConfig c;
+  c.heuristics = false;
+  expect_parity(c);
+}
+
+TEST(BackgroundParity, TwoSidedTighterAndSlowerRelearning) {
+  BackgroundModelConfig c;
+  c.closer_farther = false;
+  c.history_frames = 20.0;
+  c.min_fill = 0.3;
+  c.scene_relearn_rate = 0.5;
+  c.fast_relearn_rate = 0.25;
+  c.odometry_tolerance_m = 0.02;
+  c.odometry_carries_model = false;
+  expect_parity(c);
+}
+
+TEST(BackgroundParity, NoComponentFilterNoSceneMotion) {
+  BackgroundModelConfig c;
+  c.component_filter = false;
+  c.scene_motion = false;
+  c.farther_rate = 0.8;
+  expect_parity(c);
+}
+
+}  // namespace
+}  // namespace fovea::attention
