@@ -81,7 +81,8 @@ PlanResult WtaPlanner::plan(const SaliencyMap& map, const ScanGeometry& geometry
   result.row_score.assign(score_.begin(), score_.end());
 
   // Steps 3-5: the winning run, its band, the lines.
-  if (const std::optional<Run> run = winning_run()) {
+  if (std::optional<Run> run = winning_run()) {
+    if (config_.trim_to_raw) trim_to_raw(*run);
     const double half = 0.5 * geometry.fov_v_rad();
     const double margin = deg_to_rad(config_.margin_deg);
     ElevationInterval band;
@@ -183,6 +184,19 @@ std::optional<WtaPlanner::Run> WtaPlanner::winning_run() const {
   }
   if (inside) consider();
   return best;
+}
+
+// Step 4's trim: drop rows at either end of the run whose own maximum is below the threshold
+// (they are in the run only because smoothing spread a neighbour's score onto them). A run
+// without any such row keeps its span.
+void WtaPlanner::trim_to_raw(Run& run) const {
+  int first = run.first, last = run.last;
+  while (first <= last && row_max_[static_cast<std::size_t>(first)] < config_.threshold) ++first;
+  while (last >= first && row_max_[static_cast<std::size_t>(last)] < config_.threshold) --last;
+  if (first <= last) {
+    run.first = first;
+    run.last = last;
+  }
 }
 
 // Lines for a salient band. N lines in total: `inside` in the band, the rest above and below it

@@ -30,6 +30,7 @@ class WtaPlanner final : public Planner {
   void row_maxima(const cv::Mat1f& saliency);
   void smooth_rows(double sigma_rows);
   std::optional<Run> winning_run() const;
+  void trim_to_raw(Run& run) const;
   void lay_out_lines(ElevationInterval band, const ScanGeometry& geometry, PlanResult& result);
   void line_density(PlanResult& result) const;
 

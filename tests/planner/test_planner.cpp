@@ -1,7 +1,8 @@
 // Winner-takes-all planner (paper Section 4.1) and spread_lines. Expectations are worked out in
 // the comments from the default scanner: V = 62.5 deg, N = 80 lines, uniform spacing
-// 0.78125 deg, optical resolution 0.082 deg; default WtaConfig: sigma 0.8 deg (1.024 rows),
-// threshold 0.3, margin 1.5 deg.
+// 0.78125 deg, optical resolution 0.082 deg; the worked examples' WtaConfig (example_config()):
+// sigma 0.8 deg (1.024 rows), threshold 0.3, margin 1.5 deg (wider than the default 0.4 so
+// that margins show clearly in the numbers), trim_to_raw on (a no-op for the flat blobs below).
 //
 // The smoothing kernel at sigma 1.024 rows has centre tap w0 ~ 0.386 and sum over one side
 // (1 - w0) / 2 ~ 0.307, next tap w1 ~ 0.24. A blob of value v spanning many rows thus scores
@@ -68,7 +69,13 @@ void expect_valid(const PlanResult& r, const ScanGeometry& g) {
   EXPECT_GE(min_gap(r.plan.elevation_rad), min_spacing - kTol);
 }
 
-std::unique_ptr<Planner> wta(WtaConfig c = {}) {
+WtaConfig example_config() {
+  WtaConfig c;
+  c.margin_deg = 1.5;
+  return c;
+}
+
+std::unique_ptr<Planner> wta(WtaConfig c = example_config()) {
   PlannerConfig config;
   config.wta = c;
   return make_planner(config);
@@ -209,10 +216,12 @@ TEST(WtaPlanner, LargestTotalWinsNotLargestPeak) {
   auto r2 = runs(small_wins.row_score);
   ASSERT_EQ(r2.size(), 2u);
   EXPECT_LT(r2[0].second, r2[1].second);
-  EXPECT_NEAR(rad_to_deg(small_wins.regions[0].top_rad), row_top_deg(r2[1].first.first) + 1.5,
-              1e-9);
-  EXPECT_NEAR(rad_to_deg(small_wins.regions[0].bottom_rad),
-              row_bottom_deg(r2[1].first.second) - 1.5, 1e-9);
+  // The strong blob's smoothed run reaches one row beyond it at each end (1.0 * 0.307 >= 0.3);
+  // the band is trimmed back to the blob's own rows 55..59 (step 4).
+  EXPECT_EQ(r2[1].first.first, 54);
+  EXPECT_EQ(r2[1].first.second, 60);
+  EXPECT_NEAR(rad_to_deg(small_wins.regions[0].top_rad), row_top_deg(55) + 1.5, 1e-9);
+  EXPECT_NEAR(rad_to_deg(small_wins.regions[0].bottom_rad), row_bottom_deg(59) - 1.5, 1e-9);
 }
 
 TEST(WtaPlanner, BlobAtTheTopOrBottomStaysInTheField) {
@@ -277,7 +286,7 @@ TEST(WtaPlanner, OutsideShareSendsThatShareOutsideSplitByLength) {
   const ScanGeometry g;
   SaliencyMap map = uniform_map(g);
   paint(map, 30, 39, 20, 50, 0.8f);
-  WtaConfig c;
+  WtaConfig c = example_config();
   c.outside_share = 0.2;
   const PlanResult r = wta(c)->plan(map, g, 1);
   expect_valid(r, g);
@@ -300,7 +309,7 @@ TEST(WtaPlanner, StepLimitTakesTheFewestLinesFromTheBand) {
   const ScanGeometry g(sc);
   SaliencyMap map = uniform_map(g);
   paint(map, 30, 39, 20, 50, 0.8f);
-  WtaConfig c;
+  WtaConfig c = example_config();
   c.outside_share = 0.2;
   const PlanResult r = wta(c)->plan(map, g, 1);
   expect_valid(r, g);
@@ -368,7 +377,7 @@ TEST(WtaPlanner, UsesTheRowElevationsNotTheRowIndex) {
   // The boundary between the two spacings (row 19 at 11 deg, row 20 at 10 deg) is 10.5 deg.
   map.saliency.setTo(0.0f);
   paint(map, 20, 20, 0, 5, 1.0f);
-  WtaConfig c;
+  WtaConfig c = example_config();
   c.row_filter_sigma_deg = 0.0;
   c.margin_deg = 0.0;
   c.threshold = 0.5;
@@ -413,7 +422,7 @@ TEST(WtaPlanner, RandomMapsAlwaysGiveValidPlans) {
     if (trial % 3 != 0) sc.max_line_step_deg = uniform_spacing * (1.0 + 2.0 * unit(rng));
     if (trial % 7 == 0) sc.max_line_step_deg = uniform_spacing;  // the tightest allowed
     const ScanGeometry g(sc);
-    WtaConfig c;
+    WtaConfig c = example_config();
     c.row_filter_sigma_deg = trial % 5 == 0 ? 0.0 : 3.0 * unit(rng);
     c.threshold = 0.05 + 0.9 * unit(rng);
     c.margin_deg = 5.0 * unit(rng);
@@ -551,6 +560,36 @@ TEST(PlannerFactory, MakesWtaAndRejectsUnknownNames) {
   PlannerConfig bad_wta;
   bad_wta.wta.margin_deg = 31.0;
   EXPECT_THROW(make_planner(bad_wta), ConfigError);
+}
+
+}  // namespace
+}  // namespace fovea::planner
+
+namespace fovea::planner {
+namespace {
+
+// Trim (step 4): a blob's rows at value 1 spread about 0.31 of their score onto the rows just
+// outside; with threshold 0.25 those rows join the smoothed run, but their own maximum is 0, so
+// the band is trimmed back to the blob's rows and then grown by the margin only.
+TEST(WtaPlanner, TrimsTheSmoothedRunToRowsTheObjectReaches) {
+  const ScanGeometry g;
+  SaliencyMap map = uniform_map(g);
+  paint(map, 30, 39, 10, 20, 1.0f);
+  WtaConfig c;
+  c.threshold = 0.25;
+  c.margin_deg = 0.4;
+  const PlanResult trimmed = wta(c)->plan(map, g, 1);
+  ASSERT_TRUE(trimmed.salient);
+  EXPECT_NEAR(rad_to_deg(trimmed.regions[0].top_rad), row_top_deg(30) + 0.4, 1e-9);
+  EXPECT_NEAR(rad_to_deg(trimmed.regions[0].bottom_rad), row_bottom_deg(39) - 0.4, 1e-9);
+  c.trim_to_raw = false;
+  const PlanResult untrimmed = wta(c)->plan(map, g, 1);
+  EXPECT_NEAR(rad_to_deg(untrimmed.regions[0].top_rad), row_top_deg(29) + 0.4, 1e-9);
+  EXPECT_NEAR(rad_to_deg(untrimmed.regions[0].bottom_rad), row_bottom_deg(40) - 0.4, 1e-9);
+}
+
+TEST(WtaPlanner, DefaultMarginIsAboutHalfAUniformSpacing) {
+  EXPECT_NEAR(WtaConfig{}.margin_deg, 0.5 * kSpacingDeg, 0.05);
 }
 
 }  // namespace

@@ -28,7 +28,10 @@ namespace fovea::planner {
 ///  3. rows scoring >= threshold are salient; each vertical run of salient rows is a candidate
 ///     and the one with the largest sum of smoothed scores wins (ties: the topmost);
 ///  4. the band is the winning rows' span (each row covers half the distance to its neighbours
-///     above and below), grown by margin_deg at both ends and clipped to the field;
+///     above and below), trimmed at both ends to the first and last rows whose UNSMOOTHED
+///     maximum reaches the threshold (trim_to_raw: smoothing decides which region wins, but it
+///     spreads the score onto neighbouring rows the object does not reach), then grown by
+///     margin_deg at both ends and clipped to the field;
 ///  5. round((1 - outside_share) N) lines go uniformly into the band, the rest uniformly into
 ///     the field above and below it (split in proportion to the two lengths), each group at the
 ///     centres of equal cells. Optical resolution: as spread_lines (the band is widened about
@@ -49,7 +52,11 @@ struct WtaConfig {
   double row_filter_sigma_deg = 0.8;  ///< Gaussian smoothing of the per-row maximum, degrees of
                                       ///< elevation, [0, 10]; 0 = no smoothing
   double threshold = 0.3;             ///< per-row score below this is not salient, (0, 1]
-  double margin_deg = 1.5;            ///< band grown by this much at each end, degrees, [0, 30]
+  /// Band grown by this much at each end, degrees, [0, 30]. Default: about half the uniform
+  /// line spacing (0.78 deg / 2), so that an object edge anywhere between the last salient row
+  /// and the first non-salient one is still covered.
+  double margin_deg = 0.4;
+  bool trim_to_raw = true;            ///< step 4's trim (false: the smoothed run's span)
   double outside_share = 0.0;         ///< share of lines spread evenly outside the band, [0, 0.9]
   void validate() const;              ///< throws ConfigError("planner.wta.<field>", ...)
 };
