@@ -2,7 +2,10 @@
 
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
+
 #include "fovea/eval/report.hpp"
+#include "render.hpp"
 
 namespace fovea::app {
 
@@ -30,7 +33,7 @@ EvaluatedSource evaluate_one(const std::string& source, const EvaluateOptions& o
         fig4->saliency.saliency = step.saliency->saliency.clone();
         fig4->density_per_deg = step.plan->density_per_deg;
         fig4->regions = step.plan->regions;
-        fig4->max_range_m = spec.world->info().max_range_m;
+        fig4->max_range_m = display_range_m(step.frame, spec.world->info().max_range_m);
       }
       if (step.frame.number == figure_zoomed && fig4) {
         fig4->zoomed = deep_copy(step.frame);

@@ -1,5 +1,8 @@
 // Figure 4: what the loop does with one uniform frame (paper Section 6.1).
 
+#include <algorithm>
+#include <cmath>
+
 #include <opencv2/imgcodecs.hpp>
 
 #include "fovea/eval/report.hpp"
@@ -65,6 +68,14 @@ void write_figure4(const std::filesystem::path& png, const Figure4Input& in,
       viz::in_field(viz::colorize_range(z.range_m, z.valid, in.max_range_m), z.row_elevation_rad,
                     g.fov_v_rad(), u_rng.rows),
       kColFactor, 1);
+  // Output rows further than half a uniform spacing from every scanned line were not scanned:
+  // show them blank rather than repeating the nearest line across the gap.
+  const std::vector<double> field_el = viz::field_row_elevations(g.fov_v_rad(), z_field.rows);
+  for (int r = 0; r < z_field.rows; ++r) {
+    double nearest = g.fov_v_rad();
+    for (double e : z.row_elevation_rad) nearest = std::min(nearest, std::abs(e - field_el[r]));
+    if (nearest > 0.5 * g.uniform_spacing_rad()) z_field.row(r).setTo(viz::kBackground);
+  }
 
   const cv::Mat3b top = viz::hconcat_padded(
       {viz::label(read_plot(uniform_plot), "(1) uniform plan"),

@@ -170,7 +170,7 @@ void write_figure5(const std::filesystem::path& png, const RunScores& run,
         << "set output " << quote_gnuplot(png.string()) << "\n"
         << "set title " << quote_gnuplot(title) << "\n"
         << "set xlabel 'sensor frame'\nset ylabel 'frame-rate increase'\n"
-        << "set yrange [0:*]\nset grid\nset key top right\n";
+        << "set yrange [0:*]\nset grid\nset key bottom right opaque box\n";
     if (run.zoomed.empty()) {
       out << "set label 1 'no zoomed frame showed a moving object' at graph 0.5,0.5 center\n"
           << "plot [0:1] NaN notitle\n";
