@@ -15,6 +15,9 @@ foreach(m ${fovea_modules} apps)
     target_compile_definitions(test_${m} PRIVATE FOVEA_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   endif()
 endforeach()
+
+# The fovea command end to end, as a user runs it (tests/cli/cli_test.sh).
 if(TARGET fovea)
-  set_property(GLOBAL PROPERTY fovea_app_path $<TARGET_FILE:fovea>)
+  add_test(NAME cli.end_to_end COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/cli_test.sh $<TARGET_FILE:fovea>)
+  set_tests_properties(cli.end_to_end PROPERTIES TIMEOUT 300 LABELS cli)
 endif()

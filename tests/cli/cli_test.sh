@@ -1,0 +1,47 @@
+#!/usr/bin/env bash
+# End-to-end test of the fovea command as a user runs it: export a built-in scene as a range
+# sequence, validate it, preview it, replay it through the loop and evaluate it, and check that
+# bad input gives a clear error and a non-zero exit (never a crash).
+#   cli_test.sh /path/to/fovea
+set -u
+fovea=$1
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+failures=0
+pass() { echo "ok: $1"; }
+fail() { echo "FAILED: $1"; failures=$((failures + 1)); }
+
+# expect_ok NAME CMD...: exit 0
+expect_ok() {
+  local name=$1; shift
+  if "$@" >"$work/out" 2>&1; then pass "$name"; else fail "$name (exit $?)"; cat "$work/out"; fi
+}
+# expect_error NAME CODE PATTERN CMD...: exit CODE and stderr/stdout contain PATTERN
+expect_error() {
+  local name=$1 code=$2 pattern=$3; shift 3
+  "$@" >"$work/out" 2>&1
+  local rc=$?
+  if [[ $rc -eq $code ]] && grep -q -- "$pattern" "$work/out"; then pass "$name"
+  else fail "$name (exit $rc, wanted $code and '$pattern')"; cat "$work/out"; fi
+}
+
+expect_ok "scenes lists the paper's five" bash -c "'$fovea' scenes | grep -c 'robot-\|manipulator' | grep -q '^5$'"
+expect_ok "export" "$fovea" export robot-crossing "$work/seq" --frames 24 --width 183 --height 127
+expect_ok "info validates the export" bash -c "'$fovea' info '$work/seq' | grep -q 'ground truth  24 of 24 frames'"
+expect_error "export refuses to overwrite" 3 "already holds a range sequence" "$fovea" export 0 "$work/seq" --frames 2
+expect_ok "preview of the sequence" "$fovea" preview "$work/seq" --frames 0,12 --out "$work/png"
+[[ -s "$work/png/robot-crossing_000012.png" ]] && pass "preview wrote a PNG" || fail "preview wrote no PNG"
+expect_ok "run replays the sequence" bash -c "'$fovea' run '$work/seq' --quiet | grep -q 'zoomed frames with the object'"
+expect_ok "eval of a scene and a sequence, JSON" "$fovea" eval 0 "$work/seq" --frames 24 --json "$work/r.json"
+expect_ok "JSON has both sources" bash -c "grep -c '\"without_heuristics\"' '$work/r.json' | grep -q '^2$'"
+
+# Bad input: a clear message and a non-zero exit.
+expect_error "unknown scene" 2 "valid" "$fovea" run no-such-scene
+expect_error "missing folder" 3 "no such range-sequence folder" "$fovea" info "$work/none"
+printf '{ "format": "range-sequence/1", "frames": ' >"$work/seq/sequence.json"
+expect_error "broken sequence.json" 3 "sequence.json" "$fovea" info "$work/seq"
+expect_error "bad option value" 2 "pipeline_depth" "$fovea" run 0 --pipeline-depth 99
+expect_error "bad frame list" 105 "--frames" "$fovea" preview 0 --frames 0,x
+
+echo "$((14 - failures)) passed, $failures failed"
+[[ $failures -eq 0 ]]
