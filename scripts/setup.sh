@@ -8,7 +8,7 @@ cd "$(dirname "$0")/.."
 packages=(
   build-essential cmake ninja-build pkg-config
   libopencv-dev libeigen3-dev libasio-dev libcli11-dev nlohmann-json3-dev libspdlog-dev
-  libgtest-dev libgmock-dev libbenchmark-dev gnuplot-nox
+  zlib1g-dev libgtest-dev libgmock-dev libbenchmark-dev gnuplot-nox
 )
 
 missing=()

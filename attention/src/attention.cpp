@@ -49,12 +49,16 @@ void BackgroundModelConfig::validate() const {
   require_in_range(p + "history_frames", history_frames, 1.0, 1e6);
   require_in_half_open(p + "saliency_scale_sigmas", saliency_scale_sigmas, 0.0, 100.0);
   require_in_range(p + "odometry_tolerance_m", odometry_tolerance_m, 0.0, 100.0);
+  require_in_range(p + "odometry_search_max_cols", odometry_search_max_cols, 0.0, 64.0);
+  require_in_range(p + "odometry_search_max_rows", odometry_search_max_rows, 0.0, 64.0);
   require_in_half_open(p + "farther_rate", farther_rate, 0.0, 1.0);
   require_in_half_open(p + "scene_motion_share", scene_motion_share, 0.0, 1.0);
   require_in_half_open(p + "scene_relearn_rate", scene_relearn_rate, 0.0, 1.0);
   require_in_range(p + "min_component_pixels", min_component_pixels, 1.0, 1e8);
   require_in_half_open(p + "max_component_share", max_component_share, 0.0, 1.0);
   require_in_range(p + "min_fill", min_fill, 0.0, 1.0);
+  require_in_range(p + "min_component_cols", min_component_cols, 1.0, 1e6);
+  require_in_range(p + "min_component_rows", min_component_rows, 1.0, 1e6);
   require_in_half_open(p + "fast_relearn_rate", fast_relearn_rate, 0.0, 1.0);
 }
 

@@ -41,6 +41,7 @@
 #include "fovea/core/geometry.hpp"
 
 namespace fovea::attention {
+extern const std::vector<std::uint8_t>* attn2_debug_labels;  // ATTN2-DEBUG
 namespace {
 
 // What steps 1-5 decided for a pixel (the label plane).
@@ -77,6 +78,15 @@ struct MotionParams {
   float r02 = 0, r12 = 0, r22 = 0, tx = 0, ty = 0, tz = 0;
 };
 
+// Step 2's neighbourhood window (odometry_search), in float: the motion as a rotation vector
+// (angle times axis, radians) and a translation (metres), the grid's pitch as pixels per
+// radian, and the caps.
+struct SearchParams {
+  float wx = 0, wy = 0, wz = 0, tx = 0, ty = 0, tz = 0;
+  float rows_per_rad = 0;  // 1 / row pitch (0: a single row, no vertical search)
+  int max_cols = 0, max_rows = 0;
+};
+
 // Pixel counts accumulated by classify_row.
 struct ClassifyCounts {
   int valid = 0, learnt = 0, candidates = 0, camera = 0, foreground = 0, farther = 0;
@@ -89,6 +99,8 @@ struct ClassifyRow {
   const std::uint8_t* __restrict valid;
   const std::uint8_t* __restrict missing;
   float* __restrict mean;  // written only when step 2 carries the model
+  float* __restrict predicted;  // step 2: the model's predicted range (written with odometry)
+  float* __restrict band;       // step 2: its match band, < 0 where there is no model
   const float* __restrict variance;
   const float* __restrict samples;
   const float* __restrict ray_x;  // per column: R (cos az, sin az, 0), step 2 only
@@ -142,7 +154,11 @@ void classify_row(int width, ClassifyRow q, KernelParams p, MotionParams motion,
       const float py = m * (ce * q.ray_y[x] + sy) + ty;
       const float pz = m * (ce * q.ray_z[x] + sz) + tz;
       const float predicted = std::sqrt(px * px + py * py + pz * pz);
-      explained = candidate & (std::fabs(r - predicted) < p.tolerance_m + threshold);
+      const float band = p.tolerance_m + threshold;
+      explained = candidate & (std::fabs(r - predicted) < band);
+      // For the neighbourhood test (search_neighbourhood): what this model pixel predicts.
+      q.predicted[x] = predicted;
+      q.band[x] = select(modelled, band, -1.0f);
       // The pixel's background is carried to the new viewpoint before it learns.
       const bool carry = p.carry_model & ok & modelled & !explained;
       q.mean[x] = select(carry, predicted, m);
@@ -266,6 +282,9 @@ class BackgroundAttentionImpl final : public BackgroundAttention {
   template <bool kOdometry>
   void classify(const Frame& frame, const KernelParams& p, const MotionParams& motion,
                 BackgroundFrameCounts& counts);
+  SearchParams search_params(const Pose& motion) const;
+  void search_neighbourhood(const Frame& frame, const KernelParams& p, const SearchParams& s,
+                            BackgroundFrameCounts& counts);
   void filter_components(BackgroundFrameCounts& counts);
   void update_and_score(const Frame& frame, const KernelParams& p, cv::Mat1f& saliency);
   cv::Mat1f plane_copy(int plane, bool square_root) const;
@@ -276,9 +295,12 @@ class BackgroundAttentionImpl final : public BackgroundAttention {
   std::vector<double> row_elevation_rad_, col_azimuth_rad_;  // the grid the model lives on
   std::vector<float> row_cos_, row_sin_, col_cos_, col_sin_;
   std::vector<float> ray_x_, ray_y_, ray_z_;  // per column: R (cos az, sin az, 0), this frame
+  std::vector<float> row_cols_per_rad_;  // per row: 1 / (column pitch cos el); 0: one column
+  float rows_per_rad_ = 0.0f;            // 1 / row pitch; 0: one row
 
   std::vector<float> model_;  // [mean | variance | samples], each width * height (see top)
   std::vector<Label> label_;  // this frame's decision per pixel
+  std::vector<float> predicted_, band_;  // step 2: each model pixel's prediction and band
   std::vector<std::uint8_t> no_missing_;  // a row of zeros for frames without a missing mask
   cv::Mat1b foreground_mask_;
   cv::Mat1i component_of_;
@@ -338,9 +360,22 @@ void BackgroundAttentionImpl::adopt_grid(const Frame& frame) {
   ray_x_.assign(w, 0.0f);
   ray_y_.assign(w, 0.0f);
   ray_z_.assign(w, 0.0f);
+  // The grid's mean pitch (uniform frames are evenly spaced in both axes).
+  const double col_pitch_rad =
+      w > 1 ? std::abs(col_azimuth_rad_.front() - col_azimuth_rad_.back()) / (w - 1.0) : 0.0;
+  const double row_pitch_rad =
+      h > 1 ? std::abs(row_elevation_rad_.front() - row_elevation_rad_.back()) / (h - 1.0) : 0.0;
+  row_cols_per_rad_.resize(h);
+  for (std::size_t i = 0; i < h; ++i) {
+    const double across = col_pitch_rad * std::cos(row_elevation_rad_[i]);
+    row_cols_per_rad_[i] = across > 0.0 ? static_cast<float>(1.0 / across) : 0.0f;
+  }
+  rows_per_rad_ = row_pitch_rad > 0.0 ? static_cast<float>(1.0 / row_pitch_rad) : 0.0f;
   no_missing_.assign(w, 0);
   model_.assign(3 * pixels(), 0.0f);
   label_.assign(pixels(), kInvalid);
+  predicted_.assign(pixels(), 0.0f);
+  band_.assign(pixels(), -1.0f);
   foreground_mask_.create(height_, width_);
   component_of_.create(height_, width_);
   // At most one 8-connected component per 2 x 2 block, plus the background label.
@@ -435,6 +470,8 @@ void BackgroundAttentionImpl::classify(const Frame& frame, const KernelParams& p
                           frame.valid.ptr<std::uint8_t>(y),
                           has_missing ? frame.missing.ptr<std::uint8_t>(y) : no_missing_.data(),
                           mean() + o,
+                          predicted_.data() + o,
+                          band_.data() + o,
                           variance() + o,
                           samples() + o,
                           ray_x_.data(),
@@ -460,12 +497,136 @@ void BackgroundAttentionImpl::classify(const Frame& frame, const KernelParams& p
   if (!p.components) counts.accepted = c.foreground;
 }
 
+// Step 2's neighbourhood window from current_from_previous: its rotation vector and
+// translation in float, with the grid's pitch and the caps.
+SearchParams BackgroundAttentionImpl::search_params(const Pose& motion) const {
+  const Eigen::AngleAxisd rotation(motion.linear());
+  const Eigen::Vector3d w = rotation.angle() * rotation.axis();
+  const Eigen::Vector3d t = motion.translation();
+  SearchParams s;
+  s.wx = static_cast<float>(w.x());
+  s.wy = static_cast<float>(w.y());
+  s.wz = static_cast<float>(w.z());
+  s.tx = static_cast<float>(t.x());
+  s.ty = static_cast<float>(t.y());
+  s.tz = static_cast<float>(t.z());
+  s.rows_per_rad = rows_per_rad_;
+  s.max_cols = config_.odometry_search_max_cols;
+  s.max_rows = config_.odometry_search_max_rows;
+  return s;
+}
+
+// Half-size of the window for a displacement of `pixels` (>= 0): rounded up, since an edge
+// that moves by any fraction of a pixel may cross into the next one, and capped. Below a
+// thousandth of a pixel (a still pose's float rounding) it is none. NaN gives the cap.
+inline int window_half_size(float pixels, int cap) noexcept {
+  if (pixels < 1e-3f) return 0;
+  return pixels < static_cast<float>(cap) ? static_cast<int>(std::ceil(pixels)) : cap;
+}
+
+// Step 2's neighbourhood test (odometry_search; beyond the paper's per-pixel test, in its
+// spirit: still each pixel against model pixels, nothing re-projected). Under rotation and
+// translation the image slides, so near a depth edge a pixel may now see the surface that its
+// neighbour's model holds: the per-pixel test compares it with the wrong surface, calls it
+// "closer", halts learning there (step 3), and frame after frame the region grows. So a
+// candidate the per-pixel test left unexplained is camera motion when |r - predicted_k| <
+// band_k for ANY model pixel k in a window around it, predicted_k and band_k being what
+// classify computed for pixel k (its model point moved by the odometry, and
+// odometry_tolerance_m + match_sigmas * sigma_k). Such a pixel is labelled like any camera
+// motion (relearnt at once, mean := r).
+//
+// The window. For a point at range rho seen along the unit ray d of the candidate, the motion
+// (rotation vector w, translation t: p' = R p + t) moves its direction, to first order, by
+// w x d + t_perp / rho. Along the unit vectors of increasing azimuth e_az = (-sin az, cos az,
+// 0) and elevation e_el = (-sin el cos az, -sin el sin az, cos el) (d, e_az, e_el right-
+// handed, so (w x d).e_az = w.e_el and (w x d).e_el = -w.e_az) that is
+//   horizontal = w.e_el + t.e_az / rho,    vertical = t.e_el / rho - w.e_az   (radians),
+// i.e. |horizontal| / (column pitch cos el) columns and |vertical| / row pitch rows. rho is the
+// nearer of the observed range and the model's (carried) mean: the surface whose edge moved
+// is the near one (an edge that moved in is observed, one that moved away is in the model).
+// Each half-size is rounded up and capped (window_half_size); with no motion it is 0 and the
+// window is the pixel itself, which already failed, so a still sensor is unchanged.
+//
+// Cost: only candidates are searched, (2 cols + 1)(2 rows + 1) comparisons each, against the
+// two planes classify filled; nothing is allocated.
+void BackgroundAttentionImpl::search_neighbourhood(const Frame& frame, const KernelParams& p,
+                                                   const SearchParams& s,
+                                                   BackgroundFrameCounts& counts) {
+  const Label foreground_label = p.components ? kForeground : kAccepted;
+  const float* predicted = predicted_.data();
+  const float* band = band_.data();
+  int explained_foreground = 0, explained_farther = 0;
+  for (int y = 0; y < height_; ++y) {
+    const std::size_t o = static_cast<std::size_t>(y) * width_;
+    const float* range = frame.range_m.ptr<float>(y);
+    const float* mean_row = mean() + o;
+    Label* label = label_.data() + o;
+    std::uint8_t* mask = foreground_mask_.ptr<std::uint8_t>(y);
+    const float ce = row_cos_[static_cast<std::size_t>(y)];
+    const float se = row_sin_[static_cast<std::size_t>(y)];
+    const float cols_per_rad = row_cols_per_rad_[static_cast<std::size_t>(y)];
+    for (int x = 0; x < width_; ++x) {
+      const Label l = label[x];
+      const bool foreground = l == foreground_label;
+      if (!foreground && l != kFarther) continue;
+      const float r = range[x];
+      const float rho = std::min(r, mean_row[x]);
+      const float ca = col_cos_[static_cast<std::size_t>(x)];
+      const float sa = col_sin_[static_cast<std::size_t>(x)];
+      const float w_az = -s.wx * sa + s.wy * ca;
+      const float w_el = -s.wx * se * ca - s.wy * se * sa + s.wz * ce;
+      const float t_az = -s.tx * sa + s.ty * ca;
+      const float t_el = -s.tx * se * ca - s.ty * se * sa + s.tz * ce;
+      const float horizontal = std::fabs(w_el + t_az / rho);
+      const float vertical = std::fabs(t_el / rho - w_az);
+      const int hc = window_half_size(horizontal * cols_per_rad, s.max_cols);
+      const int hr = window_half_size(vertical * s.rows_per_rad, s.max_rows);
+      counts.search_cols = std::max(counts.search_cols, hc);
+      counts.search_rows = std::max(counts.search_rows, hr);
+      const int y0 = std::max(0, y - hr), y1 = std::min(height_ - 1, y + hr);
+      const int x0 = std::max(0, x - hc), x1 = std::min(width_ - 1, x + hc);
+      bool match = false;
+      for (int yy = y0; yy <= y1; ++yy) {
+        const std::size_t k = static_cast<std::size_t>(yy) * width_;
+        for (int xx = x0; xx <= x1; ++xx) {
+          match |= std::fabs(r - predicted[k + xx]) < band[k + xx];
+        }
+      }
+      if (!match) continue;
+      label[x] = kCamera;
+      mask[x] = 0;
+      explained_foreground += foreground;
+      explained_farther += !foreground;
+    }
+  }
+  const int explained = explained_foreground + explained_farther;
+  counts.camera_motion += explained;
+  counts.camera_neighbourhood = explained;
+  counts.foreground -= explained_foreground;
+  counts.farther -= explained_farther;
+  if (!p.components) counts.accepted = counts.foreground;
+  if (explained_foreground == 0) return;
+  // The band of rows holding foreground may have shrunk.
+  const int first = first_foreground_row_, last = last_foreground_row_;
+  first_foreground_row_ = -1;
+  last_foreground_row_ = -1;
+  for (int y = first; y <= last; ++y) {
+    const Label* label = label_.data() + static_cast<std::size_t>(y) * width_;
+    if (std::find(label, label + width_, foreground_label) == label + width_) continue;
+    if (first_foreground_row_ < 0) first_foreground_row_ = y;
+    last_foreground_row_ = y;
+  }
+}
+
 // Step 5 (paper: "We remove these artifacts by filtering connected components by size and
 // shape. These pixels are marked for fast relearning"): 8-connected components of the
 // foreground mask. Fewer than min_component_pixels: noise (default rate, not salient). More
-// than max_component_share of the image, or fill = area / bounding-box area below min_fill (the
-// slivers a moving depth edge leaves): misclassified (fast_relearn_rate, not salient). The rest
-// are accepted: salient, learning as step 3 decided (halted when closer/farther is on).
+// than max_component_share of the image, fill = area / bounding-box area below min_fill (the
+// slivers a moving depth edge leaves), or a bounding box narrower than min_component_cols or
+// shorter than min_component_rows (a depth edge that shifted or flickered by a pixel or two,
+// many rows tall: a table leg under mount vibration): misclassified (fast_relearn_rate, not
+// salient). The rest are accepted: salient, learning as step 3 decided (halted when
+// closer/farther is on).
 // BBDT (CCL_GRANA) is asked for explicitly: with statistics it ran about 3x faster than
 // OpenCV 4.6's default (Spaghetti) on 450 x 80 masks, single-threaded.
 void BackgroundAttentionImpl::filter_components(BackgroundFrameCounts& counts) {
@@ -485,7 +646,9 @@ void BackgroundAttentionImpl::filter_components(BackgroundFrameCounts& counts) {
     Label l = kAccepted;
     if (area < config_.min_component_pixels) {
       l = kNoise;
-    } else if (area > max_area || area < config_.min_fill * box) {
+    } else if (area > max_area || area < config_.min_fill * box ||
+               s[cv::CC_STAT_WIDTH] < config_.min_component_cols ||
+               s[cv::CC_STAT_HEIGHT] < config_.min_component_rows) {
       l = kMisclassified;
     } else {
       ++counts.accepted_components;
@@ -577,6 +740,9 @@ void BackgroundAttentionImpl::process_into(const Frame& frame, SaliencyMap& out)
     const MotionParams m{r(0, 2), r(1, 2), r(2, 2), t.x(), t.y(), t.z()};
     classify<true>(frame, p, m, counts);
     counts.odometry_used = true;
+    if (config_.odometry_search && counts.foreground + counts.farther > 0) {
+      search_neighbourhood(frame, p, search_params(*motion), counts);
+    }
   } else {
     classify<false>(frame, p, MotionParams{}, counts);
   }
@@ -595,6 +761,7 @@ void BackgroundAttentionImpl::process_into(const Frame& frame, SaliencyMap& out)
     filter_components(counts);
   }
   update_and_score(frame, p, out.saliency);
+  attn2_debug_labels = &label_;  // ATTN2-DEBUG
 
   ++stats_.frames;
   stats_.last = counts;
@@ -613,6 +780,9 @@ cv::Mat1f BackgroundAttentionImpl::plane_copy(int plane, bool square_root) const
 }
 
 }  // namespace
+
+// ATTN2-DEBUG (temporary, remove)
+const std::vector<std::uint8_t>* attn2_debug_labels = nullptr;
 
 std::unique_ptr<BackgroundAttention> make_background_attention(
     const BackgroundModelConfig& config) {

@@ -381,7 +381,9 @@ struct FoveationNode::Impl {
                  Clock::time_point last_sample, std::shared_ptr<protocol::RegionOfInterest> roi) {
     const auto now = Clock::now();
     bool sent = false;
-    if (session == link_session && sensor_conn && geometry) {
+    if (session != link_session || !sensor_conn || !geometry) {
+      locked([&] { ++counters.plans_not_sent_unlinked; });
+    } else {
       // Estimated sensor clock now, and the wall time left before the target slot begins.
       double remaining_ms = 1e9;
       if (have_sample_clock) {
@@ -569,8 +571,10 @@ struct FoveationNode::Impl {
     for (const std::uint64_t tag : it->second.conn->droppable_tags()) {
       if ((tag & kSaliencyTag) == 0) ++discarded;
     }
+    const bool subscribed = it->second.subscribed;
     locked([&] {
       --counters.clients_connected;
+      if (subscribed) --counters.clients_subscribed;
       counters.frames_discarded += discarded;
     });
     clients.erase(it);
@@ -581,11 +585,15 @@ struct FoveationNode::Impl {
     if (it == clients.end()) return;
     ClientSession& session = it->second;
     if (auto* sub = std::get_if<protocol::Subscribe>(&message)) {
+      const bool first = !session.subscribed;
       session.subscribed = true;
       session.streams = sub->streams;
       session.name = sub->client_name;
       protocol::InputInForce m;
-      locked([&] { m.state = in_force; });
+      locked([&] {
+        m.state = in_force;
+        if (first) ++counters.clients_subscribed;
+      });
       session.conn->send(detail::encode_shared(protocol::Message{m}));
       return;
     }
@@ -806,13 +814,15 @@ std::string to_json(const NodeStats& s) {
                  {"missing_samples", s.missing_samples}};
   j["plans"] = {{"computed", s.plans_computed},
                 {"sent", s.plans_sent},
+                {"not_sent_unlinked", s.plans_not_sent_unlinked},
                 {"acked", s.plans_acked},
                 {"rejected", s.plans_rejected}};
   j["deadline_misses"] = {{"total", s.deadline_misses},
                           {"not_sent_late", s.plans_not_sent_late},
                           {"rejected_late", s.plans_rejected_late},
                           {"attention_drops", s.attention_drops}};
-  j["clients"] = {{"connected", s.clients_connected},     {"total", s.clients_total},
+  j["clients"] = {{"connected", s.clients_connected},     {"subscribed", s.clients_subscribed},
+                  {"total", s.clients_total},
                   {"frames_offered", s.frames_offered},   {"frames_delivered", s.frames_delivered},
                   {"frames_dropped", s.frames_dropped},   {"frames_discarded", s.frames_discarded},
                   {"inputs_accepted", s.inputs_accepted}, {"inputs_refused", s.inputs_refused}};

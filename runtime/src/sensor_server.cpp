@@ -4,6 +4,7 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <cerrno>
 #include <condition_variable>
 #include <future>
 #include <map>
@@ -30,6 +31,7 @@ void SensorServerConfig::validate() const {
                    1024.0 * 1024.0, 1024.0 * 1024.0 * 1024.0);
   require_in_range("sensor_server.drop_every_nth_batch", drop_every_nth_batch, 0.0, 1e6);
   require_in_range("sensor_server.corrupt_every_nth_batch", corrupt_every_nth_batch, 0.0, 1e6);
+  require_in_range("sensor_server.scanner_nice", scanner_nice, 0.0, 19.0);
   if (frames && *frames == 0) {
     throw ConfigError("sensor_server.frames", "= 0: must be at least 1 when given");
   }
@@ -281,8 +283,13 @@ struct SensorServer::Impl {
   void run_scanner() {
     // The simulator's ray casting stands in for the scanner hardware; on a shared machine it
     // must not delay the I/O threads (plans in, samples out), so it runs at a lower priority
-    // (nice + 10 for this thread only; raising niceness needs no privilege).
-    setpriority(PRIO_PROCESS, static_cast<id_t>(::gettid()), 10);
+    // (niceness + scanner_nice for this thread only; raising niceness needs no privilege).
+    if (config.scanner_nice > 0) {
+      const auto tid = static_cast<id_t>(::gettid());
+      errno = 0;
+      const int current = getpriority(PRIO_PROCESS, tid);
+      if (errno == 0) setpriority(PRIO_PROCESS, tid, std::min(19, current + config.scanner_nice));
+    }
     {
       std::unique_lock lock(mutex);
       cv.wait(lock,

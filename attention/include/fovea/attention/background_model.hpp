@@ -64,6 +64,26 @@ struct BackgroundModelConfig {
   /// Metres, default 0.10, allowed [0, 100]. Covers odometry error and the per-pixel
   /// approximation (the model point seen along its old ray, not re-projected).
   double odometry_tolerance_m = 0.10;
+  /// Step 2's neighbourhood test, default true: a candidate the odometry does not explain at its
+  /// own pixel is still camera motion when its range matches (the same test, against that
+  /// pixel's own sigma) the predicted range of ANY model pixel in a window around it. Under
+  /// rotation and translation the image slides by a pixel or more per frame near a depth edge,
+  /// so the pixel now sees the surface its neighbour's model holds (a box edge moved into
+  /// pixels whose model is the wall behind it). The window's half-size is, per candidate, the
+  /// image displacement the odometry's motion causes for the nearer of the observed and the
+  /// model range, rounded up, per axis (columns from the horizontal part, rows from the
+  /// vertical part; formula in background_attention.cpp), capped at odometry_search_max_cols
+  /// and odometry_search_max_rows. No motion (a static sensor) gives a window of 0: static
+  /// scenes are unchanged. Only candidates are searched. false: the paper's per-pixel test only.
+  bool odometry_search = true;
+  /// Step 2: largest half-width of the neighbourhood window, columns, default 4, allowed
+  /// [0, 64]. 4 columns (0.8 deg on the default grid) covers a 0.4 deg turn plus 0.025 m of
+  /// travel seen at 2.5 m; a larger displacement is not a small-window matter (step 4 and
+  /// step 5 handle it) and a wider window would start explaining objects beside furniture.
+  int odometry_search_max_cols = 4;
+  /// Step 2: largest half-height of the neighbourhood window, rows, default 2, allowed [0, 64].
+  /// Rows are about 4 times coarser than columns on the default grid (0.78 vs 0.2 deg).
+  int odometry_search_max_rows = 2;
   /// Step 3, default true: a candidate closer than the model is a foreground object (learning
   /// halts there, rate 0); one farther away is a background change (uncovered or moved away):
   /// relearnt at farther_rate and never salient. false: both sides are foreground candidates
@@ -96,6 +116,15 @@ struct BackgroundModelConfig {
   /// (thin slivers: moving depth edges under camera motion). Unitless, default 0.15, allowed
   /// [0, 1].
   double min_fill = 0.15;
+  /// Step 5: components whose bounding box is narrower than this are misclassified (a depth
+  /// edge that moved or flickered by a column or two: a thin table leg under mount vibration,
+  /// a post edge under a turn). Columns, default 3 (0.6 deg on the default grid: an object
+  /// 0.5 m wide stays wider than that out to 45 m), allowed [1, 1e6]; 1 disables the test.
+  int min_component_cols = 3;
+  /// Step 5: components whose bounding box is shorter than this are misclassified (the same for
+  /// horizontal edges). Rows, default 1 (disabled: one row is already 0.78 deg on the default
+  /// grid, the height of a thin arm link at 3 m), allowed [1, 1e6].
+  int min_component_rows = 1;
   /// Step 5: learning rate of misclassified regions. Per frame, default 0.5, allowed (0, 1].
   double fast_relearn_rate = 0.5;
 

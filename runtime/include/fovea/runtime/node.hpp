@@ -73,8 +73,11 @@ struct NodeStats {
   std::uint64_t zoomed_with_plan = 0;  ///< zoomed frames the sensor scanned with our plan
   std::uint64_t zoomed_fallback = 0;   ///< zoomed frames scanned uniform
   // plans and deadlines
-  std::uint64_t plans_computed = 0;
+  std::uint64_t plans_computed = 0;  ///< = sent + not_sent_late + not_sent_unlinked
   std::uint64_t plans_sent = 0;
+  /// Computed for a sensor session that had ended before the plan could go out (the sensor
+  /// went away): not sent, not a deadline miss (no slot of a live sensor awaited it).
+  std::uint64_t plans_not_sent_unlinked = 0;
   std::uint64_t plans_acked = 0;
   std::uint64_t plans_rejected = 0;   ///< by the sensor, any reason
   std::uint64_t deadline_misses = 0;  ///< not sent (late) + rejected late + attention drops
@@ -88,6 +91,7 @@ struct NodeStats {
   std::uint64_t stray_samples = 0;      ///< rejected by the assembler or of no open frame
   // clients
   std::uint64_t clients_connected = 0;  ///< now
+  std::uint64_t clients_subscribed = 0;  ///< now: connected and subscribed (frames go to these)
   std::uint64_t clients_total = 0;
   std::uint64_t frames_offered = 0;    ///< frames queued toward subscribed clients
   std::uint64_t frames_delivered = 0;  ///< written completely to a client socket

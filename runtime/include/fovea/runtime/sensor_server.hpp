@@ -26,7 +26,7 @@
 // unscanned.
 //
 // Threads: one I/O thread (Asio: accept, read plans, write) and one scanner thread (pacing,
-// scanning, encoding). Outgoing data waits in a queue bounded by max_send_queue_bytes; when a
+// scanning, encoding; niced by scanner_nice). Outgoing data waits in a queue bounded by max_send_queue_bytes; when a
 // slow node lets it fill, whole messages are dropped and counted (the node sees missing
 // samples). Thread safety: all public functions may be called from any thread.
 
@@ -52,6 +52,11 @@ struct SensorServerConfig {
   double hello_timeout_s = 2.0;            ///< (0, 60]
   std::uint64_t plan_horizon_frames = 16;  ///< [1, 1000]
   std::size_t max_send_queue_bytes = 64u << 20;  ///< [1 MiB, 1 GiB]
+  /// Niceness added to the scanner thread's (its ray casting must not delay the I/O threads on
+  /// a shared machine), [0, 19]; 0 leaves its priority alone. A raised niceness starves the
+  /// simulator on a machine busy with normal-priority work (it then lags its clock and catches
+  /// up), so tests that share a loaded machine use 0.
+  int scanner_nice = 10;
   /// Testing aid, 0 by default: every n-th sample_batch is not sent (a lossy link), [0, 1e6].
   std::uint32_t drop_every_nth_batch = 0;
   /// Testing aid, 0 by default: in every n-th sample_batch one payload byte is flipped after
