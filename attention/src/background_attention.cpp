@@ -9,15 +9,20 @@
 // need strided loads and shuffles here. The frame's decisions live in one byte per pixel (a
 // Label), plus the foreground mask step 5 hands to OpenCV, so a frame streams the model twice
 // (classify reads it, and carries the means when the odometry is used; update_and_score reads
-// and writes it) and little else.
+// and writes it) and little else. With the odometry, classify also writes each model pixel's
+// predicted range and match band into two more planes, which the neighbourhood test reads; the
+// previous frame's labels are kept (two label planes, swapped per frame) for that test too.
 //
 // Per frame:
-//   classify          steps 1-3, writes a Label per pixel, the mask and the band of rows
-//                     holding foreground
-//   (step 4)          counts of classify decide overall scene motion
-//   filter_components step 5 on the mask's band, rewrites the labels of foreground pixels
-//   update_and_score  steps 6-7, turns each Label into a learning rate, updates, scores the
-//                     band (elsewhere nothing is accepted, saliency 0)
+//   classify             steps 1-3, writes a Label per pixel, the mask and the band of rows
+//                        holding foreground
+//   search_neighbourhood step 2's neighbourhood test on the candidates classify left
+//                        unexplained (with odometry and odometry_search)
+//   (step 4)             counts of classify decide overall scene motion
+//   filter_components    step 5 on the mask's band (cut_slivers, then connected components),
+//                        rewrites the labels of foreground pixels
+//   update_and_score     steps 6-7, turns each Label into a learning rate, updates, scores the
+//                        band (elsewhere nothing is accepted, saliency 0)
 // classify and update_and_score are branch-free row loops over restrict pointers that GCC
 // vectorises (SSE2 baseline); nothing is allocated after the first frame of a grid except by
 // OpenCV inside connectedComponentsWithStats (its scratch; our output Mats are reused).
@@ -41,7 +46,6 @@
 #include "fovea/core/geometry.hpp"
 
 namespace fovea::attention {
-extern const std::vector<std::uint8_t>* attn2_debug_labels;  // ATTN2-DEBUG
 namespace {
 
 // What steps 1-5 decided for a pixel (the label plane).
@@ -56,6 +60,8 @@ constexpr Label kAccepted = 6;       // step 5: in an accepted component, salien
 constexpr Label kNoise = 7;          // step 5: too small a component, default rate
 constexpr Label kMisclassified = 8;  // step 5: too large or too thin a component, fast relearn
 constexpr Label kCarried = 9;  // step 2: a match moved by the odometry: default rate, no variance
+constexpr Label kSliver = 10;  // step 5, transient: on too narrow a run, misclassified unless it
+                               // hangs on an accepted component
 
 constexpr double kAngleTolerance = 1e-9;
 constexpr float kMaxRange = std::numeric_limits<float>::max();
@@ -70,6 +76,7 @@ struct KernelParams {
   bool scene = false;        // step 4 fired on this frame
   bool carry_model = false;  // step 2 carries the means to the new viewpoint
   float carry_noise_m = 0;   // a carry larger than this keeps the variance from learning
+  bool noise_gain = false;   // noise components teach the variance (noise_teaches_variance)
 };
 
 // current_from_previous in float. Its first two rotation columns are pre-applied to the column
@@ -85,6 +92,8 @@ struct SearchParams {
   float wx = 0, wy = 0, wz = 0, tx = 0, ty = 0, tz = 0;
   float rows_per_rad = 0;  // 1 / row pitch (0: a single row, no vertical search)
   int max_cols = 0, max_rows = 0;
+  bool keep_accepted = false;  // odometry_search_keeps_accepted
+  bool directed = false;       // odometry_search_directed
 };
 
 // Pixel counts accumulated by classify_row.
@@ -98,7 +107,7 @@ struct ClassifyRow {
   const float* __restrict range;
   const std::uint8_t* __restrict valid;
   const std::uint8_t* __restrict missing;
-  float* __restrict mean;  // written only when step 2 carries the model
+  float* __restrict mean;       // written only when step 2 carries the model
   float* __restrict predicted;  // step 2: the model's predicted range (written with odometry)
   float* __restrict band;       // step 2: its match band, < 0 where there is no model
   const float* __restrict variance;
@@ -222,7 +231,9 @@ void update_row(int width, UpdateRow q, KernelParams p) {
     a = select(l == kMisclassified, p.fast_rate, a);
     a = select(relearn, p.scene_rate, a);
     a = select(camera, 1.0f, a);
-    const bool gain = ((normal & !carried) | (accepted & accepted_gain)) & !relearn;
+    const bool noise = l == kNoise;
+    const bool gain =
+        ((normal & !carried & (!noise | p.noise_gain)) | (accepted & accepted_gain)) & !relearn;
     const float d = r - m;
     const float m2 = select(learn, r, m + a * d);
     const float v2 = select(learn, p.initial_var, v + select(gain, a, 0.0f) * (d * d - v));
@@ -261,6 +272,8 @@ class BackgroundAttentionImpl final : public BackgroundAttention {
 
   void reset() override {
     std::fill(model_.begin(), model_.end(), 0.0f);
+    // The next frame swaps this plane in as its previous labels: nothing was accepted before.
+    std::fill(label_.begin(), label_.end(), kInvalid);
     previous_pose_.reset();
   }
 
@@ -285,6 +298,8 @@ class BackgroundAttentionImpl final : public BackgroundAttention {
   SearchParams search_params(const Pose& motion) const;
   void search_neighbourhood(const Frame& frame, const KernelParams& p, const SearchParams& s,
                             BackgroundFrameCounts& counts);
+  int cut_slivers(const cv::Range& band);
+  int attach_slivers(const cv::Range& band);
   void filter_components(BackgroundFrameCounts& counts);
   void update_and_score(const Frame& frame, const KernelParams& p, cv::Mat1f& saliency);
   cv::Mat1f plane_copy(int plane, bool square_root) const;
@@ -295,17 +310,19 @@ class BackgroundAttentionImpl final : public BackgroundAttention {
   std::vector<double> row_elevation_rad_, col_azimuth_rad_;  // the grid the model lives on
   std::vector<float> row_cos_, row_sin_, col_cos_, col_sin_;
   std::vector<float> ray_x_, ray_y_, ray_z_;  // per column: R (cos az, sin az, 0), this frame
-  std::vector<float> row_cols_per_rad_;  // per row: 1 / (column pitch cos el); 0: one column
-  float rows_per_rad_ = 0.0f;            // 1 / row pitch; 0: one row
+  std::vector<float> row_cols_per_rad_;       // per row: 1 / (column pitch cos el); 0: one column
+  float rows_per_rad_ = 0.0f;                 // 1 / row pitch; 0: one row
 
-  std::vector<float> model_;  // [mean | variance | samples], each width * height (see top)
-  std::vector<Label> label_;  // this frame's decision per pixel
-  std::vector<float> predicted_, band_;  // step 2: each model pixel's prediction and band
+  std::vector<float> model_;           // [mean | variance | samples], each width * height (see top)
+  std::vector<Label> label_;           // this frame's decision per pixel
+  std::vector<Label> previous_label_;  // the previous processed frame's (kInvalid after a reset)
+  std::vector<float> predicted_, band_;   // step 2: each model pixel's prediction and band
   std::vector<std::uint8_t> no_missing_;  // a row of zeros for frames without a missing mask
   cv::Mat1b foreground_mask_;
   cv::Mat1i component_of_;
   cv::Mat component_stats_, component_centroids_;
   std::vector<Label> component_label_;
+  std::vector<int> flood_;         // step 5: pixels to visit while attaching slivers
   int first_foreground_row_ = -1;  // rows [first, last] hold every foreground pixel; -1: none
   int last_foreground_row_ = -1;
 
@@ -361,25 +378,30 @@ void BackgroundAttentionImpl::adopt_grid(const Frame& frame) {
   ray_y_.assign(w, 0.0f);
   ray_z_.assign(w, 0.0f);
   // The grid's mean pitch (uniform frames are evenly spaced in both axes).
+  // The grid's mean pitch, signed (columns per radian of azimuth, rows per radian of
+  // elevation: negative on the usual grids, whose azimuth and elevation decrease with the
+  // index). Uniform frames are evenly spaced in both axes.
   const double col_pitch_rad =
-      w > 1 ? std::abs(col_azimuth_rad_.front() - col_azimuth_rad_.back()) / (w - 1.0) : 0.0;
+      w > 1 ? (col_azimuth_rad_.back() - col_azimuth_rad_.front()) / (w - 1.0) : 0.0;
   const double row_pitch_rad =
-      h > 1 ? std::abs(row_elevation_rad_.front() - row_elevation_rad_.back()) / (h - 1.0) : 0.0;
+      h > 1 ? (row_elevation_rad_.back() - row_elevation_rad_.front()) / (h - 1.0) : 0.0;
   row_cols_per_rad_.resize(h);
   for (std::size_t i = 0; i < h; ++i) {
     const double across = col_pitch_rad * std::cos(row_elevation_rad_[i]);
-    row_cols_per_rad_[i] = across > 0.0 ? static_cast<float>(1.0 / across) : 0.0f;
+    row_cols_per_rad_[i] = across != 0.0 ? static_cast<float>(1.0 / across) : 0.0f;
   }
-  rows_per_rad_ = row_pitch_rad > 0.0 ? static_cast<float>(1.0 / row_pitch_rad) : 0.0f;
+  rows_per_rad_ = row_pitch_rad != 0.0 ? static_cast<float>(1.0 / row_pitch_rad) : 0.0f;
   no_missing_.assign(w, 0);
   model_.assign(3 * pixels(), 0.0f);
   label_.assign(pixels(), kInvalid);
+  previous_label_.assign(pixels(), kInvalid);
   predicted_.assign(pixels(), 0.0f);
   band_.assign(pixels(), -1.0f);
   foreground_mask_.create(height_, width_);
   component_of_.create(height_, width_);
   // At most one 8-connected component per 2 x 2 block, plus the background label.
   component_label_.reserve((h + 1) / 2 * ((w + 1) / 2) + 1);
+  flood_.reserve(pixels());
   previous_pose_.reset();
 }
 
@@ -418,6 +440,7 @@ KernelParams BackgroundAttentionImpl::kernel_params() const {
   p.components = c.heuristics && c.component_filter;
   p.carry_model = c.odometry_carries_model;  // only read when step 2 runs
   p.carry_noise_m = static_cast<float>(0.1 * c.min_sigma_m);
+  p.noise_gain = c.noise_teaches_variance;
   return p;
 }
 
@@ -437,7 +460,9 @@ KernelParams BackgroundAttentionImpl::kernel_params() const {
 // (current_from_previous), its predicted range |p'|; R ray = ce R (ca, sa, 0) + se R e_z, the
 // first term tabled per column for the frame. A candidate with |r - |p'|| < odometry_tolerance_m
 // + match_sigmas * sigma is camera motion. This per-pixel approximation keeps the point on its
-// old ray instead of re-projecting it into the new image (a later improvement).
+// old ray instead of re-projecting it into the new image (a later improvement). |p'| and its
+// band are also written, for every pixel with a model (valid this frame or not), into the
+// planes search_neighbourhood reads (odometry_search: the same test against neighbours).
 // Beyond the paper's text (odometry_carries_model, default on): every valid pixel with a model
 // that the odometry does not explain has its mean replaced by |p'| before step 6 learns, so the
 // model moves with the sensor: camera motion smaller than the match band (a slow sensor, or a
@@ -513,6 +538,8 @@ SearchParams BackgroundAttentionImpl::search_params(const Pose& motion) const {
   s.rows_per_rad = rows_per_rad_;
   s.max_cols = config_.odometry_search_max_cols;
   s.max_rows = config_.odometry_search_max_rows;
+  s.keep_accepted = config_.odometry_search_keeps_accepted;
+  s.directed = config_.odometry_search_directed;
   return s;
 }
 
@@ -524,6 +551,15 @@ inline int window_half_size(float pixels, int cap) noexcept {
   return pixels < static_cast<float>(cap) ? static_cast<int>(std::ceil(pixels)) : cap;
 }
 
+// The window's extent along one axis, as offsets [lo, hi] (lo <= 0 <= hi) from the candidate,
+// for a signed displacement of `shift` pixels (the content moved by +shift, so it came from
+// -shift). Symmetric: +-|shift|. Directed: from the source -shift to the pixel itself.
+inline void window_extent(float shift, int cap, bool directed, int& lo, int& hi) noexcept {
+  const int reach = window_half_size(std::fabs(shift), cap);
+  lo = directed && shift < 0.0f ? 0 : -reach;
+  hi = directed && shift > 0.0f ? 0 : reach;
+}
+
 // Step 2's neighbourhood test (odometry_search; beyond the paper's per-pixel test, in its
 // spirit: still each pixel against model pixels, nothing re-projected). Under rotation and
 // translation the image slides, so near a depth edge a pixel may now see the surface that its
@@ -533,7 +569,8 @@ inline int window_half_size(float pixels, int cap) noexcept {
 // band_k for ANY model pixel k in a window around it, predicted_k and band_k being what
 // classify computed for pixel k (its model point moved by the odometry, and
 // odometry_tolerance_m + match_sigmas * sigma_k). Such a pixel is labelled like any camera
-// motion (relearnt at once, mean := r).
+// motion (relearnt at once, mean := r). Candidates (closer or farther) are searched, except,
+// with odometry_search_keeps_accepted, those accepted as a moving object on the previous frame.
 //
 // The window. For a point at range rho seen along the unit ray d of the candidate, the motion
 // (rotation vector w, translation t: p' = R p + t) moves its direction, to first order, by
@@ -541,14 +578,18 @@ inline int window_half_size(float pixels, int cap) noexcept {
 // 0) and elevation e_el = (-sin el cos az, -sin el sin az, cos el) (d, e_az, e_el right-
 // handed, so (w x d).e_az = w.e_el and (w x d).e_el = -w.e_az) that is
 //   horizontal = w.e_el + t.e_az / rho,    vertical = t.e_el / rho - w.e_az   (radians),
-// i.e. |horizontal| / (column pitch cos el) columns and |vertical| / row pitch rows. rho is the
-// nearer of the observed range and the model's (carried) mean: the surface whose edge moved
-// is the near one (an edge that moved in is observed, one that moved away is in the model).
-// Each half-size is rounded up and capped (window_half_size); with no motion it is 0 and the
-// window is the pixel itself, which already failed, so a still sensor is unchanged.
+// i.e. a shift of horizontal / (column pitch cos el) columns and vertical / row pitch rows, the
+// pitches signed as the grid's angles run (on the usual grids azimuth and elevation decrease
+// with the index). rho is the nearer of the observed range and the model's (carried) mean: the
+// surface whose edge moved is the near one (an edge that moved in is observed, one that moved
+// away is in the model). Each reach is rounded up and capped (window_half_size); the directed
+// window spans from the pixel to where its content came from (minus the shift), the symmetric
+// one +-the reach. With no motion the reach is 0 and the window is the pixel itself, which
+// already failed, so a still sensor is unchanged.
 //
-// Cost: only candidates are searched, (2 cols + 1)(2 rows + 1) comparisons each, against the
-// two planes classify filled; nothing is allocated.
+// Cost: only candidates are searched, at most (cols + 1)(rows + 1) comparisons each directed,
+// (2 cols + 1)(2 rows + 1) symmetric, against the two planes classify filled; nothing is
+// allocated.
 void BackgroundAttentionImpl::search_neighbourhood(const Frame& frame, const KernelParams& p,
                                                    const SearchParams& s,
                                                    BackgroundFrameCounts& counts) {
@@ -561,6 +602,7 @@ void BackgroundAttentionImpl::search_neighbourhood(const Frame& frame, const Ker
     const float* range = frame.range_m.ptr<float>(y);
     const float* mean_row = mean() + o;
     Label* label = label_.data() + o;
+    const Label* previous = previous_label_.data() + o;
     std::uint8_t* mask = foreground_mask_.ptr<std::uint8_t>(y);
     const float ce = row_cos_[static_cast<std::size_t>(y)];
     const float se = row_sin_[static_cast<std::size_t>(y)];
@@ -569,6 +611,7 @@ void BackgroundAttentionImpl::search_neighbourhood(const Frame& frame, const Ker
       const Label l = label[x];
       const bool foreground = l == foreground_label;
       if (!foreground && l != kFarther) continue;
+      if (s.keep_accepted && previous[x] == kAccepted) continue;
       const float r = range[x];
       const float rho = std::min(r, mean_row[x]);
       const float ca = col_cos_[static_cast<std::size_t>(x)];
@@ -577,14 +620,15 @@ void BackgroundAttentionImpl::search_neighbourhood(const Frame& frame, const Ker
       const float w_el = -s.wx * se * ca - s.wy * se * sa + s.wz * ce;
       const float t_az = -s.tx * sa + s.ty * ca;
       const float t_el = -s.tx * se * ca - s.ty * se * sa + s.tz * ce;
-      const float horizontal = std::fabs(w_el + t_az / rho);
-      const float vertical = std::fabs(t_el / rho - w_az);
-      const int hc = window_half_size(horizontal * cols_per_rad, s.max_cols);
-      const int hr = window_half_size(vertical * s.rows_per_rad, s.max_rows);
-      counts.search_cols = std::max(counts.search_cols, hc);
-      counts.search_rows = std::max(counts.search_rows, hr);
-      const int y0 = std::max(0, y - hr), y1 = std::min(height_ - 1, y + hr);
-      const int x0 = std::max(0, x - hc), x1 = std::min(width_ - 1, x + hc);
+      const float horizontal = w_el + t_az / rho;
+      const float vertical = t_el / rho - w_az;
+      int c_lo, c_hi, r_lo, r_hi;
+      window_extent(horizontal * cols_per_rad, s.max_cols, s.directed, c_lo, c_hi);
+      window_extent(vertical * s.rows_per_rad, s.max_rows, s.directed, r_lo, r_hi);
+      counts.search_cols = std::max(counts.search_cols, std::max(-c_lo, c_hi));
+      counts.search_rows = std::max(counts.search_rows, std::max(-r_lo, r_hi));
+      const int y0 = std::max(0, y + r_lo), y1 = std::min(height_ - 1, y + r_hi);
+      const int x0 = std::max(0, x + c_lo), x1 = std::min(width_ - 1, x + c_hi);
       bool match = false;
       for (int yy = y0; yy <= y1; ++yy) {
         const std::size_t k = static_cast<std::size_t>(yy) * width_;
@@ -601,7 +645,7 @@ void BackgroundAttentionImpl::search_neighbourhood(const Frame& frame, const Ker
   }
   const int explained = explained_foreground + explained_farther;
   counts.camera_motion += explained;
-  counts.camera_neighbourhood = explained;
+  counts.neighbourhood = explained;
   counts.foreground -= explained_foreground;
   counts.farther -= explained_farther;
   if (!p.components) counts.accepted = counts.foreground;
@@ -618,25 +662,102 @@ void BackgroundAttentionImpl::search_neighbourhood(const Frame& frame, const Ker
   }
 }
 
+// Step 5's shape test for slivers (min_component_cols, min_component_rows), on the band of
+// rows holding foreground: a foreground pixel on no horizontal run of at least
+// min_component_cols foreground pixels, or (then, on what is left) on no vertical run of at
+// least min_component_rows, is a depth-edge sliver: taken out of the mask and labelled
+// misclassified. This is the opening of the mask by a line of that length, written as a run
+// scan (exact for any length, where OpenCV's morphologyEx anchors an even-length line off
+// centre, and no scratch image). Returns the number of pixels cut.
+int BackgroundAttentionImpl::cut_slivers(const cv::Range& band) {
+  const int min_cols = config_.min_component_cols;
+  const int min_rows = config_.min_component_rows;
+  int cut = 0;
+  const auto cut_run = [&](std::uint8_t* m, Label* l, int length, std::ptrdiff_t stride) {
+    for (int k = 0; k < length; ++k) {
+      m[k * stride] = 0;
+      l[k * stride] = kSliver;
+    }
+    cut += length;
+  };
+  if (min_cols > 1) {
+    for (int y = band.start; y < band.end; ++y) {
+      std::uint8_t* m = foreground_mask_.ptr<std::uint8_t>(y);
+      Label* l = label_.data() + static_cast<std::size_t>(y) * width_;
+      for (int x = 0; x < width_;) {
+        if (m[x] == 0) {
+          ++x;
+          continue;
+        }
+        const int start = x;
+        while (x < width_ && m[x] != 0) ++x;
+        if (x - start < min_cols) cut_run(m + start, l + start, x - start, 1);
+      }
+    }
+  }
+  if (min_rows > 1) {
+    const std::ptrdiff_t stride = width_;
+    for (int x = 0; x < width_; ++x) {
+      for (int y = band.start; y < band.end;) {
+        if (foreground_mask_(y, x) == 0) {
+          ++y;
+          continue;
+        }
+        const int start = y;
+        while (y < band.end && foreground_mask_(y, x) != 0) ++y;
+        if (y - start < min_rows) {
+          cut_run(foreground_mask_.ptr<std::uint8_t>(start) + x,
+                  label_.data() + static_cast<std::size_t>(start) * width_ + x, y - start, stride);
+        }
+      }
+    }
+  }
+  return cut;
+}
+
 // Step 5 (paper: "We remove these artifacts by filtering connected components by size and
 // shape. These pixels are marked for fast relearning"): 8-connected components of the
-// foreground mask. Fewer than min_component_pixels: noise (default rate, not salient). More
-// than max_component_share of the image, fill = area / bounding-box area below min_fill (the
-// slivers a moving depth edge leaves), or a bounding box narrower than min_component_cols or
-// shorter than min_component_rows (a depth edge that shifted or flickered by a pixel or two,
-// many rows tall: a table leg under mount vibration): misclassified (fast_relearn_rate, not
-// salient). The rest are accepted: salient, learning as step 3 decided (halted when
-// closer/farther is on).
+// foreground mask. Size first: fewer than min_component_pixels is noise (not salient; default
+// rate for the mean, the variance only with noise_teaches_variance). Then shape: cut_slivers
+// takes the pixels of runs too narrow (or too short) out of the rest, and the components are
+// labelled again (a remnant below min_component_pixels is noise too). More than
+// max_component_share of the image, or fill = area / bounding-box area below min_fill (the
+// diagonal slivers a moving depth edge leaves): misclassified (fast_relearn_rate, not salient).
+// The rest are accepted: salient, learning as step 3 decided (halted when closer/farther is on).
+// Last, slivers hanging on an accepted component join it (attach_slivers, slivers_attach).
 // BBDT (CCL_GRANA) is asked for explicitly: with statistics it ran about 3x faster than
 // OpenCV 4.6's default (Spaghetti) on 450 x 80 masks, single-threaded.
 void BackgroundAttentionImpl::filter_components(BackgroundFrameCounts& counts) {
   // Only the band of rows holding foreground is labelled (area, bounding box and fill do not
   // change); the band's label Mat is a view into the preallocated one, so nothing reallocates.
   const cv::Range band(first_foreground_row_, last_foreground_row_ + 1);
+  cv::Mat1b mask = foreground_mask_.rowRange(band);
   cv::Mat1i labels = component_of_.rowRange(band);
-  const int count =
-      cv::connectedComponentsWithStats(foreground_mask_.rowRange(band), labels, component_stats_,
-                                       component_centroids_, 8, CV_32S, cv::CCL_GRANA);
+  const std::size_t begin = static_cast<std::size_t>(band.start) * width_;
+  const std::size_t end = static_cast<std::size_t>(band.end) * width_;
+  int slivers = 0;
+  if (config_.min_component_cols > 1 || config_.min_component_rows > 1) {
+    // Size before shape: a component too small is noise whatever its shape. Its pixels leave
+    // the mask, then the slivers are cut from what is left.
+    cv::connectedComponentsWithStats(mask, labels, component_stats_, component_centroids_, 8,
+                                     CV_32S, cv::CCL_GRANA);
+    const int* component = labels.ptr<int>(0);
+    std::uint8_t* m = mask.ptr<std::uint8_t>(0);
+    for (std::size_t i = begin; i < end; ++i) {
+      const int c = component[i - begin];
+      if (c == 0 || component_stats_.at<int>(c, cv::CC_STAT_AREA) >= config_.min_component_pixels) {
+        continue;
+      }
+      label_[i] = kNoise;
+      m[i - begin] = 0;
+      ++counts.noise;
+    }
+    slivers = cut_slivers(band);
+    counts.slivers = slivers;
+    counts.misclassified += slivers;
+  }
+  const int count = cv::connectedComponentsWithStats(
+      mask, labels, component_stats_, component_centroids_, 8, CV_32S, cv::CCL_GRANA);
   const double max_area = config_.max_component_share * static_cast<double>(pixels());
   component_label_.assign(static_cast<std::size_t>(count), kInvalid);
   for (int c = 1; c < count; ++c) {
@@ -646,9 +767,7 @@ void BackgroundAttentionImpl::filter_components(BackgroundFrameCounts& counts) {
     Label l = kAccepted;
     if (area < config_.min_component_pixels) {
       l = kNoise;
-    } else if (area > max_area || area < config_.min_fill * box ||
-               s[cv::CC_STAT_WIDTH] < config_.min_component_cols ||
-               s[cv::CC_STAT_HEIGHT] < config_.min_component_rows) {
+    } else if (area > max_area || area < config_.min_fill * box) {
       l = kMisclassified;
     } else {
       ++counts.accepted_components;
@@ -657,8 +776,6 @@ void BackgroundAttentionImpl::filter_components(BackgroundFrameCounts& counts) {
   }
   // The band is continuous: full rows of a continuous Mat created by adopt_grid.
   const int* component = labels.ptr<int>(0);
-  const std::size_t begin = static_cast<std::size_t>(band.start) * width_;
-  const std::size_t end = static_cast<std::size_t>(band.end) * width_;
   for (std::size_t i = begin; i < end; ++i) {
     if (label_[i] != kForeground) continue;
     const Label l = component_label_[static_cast<std::size_t>(component[i - begin])];
@@ -667,6 +784,49 @@ void BackgroundAttentionImpl::filter_components(BackgroundFrameCounts& counts) {
     counts.noise += l == kNoise;
     counts.misclassified += l == kMisclassified;
   }
+  if (slivers == 0) return;
+  const int attached = config_.slivers_attach ? attach_slivers(band) : 0;
+  counts.accepted += attached;
+  counts.slivers_attached = attached;
+  counts.slivers -= attached;
+  counts.misclassified -= attached;
+  for (std::size_t i = begin; i < end; ++i) {
+    if (label_[i] == kSliver) label_[i] = kMisclassified;
+  }
+}
+
+// Step 5: slivers 8-connected to an accepted component, directly or through other slivers, are
+// part of that object (a thin post on a robot, an arm's thin gripper): accepted. Returns how
+// many. A flood fill from the accepted pixels over the sliver pixels of the band.
+int BackgroundAttentionImpl::attach_slivers(const cv::Range& band) {
+  const auto sliver_neighbours = [&](int y, int x, auto&& visit) {
+    for (int yy = std::max(band.start, y - 1); yy <= std::min(band.end - 1, y + 1); ++yy) {
+      for (int xx = std::max(0, x - 1); xx <= std::min(width_ - 1, x + 1); ++xx) {
+        const std::size_t j = static_cast<std::size_t>(yy) * width_ + xx;
+        if (label_[j] == kSliver) visit(j);
+      }
+    }
+  };
+  flood_.clear();
+  int attached = 0;
+  const auto accept = [&](std::size_t j) {
+    label_[j] = kAccepted;
+    flood_.push_back(static_cast<int>(j));
+    ++attached;
+  };
+  for (int y = band.start; y < band.end; ++y) {
+    for (int x = 0; x < width_; ++x) {
+      if (label_[static_cast<std::size_t>(y) * width_ + x] == kAccepted) {
+        sliver_neighbours(y, x, accept);
+      }
+    }
+  }
+  while (!flood_.empty()) {
+    const int i = flood_.back();
+    flood_.pop_back();
+    sliver_neighbours(i / width_, i % width_, accept);
+  }
+  return attached;
 }
 
 // Steps 6 and 7, one row at a time.
@@ -680,8 +840,10 @@ void BackgroundAttentionImpl::filter_components(BackgroundFrameCounts& counts) {
 // modelled pixel on a scene-motion frame, step 4) and 1 (odometry-explained, mean := r) where a
 // heuristic relearns. Where a heuristic relearns or halts, the variance is left alone: the
 // deviation there is a change of surface, not range noise, and feeding it into the variance
-// would blind the pixel for many frames (a 1 m jump at rate 0.5 makes sigma 0.7 m). This departs
-// from the plain update on purpose; without heuristics every candidate updates both.
+// would blind the pixel for many frames (a 1 m jump at rate 0.5 makes sigma 0.7 m). The same
+// holds for noise components (a too small group of candidates: mean at the default rate,
+// variance only with noise_teaches_variance) and for kCarried matches (see classify). This
+// departs from the plain update on purpose; without heuristics every candidate updates both.
 // A learnt pixel starts at mean = r, variance = initial_sigma_m^2, one sample.
 //
 // Step 7 (paper: "comparing the newly acquired range measurements with the now updated
@@ -724,6 +886,7 @@ void BackgroundAttentionImpl::process_into(const Frame& frame, SaliencyMap& out)
     return;
   }
   if (!same_grid(frame)) adopt_grid(frame);
+  label_.swap(previous_label_);  // classify writes every label of the frame
   out.saliency.create(height_, width_);
 
   const std::optional<Pose> motion = motion_since_previous(frame);
@@ -761,7 +924,6 @@ void BackgroundAttentionImpl::process_into(const Frame& frame, SaliencyMap& out)
     filter_components(counts);
   }
   update_and_score(frame, p, out.saliency);
-  attn2_debug_labels = &label_;  // ATTN2-DEBUG
 
   ++stats_.frames;
   stats_.last = counts;
@@ -780,9 +942,6 @@ cv::Mat1f BackgroundAttentionImpl::plane_copy(int plane, bool square_root) const
 }
 
 }  // namespace
-
-// ATTN2-DEBUG (temporary, remove)
-const std::vector<std::uint8_t>* attn2_debug_labels = nullptr;
 
 std::unique_ptr<BackgroundAttention> make_background_attention(
     const BackgroundModelConfig& config) {

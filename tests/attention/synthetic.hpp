@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <optional>
 #include <random>
+#include <utility>
 #include <vector>
 
 #include <opencv2/core.hpp>
@@ -60,6 +61,76 @@ inline cv::Mat1f wall_range(const Grid& grid, double wall_x_m, const Pose& world
     }
   }
   return range;
+}
+
+/// Yaw (about the sensor's z axis, counter-clockwise seen from above) by `radians`.
+inline Pose yaw(double radians) {
+  Pose p = Pose::Identity();
+  p.linear() = Eigen::AngleAxisd(radians, Eigen::Vector3d::UnitZ()).matrix();
+  return p;
+}
+
+/// The grid's column pitch, radians (the default grid: 0.2 deg).
+inline double column_pitch_rad(const Grid& grid) {
+  return std::abs(grid.azimuth_rad.front() - grid.azimuth_rad.back()) / (grid.width - 1);
+}
+
+/// A world-fixed patch of the plane x = plane_x_m (world), pasted over `range`: every ray of
+/// `grid`, seen from `world_from_sensor`, whose world direction has an azimuth in [az_lo, az_hi]
+/// and an elevation in [el_lo, el_hi] (radians, world axes) gets the range to that plane. With
+/// the sensor at the origin and unrotated, the patch covers columns c whose azimuth lies in the
+/// interval; a yaw of k column pitches moves it by k columns.
+inline void paste_plane_patch(cv::Mat1f& range, const Grid& grid, const Pose& world_from_sensor,
+                              double plane_x_m, double az_lo, double az_hi, double el_lo,
+                              double el_hi) {
+  const Eigen::Matrix3d r = world_from_sensor.linear();
+  const double origin_x = world_from_sensor.translation().x();
+  for (int i = 0; i < grid.height; ++i) {
+    for (int j = 0; j < grid.width; ++j) {
+      const Eigen::Vector3d d = r * ray_direction(grid.azimuth_rad[static_cast<std::size_t>(j)],
+                                                  grid.elevation_rad[static_cast<std::size_t>(i)]);
+      const double az = std::atan2(d.y(), d.x());
+      const double el = std::asin(d.z());
+      if (az < az_lo || az > az_hi || el < el_lo || el > el_hi) continue;
+      range(i, j) = static_cast<float>((plane_x_m - origin_x) / d.x());
+    }
+  }
+}
+
+/// A world-fixed rectangle y in [y_lo, y_hi], z in [z_lo, z_hi] (metres, world) of the plane
+/// x = plane_x_m, pasted over `range` where the rays of `grid` seen from `world_from_sensor`
+/// hit it (in front of the sensor).
+inline void paste_plane_rect(cv::Mat1f& range, const Grid& grid, const Pose& world_from_sensor,
+                             double plane_x_m, double y_lo, double y_hi, double z_lo, double z_hi) {
+  const Eigen::Matrix3d r = world_from_sensor.linear();
+  const Eigen::Vector3d o = world_from_sensor.translation();
+  for (int i = 0; i < grid.height; ++i) {
+    for (int j = 0; j < grid.width; ++j) {
+      const Eigen::Vector3d d = r * ray_direction(grid.azimuth_rad[static_cast<std::size_t>(j)],
+                                                  grid.elevation_rad[static_cast<std::size_t>(i)]);
+      const double s = (plane_x_m - o.x()) / d.x();
+      const Eigen::Vector3d hit = o + s * d;
+      if (s <= 0.0 || hit.y() < y_lo || hit.y() > y_hi || hit.z() < z_lo || hit.z() > z_hi) {
+        continue;
+      }
+      range(i, j) = static_cast<float>(s);
+    }
+  }
+}
+
+/// The azimuth interval covering columns [c0, c1) of `grid` (between the neighbouring column
+/// centres, so exactly those columns' rays fall inside), and the elevation interval covering
+/// rows [r0, r1).
+inline std::pair<double, double> columns_az(const Grid& grid, int c0, int c1) {
+  const double half = 0.5 * column_pitch_rad(grid);
+  return {grid.azimuth_rad[static_cast<std::size_t>(c1 - 1)] - half,
+          grid.azimuth_rad[static_cast<std::size_t>(c0)] + half};
+}
+inline std::pair<double, double> rows_el(const Grid& grid, int r0, int r1) {
+  const double half =
+      0.5 * std::abs(grid.elevation_rad.front() - grid.elevation_rad.back()) / (grid.height - 1);
+  return {grid.elevation_rad[static_cast<std::size_t>(r1 - 1)] - half,
+          grid.elevation_rad[static_cast<std::size_t>(r0)] + half};
 }
 
 /// Adds N(0, sigma_m^2) to every pixel.

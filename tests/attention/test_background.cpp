@@ -403,7 +403,11 @@ TEST_F(Background, TinyComponentsAreNoise) {
 }
 
 TEST_F(Background, ThinSliverIsMisclassifiedAndRelearntFast) {
-  auto a = make();
+  // The fill criterion on its own: by default this band (2 pixels per row) is already cut by
+  // the run test of min_component_cols (test_neighbourhood.cpp), with the same outcome.
+  BackgroundModelConfig c;
+  c.min_component_cols = 1;
+  auto a = make(c);
   warm_up(*a, 30);
   cv::Mat1f r = wall();
   cv::Mat1b sliver(size(), std::uint8_t{0});

@@ -87,6 +87,12 @@ TEST(BackgroundModelConfig, EveryOutOfRangeFieldIsNamed) {
       {"max_component_share", [](auto& c) { c.max_component_share = 1.01; }},
       {"min_fill", [](auto& c) { c.min_fill = -0.1; }},
       {"fast_relearn_rate", [](auto& c) { c.fast_relearn_rate = 0.0; }},
+      {"odometry_search_max_cols", [](auto& c) { c.odometry_search_max_cols = -1; }},
+      {"odometry_search_max_cols", [](auto& c) { c.odometry_search_max_cols = 65; }},
+      {"odometry_search_max_rows", [](auto& c) { c.odometry_search_max_rows = -1; }},
+      {"odometry_search_max_rows", [](auto& c) { c.odometry_search_max_rows = 65; }},
+      {"min_component_cols", [](auto& c) { c.min_component_cols = 0; }},
+      {"min_component_rows", [](auto& c) { c.min_component_rows = 0; }},
   };
   for (const BadValue& bad : cases) {
     BackgroundModelConfig c;
@@ -106,6 +112,10 @@ TEST(BackgroundModelConfig, BoundariesAreAccepted) {
   c.min_component_pixels = 1;
   c.min_fill = 0.0;
   c.max_component_share = 1.0;
+  c.odometry_search_max_cols = 0;
+  c.odometry_search_max_rows = 64;
+  c.min_component_cols = 1;
+  c.min_component_rows = 1;
   EXPECT_NO_THROW(c.validate());
 }
 

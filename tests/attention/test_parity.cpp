@@ -44,6 +44,7 @@ class Reference {
     const bool halting = c_.heuristics && c_.closer_farther;
     const bool components = c_.heuristics && c_.component_filter;
     const float carry_noise = static_cast<float>(0.1 * c_.min_sigma_m);
+    if (previous_kind_.empty()) previous_kind_.assign(pixels_.size(), Kind::invalid);
 
     // Step 2's motion: current^-1 * previous, both valid poses.
     std::optional<Pose> current;
@@ -59,6 +60,32 @@ class Reference {
     if (use_odometry) {
       rot = motion->linear().cast<float>();
       trans = motion->translation().cast<float>();
+    }
+
+    // Step 2's prediction of every model pixel (valid this frame or not), from its mean before
+    // any carry: the model point p = mean * ray moved by R, t, and its match band.
+    std::vector<float> predicted(pixels_.size(), 0.0f), band(pixels_.size(), -1.0f);
+    if (use_odometry) {
+      for (int i = 0; i < h; ++i) {
+        for (int j = 0; j < w; ++j) {
+          const std::size_t k = static_cast<std::size_t>(i) * w + j;
+          const Pixel& p = pixels_[k];
+          if (p.n == 0.0f) continue;
+          const double az = f.col_azimuth_rad[static_cast<std::size_t>(j)];
+          const double el = f.row_elevation_rad[static_cast<std::size_t>(i)];
+          const float ca = static_cast<float>(std::cos(az)), sa = static_cast<float>(std::sin(az));
+          const float ce = static_cast<float>(std::cos(el)), se = static_cast<float>(std::sin(el));
+          float q[3];
+          for (int a = 0; a < 3; ++a) {
+            q[a] = ce * (rot(a, 0) * ca + rot(a, 1) * sa) + se * rot(a, 2);
+          }
+          const float px = p.mean * q[0] + trans.x();
+          const float py = p.mean * q[1] + trans.y();
+          const float pz = p.mean * q[2] + trans.z();
+          predicted[k] = std::sqrt(px * px + py * py + pz * pz);
+          band[k] = tolerance + match * std::max(std::sqrt(p.var), min_sigma);
+        }
+      }
     }
 
     std::vector<Kind> kind(pixels_.size(), Kind::invalid);
@@ -81,26 +108,14 @@ class Reference {
         const float d = r - p.mean;
         const float threshold = match * std::max(std::sqrt(p.var), min_sigma);
         const bool candidate = std::fabs(d) > threshold;
-        if (use_odometry) {  // step 2: the model point p = mean * ray moved by R, t
-          const double az = f.col_azimuth_rad[static_cast<std::size_t>(j)];
-          const double el = f.row_elevation_rad[static_cast<std::size_t>(i)];
-          const float ca = static_cast<float>(std::cos(az)), sa = static_cast<float>(std::sin(az));
-          const float ce = static_cast<float>(std::cos(el)), se = static_cast<float>(std::sin(el));
-          float q[3];
-          for (int a = 0; a < 3; ++a) {
-            q[a] = ce * (rot(a, 0) * ca + rot(a, 1) * sa) + se * rot(a, 2);
-          }
-          const float px = p.mean * q[0] + trans.x();
-          const float py = p.mean * q[1] + trans.y();
-          const float pz = p.mean * q[2] + trans.z();
-          const float predicted = std::sqrt(px * px + py * py + pz * pz);
-          if (candidate && std::fabs(r - predicted) < tolerance + threshold) {
+        if (use_odometry) {  // step 2 at the pixel itself
+          if (candidate && std::fabs(r - predicted[k]) < tolerance + threshold) {
             kind[k] = Kind::camera;
             continue;
           }
           if (c_.odometry_carries_model) {  // the background is carried along
-            const bool moved = std::fabs(predicted - p.mean) > carry_noise;
-            p.mean = predicted;
+            const bool moved = std::fabs(predicted[k] - p.mean) > carry_noise;
+            p.mean = predicted[k];
             if (!candidate) {
               kind[k] = moved ? Kind::carried : Kind::match;
               continue;
@@ -122,17 +137,107 @@ class Reference {
       }
     }
 
+    // Step 2's neighbourhood test on the candidates left: the window from the motion's
+    // first-order displacement of the point at the nearer range, towards its source.
+    if (use_odometry && c_.odometry_search && foreground + farther > 0) {
+      const Eigen::AngleAxisd aa(motion->linear());
+      const Eigen::Vector3d wd = aa.angle() * aa.axis();
+      const float wx = static_cast<float>(wd.x()), wy = static_cast<float>(wd.y()),
+                  wz = static_cast<float>(wd.z());
+      const float tx = trans.x(), ty = trans.y(), tz = trans.z();
+      const double col_pitch = (f.col_azimuth_rad.back() - f.col_azimuth_rad.front()) / (w - 1.0);
+      const double row_pitch =
+          (f.row_elevation_rad.back() - f.row_elevation_rad.front()) / (h - 1.0);
+      const float rows_per_rad = static_cast<float>(1.0 / row_pitch);
+      // Half-size for a displacement of `px` pixels, and the directed extent [lo, hi].
+      const auto reach = [](float px, int cap) {
+        if (px < 1e-3f) return 0;
+        return px < static_cast<float>(cap) ? static_cast<int>(std::ceil(px)) : cap;
+      };
+      const auto extent = [&](float shift, int cap, int& lo, int& hi) {
+        const int n = reach(std::fabs(shift), cap);
+        lo = -n;
+        hi = n;
+        if (c_.odometry_search_directed && shift > 0.0f) hi = 0;
+        if (c_.odometry_search_directed && shift < 0.0f) lo = 0;
+      };
+      for (int i = 0; i < h; ++i) {
+        const double el = f.row_elevation_rad[static_cast<std::size_t>(i)];
+        const float ce = static_cast<float>(std::cos(el)), se = static_cast<float>(std::sin(el));
+        const float cols_per_rad = static_cast<float>(1.0 / (col_pitch * std::cos(el)));
+        for (int j = 0; j < w; ++j) {
+          const std::size_t k = static_cast<std::size_t>(i) * w + j;
+          if (kind[k] != Kind::foreground && kind[k] != Kind::farther) continue;
+          if (c_.odometry_search_keeps_accepted && previous_kind_[k] == Kind::accepted) continue;
+          const double az = f.col_azimuth_rad[static_cast<std::size_t>(j)];
+          const float ca = static_cast<float>(std::cos(az)), sa = static_cast<float>(std::sin(az));
+          const float r = f.range_m(i, j);
+          const float rho = std::min(r, pixels_[k].mean);
+          const float w_az = -wx * sa + wy * ca;
+          const float w_el = -wx * se * ca - wy * se * sa + wz * ce;
+          const float t_az = -tx * sa + ty * ca;
+          const float t_el = -tx * se * ca - ty * se * sa + tz * ce;
+          int c_lo, c_hi, r_lo, r_hi;
+          extent((w_el + t_az / rho) * cols_per_rad, c_.odometry_search_max_cols, c_lo, c_hi);
+          extent((t_el / rho - w_az) * rows_per_rad, c_.odometry_search_max_rows, r_lo, r_hi);
+          bool found = false;
+          for (int a = std::max(0, i + r_lo); a <= std::min(h - 1, i + r_hi); ++a) {
+            for (int b = std::max(0, j + c_lo); b <= std::min(w - 1, j + c_hi); ++b) {
+              const std::size_t n = static_cast<std::size_t>(a) * w + b;
+              found = found || std::fabs(r - predicted[n]) < band[n];
+            }
+          }
+          if (!found) continue;
+          (kind[k] == Kind::foreground ? foreground : farther) -= 1;
+          kind[k] = Kind::camera;
+          mask(i, j) = 0;
+        }
+      }
+    }
+
     const int modelled = valid - learnt;
     const bool scene = c_.heuristics && c_.scene_motion && modelled > 0 &&
                        foreground + farther > c_.scene_motion_share * modelled;  // step 4
-    if (!scene && !components) {
+    if (!components) {  // every foreground pixel is accepted (not salient on a scene frame)
       for (Kind& k : kind) k = k == Kind::foreground ? Kind::accepted : k;
     } else if (!scene && foreground > 0) {  // step 5
+      // Slivers: the mask opened by a horizontal line of min_component_cols, then by a vertical
+      // one of min_component_rows (outside the image is background). For odd lengths that is
+      // exactly "on a run at least that long".
+      cv::Mat1b solid = mask.clone();
+      if (c_.min_component_cols > 1 || c_.min_component_rows > 1) {  // size before shape
+        cv::Mat1i first;
+        cv::Mat first_stats, first_centroids;
+        cv::connectedComponentsWithStats(mask, first, first_stats, first_centroids, 8, CV_32S);
+        for (int i = 0; i < h; ++i) {
+          for (int j = 0; j < w; ++j) {
+            const int l = first(i, j);
+            if (l == 0 || first_stats.at<int>(l, cv::CC_STAT_AREA) >= c_.min_component_pixels) {
+              continue;
+            }
+            kind[static_cast<std::size_t>(i) * w + j] = Kind::noise;
+            solid(i, j) = 0;
+          }
+        }
+      }
+      const cv::Mat1b sized = solid.clone();
+      const auto open = [&](cv::Size line) {
+        if (line.area() <= 1) return;
+        const cv::Mat element = cv::getStructuringElement(cv::MORPH_RECT, line);
+        cv::morphologyEx(solid, solid, cv::MORPH_OPEN, element, cv::Point(-1, -1), 1,
+                         cv::BORDER_CONSTANT, cv::Scalar(0));
+      };
+      open({c_.min_component_cols, 1});
+      open({1, c_.min_component_rows});
       cv::Mat1i labels;
       cv::Mat stats, centroids;
-      cv::connectedComponentsWithStats(mask, labels, stats, centroids, 8, CV_32S);
+      cv::connectedComponentsWithStats(solid, labels, stats, centroids, 8, CV_32S);
       for (int i = 0; i < h; ++i) {
         for (int j = 0; j < w; ++j) {
+          if (sized(i, j) != 0 && solid(i, j) == 0) {
+            kind[static_cast<std::size_t>(i) * w + j] = Kind::sliver;
+            continue;
+          }
           const int l = labels(i, j);
           if (l == 0) continue;
           const double area = stats.at<int>(l, cv::CC_STAT_AREA);
@@ -148,6 +253,26 @@ class Reference {
           }
         }
       }
+      // Slivers touching an accepted pixel join it, until nothing changes.
+      for (bool grew = c_.slivers_attach; grew;) {
+        grew = false;
+        for (int i = 0; i < h; ++i) {
+          for (int j = 0; j < w; ++j) {
+            Kind& k = kind[static_cast<std::size_t>(i) * w + j];
+            if (k != Kind::sliver) continue;
+            for (int a = std::max(0, i - 1); a <= std::min(h - 1, i + 1) && k == Kind::sliver;
+                 ++a) {
+              for (int b = std::max(0, j - 1); b <= std::min(w - 1, j + 1); ++b) {
+                if (kind[static_cast<std::size_t>(a) * w + b] != Kind::accepted) continue;
+                k = Kind::accepted;
+                grew = true;
+                break;
+              }
+            }
+          }
+        }
+      }
+      for (Kind& k : kind) k = k == Kind::sliver ? Kind::misclassified : k;
     }
 
     cv::Mat1f saliency(h, w, 0.0f);
@@ -166,9 +291,12 @@ class Reference {
         bool gain = false;
         switch (kind[k]) {  // step 6's rates
           case Kind::match:
-          case Kind::noise:
             a = default_rate;
             gain = true;
+            break;
+          case Kind::noise:
+            a = default_rate;
+            gain = c_.noise_teaches_variance;
             break;
           case Kind::carried:
             a = default_rate;
@@ -204,6 +332,7 @@ class Reference {
         saliency(i, j) = std::min(std::max((z - match) * inv_scale, 0.0f), 1.0f);
       }
     }
+    previous_kind_ = kind;
     return saliency;
   }
 
@@ -224,13 +353,15 @@ class Reference {
     farther,
     accepted,
     noise,
-    misclassified
+    misclassified,
+    sliver
   };
   struct Pixel {
     float mean = 0.0f, var = 0.0f, n = 0.0f;
   };
   BackgroundModelConfig c_;
   std::vector<Pixel> pixels_;
+  std::vector<Kind> previous_kind_;
   std::optional<Pose> previous_;
 };
 
@@ -254,7 +385,10 @@ std::vector<Frame> busy_sequence() {
       cv::Mat1f part = r(panel);
       part -= 1.0f;
     }
-    if (k >= 25) r(cv::Rect(50 + 5 * (k - 25), 20, 40, 30)).setTo(3.0f);
+    if (k >= 25) {
+      r(cv::Rect(50 + 5 * (k - 25), 20, 40, 30)).setTo(3.0f);
+      r(cv::Rect(68 + 5 * (k - 25), 12, 2, 8)).setTo(3.0f);  // a thin post on the box
+    }
     for (int s = 0; s < 6; ++s) {
       cv::Mat1f speck = r(cv::Rect(20 + 70 * s, 5 + (k * 7 + s * 13) % 70, 2, 2));
       speck -= 0.8f;
@@ -276,14 +410,21 @@ std::vector<Frame> busy_sequence() {
   return frames;
 }
 
-void expect_parity(const BackgroundModelConfig& c) {
+// Runs the sequence through both and demands identical maps and models; `sum` (if given)
+// receives the optimised side's counts summed over the frames.
+void expect_parity(const BackgroundModelConfig& c, BackgroundFrameCounts* sum = nullptr) {
   const std::vector<Frame> frames = busy_sequence();
   auto optimised = make_background_attention(c);
   Reference reference(c);
   double salient_sum = 0.0;
+  BackgroundFrameCounts total;  // what the optimised side did
   for (const Frame& f : frames) {
     const cv::Mat1f expected = reference.process(f);
     const SaliencyMap got = optimised->process(f);
+    const BackgroundFrameCounts& last = optimised->stats().last;
+    total.neighbourhood += last.neighbourhood;
+    total.slivers += last.slivers;
+    total.slivers_attached += last.slivers_attached;
     ASSERT_EQ(cv::norm(got.saliency, expected, cv::NORM_INF), 0.0) << "frame " << f.number;
     ASSERT_EQ(cv::norm(optimised->background_range_m(), reference.mean(f.height(), f.width()),
                        cv::NORM_INF),
@@ -292,9 +433,17 @@ void expect_parity(const BackgroundModelConfig& c) {
     salient_sum += cv::sum(expected)[0];
   }
   EXPECT_GT(salient_sum, 1000.0);  // the sequence does exercise the salient path
+  if (sum) *sum = total;
 }
 
-TEST(BackgroundParity, DefaultHeuristics) { expect_parity(BackgroundModelConfig{}); }
+TEST(BackgroundParity, DefaultHeuristics) {
+  BackgroundFrameCounts sum;
+  expect_parity(BackgroundModelConfig{}, &sum);
+  // The neighbourhood test, the sliver cut and the attachment all had work to do.
+  EXPECT_GT(sum.neighbourhood, 100);
+  EXPECT_GT(sum.slivers, 10);
+  EXPECT_GT(sum.slivers_attached, 10);
+}
 
 TEST(BackgroundParity, WithoutHeuristics) {
   BackgroundModelConfig c;
@@ -312,6 +461,23 @@ TEST(BackgroundParity, TwoSidedTighterAndSlowerRelearning) {
   c.odometry_tolerance_m = 0.02;
   c.odometry_carries_model = false;
   expect_parity(c);
+}
+
+TEST(BackgroundParity, SymmetricSmallWindowRowSliversOldNoiseRule) {
+  BackgroundModelConfig c;
+  c.odometry_search_directed = false;
+  c.odometry_search_keeps_accepted = false;
+  c.odometry_search_max_cols = 1;
+  c.odometry_search_max_rows = 0;
+  c.min_component_cols = 5;  // odd lengths: the reference opens the mask with OpenCV, whose
+  c.min_component_rows = 3;  // even-length line is anchored off centre (not the run test)
+  c.slivers_attach = false;
+  c.noise_teaches_variance = true;
+  BackgroundFrameCounts sum;
+  expect_parity(c, &sum);
+  EXPECT_GT(sum.neighbourhood, 10);
+  EXPECT_GT(sum.slivers, 10);
+  EXPECT_EQ(sum.slivers_attached, 0);
 }
 
 TEST(BackgroundParity, NoComponentFilterNoSceneMotion) {

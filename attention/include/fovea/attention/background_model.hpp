@@ -64,22 +64,38 @@ struct BackgroundModelConfig {
   /// Metres, default 0.10, allowed [0, 100]. Covers odometry error and the per-pixel
   /// approximation (the model point seen along its old ray, not re-projected).
   double odometry_tolerance_m = 0.10;
-  /// Step 2's neighbourhood test, default true: a candidate the odometry does not explain at its
-  /// own pixel is still camera motion when its range matches (the same test, against that
-  /// pixel's own sigma) the predicted range of ANY model pixel in a window around it. Under
-  /// rotation and translation the image slides by a pixel or more per frame near a depth edge,
-  /// so the pixel now sees the surface its neighbour's model holds (a box edge moved into
-  /// pixels whose model is the wall behind it). The window's half-size is, per candidate, the
-  /// image displacement the odometry's motion causes for the nearer of the observed and the
-  /// model range, rounded up, per axis (columns from the horizontal part, rows from the
-  /// vertical part; formula in background_attention.cpp), capped at odometry_search_max_cols
-  /// and odometry_search_max_rows. No motion (a static sensor) gives a window of 0: static
-  /// scenes are unchanged. Only candidates are searched. false: the paper's per-pixel test only.
+  /// Step 2's neighbourhood test, default true (beyond the paper's text, in its per-pixel
+  /// spirit). Under rotation and translation the image slides by a pixel or more per frame, so
+  /// near a depth edge a pixel may now see the surface its NEIGHBOUR's model holds (a box edge
+  /// moved into pixels whose model is the wall behind it); the per-pixel test then calls it
+  /// "closer", learning halts there (step 3) and the region grows frame after frame. With the
+  /// test, a candidate the per-pixel test left unexplained is still camera motion when its range
+  /// matches (|r - predicted_k| < odometry_tolerance_m + match_sigmas * sigma_k) the predicted
+  /// range of ANY model pixel k in a window around it, and is relearnt at once like any camera
+  /// motion. The window comes from the odometry, per candidate and per axis: the image
+  /// displacement the sensor's motion causes at that pixel for the nearer of the observed and
+  /// the model range (formula in background_attention.cpp), rounded up, capped at
+  /// odometry_search_max_cols / odometry_search_max_rows. No motion (a static sensor) gives an
+  /// empty window: static scenes are unchanged. Only candidates are searched. false: the
+  /// paper's per-pixel test only.
   bool odometry_search = true;
+  /// Step 2, default true: the window reaches only towards where the pixel's content came from
+  /// (the displacement's source), not as far on the other side. A moving object's own edge
+  /// advances over the background by its own motion; a symmetric window lets the object's
+  /// pixels already in the model (an object present in the first frame) explain its advancing
+  /// edge, frame after frame, whatever direction it moves in. false: symmetric, +-the
+  /// displacement in each axis.
+  bool odometry_search_directed = true;
+  /// Step 2, default true: a candidate that was accepted as a moving object on the previous
+  /// frame (step 5) is not searched; only its own pixel test can explain it. An object already
+  /// found is not eaten from behind by the model pixels that hold it (an object in the first
+  /// frame, or an edge the test explained once). false: every candidate is searched.
+  bool odometry_search_keeps_accepted = true;
   /// Step 2: largest half-width of the neighbourhood window, columns, default 4, allowed
-  /// [0, 64]. 4 columns (0.8 deg on the default grid) covers a 0.4 deg turn plus 0.025 m of
-  /// travel seen at 2.5 m; a larger displacement is not a small-window matter (step 4 and
-  /// step 5 handle it) and a wider window would start explaining objects beside furniture.
+  /// [0, 64]: 0.8 deg on the default grid, a 0.4 deg turn plus 0.025 m of travel seen at
+  /// 2.5 m between two uniform frames. A larger displacement is no longer a small-window
+  /// matter (steps 4 and 5 handle it) and a wider window starts explaining objects that move
+  /// beside furniture at their own range.
   int odometry_search_max_cols = 4;
   /// Step 2: largest half-height of the neighbourhood window, rows, default 2, allowed [0, 64].
   /// Rows are about 4 times coarser than columns on the default grid (0.78 vs 0.2 deg).
@@ -105,8 +121,9 @@ struct BackgroundModelConfig {
   /// Step 5, default true: 8-connected components of the foreground candidates are filtered
   /// by size and shape. false: every foreground candidate is accepted.
   bool component_filter = true;
-  /// Step 5: components with fewer pixels are noise (learn at the default rate, not salient).
-  /// Pixels, default 12, allowed [1, 1e8].
+  /// Step 5: components with fewer pixels are noise (not salient; their mean learns at the
+  /// default rate, their variance only with noise_teaches_variance). Pixels, default 12,
+  /// allowed [1, 1e8].
   int min_component_pixels = 12;
   /// Step 5: components covering more than this share of the image are misclassified
   /// background (relearnt at fast_relearn_rate, not salient). Unitless, default 0.25, allowed
@@ -116,17 +133,42 @@ struct BackgroundModelConfig {
   /// (thin slivers: moving depth edges under camera motion). Unitless, default 0.15, allowed
   /// [0, 1].
   double min_fill = 0.15;
-  /// Step 5: components whose bounding box is narrower than this are misclassified (a depth
-  /// edge that moved or flickered by a column or two: a thin table leg under mount vibration,
-  /// a post edge under a turn). Columns, default 3 (0.6 deg on the default grid: an object
-  /// 0.5 m wide stays wider than that out to 45 m), allowed [1, 1e6]; 1 disables the test.
+  /// Step 5, shape: foreground pixels on no horizontal run of at least this many foreground
+  /// pixels (the foreground mask opened by a horizontal line of this length) are depth-edge
+  /// slivers, misclassified (fast_relearn_rate, not salient): a depth edge that moved or
+  /// flickered by a column or two, many rows tall (a thin table leg under mount vibration, a
+  /// post edge under a turn). So is every component whose bounding box is narrower, and a
+  /// sliver attached to something wider (a leg under a flickering table edge) is cut off it
+  /// (and put back if that is an accepted object: slivers_attach). Components smaller than
+  /// min_component_pixels are noise before this test (size before shape). Columns, default 3
+  /// (0.6 deg on the default grid: a 0.5 m wide object stays wider out to 45 m; a thin arm link
+  /// seen along its length has long runs), allowed [1, 1e6]; 1 disables.
   int min_component_cols = 3;
-  /// Step 5: components whose bounding box is shorter than this are misclassified (the same for
-  /// horizontal edges). Rows, default 1 (disabled: one row is already 0.78 deg on the default
-  /// grid, the height of a thin arm link at 3 m), allowed [1, 1e6].
+  /// Step 5, shape: the same along columns (vertical runs, applied after the horizontal test),
+  /// rows, default 1 (disabled: one row is already 0.78 deg on the default grid, the height of
+  /// a thin arm link at 3 m; measured, 2 rejects parts of the manipulator's arm), allowed
+  /// [1, 1e6].
   int min_component_rows = 1;
+  /// Step 5, default true: slivers 8-connected (directly or through other sliver pixels) to an
+  /// accepted component are part of that object and accepted with it. A robot's 0.04 m mast
+  /// seen at 5 m is 2 columns wide, as a table leg is, but it stands on a solid moving body;
+  /// the leg usually hangs on nothing accepted. The price: a sliver hanging on an accepted
+  /// false positive goes with it. Measured on the five built-in scenes: attaching keeps the
+  /// robots' masts in the planned band (robot-crossing's guaranteed increase 3.6 -> 6.9,
+  /// object saliency +0.01 to +0.02 everywhere) for 2 points of share of potential on the two
+  /// moving-sensor scenes. false: every sliver is misclassified.
+  bool slivers_attach = true;
   /// Step 5: learning rate of misclassified regions. Per frame, default 0.5, allowed (0, 1].
   double fast_relearn_rate = 0.5;
+  /// Step 6, default false: pixels of noise components (step 5, too small) learn their mean at
+  /// the default rate, but not their variance. A deviation beyond match_sigmas is not range
+  /// noise of the pixel's Gaussian; teaching it to the variance (one 2.6 m step at rate 1/50
+  /// raises sigma from 0.02 to 0.37 m) blinds the pixel, and a slowly moving object, whose
+  /// advancing edge gives a few such pixels per frame, is absorbed pixel by pixel (measured:
+  /// the manipulator's arm, and the robots' edges). The flicker of static depth edges under
+  /// vibration, which that absorption used to hide, is left to the sliver test. true: noise
+  /// teaches the variance too (the plain update, as before).
+  bool noise_teaches_variance = false;
 
   /// Throws ConfigError("attention.background.<field>", ...) naming the field and its allowed
   /// range when a value is outside it (never replaces a bad value).
