@@ -77,6 +77,22 @@ rate = 1e6 * speed  # samples per second of sensor time x speed
 wall = s["elapsed_s"]
 print(f"samples sent {s['samples_sent']} in {wall:.2f} s: {s['samples_sent']/wall/1e6:.2f} M measured samples/s "
       f"({rate/1e6:.0f} M sample slots/s); sensor max lag {s['max_lag_ms']:.2f} ms, dropped {s['dropped_messages']}")
+# The targets. These are timing, so they are judged here and not in test_runtime (whose
+# checks must hold on a loaded CI machine: it asserts the accounting of misses, not their absence).
+def verdict(name, ok, detail): print(f"  target {name:34s} {'met' if ok else 'MISSED'}  ({detail})")
+misses = n["deadline_misses"]["total"]
+if speed == 1:
+    verdict("zero deadline misses", misses == 0 and s["deadline_misses"] == 0,
+            f"node {misses}, sensor {s['deadline_misses']}")
+    p99 = t["plan_latency"]["p99"]
+    verdict("plan latency p99 <= 2 ms", p99 is not None and p99 <= 2.0, f"{f(p99)} ms")
+    p99 = t["network_interface"]["p99"]
+    verdict("network interface p99 <= 5 ms", p99 is not None and p99 <= 5.0, f"{f(p99)} ms")
+else:
+    measured = s["samples_sent"] / wall if wall > 0 else 0.0
+    verdict(">= 10 M samples/s sustained", measured >= 10e6, f"{measured/1e6:.2f} M/s")
+    verdict("no drops toward the client", c["dropped_by_node"] == 0 and c["frame_number_gaps"] == 0,
+            f"dropped {c['dropped_by_node']}, gaps {c['frame_number_gaps']}")
 PY
 }
 

@@ -98,8 +98,11 @@ struct RobotClient::Impl {
             std::lock_guard lock(mutex);
             ++counters.saliency_maps;
           } else if constexpr (std::is_same_v<T, protocol::RegionOfInterest>) {
-            std::lock_guard lock(mutex);
-            ++counters.regions;
+            {
+              std::lock_guard lock(mutex);
+              ++counters.regions;
+            }
+            if (config.on_region) config.on_region(m);
           } else if constexpr (std::is_same_v<T, protocol::UserInputReply>) {
             {
               std::lock_guard lock(mutex);

@@ -101,6 +101,9 @@ struct FoveationNode::Impl {
   bool have_sample_clock = false;
   double last_sample_time_s = 0.0;
   Clock::time_point last_sample_received{};
+  /// (newest sample time, its arrival) at the end of each of the last few frames: the sensor's
+  /// observed pace (see sensor_pace()).
+  std::deque<std::pair<double, Clock::time_point>> pace_points;
   bool any_plan_sent = false;
   Clock::time_point last_plan_sent{};
   double backoff_s;
@@ -197,6 +200,7 @@ struct FoveationNode::Impl {
     current_session = link_session;
     session_streaming = false;
     have_sample_clock = false;
+    pace_points.clear();
     any_plan_sent = false;
     frame_open = false;
     sensor_conn = std::make_shared<Connection>(std::move(socket));
@@ -325,9 +329,27 @@ struct FoveationNode::Impl {
     open_receiver_ms += detail::ms_between(t0, Clock::now());
   }
 
+  /// The sensor's pace in sensor seconds per wall second, over the last few frames: its speed
+  /// while it keeps its clock; less while it lags it (a simulator slower than its speed starts
+  /// every slot late, and scans them at the pace its CPU allows). Deviations under 5 % are
+  /// jitter and read as the speed.
+  double sensor_pace() const {
+    if (pace_points.size() < 2) return speed;
+    const auto& [t_first, w_first] = pace_points.front();
+    const auto& [t_last, w_last] = pace_points.back();
+    const double wall_s = std::chrono::duration<double>(w_last - w_first).count();
+    if (wall_s <= 0.0 || t_last <= t_first) return speed;
+    const double pace = (t_last - t_first) / wall_s;
+    return pace > 0.95 * speed ? speed : pace;
+  }
+
   void finish_frame() {
     const auto t0 = Clock::now();
     frame_open = false;
+    if (have_sample_clock) {
+      pace_points.emplace_back(last_sample_time_s, last_sample_received);
+      while (pace_points.size() > 4) pace_points.pop_front();
+    }
     const std::uint64_t rejected = assembler->rejected_in_frame();
     Frame frame = assembler->finish();
     const auto ready = Clock::now();
@@ -350,8 +372,19 @@ struct FoveationNode::Impl {
         }
       }
     });
+    // The frame goes to the clients before attention can see it, so that a client always gets a
+    // uniform frame before its saliency map and region of interest (both posted to the client
+    // thread after attention).
+    std::optional<AttentionJob> job;
     if (frame.kind == FrameKind::uniform) {
-      AttentionJob job{frame, *geometry, link_session, last_sample_received};
+      job.emplace(AttentionJob{frame, *geometry, link_session, last_sample_received});
+    }
+    auto item = std::make_shared<FrameItem>();
+    item->frame = std::move(frame);
+    item->ready = ready;
+    locked([&] { item->input = in_force; });
+    asio::post(client_io.io(), [this, item] { deliver_frame(*item); });
+    if (job) {
       bool dropped = false;
       {
         std::lock_guard lock(queue_mutex);
@@ -359,7 +392,7 @@ struct FoveationNode::Impl {
           queue.pop_front();
           dropped = true;
         }
-        queue.push_back(std::move(job));
+        queue.push_back(std::move(*job));
       }
       queue_cv.notify_one();
       if (dropped) {
@@ -369,11 +402,6 @@ struct FoveationNode::Impl {
         });
       }
     }
-    auto item = std::make_shared<FrameItem>();
-    item->frame = std::move(frame);
-    item->ready = ready;
-    locked([&] { item->input = in_force; });
-    asio::post(client_io.io(), [this, item] { deliver_frame(*item); });
   }
 
   /// On the receiver thread: the deadline test, then the plan goes out (or not).
@@ -384,13 +412,15 @@ struct FoveationNode::Impl {
     if (session != link_session || !sensor_conn || !geometry) {
       locked([&] { ++counters.plans_not_sent_unlinked; });
     } else {
-      // Estimated sensor clock now, and the wall time left before the target slot begins.
+      // Estimated sensor clock now, and the wall time left before the target slot begins, at
+      // the pace the sensor has kept lately (its speed unless it lags its clock).
       double remaining_ms = 1e9;
       if (have_sample_clock) {
+        const double pace = sensor_pace();
         const double sensor_now =
             last_sample_time_s +
-            std::chrono::duration<double>(now - last_sample_received).count() * speed;
-        remaining_ms = (geometry->frame_start_s(target) - sensor_now) / speed * 1000.0;
+            std::chrono::duration<double>(now - last_sample_received).count() * pace;
+        remaining_ms = (geometry->frame_start_s(target) - sensor_now) / pace * 1000.0;
       }
       if (remaining_ms < config.plan_margin_ms) {
         locked([&] {
@@ -763,13 +793,13 @@ NodeStats FoveationNode::stats() const {
 }
 
 std::string format_stats(const NodeStats& s) {
-  char buf[768];
+  char buf[1024];
   std::snprintf(
       buf, sizeof buf,
       "node: %llu frames (%llu uniform, %llu zoomed: %llu with plan, %llu fallback), %llu "
-      "incomplete; plans %llu computed / %llu sent / %llu acked / %llu rejected; deadline misses "
-      "%llu (not sent %llu, late %llu, attention drops %llu); clients %llu now / %llu total, "
-      "frames "
+      "incomplete; plans %llu computed / %llu sent / %llu acked / %llu rejected / %llu for a "
+      "lost link; deadline misses %llu (not sent %llu, late %llu, attention drops %llu); clients "
+      "%llu now (%llu subscribed) / %llu total, frames "
       "%llu offered / %llu delivered / %llu dropped / %llu discarded; rejected messages %llu; "
       "sensor %s, %llu connects",
       static_cast<unsigned long long>(s.frames), static_cast<unsigned long long>(s.uniform_frames),
@@ -780,11 +810,13 @@ std::string format_stats(const NodeStats& s) {
       static_cast<unsigned long long>(s.plans_computed),
       static_cast<unsigned long long>(s.plans_sent), static_cast<unsigned long long>(s.plans_acked),
       static_cast<unsigned long long>(s.plans_rejected),
+      static_cast<unsigned long long>(s.plans_not_sent_unlinked),
       static_cast<unsigned long long>(s.deadline_misses),
       static_cast<unsigned long long>(s.plans_not_sent_late),
       static_cast<unsigned long long>(s.plans_rejected_late),
       static_cast<unsigned long long>(s.attention_drops),
       static_cast<unsigned long long>(s.clients_connected),
+      static_cast<unsigned long long>(s.clients_subscribed),
       static_cast<unsigned long long>(s.clients_total),
       static_cast<unsigned long long>(s.frames_offered),
       static_cast<unsigned long long>(s.frames_delivered),
@@ -821,11 +853,15 @@ std::string to_json(const NodeStats& s) {
                           {"not_sent_late", s.plans_not_sent_late},
                           {"rejected_late", s.plans_rejected_late},
                           {"attention_drops", s.attention_drops}};
-  j["clients"] = {{"connected", s.clients_connected},     {"subscribed", s.clients_subscribed},
+  j["clients"] = {{"connected", s.clients_connected},
+                  {"subscribed", s.clients_subscribed},
                   {"total", s.clients_total},
-                  {"frames_offered", s.frames_offered},   {"frames_delivered", s.frames_delivered},
-                  {"frames_dropped", s.frames_dropped},   {"frames_discarded", s.frames_discarded},
-                  {"inputs_accepted", s.inputs_accepted}, {"inputs_refused", s.inputs_refused}};
+                  {"frames_offered", s.frames_offered},
+                  {"frames_delivered", s.frames_delivered},
+                  {"frames_dropped", s.frames_dropped},
+                  {"frames_discarded", s.frames_discarded},
+                  {"inputs_accepted", s.inputs_accepted},
+                  {"inputs_refused", s.inputs_refused}};
   j["sensor"] = {{"connected", s.sensor.connected},
                  {"connects", s.sensor_connects},
                  {"disconnects", s.sensor_disconnects},

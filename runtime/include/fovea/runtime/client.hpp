@@ -38,6 +38,10 @@ struct ClientConfig {
   std::size_t stall_after_bytes = 0;
   /// Called on the client's thread for every frame received (may be empty). Must not block.
   std::function<void(const protocol::RangeFrame&)> on_frame;
+  /// Called on the client's thread for every region of interest received (may be empty): which
+  /// plan the node made from which uniform frame, for which zoomed frame, and whether it was
+  /// sent. Must not block.
+  std::function<void(const protocol::RegionOfInterest&)> on_region;
   void validate() const;  ///< throws ConfigError naming "client.<field>"
 };
 

@@ -15,13 +15,18 @@
 //              writes to each from its own bounded latest-wins queue of client_queue_frames
 //              frames: a client that reads slowly or not at all has its oldest queued frames
 //              dropped and counted, and never delays the sensor path or other clients.
+//              A client gets every uniform frame before its saliency map and region of
+//              interest.
 //
 // Deadline (paper Section 3: 80 ms at 25 Hz). The plan from uniform frame u steers zoomed
 // frame plan_target_frame(u, pipeline_depth) and must reach the sensor before that slot
 // begins. Just before sending, the receiver thread estimates the sensor clock (the newest
-// sample time plus the wall time since it arrived, times the sensor's speed); when less than
-// plan_margin_ms of wall time would remain, the plan is not sent and a deadline miss counted
-// (the sensor counts the same slot as a miss when it scans it uniform).
+// sample time plus the wall time since it arrived, times the sensor's pace) and the wall time
+// left before that slot; when less than plan_margin_ms would remain, the plan is not sent and a
+// deadline miss counted (the sensor counts the same slot as a miss when it scans it uniform).
+// The pace is the sensor's speed while it keeps its clock, and the pace it was observed to keep
+// over the last frames while it lags (a simulator slower than its --speed starts every slot
+// late; judged at its nominal speed, plans with ample time left would not be sent).
 //
 // User input is validated on the client thread (decide_steering), answered at once, and
 // applied by the attention thread from the next uniform frame it processes; every frame sent
@@ -90,7 +95,7 @@ struct NodeStats {
   std::uint64_t rejected_messages = 0;  ///< undecodable messages from sensor or clients
   std::uint64_t stray_samples = 0;      ///< rejected by the assembler or of no open frame
   // clients
-  std::uint64_t clients_connected = 0;  ///< now
+  std::uint64_t clients_connected = 0;   ///< now
   std::uint64_t clients_subscribed = 0;  ///< now: connected and subscribed (frames go to these)
   std::uint64_t clients_total = 0;
   std::uint64_t frames_offered = 0;    ///< frames queued toward subscribed clients

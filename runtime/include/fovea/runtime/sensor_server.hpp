@@ -26,9 +26,10 @@
 // unscanned.
 //
 // Threads: one I/O thread (Asio: accept, read plans, write) and one scanner thread (pacing,
-// scanning, encoding; niced by scanner_nice). Outgoing data waits in a queue bounded by max_send_queue_bytes; when a
-// slow node lets it fill, whole messages are dropped and counted (the node sees missing
-// samples). Thread safety: all public functions may be called from any thread.
+// scanning, encoding; niced by scanner_nice). Outgoing data waits in a queue bounded by
+// max_send_queue_bytes; when a slow node lets it fill, whole messages are dropped and counted
+// (the node sees missing samples). Thread safety: all public functions may be called from any
+// thread.
 
 #include <chrono>
 #include <cstdint>
