@@ -6,6 +6,7 @@
 #include <memory>
 
 #include "commands.hpp"
+#include "options.hpp"
 #include "fovea/core/units.hpp"
 #include "fovea/runtime/client.hpp"
 #include "fovea/runtime/run_control.hpp"
@@ -139,11 +140,7 @@ void run_client(const ClientOptions& o) {
   std::printf("fovea client: stopped (%s%s)\n%s\n", runtime::to_string(reason),
               stats.connected ? "" : (", " + stats.last_error).c_str(),
               runtime::format_stats(stats).c_str());
-  if (!o.stats_json.empty()) {
-    std::ofstream out(o.stats_json);
-    out << runtime::to_json(stats) << "\n";
-    if (!out) throw std::runtime_error("cannot write " + o.stats_json);
-  }
+  if (!o.stats_json.empty()) write_text_file(o.stats_json, runtime::to_json(stats));
 }
 
 }  // namespace

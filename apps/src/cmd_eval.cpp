@@ -39,9 +39,7 @@ void run_eval(const EvalCommandOptions& o) {
             << eval::table2_markdown(results) << "\nStage times per frame\n\n"
             << eval::timing_markdown(results);
   if (!o.json.empty()) {
-    std::ofstream out(o.json);
-    out << json.dump(2) << "\n";
-    if (!out) throw std::runtime_error("cannot write " + o.json);
+    write_text_file(o.json, json.dump(2));
     std::cout << "\nwrote " << o.json << "\n";
   }
 }

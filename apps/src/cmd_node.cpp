@@ -66,11 +66,7 @@ void run_node(const NodeOptions& o) {
   const auto stats = node.stats();
   std::printf("fovea node: stopped (%s)\n%s\n", runtime::to_string(reason),
               runtime::format_stats(stats).c_str());
-  if (!o.stats_json.empty()) {
-    std::ofstream out(o.stats_json);
-    out << runtime::to_json(stats) << "\n";
-    if (!out) throw std::runtime_error("cannot write " + o.stats_json);
-  }
+  if (!o.stats_json.empty()) write_text_file(o.stats_json, runtime::to_json(stats));
 }
 
 }  // namespace

@@ -6,6 +6,7 @@
 #include <memory>
 
 #include "commands.hpp"
+#include "options.hpp"
 #include "fovea/loop/evaluation.hpp"
 #include "fovea/runtime/run_control.hpp"
 #include "fovea/runtime/sensor_server.hpp"
@@ -57,11 +58,7 @@ void run_sensor(const SensorOptions& o) {
   const auto stats = server.stats();
   std::printf("fovea sensor: stopped (%s)\n%s\n", runtime::to_string(reason),
               runtime::format_stats(stats).c_str());
-  if (!o.stats_json.empty()) {
-    std::ofstream out(o.stats_json);
-    out << runtime::to_json(stats) << "\n";
-    if (!out) throw std::runtime_error("cannot write " + o.stats_json);
-  }
+  if (!o.stats_json.empty()) write_text_file(o.stats_json, runtime::to_json(stats));
 }
 
 }  // namespace

@@ -1,6 +1,8 @@
 #pragma once
 // Command-line options shared by `run`, `eval` and `demo`, turned into a validated LoopConfig.
 
+#include <fstream>
+#include <stdexcept>
 #include <string>
 
 #include <CLI/CLI.hpp>
@@ -20,6 +22,15 @@ void add_loop_options(CLI::App* command, LoopOptions& options);
 
 /// The validated config (throws ConfigError naming the bad field).
 loop::LoopConfig loop_config(const LoopOptions& options);
+
+/// Writes `value` (anything with operator<<, e.g. nlohmann::json) and a newline to `path`;
+/// throws std::runtime_error naming the file when it cannot be written.
+template <typename T>
+void write_text_file(const std::string& path, const T& value) {
+  std::ofstream out(path);
+  out << value << "\n";
+  if (!out) throw std::runtime_error("cannot write " + path);
+}
 
 /// Parses "0,30,60" into frame numbers; throws CLI::ValidationError naming the bad item.
 std::vector<std::uint64_t> parse_frame_list(const std::string& text);
