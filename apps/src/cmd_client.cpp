@@ -7,6 +7,7 @@
 
 #include "commands.hpp"
 #include "options.hpp"
+#include "stats_output.hpp"
 #include "fovea/core/units.hpp"
 #include "fovea/runtime/client.hpp"
 #include "fovea/runtime/run_control.hpp"
@@ -130,17 +131,14 @@ void run_client(const ClientOptions& o) {
         const auto s = client.stats();
         return (o.frames > 0 && s.frames >= o.frames) || !s.connected;
       },
-      [&] {
-        std::printf("%s\n", runtime::format_stats(client.stats()).c_str());
-        std::fflush(stdout);
-      });
+      [&] { print_stats(client.stats()); });
   client.stop();
   show_replies();
   const auto stats = client.stats();
-  std::printf("fovea client: stopped (%s%s)\n%s\n", runtime::to_string(reason),
-              stats.connected ? "" : (", " + stats.last_error).c_str(),
-              runtime::format_stats(stats).c_str());
-  if (!o.stats_json.empty()) write_text_file(o.stats_json, runtime::to_json(stats));
+  report_stopped("client",
+                 std::string(runtime::to_string(reason)) +
+                     (stats.connected ? "" : ", " + stats.last_error),
+                 stats, o.stats_json);
 }
 
 }  // namespace

@@ -8,6 +8,7 @@
 #include "fovea/runtime/node.hpp"
 #include "fovea/runtime/run_control.hpp"
 #include "options.hpp"
+#include "stats_output.hpp"
 
 namespace fovea::app {
 namespace {
@@ -58,15 +59,9 @@ void run_node(const NodeOptions& o) {
         // Without reconnection, the run ends with the sensor link.
         return !config.reconnect && !node.sensor_status().connected;
       },
-      [&] {
-        std::printf("%s\n", runtime::format_stats(node.stats()).c_str());
-        std::fflush(stdout);
-      });
+      [&] { print_stats(node.stats()); });
   node.stop();
-  const auto stats = node.stats();
-  std::printf("fovea node: stopped (%s)\n%s\n", runtime::to_string(reason),
-              runtime::format_stats(stats).c_str());
-  if (!o.stats_json.empty()) write_text_file(o.stats_json, runtime::to_json(stats));
+  report_stopped("node", runtime::to_string(reason), node.stats(), o.stats_json);
 }
 
 }  // namespace

@@ -7,6 +7,7 @@
 
 #include "commands.hpp"
 #include "options.hpp"
+#include "stats_output.hpp"
 #include "fovea/loop/evaluation.hpp"
 #include "fovea/runtime/run_control.hpp"
 #include "fovea/runtime/sensor_server.hpp"
@@ -50,15 +51,9 @@ void run_sensor(const SensorOptions& o) {
   if (o.stats) limits.report_every = std::chrono::duration<double>(o.stats_every_s);
   const auto reason = runtime::run_until(
       limits, [&] { return server.wait_finished(std::chrono::milliseconds(0)); },
-      [&] {
-        std::printf("%s\n", runtime::format_stats(server.stats()).c_str());
-        std::fflush(stdout);
-      });
+      [&] { print_stats(server.stats()); });
   server.stop();
-  const auto stats = server.stats();
-  std::printf("fovea sensor: stopped (%s)\n%s\n", runtime::to_string(reason),
-              runtime::format_stats(stats).c_str());
-  if (!o.stats_json.empty()) write_text_file(o.stats_json, runtime::to_json(stats));
+  report_stopped("sensor", runtime::to_string(reason), server.stats(), o.stats_json);
 }
 
 }  // namespace
