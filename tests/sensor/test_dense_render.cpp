@@ -10,20 +10,14 @@
 #include "fovea/core/units.hpp"
 #include "fovea/sensor/dense_render.hpp"
 #include "fovea/sensor/scene.hpp"
+#include "scene_fixtures.hpp"
 
 namespace fovea::sensor {
 namespace {
 
 using Eigen::Vector3d;
 
-SceneObject object(std::int16_t id, std::vector<Primitive> primitives, bool moving) {
-  SceneObject o;
-  o.name = "object";
-  o.id = id;
-  o.moving = moving;
-  o.primitives = std::move(primitives);
-  return o;
-}
+using testing::object;
 
 /// A wall 4 m ahead (reflectivity 0.8) and, optionally, a moving sphere.
 Scene wall_scene(std::optional<Vector3d> sphere = std::nullopt,

@@ -13,6 +13,7 @@
 #include "fovea/core/errors.hpp"
 #include "fovea/core/units.hpp"
 #include "fovea/sensor/scene.hpp"
+#include "scene_fixtures.hpp"
 
 namespace fovea::sensor {
 namespace {
@@ -29,14 +30,7 @@ Pose make_pose(const Vector3d& t, double yaw_deg = 0.0, double pitch_deg = 0.0) 
   return p;
 }
 
-SceneObject object(std::int16_t id, std::vector<Primitive> primitives, bool moving = false) {
-  SceneObject o;
-  o.name = "object " + std::to_string(id);
-  o.id = id;
-  o.moving = moving;
-  o.primitives = std::move(primitives);
-  return o;
-}
+using testing::object;
 
 /// A scene with the sensor at `sensor` (default: the origin, level, looking along +x).
 Scene make_scene(std::vector<SceneObject> objects, const Pose& sensor = Pose::Identity()) {

@@ -8,20 +8,14 @@
 #include "fovea/core/errors.hpp"
 #include "fovea/core/units.hpp"
 #include "fovea/sensor/scene.hpp"
+#include "scene_fixtures.hpp"
 
 namespace fovea::sensor {
 namespace {
 
 using Eigen::Vector3d;
 
-SceneObject object(std::int16_t id, std::vector<Primitive> primitives, bool moving) {
-  SceneObject o;
-  o.name = "object";
-  o.id = id;
-  o.moving = moving;
-  o.primitives = std::move(primitives);
-  return o;
-}
+using testing::object;
 
 std::vector<ElevationInterval> extent(const std::vector<SceneObject>& objects,
                                       const Pose& sensor = Pose::Identity()) {
