@@ -9,7 +9,13 @@ packages=(
   build-essential cmake ninja-build pkg-config
   libopencv-dev libeigen3-dev libasio-dev libcli11-dev nlohmann-json3-dev libspdlog-dev
   zlib1g-dev libgtest-dev libgmock-dev libbenchmark-dev gnuplot-nox
+  libopencv-contrib-dev libboost-dev
 )
+# Only for the test command (sanitizers, fuzzers, the browser test): scripts/test.sh sets it.
+if [[ ${FOVEA_TEST_TOOLS:-0} == 1 ]]; then
+  packages+=(clang libclang-rt-14-dev chromium)
+  command -v npm >/dev/null || packages+=(nodejs npm)
+fi
 
 missing=()
 for p in "${packages[@]}"; do

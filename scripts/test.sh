@@ -2,5 +2,5 @@
 # The whole test suite: installs what is missing, builds from scratch if needed, runs CTest.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-scripts/setup.sh build
+FOVEA_TEST_TOOLS=1 scripts/setup.sh build
 ctest --test-dir build --output-on-failure -j "$(nproc 2>/dev/null || echo 2)"
