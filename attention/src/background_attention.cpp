@@ -38,11 +38,13 @@
 #include <cstdint>
 #include <limits>
 #include <optional>
+#include <stdexcept>
 #include <vector>
 
 #include <opencv2/imgproc.hpp>
 
 #include "fovea/attention/background_attention.hpp"
+#include "fovea/attention/model_warp.hpp"
 #include "fovea/core/geometry.hpp"
 
 namespace fovea::attention {
@@ -92,8 +94,9 @@ struct SearchParams {
   float wx = 0, wy = 0, wz = 0, tx = 0, ty = 0, tz = 0;
   float rows_per_rad = 0;  // 1 / row pitch (0: a single row, no vertical search)
   int max_cols = 0, max_rows = 0;
-  bool keep_accepted = false;  // odometry_search_keeps_accepted
-  bool directed = false;       // odometry_search_directed
+  bool keep_accepted = false;      // odometry_search_keeps_accepted
+  bool directed = false;           // odometry_search_directed
+  int min_cols = 0, min_rows = 0;  // least reach (motion compensation's residual window)
 };
 
 // Pixel counts accumulated by classify_row.
@@ -260,7 +263,9 @@ class BackgroundAttentionImpl final : public BackgroundAttention {
     config_.validate();
   }
 
-  std::string_view name() const override { return "background"; }
+  std::string_view name() const override {
+    return config_.motion_compensation ? "background-mc" : "background";
+  }
 
   SaliencyMap process(const Frame& frame) override {
     SaliencyMap out;
@@ -296,6 +301,9 @@ class BackgroundAttentionImpl final : public BackgroundAttention {
   void classify(const Frame& frame, const KernelParams& p, const MotionParams& motion,
                 BackgroundFrameCounts& counts);
   SearchParams search_params(const Pose& motion) const;
+  bool compensate(const Frame& frame, const Pose& motion, BackgroundFrameCounts& counts);
+  int count_matches(const Frame& frame, const float* mean, const float* variance,
+                    const float* samples) const;
   void search_neighbourhood(const Frame& frame, const KernelParams& p, const SearchParams& s,
                             BackgroundFrameCounts& counts);
   int cut_slivers(const cv::Range& band);
@@ -328,6 +336,9 @@ class BackgroundAttentionImpl final : public BackgroundAttention {
 
   std::optional<Pose> previous_pose_;
   BackgroundModelStats stats_;
+  ModelWarp warp_;           // motion compensation (sized by adopt_grid when it is on)
+  bool warp_ready_ = false;  // the grid can be warped
+  int min_rows_ = 1;         // step 5's min_component_rows on this frame
 };
 
 bool BackgroundAttentionImpl::well_formed(const Frame& frame) {
@@ -403,6 +414,15 @@ void BackgroundAttentionImpl::adopt_grid(const Frame& frame) {
   component_label_.reserve((h + 1) / 2 * ((w + 1) / 2) + 1);
   flood_.reserve(pixels());
   previous_pose_.reset();
+  warp_ready_ = false;
+  if (config_.motion_compensation) {
+    try {
+      warp_.set_grid(row_elevation_rad_, col_azimuth_rad_);
+      warp_ready_ = true;
+    } catch (const std::invalid_argument&) {
+      // Not strictly monotonic angles: no warp on this grid (counted per frame).
+    }
+  }
 }
 
 // Step 2's input: the sensor's motion since the previous processed frame, current_from_previous
@@ -554,8 +574,9 @@ inline int window_half_size(float pixels, int cap) noexcept {
 // The window's extent along one axis, as offsets [lo, hi] (lo <= 0 <= hi) from the candidate,
 // for a signed displacement of `shift` pixels (the content moved by +shift, so it came from
 // -shift). Symmetric: +-|shift|. Directed: from the source -shift to the pixel itself.
-inline void window_extent(float shift, int cap, bool directed, int& lo, int& hi) noexcept {
-  const int reach = window_half_size(std::fabs(shift), cap);
+inline void window_extent(float shift, int cap, bool directed, int least, int& lo,
+                          int& hi) noexcept {
+  const int reach = std::max(window_half_size(std::fabs(shift), cap), least);
   lo = directed && shift < 0.0f ? 0 : -reach;
   hi = directed && shift > 0.0f ? 0 : reach;
 }
@@ -623,8 +644,8 @@ void BackgroundAttentionImpl::search_neighbourhood(const Frame& frame, const Ker
       const float horizontal = w_el + t_az / rho;
       const float vertical = t_el / rho - w_az;
       int c_lo, c_hi, r_lo, r_hi;
-      window_extent(horizontal * cols_per_rad, s.max_cols, s.directed, c_lo, c_hi);
-      window_extent(vertical * s.rows_per_rad, s.max_rows, s.directed, r_lo, r_hi);
+      window_extent(horizontal * cols_per_rad, s.max_cols, s.directed, s.min_cols, c_lo, c_hi);
+      window_extent(vertical * s.rows_per_rad, s.max_rows, s.directed, s.min_rows, r_lo, r_hi);
       counts.search_cols = std::max(counts.search_cols, std::max(-c_lo, c_hi));
       counts.search_rows = std::max(counts.search_rows, std::max(-r_lo, r_hi));
       const int y0 = std::max(0, y + r_lo), y1 = std::min(height_ - 1, y + r_hi);
@@ -671,7 +692,7 @@ void BackgroundAttentionImpl::search_neighbourhood(const Frame& frame, const Ker
 // centre, and no scratch image). Returns the number of pixels cut.
 int BackgroundAttentionImpl::cut_slivers(const cv::Range& band) {
   const int min_cols = config_.min_component_cols;
-  const int min_rows = config_.min_component_rows;
+  const int min_rows = min_rows_;
   int cut = 0;
   const auto cut_run = [&](std::uint8_t* m, Label* l, int length, std::ptrdiff_t stride) {
     for (int k = 0; k < length; ++k) {
@@ -736,7 +757,7 @@ void BackgroundAttentionImpl::filter_components(BackgroundFrameCounts& counts) {
   const std::size_t begin = static_cast<std::size_t>(band.start) * width_;
   const std::size_t end = static_cast<std::size_t>(band.end) * width_;
   int slivers = 0;
-  if (config_.min_component_cols > 1 || config_.min_component_rows > 1) {
+  if (config_.min_component_cols > 1 || min_rows_ > 1) {
     // Size before shape: a component too small is noise whatever its shape. Its pixels leave
     // the mask, then the slivers are cut from what is left.
     cv::connectedComponentsWithStats(mask, labels, component_stats_, component_centroids_, 8,
@@ -892,7 +913,39 @@ void BackgroundAttentionImpl::process_into(const Frame& frame, SaliencyMap& out)
   const std::optional<Pose> motion = motion_since_previous(frame);
   KernelParams p = kernel_params();
   BackgroundFrameCounts counts;
-  if (motion && config_.heuristics && config_.use_odometry) {
+  const bool compensating =
+      motion && config_.heuristics && config_.use_odometry && config_.motion_compensation;
+  min_rows_ = config_.min_component_rows;
+  if (compensating && compensate(frame, *motion, counts)) {
+    // The model now looks from this frame's viewpoint: step 2 with the identity motion (the
+    // tolerance absorbs the odometry's error), and the neighbourhood test with the residual
+    // window only.
+    std::copy(col_cos_.begin(), col_cos_.end(), ray_x_.begin());
+    std::copy(col_sin_.begin(), col_sin_.end(), ray_y_.begin());
+    std::fill(ray_z_.begin(), ray_z_.end(), 0.0f);
+    classify<true>(frame, p, MotionParams{0.0f, 0.0f, 1.0f, 0.0f, 0.0f, 0.0f}, counts);
+    counts.odometry_used = true;
+    if (counts.warped) min_rows_ = std::max(min_rows_, config_.motion_compensation_min_rows);
+    const int cols = config_.motion_compensation_search_cols;
+    const int rows = config_.motion_compensation_search_rows;
+    if (config_.odometry_search && (cols > 0 || rows > 0) &&
+        counts.foreground + counts.farther > 0) {
+      SearchParams s = search_params(Pose::Identity());
+      s.min_cols = cols;
+      s.min_rows = rows;
+      s.max_cols = std::max(s.max_cols, cols);
+      s.max_rows = std::max(s.max_rows, rows);
+      search_neighbourhood(frame, p, s, counts);
+    }
+  } else if (compensating) {
+    // The odometry is unusable for this frame (rejected by the image, or a grid the warp
+    // cannot map): the model stays where it is and step 2 takes the sensor as still (the
+    // tolerance still explains small camera motion).
+    std::copy(col_cos_.begin(), col_cos_.end(), ray_x_.begin());
+    std::copy(col_sin_.begin(), col_sin_.end(), ray_y_.begin());
+    std::fill(ray_z_.begin(), ray_z_.end(), 0.0f);
+    classify<true>(frame, p, MotionParams{0.0f, 0.0f, 1.0f, 0.0f, 0.0f, 0.0f}, counts);
+  } else if (motion && config_.heuristics && config_.use_odometry) {
     const Eigen::Matrix3f r = motion->linear().cast<float>();
     const Eigen::Vector3f t = motion->translation().cast<float>();
     for (std::size_t j = 0; j < col_cos_.size(); ++j) {
@@ -928,6 +981,80 @@ void BackgroundAttentionImpl::process_into(const Frame& frame, SaliencyMap& out)
   ++stats_.frames;
   stats_.last = counts;
   finish();
+}
+
+// Motion compensation: warps the model (and the previous labels, which the neighbourhood test
+// reads) to this frame's viewpoint, unless the image contradicts the odometry
+// (motion_compensation_check: fewer valid pixels match the warped model than the unwarped
+// one). Returns whether the warped model is now the model.
+bool BackgroundAttentionImpl::compensate(const Frame& frame, const Pose& motion,
+                                         BackgroundFrameCounts& counts) {
+  if (!warp_ready_) {
+    ++stats_.compensation_unavailable_frames;
+    return false;
+  }
+  // A still sensor (a static one's exact odometry): the model is already in place, nothing to
+  // warp or check (and "background-mc" behaves exactly as "background").
+  if (motion.translation().norm() < 1e-9 &&
+      (motion.linear() - Eigen::Matrix3d::Identity()).norm() < 1e-9) {
+    counts.compensated = true;
+    ++stats_.compensated_frames;
+    return true;
+  }
+  const ModelWarpCounts w =
+      warp_.warp(motion, mean(), variance(), samples(), previous_label_.data());
+  counts.warp_uncovered = w.uncovered;
+  counts.warp_cracks = w.cracks;
+  if (config_.motion_compensation_check) {
+    const std::vector<float>& warped = warp_.model();
+    counts.matches_warped =
+        count_matches(frame, warped.data(), warped.data() + pixels(), warped.data() + 2 * pixels());
+    counts.matches_unwarped = count_matches(frame, mean(), variance(), samples());
+    // Near a still pose both models match about equally (the motion is smaller than the match
+    // band); only a clear loss, more than 1% of the valid pixels, says the odometry is wrong.
+    int valid = 0;
+    for (int y = 0; y < height_; ++y) valid += cv::countNonZero(frame.valid.row(y));
+    if (counts.matches_warped < counts.matches_unwarped - valid / 100) {
+      counts.compensation_rejected = true;
+      ++stats_.compensation_rejected_frames;
+      return false;
+    }
+  }
+  model_.swap(warp_.model());
+  previous_label_.swap(warp_.label());
+  counts.compensated = true;
+  counts.warped = true;
+  ++stats_.compensated_frames;
+  return true;
+}
+
+// Valid pixels of `frame` whose range matches the model given by the three planes:
+// |r - mean| <= match_sigmas * sigma + odometry_tolerance_m, with a model (samples > 0).
+int BackgroundAttentionImpl::count_matches(const Frame& frame, const float* mean_plane,
+                                           const float* variance_plane,
+                                           const float* samples_plane) const {
+  const bool has_missing = !frame.missing.empty();
+  const float k = static_cast<float>(config_.match_sigmas);
+  const float floor = static_cast<float>(config_.min_sigma_m);
+  const float tolerance = static_cast<float>(config_.odometry_tolerance_m);
+  int matches = 0;
+  for (int y = 0; y < height_; ++y) {
+    const std::size_t o = static_cast<std::size_t>(y) * width_;
+    const float* range = frame.range_m.ptr<float>(y);
+    const std::uint8_t* valid = frame.valid.ptr<std::uint8_t>(y);
+    const std::uint8_t* missing = has_missing ? frame.missing.ptr<std::uint8_t>(y) : nullptr;
+    const float* m = mean_plane + o;
+    const float* v = variance_plane + o;
+    const float* n = samples_plane + o;
+    for (int x = 0; x < width_; ++x) {
+      const float r = range[x];
+      const bool ok = (valid[x] != 0) & (missing == nullptr || missing[x] == 0) & (r > 0.0f) &
+                      (r <= kMaxRange) & (n[x] > 0.0f);
+      const float band = k * std::max(std::sqrt(v[x]), floor) + tolerance;
+      matches += ok & (std::fabs(r - m[x]) <= band);
+    }
+  }
+  return matches;
 }
 
 cv::Mat1f BackgroundAttentionImpl::plane_copy(int plane, bool square_root) const {

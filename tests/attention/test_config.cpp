@@ -4,7 +4,9 @@
 
 #include <functional>
 #include <limits>
+#include <map>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "fovea/attention/attention.hpp"
@@ -25,11 +27,79 @@ std::string thrown_field(const std::function<void()>& f, std::string* message = 
   return "";
 }
 
-TEST(AttentionFactory, ListsBackgroundWithADescription) {
+TEST(AttentionFactory, ListsEveryAlgorithmWithADescription) {
   const std::vector<AttentionAlgorithmInfo> algorithms = attention_algorithms();
-  ASSERT_EQ(algorithms.size(), 1u);
-  EXPECT_EQ(algorithms[0].name, "background");
-  EXPECT_FALSE(algorithms[0].description.empty());
+  ASSERT_EQ(algorithms.size(), 5u);
+  const char* names[] = {"background", "background-mc", "depth-edges", "normals", "fusion"};
+  for (std::size_t i = 0; i < algorithms.size(); ++i) {
+    EXPECT_EQ(algorithms[i].name, names[i]);
+    EXPECT_FALSE(algorithms[i].description.empty());
+    AttentionConfig c;
+    c.algorithm = names[i];
+    EXPECT_EQ(make_attention(c)->name(), names[i]);
+  }
+}
+
+TEST(AttentionFactory, BackgroundMcIsTheBackgroundModelWithCompensation) {
+  AttentionConfig c;
+  c.algorithm = "background-mc";
+  const std::unique_ptr<Attention> a = make_attention(c);
+  EXPECT_NE(dynamic_cast<BackgroundAttention*>(a.get()), nullptr);
+  BackgroundModelConfig b;
+  b.motion_compensation = true;
+  EXPECT_EQ(make_background_attention(b)->name(), "background-mc");
+  // "background" keeps the paper's algorithm: compensation off by default.
+  EXPECT_FALSE(BackgroundModelConfig{}.motion_compensation);
+  // Its parameters are the background section's.
+  c.background.motion_compensation_search_cols = 65;
+  EXPECT_EQ(thrown_field([&] { make_attention(c); }),
+            "attention.background.motion_compensation_search_cols");
+}
+
+TEST(TaskAttentionConfig, EveryOutOfRangeFieldIsNamed) {
+  const std::vector<std::pair<std::string, std::function<void(AttentionConfig&)>>> cases = {
+      {"attention.depth_edges.min_excess", [](auto& c) { c.depth_edges.min_excess = -0.01; }},
+      {"attention.depth_edges.full_excess", [](auto& c) { c.depth_edges.full_excess = 0.02; }},
+      {"attention.normals.mode", [](auto& c) { c.normals.mode = "curvature"; }},
+      {"attention.normals.max_relative_jump", [](auto& c) { c.normals.max_relative_jump = 0; }},
+      {"attention.normals.crease_min_deg", [](auto& c) { c.normals.crease_min_deg = -1; }},
+      {"attention.normals.crease_full_deg", [](auto& c) { c.normals.crease_full_deg = 25; }},
+      {"attention.normals.horizontal_full_deg",
+       [](auto& c) { c.normals.horizontal_full_deg = 91; }},
+      {"attention.normals.horizontal_min_deg", [](auto& c) { c.normals.horizontal_min_deg = 95; }},
+  };
+  const std::map<std::string, std::string> algorithm_of = {{"depth_edges", "depth-edges"},
+                                                           {"normals", "normals"}};
+  for (const auto& [field, set] : cases) {
+    AttentionConfig c;
+    c.algorithm = algorithm_of.at(field.substr(10, field.find('.', 10) - 10));
+    set(c);
+    EXPECT_EQ(thrown_field([&] { c.validate(); }), field);
+    EXPECT_EQ(thrown_field([&] { make_attention(c); }), field);
+  }
+}
+
+TEST(TaskAttentionConfig, FusionTermsAreChecked) {
+  AttentionConfig c;
+  c.algorithm = "fusion";
+  EXPECT_NO_THROW(c.validate());
+  c.fusion.terms.clear();
+  EXPECT_EQ(thrown_field([&] { c.validate(); }), "attention.fusion.terms");
+  c.fusion.terms = {{"background", 1.0}, {"fusion", 0.5}};
+  EXPECT_EQ(thrown_field([&] { c.validate(); }), "attention.fusion.terms[1].algorithm");
+  std::string message;
+  c.fusion.terms = {{"optical-flow", 0.5}};
+  EXPECT_EQ(thrown_field([&] { c.validate(); }, &message), "attention.fusion.terms[0].algorithm");
+  EXPECT_NE(message.find("\"depth-edges\""), std::string::npos) << message;
+  c.fusion.terms = {{"normals", 10.5}};
+  EXPECT_EQ(thrown_field([&] { c.validate(); }), "attention.fusion.terms[0].weight");
+  c.fusion.terms = {{"normals", 10.0}};
+  c.fusion.combine = "mean";
+  EXPECT_EQ(thrown_field([&] { make_attention(c); }), "attention.fusion.combine");
+  // A member's own section is checked too.
+  c.fusion.combine = "sum";
+  c.normals.crease_min_deg = 200;
+  EXPECT_EQ(thrown_field([&] { make_attention(c); }), "attention.normals.crease_min_deg");
 }
 
 TEST(AttentionFactory, MakesTheBackgroundModel) {
@@ -93,6 +163,8 @@ TEST(BackgroundModelConfig, EveryOutOfRangeFieldIsNamed) {
       {"odometry_search_max_rows", [](auto& c) { c.odometry_search_max_rows = 65; }},
       {"min_component_cols", [](auto& c) { c.min_component_cols = 0; }},
       {"min_component_rows", [](auto& c) { c.min_component_rows = 0; }},
+      {"motion_compensation_search_cols", [](auto& c) { c.motion_compensation_search_cols = -1; }},
+      {"motion_compensation_search_rows", [](auto& c) { c.motion_compensation_search_rows = 65; }},
   };
   for (const BadValue& bad : cases) {
     BackgroundModelConfig c;

@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "fovea/attention/background_model.hpp"
+#include "fovea/attention/task_attention.hpp"
 #include "fovea/core/frame.hpp"
 #include "fovea/core/saliency.hpp"
 
@@ -37,9 +38,14 @@ class Attention {
 
 struct AttentionConfig {
   std::string algorithm = "background";  ///< one of attention_algorithms()' names
-  BackgroundModelConfig background;      ///< for "background"
+  BackgroundModelConfig background;      ///< for "background" and "background-mc"
+  DepthEdgeConfig depth_edges;           ///< for "depth-edges"
+  NormalsConfig normals;                 ///< for "normals"
+  FusionConfig fusion;                   ///< for "fusion" (its members use the sections above)
   /// Throws ConfigError("attention.algorithm", ...) for an unknown name, and the selected
-  /// algorithm's own ConfigError ("attention.background.<field>") for a bad parameter.
+  /// algorithm's own ConfigError ("attention.background.<field>", "attention.depth_edges.
+  /// <field>", "attention.normals.<field>", "attention.fusion.<field>", and for fusion every
+  /// member's) for a bad parameter.
   void validate() const;
 };
 
@@ -53,5 +59,13 @@ std::vector<AttentionAlgorithmInfo> attention_algorithms();
 /// Validates `config` and creates the named algorithm. Throws ConfigError("attention.algorithm",
 /// ...) listing the valid names when unknown, or the algorithm's ConfigError.
 std::unique_ptr<Attention> make_attention(const AttentionConfig& config);
+
+/// The task-driven algorithms (task_attention.hpp), as make_attention creates them; each
+/// validates its configuration first (throws its ConfigError).
+std::unique_ptr<Attention> make_depth_edge_attention(const DepthEdgeConfig& config);
+std::unique_ptr<Attention> make_normals_attention(const NormalsConfig& config);
+/// "fusion": config.fusion's members, each made by make_attention from `config` with its
+/// algorithm name.
+std::unique_ptr<Attention> make_fusion_attention(const AttentionConfig& config);
 
 }  // namespace fovea::attention

@@ -63,16 +63,29 @@ struct BackgroundFrameCounts {
   int search_cols = 0;          ///< step 2: the largest window half-width used on this frame
   int search_rows = 0;          ///< step 2: the largest window half-height used on this frame
   bool scene_motion = false;    ///< step 4 fired on this frame
+  // Motion compensation (motion_compensation on, with odometry):
+  bool compensated = false;            ///< the model is in this frame's viewpoint (warped, or
+                                       ///< the sensor was still)
+  bool warped = false;                 ///< the model was warped (the sensor moved)
+  bool compensation_rejected = false;  ///< the image contradicted the odometry: not warped
+  int warp_uncovered = 0;              ///< grid pixels the warp left without a model
+  int warp_cracks = 0;                 ///< grid pixels the warp filled from a neighbour
+  int matches_warped = 0;              ///< valid pixels matching the warped model (the check)
+  int matches_unwarped = 0;            ///< valid pixels matching the unwarped model
 };
 
 /// Counters since construction (reset() keeps them).
 struct BackgroundModelStats {
-  std::uint64_t frames = 0;                   ///< frames processed (malformed ones excluded)
-  std::uint64_t model_resets = 0;             ///< grid changes that reset the model
-  std::uint64_t scene_motion_events = 0;      ///< frames on which step 4 fired
-  std::uint64_t invalid_odometry_frames = 0;  ///< frames whose odometry pose was not valid
-  std::uint64_t malformed_frames = 0;         ///< frames rejected as malformed
-  BackgroundFrameCounts last;                 ///< the last processed frame
+  std::uint64_t frames = 0;                        ///< frames processed (malformed ones excluded)
+  std::uint64_t model_resets = 0;                  ///< grid changes that reset the model
+  std::uint64_t scene_motion_events = 0;           ///< frames on which step 4 fired
+  std::uint64_t invalid_odometry_frames = 0;       ///< frames whose odometry pose was not valid
+  std::uint64_t malformed_frames = 0;              ///< frames rejected as malformed
+  std::uint64_t compensated_frames = 0;            ///< frames whose model was warped (motion comp.)
+  std::uint64_t compensation_rejected_frames = 0;  ///< frames whose odometry the image rejected
+  std::uint64_t compensation_unavailable_frames = 0;  ///< grids the warp cannot map (angles
+                                                      ///< not strictly monotonic): not warped
+  BackgroundFrameCounts last;                         ///< the last processed frame
 };
 
 class BackgroundAttention : public Attention {
@@ -86,7 +99,8 @@ class BackgroundAttention : public Attention {
 };
 
 /// Validates `config` (throws its ConfigError) and creates the algorithm make_attention
-/// creates for "background", with its diagnostic interface.
+/// creates for "background" (or "background-mc" when config.motion_compensation is on; name()
+/// says which), with its diagnostic interface.
 std::unique_ptr<BackgroundAttention> make_background_attention(const BackgroundModelConfig& config);
 
 }  // namespace fovea::attention

@@ -170,6 +170,45 @@ struct BackgroundModelConfig {
   /// teaches the variance too (the plain update, as before).
   bool noise_teaches_variance = false;
 
+  // --- motion compensation (issue 6; "background-mc" turns it on) ---
+
+  /// Step 2 by warping, default false (the paper's "background" keeps its per-pixel test).
+  /// true: with odometry, before step 1 the whole model (mean, variance, samples, and the
+  /// previous frame's labels) is carried into the new viewpoint by ModelWarp
+  /// (fovea/attention/model_warp.hpp: each model pixel a 3D point, moved by
+  /// current_from_previous, projected into the grid, nearest surface wins); pixels the motion
+  /// uncovers have no model and are learnt, never salient. Steps 1-7 then run against the
+  /// warped model as for a still sensor (the camera-motion test of step 2 with the identity
+  /// motion, i.e. odometry_tolerance_m absorbs the odometry's error, and the neighbourhood test
+  /// with the residual window below). Needs heuristics and use_odometry; otherwise ignored.
+  bool motion_compensation = false;
+  /// Motion compensation, default true: the odometry is checked against the image before the
+  /// warped model is used. Of the valid pixels, those matching the model (|r - mean| <=
+  /// match_sigmas * sigma + odometry_tolerance_m) are counted against the warped and the
+  /// unwarped model; when the warped one matches fewer, the odometry is taken as wrong for
+  /// this frame: the model is not warped and step 2 is skipped (as without odometry), and the
+  /// frame is counted (BackgroundModelStats::compensation_rejected_frames). false: always warp.
+  bool motion_compensation_check = true;
+  /// Motion compensation: half-width of step 2's neighbourhood window after the warp, columns,
+  /// default 0 (none), allowed [0, 64]. The odometry's error (scenes: a random walk of 0.05 deg
+  /// and 3 mm per frame) can leave depth edges misregistered by a pixel; with a window, a
+  /// candidate matching a warped model pixel this close is camera motion. Measured (on an
+  /// earlier build of the warp, nearest-pixel coverage): 1 x 1 explained the advancing edges of
+  /// the moving robots too (object saliency on robot-crossing-moving 0.92 -> 0.61), so it is off
+  /// by default.
+  int motion_compensation_search_cols = 0;
+  /// Motion compensation: half-height of that window, rows, default 0, allowed [0, 64].
+  int motion_compensation_search_rows = 0;
+  /// Motion compensation: step 5's min_component_rows on frames whose model was warped (the
+  /// larger of the two applies), rows, default 2, allowed [1, 1e6]. A horizontal depth edge
+  /// that the motion moves by a fraction of a row (0.78 deg on the default grid) crosses a row
+  /// centre now and then; the warped model, a sample of the surface, then holds the far
+  /// surface in a one-row line along the edge, which the new frame sees as "closer": a line a
+  /// single row high, which this removes as a sliver (and slivers_attach puts back where it
+  /// hangs on an accepted object). Measured: a box 3 m away under 0.024 m of forward motion
+  /// per frame scored 22,676 pixels in 35 frames with 1, none with 2.
+  int motion_compensation_min_rows = 2;
+
   /// Throws ConfigError("attention.background.<field>", ...) naming the field and its allowed
   /// range when a value is outside it (never replaces a bad value).
   void validate() const;

@@ -1,0 +1,329 @@
+// Motion compensation of a per-pixel range model: forward projection with a z-buffer (the
+// mechanism is described in fovea/attention/model_warp.hpp).
+
+#include "fovea/attention/model_warp.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+#include <string>
+
+namespace fovea::attention {
+namespace {
+
+constexpr float kNoDepth = std::numeric_limits<float>::infinity();
+// A point covers the pixels whose centres lie within three quarters of a pixel of it, on each
+// axis. Measured on the moving built-in scenes: nearest-pixel only (0.5) leaves false "closer"
+// lines along edges (robot-approach-moving: background saliency 0.012, 47% of potential); a
+// full pixel (0.999) bloats near surfaces in the model and hides the robots (object saliency
+// 0.26 and 0.55 on robot-crossing-moving and robot-approach-moving); 0.75: 0.86 and 0.73.
+constexpr float kReachCols = 0.75f;
+constexpr float kReachRows = 0.75f;
+
+// atan2 for the warp, as a minimax polynomial of atan on [-1, 1] (error below 1e-5 rad, a
+// few thousandths of the default grid's 0.2 deg column pitch). std::atan2 would cost about
+// half of the warp's time.
+inline float fast_atan2(float y, float x) noexcept {
+  const float ax = std::fabs(x), ay = std::fabs(y);
+  const float big = std::max(ax, ay), small = std::min(ax, ay);
+  const float z = small / std::max(big, 1e-30f);
+  const float z2 = z * z;
+  const float p =
+      z * (0.99997726f +
+           z2 * (-0.33262347f +
+                 z2 * (0.19354346f + z2 * (-0.11643287f + z2 * (0.05265332f - z2 * 0.01172120f)))));
+  constexpr float kHalfPi = 1.57079633f, kPi = 3.14159265f;
+  const float a1 = ay > ax ? kHalfPi - p : p;
+  const float a2 = x < 0.0f ? kPi - a1 : a1;
+  return std::copysign(a2, y);
+}
+
+// Even spacing of a strictly monotonic list: first entry and inverse pitch, or false.
+bool evenly_spaced(const std::vector<double>& values, float& first, float& inv_pitch) {
+  const std::size_t n = values.size();
+  first = static_cast<float>(values.front());
+  inv_pitch = 0.0f;
+  if (n < 2) return true;
+  const double pitch = (values.back() - values.front()) / static_cast<double>(n - 1);
+  inv_pitch = static_cast<float>(1.0 / pitch);
+  for (std::size_t i = 0; i < n; ++i) {
+    if (std::abs(values[i] - (values.front() + pitch * static_cast<double>(i))) >
+        1e-6 * std::abs(pitch)) {
+      return false;
+    }
+  }
+  return true;
+}
+
+// Fractional index of angle `a` in a strictly monotonic list of two or more entries, linear
+// between entries and extrapolated with the end intervals beyond them.
+float searched_index(const std::vector<double>& angles, double a) {
+  const bool increasing = angles.back() > angles.front();
+  const auto before = [increasing](double x, double y) { return increasing ? x < y : x > y; };
+  const auto it = std::lower_bound(angles.begin(), angles.end(), a, before);
+  const std::size_t hi =
+      std::clamp<std::size_t>(static_cast<std::size_t>(it - angles.begin()), 1, angles.size() - 1);
+  const double a0 = angles[hi - 1], a1 = angles[hi];
+  return static_cast<float>(static_cast<double>(hi - 1) + (a - a0) / (a1 - a0));
+}
+
+void check_axis(const std::vector<double>& angles, const char* what) {
+  if (angles.empty()) throw std::invalid_argument(std::string("ModelWarp: no ") + what);
+  for (std::size_t i = 0; i < angles.size(); ++i) {
+    if (!std::isfinite(angles[i])) {
+      throw std::invalid_argument(std::string("ModelWarp: non-finite ") + what + " angle");
+    }
+    if (i >= 2 && (angles[i] - angles[i - 1]) * (angles[1] - angles[0]) <= 0.0) {
+      throw std::invalid_argument(std::string("ModelWarp: ") + what + " not strictly monotonic");
+    }
+  }
+  if (angles.size() >= 2 && angles[1] == angles[0]) {
+    throw std::invalid_argument(std::string("ModelWarp: ") + what + " not strictly monotonic");
+  }
+}
+
+// The model's range gradient along one axis at a pixel, metres per pixel, from its neighbours
+// before (b) and after (a) it; has_b / has_a: those neighbours have a model.
+inline float edge_aware_gradient(float m, float b, bool has_b, float a, bool has_a) noexcept {
+  if (has_a && has_b) {
+    const float back = m - b, ahead = a - m;
+    const float larger = std::max(std::fabs(back), std::fabs(ahead));
+    if (std::fabs(ahead - back) <= 0.05f + 0.25f * larger) return 0.5f * (ahead + back);
+    return std::fabs(back) < std::fabs(ahead) ? back : ahead;
+  }
+  if (has_a) return a - m;
+  if (has_b) return m - b;
+  return 0.0f;
+}
+
+}  // namespace
+
+void ModelWarp::set_grid(const std::vector<double>& row_elevation_rad,
+                         const std::vector<double>& col_azimuth_rad) {
+  check_axis(row_elevation_rad, "row elevation");
+  check_axis(col_azimuth_rad, "column azimuth");
+  height_ = static_cast<int>(row_elevation_rad.size());
+  width_ = static_cast<int>(col_azimuth_rad.size());
+  row_elevation_rad_ = row_elevation_rad;
+  col_azimuth_rad_ = col_azimuth_rad;
+  rows_uniform_ = evenly_spaced(row_elevation_rad_, row_first_, row_inv_pitch_);
+  cols_uniform_ = evenly_spaced(col_azimuth_rad_, col_first_, col_inv_pitch_);
+  const auto h = static_cast<std::size_t>(height_), w = static_cast<std::size_t>(width_);
+  row_cos_.resize(h);
+  row_sin_.resize(h);
+  for (std::size_t i = 0; i < h; ++i) {
+    row_cos_[i] = static_cast<float>(std::cos(row_elevation_rad[i]));
+    row_sin_[i] = static_cast<float>(std::sin(row_elevation_rad[i]));
+  }
+  col_cos_.resize(w);
+  col_sin_.resize(w);
+  for (std::size_t j = 0; j < w; ++j) {
+    col_cos_[j] = static_cast<float>(std::cos(col_azimuth_rad[j]));
+    col_sin_[j] = static_cast<float>(std::sin(col_azimuth_rad[j]));
+  }
+  const std::size_t n = h * w;
+  model_.assign(3 * n, 0.0f);
+  label_.assign(n, 0);
+  grad_col_.assign(n, 0.0f);
+  grad_row_.assign(n, 0.0f);
+  depth_.assign(n, kNoDepth);
+  source_.assign(n, -1);
+  u_.assign(n, 0.0f);
+  v_.assign(n, 0.0f);
+  range_.assign(n, 0.0f);
+  offset_.assign(n, 0.0f);
+  won_.assign(n, 0);
+  ray_x_.assign(w, 0.0f);
+  ray_y_.assign(w, 0.0f);
+  ray_z_.assign(w, 0.0f);
+}
+
+ModelWarpCounts ModelWarp::warp(const Pose& current_from_previous, const float* mean,
+                                const float* variance, const float* samples,
+                                const std::uint8_t* label) {
+  ModelWarpCounts counts;
+  const int w = width_, h = height_;
+  const std::size_t n = static_cast<std::size_t>(w) * h;
+
+  // The model's range gradients, metres per pixel, edge-aware (header).
+  for (int y = 0; y < h; ++y) {
+    const std::size_t o = static_cast<std::size_t>(y) * w;
+    for (int x = 0; x < w; ++x) {
+      const std::size_t i = o + x;
+      if (samples[i] <= 0.0f) {
+        grad_col_[i] = 0.0f;
+        grad_row_[i] = 0.0f;
+        continue;
+      }
+      const bool has_l = x > 0 && samples[i - 1] > 0.0f;
+      const bool has_r = x + 1 < w && samples[i + 1] > 0.0f;
+      const bool has_u = y > 0 && samples[i - w] > 0.0f;
+      const bool has_d = y + 1 < h && samples[i + w] > 0.0f;
+      grad_col_[i] = edge_aware_gradient(mean[i], has_l ? mean[i - 1] : 0.0f, has_l,
+                                         has_r ? mean[i + 1] : 0.0f, has_r);
+      grad_row_[i] = edge_aware_gradient(mean[i], has_u ? mean[i - w] : 0.0f, has_u,
+                                         has_d ? mean[i + w] : 0.0f, has_d);
+    }
+  }
+
+  // Forward projection with a z-buffer: first, per row and branch-free (so the compiler can
+  // vectorise it), each point's fractional position (u, v) and range |p'|; then the scatter.
+  std::fill(depth_.begin(), depth_.end(), kNoDepth);
+  std::fill(source_.begin(), source_.end(), -1);
+  const Eigen::Matrix3f r = current_from_previous.linear().cast<float>();
+  const Eigen::Vector3f t = current_from_previous.translation().cast<float>();
+  const float tx = t.x(), ty = t.y(), tz = t.z();
+  // R ray = ce R (ca, sa, 0) + se R e_z: the first term per column, the second per row.
+  for (std::size_t j = 0; j < static_cast<std::size_t>(w); ++j) {
+    ray_x_[j] = r(0, 0) * col_cos_[j] + r(0, 1) * col_sin_[j];
+    ray_y_[j] = r(1, 0) * col_cos_[j] + r(1, 1) * col_sin_[j];
+    ray_z_[j] = r(2, 0) * col_cos_[j] + r(2, 1) * col_sin_[j];
+  }
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  for (int y = 0; y < h; ++y) {
+    const float ce = row_cos_[static_cast<std::size_t>(y)];
+    const float sx = row_sin_[static_cast<std::size_t>(y)] * r(0, 2);
+    const float sy = row_sin_[static_cast<std::size_t>(y)] * r(1, 2);
+    const float sz = row_sin_[static_cast<std::size_t>(y)] * r(2, 2);
+    const std::size_t o = static_cast<std::size_t>(y) * w;
+    const float* __restrict m_row = mean + o;
+    const float* __restrict n_row = samples + o;
+    float* __restrict u_row = u_.data() + o;
+    float* __restrict v_row = v_.data() + o;
+    float* __restrict range_row = range_.data() + o;
+    const float* __restrict rx = ray_x_.data();
+    const float* __restrict ry = ray_y_.data();
+    const float* __restrict rz = ray_z_.data();
+    for (int x = 0; x < w; ++x) {
+      const float m = m_row[x];
+      const float qx = m * (ce * rx[x] + sx) + tx;
+      const float qy = m * (ce * ry[x] + sy) + ty;
+      const float qz = m * (ce * rz[x] + sz) + tz;
+      const float horizontal = std::sqrt(qx * qx + qy * qy);
+      const float az = fast_atan2(qy, qx);
+      const float el = fast_atan2(qz, horizontal);
+      const bool ok = (n_row[x] > 0.0f) & (m > 0.0f) & (qx > 0.0f);
+      u_row[x] = ok ? (az - col_first_) * col_inv_pitch_ : nan;
+      v_row[x] = (el - row_first_) * row_inv_pitch_;
+      range_row[x] = std::sqrt(horizontal * horizontal + qz * qz);
+      if (!cols_uniform_ || !rows_uniform_) {
+        // Unevenly spaced angles: the indices by search (scalar).
+        if (ok && !cols_uniform_) u_row[x] = w > 1 ? searched_index(col_azimuth_rad_, az) : 0.0f;
+        if (!rows_uniform_) v_row[x] = h > 1 ? searched_index(row_elevation_rad_, el) : 0.0f;
+      }
+    }
+  }
+  // The scatter: each point covers the (up to) 2 x 2 pixels whose centres lie within one pixel
+  // of it, at its range corrected to each centre by the model's gradient. One surface (ranges
+  // within 1% + 0.02 m): the point nearest the centre wins; otherwise the nearer surface.
+  // Covering a pixel around the point (not only the nearest pixel) lets the near side of a
+  // depth edge reach every pixel its surface may now cover: misregistration then shows as the
+  // far surface being "farther" (relearnt, never salient), not as a false "closer" line along
+  // the edge.
+  const float fw = static_cast<float>(w), fh = static_cast<float>(h);
+  for (std::size_t i = 0; i < n; ++i) {
+    const float u = u_[i];
+    if (std::isnan(u)) continue;
+    ++counts.projected;
+    const float v = v_[i];
+    const float u0 = std::floor(u), v0 = std::floor(v);
+    const float scale = range_[i] / mean[i];
+    bool inside = false;
+    for (int dv = 0; dv < 2; ++dv) {
+      const float tv = v0 + static_cast<float>(dv);
+      if (!(tv >= 0.0f) || !(tv < fh)) continue;
+      for (int du = 0; du < 2; ++du) {
+        const float tu = u0 + static_cast<float>(du);
+        if (!(tu >= 0.0f) || !(tu < fw)) continue;
+        // A point on a centre (an exact shift) covers that pixel only.
+        if (std::fabs(tu - u) > kReachCols || std::fabs(tv - v) > kReachRows) continue;
+        inside = true;
+        const float corrected =
+            range_[i] + scale * (grad_col_[i] * (tu - u) + grad_row_[i] * (tv - v));
+        const float depth = corrected > 0.0f ? corrected : range_[i];
+        const float offset = std::fabs(tu - u) + std::fabs(tv - v);
+        const std::size_t k = static_cast<std::size_t>(tv) * w + static_cast<std::size_t>(tu);
+        const float current = depth_[k];
+        const float same = 0.01f * std::min(depth, current) + 0.02f;
+        const bool wins = source_[k] < 0 || depth < current - same ||
+                          (std::fabs(depth - current) <= same && offset < offset_[k]);
+        if (wins) {
+          depth_[k] = depth;
+          offset_[k] = offset;
+          source_[k] = static_cast<int>(i);
+        }
+      }
+    }
+    if (!inside) ++counts.outside;
+  }
+  // Points that won no pixel: hidden behind a nearer surface (or crowded out by their own).
+  std::fill(won_.begin(), won_.end(), std::uint8_t{0});
+  for (std::size_t k = 0; k < n; ++k) {
+    if (source_[k] >= 0) won_[static_cast<std::size_t>(source_[k])] = 1;
+  }
+  int winners = 0;
+  for (std::size_t i = 0; i < n; ++i) winners += won_[i];
+  counts.occluded = counts.projected - counts.outside - winners;
+
+  // The warped planes. A crack between two opposite reached neighbours on one surface (ranges
+  // within 10% of each other) takes their mean range, the larger variance and the fewer
+  // samples; across a depth edge it takes the nearer neighbour's model.
+  float* out_mean = model_.data();
+  float* out_variance = model_.data() + n;
+  float* out_samples = model_.data() + 2 * n;
+  for (int y = 0; y < h; ++y) {
+    const std::size_t o = static_cast<std::size_t>(y) * w;
+    for (int x = 0; x < w; ++x) {
+      const std::size_t i = o + x;
+      const int s = source_[i];
+      if (s >= 0) {
+        ++counts.reached;
+        const auto k = static_cast<std::size_t>(s);
+        out_mean[i] = depth_[i];
+        out_variance[i] = variance[k];
+        out_samples[i] = samples[k];
+        label_[i] = label[k];
+        continue;
+      }
+      // The pair of opposite neighbours whose nearer member is nearest.
+      std::size_t a = 0, b = 0;
+      bool found = false;
+      const auto consider = [&](std::size_t p, std::size_t q) {
+        if (source_[p] < 0 || source_[q] < 0) return;
+        if (!found || std::min(depth_[p], depth_[q]) < std::min(depth_[a], depth_[b])) {
+          a = p;
+          b = q;
+          found = true;
+        }
+      };
+      if (x > 0 && x + 1 < w) consider(i - 1, i + 1);
+      if (y > 0 && y + 1 < h) consider(i - w, i + w);
+      if (!found) {
+        ++counts.uncovered;
+        out_mean[i] = 0.0f;
+        out_variance[i] = 0.0f;
+        out_samples[i] = 0.0f;
+        label_[i] = 0;
+        continue;
+      }
+      ++counts.cracks;
+      if (depth_[b] < depth_[a]) std::swap(a, b);  // a: the nearer
+      const auto ka = static_cast<std::size_t>(source_[a]);
+      const auto kb = static_cast<std::size_t>(source_[b]);
+      label_[i] = label[ka];
+      if (depth_[b] - depth_[a] <= 0.1f * depth_[a]) {
+        out_mean[i] = 0.5f * (depth_[a] + depth_[b]);
+        out_variance[i] = std::max(variance[ka], variance[kb]);
+        out_samples[i] = std::min(samples[ka], samples[kb]);
+      } else {
+        out_mean[i] = depth_[a];
+        out_variance[i] = variance[ka];
+        out_samples[i] = samples[ka];
+      }
+    }
+  }
+  return counts;
+}
+
+}  // namespace fovea::attention
