@@ -15,10 +15,14 @@ namespace {
 
 struct DemoOptions {
   LoopOptions loop;
+  ImprovementOptions improvements;
   std::string out = "report";
   int warmup = 10;
   std::uint64_t frames = 0;
   bool all_scenes = false;
+  bool ablation = true;
+  double ablation_flyback_ms = 2.0;
+  unsigned threads = 0;  ///< 0: hardware_concurrency
 };
 
 std::string machine_description() {
@@ -41,6 +45,8 @@ void run_demo(const DemoOptions& o) {
 
   EvaluateOptions options;
   options.config = loop_config(o.loop);
+  apply_improvement_options(o.improvements, options.config);
+  if (o.improvements.flyback_ms > 0.0) options.flyback_s = 1e-3 * o.improvements.flyback_ms;
   options.warmup_frames = o.warmup;
   if (o.frames > 0) options.frames = o.frames;
   options.figures = figures;
@@ -56,12 +62,40 @@ void run_demo(const DemoOptions& o) {
   }
   const std::string table = eval::table2_markdown(results);
   const std::string timing = eval::timing_markdown(results);
+
+  // The ablation (issue 6): the paper's method, each improvement alone, all together, on the
+  // five paper scenes and two-robots, with a flyback on every row's scanner (the window that
+  // immediate steering needs; the same scanner for every row).
+  std::string ablation;
+  nlohmann::json ablation_json_value;
+  double ablation_seconds = 0.0;
+  if (o.ablation) {
+    const auto t0 = std::chrono::steady_clock::now();
+    std::vector<std::string> sources;
+    for (const auto& scene : sensor::builtin_scenes()) {
+      if (scene.paper_sequence >= 0 || scene.name == "two-robots") sources.push_back(scene.name);
+    }
+    const auto variants = ablation_variants(options.config);
+    const unsigned threads =
+        o.threads > 0 ? o.threads : std::max(1u, std::thread::hardware_concurrency());
+    const auto cells = run_ablation(sources, variants, o.warmup, options.frames,
+                                    1e-3 * o.ablation_flyback_ms, threads);
+    ablation = ablation_markdown(cells, variants);
+    ablation_json_value = ablation_json(cells, variants, 1e-3 * o.ablation_flyback_ms);
+    ablation_seconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    std::string legend;
+    for (const auto& v : variants) legend += "- `" + v.name + "`: " + v.description + "\n";
+    ablation = legend + "\n" + ablation;
+  }
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
 
   {
     std::ofstream json_out(out / "results.json");
-    json_out << json.dump(2) << "\n";
+    const nlohmann::json all = {{"sources", json},
+                                {"ablation", o.ablation ? ablation_json_value : nullptr}};
+    json_out << all.dump(2) << "\n";
   }
   std::ofstream md(out / "README.md");
   md << "# fovea demo report\n\n"
@@ -74,8 +108,18 @@ void run_demo(const DemoOptions& o) {
      << options.config.pipeline_depth << ".\n\n"
      << "Measured on " << machine_description() << ", in " << seconds << " s.\n\n"
      << "## Table 2, fovea\n\n" << table << "\n## Table 2, the paper (Breivik et al.)\n\n"
-     << paper_table2_markdown() << "\n## Stage times per frame (ms)\n\n" << timing
-     << "\n## Figures\n\n";
+     << paper_table2_markdown() << "\n## Stage times per frame (ms)\n\n" << timing;
+  if (o.ablation) {
+    md << "\n## Ablation: the paper's method and fovea's improvements\n\n"
+       << "Each row one run with heuristics, warm-up " << o.warmup << " frames; every row's "
+       << "scanner has a vertical flyback of " << o.ablation_flyback_ms
+       << " ms (hence fewer lines per frame than Table 2's), the window immediate steering must "
+          "fit in. Compute = attention + planner per uniform frame. Min obj.: the smallest over "
+          "the objects in view of each object's achieved / guaranteed increase (scenes with "
+          "several moving objects). Ran in "
+       << ablation_seconds << " s.\n\n" << ablation;
+  }
+  md << "\n## Figures\n\n";
   for (const auto& e : evaluated) {
     md << "### " << e.evaluation.name << "\n\n";
     for (const auto& f : e.figures) {
@@ -86,7 +130,9 @@ void run_demo(const DemoOptions& o) {
 
   std::cout << "\nTable 2, fovea (mean (sd) over each sequence)\n\n" << table
             << "\nTable 2, the paper\n\n" << paper_table2_markdown()
-            << "\nStage times per frame (ms)\n\n" << timing << "\nreport: " << (out / "README.md").string()
+            << "\nStage times per frame (ms)\n\n" << timing;
+  if (o.ablation) std::cout << "\nAblation (" << ablation_seconds << " s)\n\n" << ablation;
+  std::cout << "\nreport: " << (out / "README.md").string()
             << " (" << seconds << " s on " << machine_description() << ")\n";
 }
 
@@ -97,12 +143,22 @@ void add_demo_command(CLI::App& app) {
   auto* cmd = app.add_subcommand(
       "demo", "the main job: the five built-in scenes through the loop, Table 2 and a report");
   add_loop_options(cmd, options->loop);
+  add_improvement_options(cmd, options->loop.config, options->improvements);
   cmd->add_option("--out", options->out, "report folder")->capture_default_str();
   cmd->add_option("--warmup", options->warmup, "sensor frames left out at the start")
       ->capture_default_str()
       ->check(CLI::Range(0, 100000));
   cmd->add_option("--frames", options->frames, "sensor frames per scene (0 = each scene's length)");
   cmd->add_flag("--all-scenes", options->all_scenes, "also the scenes beyond the paper's five");
+  cmd->add_flag("--ablation,!--no-ablation", options->ablation,
+                "the ablation table (paper's method, each improvement, all together)")
+      ->capture_default_str();
+  cmd->add_option("--ablation-flyback-ms", options->ablation_flyback_ms,
+                  "vertical flyback of the ablation's scanner, ms")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 39.0));
+  cmd->add_option("--threads", options->threads, "ablation threads (0 = all cores)")
+      ->capture_default_str();
   cmd->callback([options] { run_demo(*options); });
 }
 

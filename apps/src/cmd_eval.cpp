@@ -13,6 +13,7 @@ namespace {
 struct EvalCommandOptions {
   std::vector<std::string> sources;
   LoopOptions loop;
+  ImprovementOptions improvements;
   int warmup = 10;
   std::uint64_t frames = 0;
   std::string json;
@@ -22,6 +23,8 @@ struct EvalCommandOptions {
 void run_eval(const EvalCommandOptions& o) {
   EvaluateOptions options;
   options.config = loop_config(o.loop);
+  apply_improvement_options(o.improvements, options.config);
+  if (o.improvements.flyback_ms > 0.0) options.flyback_s = 1e-3 * o.improvements.flyback_ms;
   options.warmup_frames = o.warmup;
   if (o.frames > 0) options.frames = o.frames;
   if (!o.figures.empty()) options.figures = o.figures;
@@ -53,6 +56,7 @@ void add_eval_command(CLI::App& app) {
   cmd->add_option("sources", options->sources, "built-in scenes (name or number) or folders")
       ->required();
   add_loop_options(cmd, options->loop);
+  add_improvement_options(cmd, options->loop.config, options->improvements);
   cmd->add_option("--warmup", options->warmup, "sensor frames left out at the start")
       ->capture_default_str()
       ->check(CLI::Range(0, 100000));

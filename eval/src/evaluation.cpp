@@ -1,5 +1,8 @@
 #include "fovea/eval/evaluation.hpp"
 
+#include <algorithm>
+#include <array>
+
 namespace fovea::eval {
 namespace {
 
@@ -32,6 +35,39 @@ RunSummary summarize_run(const RunScores& run) {
       summarize_field(run.zoomed, [](const Z& z) { return std::optional(z.increase.share); });
   s.guaranteed_increase =
       summarize_field(run.zoomed, [](const Z& z) { return std::optional(z.increase.guaranteed); });
+  std::vector<double> min_inc, min_share, min_guar;
+  std::vector<std::string> names;
+  std::vector<std::array<std::vector<double>, 3>> per_object;
+  for (const Z& z : run.zoomed) {
+    if (z.objects.empty()) continue;
+    double a = z.objects.front().increase.achieved, sh = z.objects.front().increase.share;
+    double g = z.objects.front().increase.guaranteed;
+    for (const ObjectIncrease& o : z.objects) {
+      a = std::min(a, o.increase.achieved);
+      sh = std::min(sh, o.increase.share);
+      g = std::min(g, o.increase.guaranteed);
+      auto it = std::find(names.begin(), names.end(), o.name);
+      if (it == names.end()) {
+        names.push_back(o.name);
+        per_object.emplace_back();
+        it = names.end() - 1;
+      }
+      auto& series = per_object[static_cast<std::size_t>(it - names.begin())];
+      series[0].push_back(o.increase.achieved);
+      series[1].push_back(o.increase.share);
+      series[2].push_back(o.increase.guaranteed);
+    }
+    min_inc.push_back(a);
+    min_share.push_back(sh);
+    min_guar.push_back(g);
+  }
+  s.min_object_increase = summarize(min_inc);
+  s.min_object_share = summarize(min_share);
+  s.min_object_guaranteed = summarize(min_guar);
+  for (std::size_t i = 0; i < names.size(); ++i) {
+    s.objects.push_back(ObjectSummary{names[i], summarize(per_object[i][0]),
+                                      summarize(per_object[i][1]), summarize(per_object[i][2])});
+  }
   s.scan_ms = summarize_times(run.times.scan_ms);
   s.receiver_ms = summarize_times(run.times.receiver_ms);
   s.attention_ms = summarize_times(run.times.attention_ms);

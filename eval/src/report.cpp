@@ -62,6 +62,19 @@ nlohmann::json run_json(const RunScores& run, bool has_truth) {
   metric("max_increase", s.max_increase);
   metric("share_of_potential", s.share_of_potential);
   metric("guaranteed_increase", s.guaranteed_increase);
+  metric("min_object_increase", s.min_object_increase);
+  metric("min_object_share", s.min_object_share);
+  metric("min_object_guaranteed", s.min_object_guaranteed);
+  nlohmann::json objects = nlohmann::json::array();
+  for (const ObjectSummary& o : s.objects) {
+    objects.push_back({{"name", o.name},
+                       {"increase", stat_json(o.increase)},
+                       {"share_of_potential", stat_json(o.share_of_potential)},
+                       {"guaranteed_increase", stat_json(o.guaranteed_increase)}});
+  }
+  j["objects"] = has_truth ? objects : nlohmann::json::array();
+  j["immediate_plans"] = run.immediate_plans;
+  j["late_plans"] = run.late_plans;
   j["scored_uniform_frames"] = run.uniform.size();
   j["scored_zoomed_frames"] = run.zoomed.size();
   j["zoomed_frames_after_warmup"] = run.zoomed_frames_total;
@@ -78,6 +91,16 @@ nlohmann::json run_json(const RunScores& run, bool has_truth) {
                           {"maximum", z.increase.maximum},
                           {"share", z.increase.share},
                           {"guaranteed", z.increase.guaranteed}});
+    if (!z.objects.empty()) {
+      nlohmann::json objs = nlohmann::json::array();
+      for (const ObjectIncrease& o : z.objects) {
+        objs.push_back({{"name", o.name},
+                        {"achieved", o.increase.achieved},
+                        {"share", o.increase.share},
+                        {"guaranteed", o.increase.guaranteed}});
+      }
+      per_zoomed.back()["objects"] = objs;
+    }
   }
   j["zoomed"] = per_zoomed;
   return j;

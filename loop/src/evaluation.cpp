@@ -83,6 +83,16 @@ eval::RunScores run_and_score(const SourceSpec& spec, const LoopConfig& config,
           z.plan_fallback = frame.plan_fallback;
           z.source_uniform_frame = frame.plan.source_uniform_frame;
           z.increase = *inc;
+          if (const auto objects = spec.world->moving_extents_by_object(
+                  mid_s, static_cast<std::uint32_t>(f), geometry.fov_h_rad(),
+                  geometry.fov_v_rad())) {
+            for (const sensor::ObjectExtent& o : *objects) {
+              if (const auto oi = eval::frame_rate_increase(frame.row_elevation_rad, o.extent,
+                                                            geometry.fov_v_rad())) {
+                z.objects.push_back(eval::ObjectIncrease{o.name, *oi});
+              }
+            }
+          }
           run.zoomed.push_back(z);
         }
       }
@@ -91,6 +101,8 @@ eval::RunScores run_and_score(const SourceSpec& spec, const LoopConfig& config,
     loop.recycle(std::move(step.frame));
   }
   run.fallbacks = loop.source().fallbacks();
+  run.immediate_plans = loop.immediate_plans();
+  run.late_plans = loop.late_plans();
   return run;
 }
 

@@ -1,5 +1,6 @@
 #include "fovea/loop/foveation_loop.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <utility>
 
@@ -16,8 +17,17 @@ double elapsed_ms(Clock::time_point since) {
 
 }  // namespace
 
+const char* to_string(Steering steering) noexcept {
+  return steering == Steering::immediate ? "immediate" : "pipelined";
+}
+
 void LoopConfig::validate() const {
   require_in_range("loop.pipeline_depth", pipeline_depth, 0, 8);
+  if (steering == Steering::immediate && pipeline_depth < 1) {
+    throw ConfigError("loop.pipeline_depth",
+                      "must be in [1, 8] with immediate steering (the depth of the fallback)");
+  }
+  require_in_range("loop.transport_latency_ms", transport_latency_ms, 0.0, 1000.0);
   receiver.validate();
   attention.validate();
   planner.validate();
@@ -59,14 +69,69 @@ StepResult FoveationLoop::step() {
     t0 = Clock::now();
     result.saliency = attention_->process(result.frame);
     result.times.attention_ms = elapsed_ms(t0);
-    t0 = Clock::now();
-    result.plan = planner_->plan(*result.saliency, geometry(), plan_sequence_++);
-    result.times.planner_ms = elapsed_ms(t0);
-    const std::uint64_t target = plan_target_frame(frame, config_.pipeline_depth);
-    result.plan_target = target;
-    scheduled_[target] = result.plan->plan;
+    const ScanGeometry& g = geometry();
+    planner::PlanContext context;
+    context.map_time_s = planner::frame_mid_time_s(g, frame);
+    const std::uint64_t pipelined = plan_target_frame(frame, config_.pipeline_depth);
+    if (config_.steering == Steering::immediate) {
+      const std::uint64_t next = plan_target_frame(frame, 0);
+      context.target_time_s = planner::frame_mid_time_s(g, next);
+      t0 = Clock::now();
+      result.plan = planner_->plan(*result.saliency, g, plan_sequence_++, context);
+      result.times.planner_ms = elapsed_ms(t0);
+      result.plan_latency_ms =
+          result.times.attention_ms + result.times.planner_ms + config_.transport_latency_ms;
+      result.steering_window_ms = 1e3 * steering_window_s();
+      const bool on_time = result.plan_latency_ms <= result.steering_window_ms;
+      result.immediate_on_time = on_time;
+      // The fallback for the pipelined target, planned for its own time (the same plan unless
+      // the planner predicts); not counted in the latency above.
+      context.target_time_s = planner::frame_mid_time_s(g, pipelined);
+      planner::PlanResult later = planner_->plan(*result.saliency, g, plan_sequence_++, context);
+      if (on_time) {
+        ++immediate_plans_;
+        scheduled_[next] = result.plan->plan;
+        result.plan_target = next;
+        scheduled_[pipelined] = later.plan;
+      } else {
+        ++late_plans_;
+        result.plan = std::move(later);
+        result.plan_target = pipelined;
+        scheduled_[pipelined] = result.plan->plan;
+      }
+    } else {
+      context.target_time_s = planner::frame_mid_time_s(g, pipelined);
+      t0 = Clock::now();
+      result.plan = planner_->plan(*result.saliency, g, plan_sequence_++, context);
+      result.times.planner_ms = elapsed_ms(t0);
+      result.plan_target = pipelined;
+      scheduled_[pipelined] = result.plan->plan;
+    }
   }
   return result;
+}
+
+double FoveationLoop::steering_window_s() const noexcept {
+  const ScanGeometry& g = geometry();
+  return std::max(0.0, g.frame_period_s() - g.lines_per_frame() * g.line_period_s());
+}
+
+void FoveationLoop::reconfigure(const attention::AttentionConfig& attention,
+                                const planner::PlannerConfig& planner) {
+  attention.validate();
+  planner.validate();
+  auto new_attention = attention::make_attention(attention);
+  auto new_planner = planner::make_planner(planner);
+  attention_ = std::move(new_attention);
+  planner_ = std::move(new_planner);
+  config_.attention = attention;
+  config_.planner = planner;
+}
+
+void FoveationLoop::reconfigure_planner(const planner::PlannerConfig& planner) {
+  planner.validate();
+  planner_ = planner::make_planner(planner);
+  config_.planner = planner;
 }
 
 }  // namespace fovea::loop

@@ -5,6 +5,7 @@
 
 #include "fovea/core/errors.hpp"
 #include "line_layout.hpp"
+#include "predict_planner.hpp"
 #include "wta_planner.hpp"
 
 namespace fovea::planner {
@@ -14,6 +15,28 @@ void WtaConfig::validate() const {
   require_in_half_open("planner.wta.threshold", threshold, 0.0, 1.0);
   require_in_range("planner.wta.margin_deg", margin_deg, 0.0, 30.0);
   require_in_range("planner.wta.outside_share", outside_share, 0.0, 0.9);
+}
+
+void MultiConfig::validate() const {
+  require_in_range("planner.multi.max_regions", max_regions, 1, 16);
+  require_in_range("planner.multi.min_weight_share", min_weight_share, 0.0, 1.0);
+  require_in_range("planner.multi.min_outside_share", min_outside_share, 0.0, 0.9);
+}
+
+void PredictConfig::validate() const {
+  require_in_half_open("planner.predict.accel_sigma_deg_s2", accel_sigma_deg_s2, 0.0, 1e4);
+  require_in_half_open("planner.predict.measurement_sigma_deg", measurement_sigma_deg, 0.0, 10.0);
+  require_in_range("planner.predict.initial_rate_sigma_deg_s", initial_rate_sigma_deg_s, 0.0,
+                   1e3);
+  require_in_range("planner.predict.widen_sigmas", widen_sigmas, 0.0, 5.0);
+  require_in_range("planner.predict.max_widen_deg", max_widen_deg, 0.0, 30.0);
+  require_in_range("planner.predict.gate_deg", gate_deg, 0.0, 90.0);
+  require_in_range("planner.predict.max_coast", max_coast, 0, 10);
+}
+
+double frame_mid_time_s(const ScanGeometry& geometry, std::uint64_t frame) {
+  return geometry.line_start_s(frame, 0) +
+         0.5 * geometry.lines_per_frame() * geometry.line_period_s();
 }
 
 namespace {
@@ -35,18 +58,28 @@ void PlannerConfig::validate() const {
                                                "', must be one of: " + algorithm_names());
   }
   wta.validate();
+  multi.validate();
+  predict.validate();
 }
 
 std::vector<PlannerAlgorithmInfo> planner_algorithms() {
   return {{"wta",
            "winner-takes-all (paper Section 4.1): the vertical band of rows with the highest "
-           "total smoothed per-row maximum saliency gets the zoomed frame's lines"}};
+           "total smoothed per-row maximum saliency gets the zoomed frame's lines"},
+          {"multi",
+           "multi-region (fovea): every salient band shares the lines in proportion to its total "
+           "score, a minimum share of lines stays outside so that new objects are seen"}};
 }
 
 std::unique_ptr<Planner> make_planner(const PlannerConfig& config) {
   config.validate();
-  // validate() admits only the names listed in planner_algorithms(); "wta" is the only one.
-  return std::make_unique<detail::WtaPlanner>(config.wta);
+  // validate() admits only the names listed in planner_algorithms().
+  std::unique_ptr<Planner> base =
+      config.algorithm == "multi"
+          ? std::make_unique<detail::WtaPlanner>(config.wta, config.multi)
+          : std::make_unique<detail::WtaPlanner>(config.wta);
+  if (!config.predict.enabled) return base;
+  return std::make_unique<detail::PredictPlanner>(std::move(base), config);
 }
 
 std::vector<double> spread_lines(const std::vector<ElevationInterval>& intervals, int lines,

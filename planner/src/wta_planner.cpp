@@ -45,7 +45,11 @@ void use_uniform_plan(const ScanGeometry& geometry, PlanResult& result) {
 
 }  // namespace
 
-WtaPlanner::WtaPlanner(const WtaConfig& config) : config_(config) { config_.validate(); }
+WtaPlanner::WtaPlanner(const WtaConfig& config, std::optional<MultiConfig> multi)
+    : config_(config), multi_(multi) {
+  config_.validate();
+  if (multi_) multi_->validate();
+}
 
 PlanResult WtaPlanner::plan(const SaliencyMap& map, const ScanGeometry& geometry,
                             std::uint64_t sequence) {
@@ -80,8 +84,39 @@ PlanResult WtaPlanner::plan(const SaliencyMap& map, const ScanGeometry& geometry
   smooth_rows(config_.row_filter_sigma_deg / spacing_deg);
   result.row_score.assign(score_.begin(), score_.end());
 
-  // Steps 3-5: the winning run, its band, the lines.
-  if (std::optional<Run> run = winning_run()) {
+  // Multi-region: every run (MultiConfig's steps 5-7).
+  if (multi_) {
+    all_runs(runs_);
+    std::sort(runs_.begin(), runs_.end(),
+              [](const Run& a, const Run& b) { return a.total > b.total; });
+    if (!runs_.empty()) {
+      const double floor_total = multi_->min_weight_share * runs_.front().total;
+      std::erase_if(runs_, [&](const Run& r) { return r.total < floor_total; });
+      if (runs_.size() > static_cast<std::size_t>(multi_->max_regions)) {
+        runs_.resize(static_cast<std::size_t>(multi_->max_regions));
+      }
+    }
+    if (runs_.empty()) {
+      use_uniform_plan(geometry, result);
+    } else {
+      std::sort(runs_.begin(), runs_.end(),
+                [](const Run& a, const Run& b) { return a.first < b.first; });  // top first
+      const double half = 0.5 * geometry.fov_v_rad();
+      const double margin = deg_to_rad(config_.margin_deg);
+      std::vector<ElevationInterval> bands;
+      std::vector<double> weights;
+      for (Run& run : runs_) {
+        if (config_.trim_to_raw) trim_to_raw(run);
+        bands.push_back(ElevationInterval{
+            std::clamp(bound_rad_[static_cast<std::size_t>(run.first)] + margin, -half, half),
+            std::clamp(bound_rad_[static_cast<std::size_t>(run.last) + 1] - margin, -half,
+                       half)});
+        weights.push_back(run.total);
+      }
+      lay_out_multi(bands, weights, geometry, result);
+    }
+  } else if (std::optional<Run> run = winning_run()) {
+    // Steps 3-5: the winning run, its band, the lines.
     if (config_.trim_to_raw) trim_to_raw(*run);
     const double half = 0.5 * geometry.fov_v_rad();
     const double margin = deg_to_rad(config_.margin_deg);
@@ -184,6 +219,132 @@ std::optional<WtaPlanner::Run> WtaPlanner::winning_run() const {
   }
   if (inside) consider();
   return best;
+}
+
+// Every salient run, top first.
+void WtaPlanner::all_runs(std::vector<Run>& runs) const {
+  runs.clear();
+  Run current;
+  bool inside = false;
+  for (int i = 0; i < static_cast<int>(score_.size()); ++i) {
+    const double s = score_[static_cast<std::size_t>(i)];
+    if (s >= config_.threshold) {
+      if (!inside) current = Run{i, i, 0.0};
+      inside = true;
+      current.last = i;
+      current.total += s;
+    } else if (inside) {
+      runs.push_back(current);
+      inside = false;
+    }
+  }
+  if (inside) runs.push_back(current);
+}
+
+// MultiConfig's steps 6-7. `bands_in` (top first) may overlap: two runs separated by one
+// non-salient row overlap once grown by the margin; they are merged first.
+void WtaPlanner::lay_out_multi(const std::vector<ElevationInterval>& bands_in,
+                               const std::vector<double>& weights_in, const ScanGeometry& geometry,
+                               PlanResult& result) {
+  const int n_lines = geometry.lines_per_frame();
+  const double fov = geometry.fov_v_rad();
+  const double half = 0.5 * fov;
+  const double min_spacing =
+      std::min(deg_to_rad(geometry.config().optical_resolution_deg), fov / n_lines);
+  const double step = deg_to_rad(geometry.config().max_line_step_deg);
+
+  // Merge overlapping bands (top first on input), pooling their weights.
+  std::vector<ElevationInterval> bands;
+  std::vector<double> weights;
+  for (std::size_t i = 0; i < bands_in.size(); ++i) {
+    if (!bands.empty() && bands_in[i].top_rad >= bands.back().bottom_rad) {
+      bands.back().bottom_rad = std::min(bands.back().bottom_rad, bands_in[i].bottom_rad);
+      weights.back() += weights_in[i];
+    } else {
+      bands.push_back(bands_in[i]);
+      weights.push_back(weights_in[i]);
+    }
+  }
+
+  // Gaps: above the first band, between bands, below the last (length may be 0).
+  std::vector<double> gap_length;
+  gap_length.push_back(half - bands.front().top_rad);
+  for (std::size_t i = 1; i < bands.size(); ++i) {
+    gap_length.push_back(bands[i - 1].bottom_rad - bands[i].top_rad);
+  }
+  gap_length.push_back(bands.back().bottom_rad + half);
+  double gaps_total = 0.0;
+  for (double& g : gap_length) {
+    g = std::max(g, 0.0);
+    gaps_total += g;
+  }
+
+  const double share = std::max(multi_->min_outside_share, config_.outside_share);
+  int outside = gaps_total > 1e-12 * fov
+                    ? static_cast<int>(std::lround(share * n_lines))
+                    : 0;
+  outside = std::clamp(outside, 0, n_lines - static_cast<int>(bands.size()));
+  std::vector<int> gap_lines;
+  split_by_weight(gap_length, outside, gap_lines);
+  if (step > 0.0) {
+    const auto needed = [&](double length) {
+      return static_cast<int>(std::ceil(length / step * (1.0 - 1e-12)));
+    };
+    for (std::size_t g = 0; g < gap_lines.size(); ++g) {
+      const bool inner = g > 0 && g + 1 < gap_lines.size();
+      if (inner || gap_lines[g] > 0) gap_lines[g] = std::max(gap_lines[g], needed(gap_length[g]));
+    }
+  }
+  int used_outside = 0;
+  for (int k : gap_lines) used_outside += k;
+  std::vector<int> band_lines;
+  const int inside = n_lines - used_outside;
+  bool fallback = inside < static_cast<int>(bands.size());
+  if (!fallback) {
+    split_by_weight(weights, inside, band_lines);
+    for (std::size_t i = 0; i < bands.size(); ++i) {
+      if (band_lines[i] < 1) fallback = true;  // every region keeps a line
+      if (step > 0.0 && band_lines[i] > 0 &&
+          bands[i].extent_rad() / band_lines[i] > step) {
+        fallback = true;
+      }
+    }
+  }
+
+  const auto lay_out = [&] {
+    segments_.clear();
+    for (std::size_t i = 0; i <= bands.size(); ++i) {
+      const double top = i == 0 ? half : bands[i - 1].bottom_rad;
+      const double bottom = i == bands.size() ? -half : bands[i].top_rad;
+      if (gap_lines[i] > 0 && top > bottom) {
+        segments_.push_back(Segment{top, bottom, gap_lines[i], false});
+      }
+      if (i < bands.size()) {
+        segments_.push_back(Segment{bands[i].top_rad, bands[i].bottom_rad, band_lines[i], true});
+      }
+    }
+    fit_segments(segments_, min_spacing, half);
+    result.plan.kind = FrameKind::zoomed;
+    result.plan.elevation_rad.clear();
+    result.plan.elevation_rad.reserve(static_cast<std::size_t>(n_lines));
+    place_lines(segments_, result.plan.elevation_rad);
+  };
+  if (!fallback) {
+    lay_out();
+    fallback = check_plan(result.plan, geometry).has_value();
+  }
+  if (fallback) {  // all lines over the regions' span: valid whenever the uniform plan is
+    const ElevationInterval span{bands.front().top_rad, bands.back().bottom_rad};
+    bands.assign(1, span);
+    band_lines.assign(1, n_lines);
+    gap_lines.assign(2, 0);
+    lay_out();
+  }
+  result.salient = true;
+  result.regions.clear();
+  for (const Segment& s : segments_) {
+    if (s.marked) result.regions.push_back(ElevationInterval{s.top_rad, s.bottom_rad});
+  }
 }
 
 // Step 4's trim: drop rows at either end of the run whose own maximum is below the threshold

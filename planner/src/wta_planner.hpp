@@ -11,12 +11,15 @@
 
 namespace fovea::planner::detail {
 
-/// See WtaConfig for the steps. Keeps its scratch buffers between calls (no allocation in them
-/// once sized); not thread-safe per instance.
+/// See WtaConfig for the steps; with a MultiConfig, the multi-region planner (MultiConfig's
+/// steps replace step 5). Keeps its scratch buffers between calls (no allocation in them once
+/// sized); not thread-safe per instance.
 class WtaPlanner final : public Planner {
  public:
-  explicit WtaPlanner(const WtaConfig& config);  // validates
-  std::string_view name() const override { return "wta"; }
+  explicit WtaPlanner(const WtaConfig& config,
+                      std::optional<MultiConfig> multi = std::nullopt);  // validates
+  std::string_view name() const override { return multi_ ? "multi" : "wta"; }
+  using Planner::plan;
   PlanResult plan(const SaliencyMap& map, const ScanGeometry& geometry,
                   std::uint64_t sequence) override;
 
@@ -30,11 +33,17 @@ class WtaPlanner final : public Planner {
   void row_maxima(const cv::Mat1f& saliency);
   void smooth_rows(double sigma_rows);
   std::optional<Run> winning_run() const;
+  void all_runs(std::vector<Run>& runs) const;
+  void lay_out_multi(const std::vector<ElevationInterval>& bands,
+                     const std::vector<double>& weights, const ScanGeometry& geometry,
+                     PlanResult& result);
   void trim_to_raw(Run& run) const;
   void lay_out_lines(ElevationInterval band, const ScanGeometry& geometry, PlanResult& result);
   void line_density(PlanResult& result) const;
 
   WtaConfig config_;
+  std::optional<MultiConfig> multi_;
+  std::vector<Run> runs_;
   // Scratch, one entry per map row unless noted.
   std::vector<double> bound_rad_;  // rows + 1 cell boundaries: row i covers [b[i+1], b[i]]
   std::vector<double> row_max_, score_;

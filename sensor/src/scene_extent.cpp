@@ -206,4 +206,68 @@ std::optional<std::vector<ElevationInterval>> Scene::moving_extent(double time_s
   return merge_intervals(std::move(intervals));
 }
 
+// Added with issue 6 (per-object evaluation): moving_extent per ground-truth id.
+std::optional<std::vector<ObjectExtent>> Scene::moving_extents_by_object(double time_s,
+                                                                         std::uint32_t /*frame*/,
+                                                                         double fov_h_rad,
+                                                                         double fov_v_rad) const {
+  require_in_half_open("moving_extent.fov_h_rad", fov_h_rad, 0.0, kPi);
+  require_in_half_open("moving_extent.fov_v_rad", fov_v_rad, 0.0, kPi);
+  const Compiled& c = *compiled_;
+  const std::vector<Rigid> poses = c.all_poses(time_s);
+  const FixedPoses posed(c, poses);
+  const Rigid world_from_sensor = Rigid::from(definition_.sensor.at(time_s));
+  const Rigid sensor_from_world = world_from_sensor.inverse();
+  const double az_half = 0.5 * fov_h_rad, el_half = 0.5 * fov_v_rad;
+
+  std::vector<ObjectExtent> out;
+  std::vector<std::int16_t> done;
+  for (std::size_t i = 0; i < c.objects.size(); ++i) {
+    const CompiledObject& first = c.objects[i];
+    if (!first.moving || std::find(done.begin(), done.end(), first.id) != done.end()) continue;
+    done.push_back(first.id);
+    const std::int16_t id = first.id;
+    const std::function<bool(double, double)> hits_this = [&](double az, double el) {
+      const Eigen::Vector3d d = world_from_sensor.r * ray_direction(az, el);
+      const TraceHit h = trace(c, world_from_sensor.t, d, posed);
+      if (h.object < 0) return false;
+      const CompiledObject& o = c.objects[static_cast<std::size_t>(h.object)];
+      return o.moving && o.id == id;
+    };
+    std::vector<ElevationInterval> intervals;
+    for (const CompiledObject& obj : c.objects) {
+      if (!obj.moving || obj.id != id) continue;
+      const Rigid world_from_object =
+          obj.animated ? poses[static_cast<std::size_t>(obj.slot)] : Rigid::identity();
+      const Rigid sensor_from_object = sensor_from_world * world_from_object;
+      Window window;
+      for (std::uint32_t k = obj.first; k < obj.first + obj.count; ++k) {
+        const CompiledPrimitive& p = c.primitives[k];
+        if (p.shape == Shape::plane) {
+          window = {-kPi, kPi, -kPi, kPi};
+          break;
+        }
+        const Rigid sensor_from_local = sensor_from_object * p.local_from_object.inverse();
+        std::array<Eigen::Vector3d, 8> corner;
+        for (int q = 0; q < 8; ++q) {
+          const Eigen::Vector3d local((q & 1) ? p.half.x() : -p.half.x(),
+                                      (q & 2) ? p.half.y() : -p.half.y(),
+                                      (q & 4) ? p.half.z() : -p.half.z());
+          corner[static_cast<std::size_t>(q)] = sensor_from_local.r * local + sensor_from_local.t;
+        }
+        add_clipped_box(corner, az_half, window);
+      }
+      if (!window.empty()) scan_window(window, az_half, el_half, hits_this, intervals);
+    }
+    intervals = merge_intervals(std::move(intervals));
+    if (intervals.empty()) continue;
+    ObjectExtent e;
+    e.name = first.source ? first.source->name : std::string();
+    e.id = id;
+    e.extent = std::move(intervals);
+    out.push_back(std::move(e));
+  }
+  return out;
+}
+
 }  // namespace fovea::sensor

@@ -10,6 +10,7 @@
 #include "fovea/core/mirror_plan.hpp"
 #include "fovea/core/scan_geometry.hpp"
 #include "fovea/core/units.hpp"
+#include "fovea/eval/evaluation.hpp"
 #include "fovea/eval/metrics.hpp"
 
 namespace fovea::eval {
@@ -200,6 +201,51 @@ TEST(Summaries, MedianNearestRankP99AndMax) {
   for (int i = 0; i < 201; ++i) many[static_cast<std::size_t>(i)] = i;  // 0..200
   EXPECT_DOUBLE_EQ(*summarize_times(many).p99, 198.0);  // rank ceil(198.99) = 199 -> value 198
   EXPECT_FALSE(summarize_times({}).median);
+}
+
+}  // namespace
+}  // namespace fovea::eval
+
+namespace fovea::eval {
+namespace {
+
+// Per-object summaries: two zoomed frames, the second with one object hidden.
+//   frame 11: robot achieved 6, share 0.6, guaranteed 4; drone achieved 2, share 0.1, guar. 1
+//   frame 13: robot achieved 5, share 0.5, guaranteed 3
+// min over objects per frame: (2, 0.1, 1) and (5, 0.5, 3): means 3.5, 0.3, 2.
+// robot: increase mean 5.5, drone: 2 (one frame).
+TEST(RunSummary, MinimumOverObjectsAndPerObjectMeans) {
+  RunScores run;
+  const auto inc = [](double achieved, double share, double guaranteed) {
+    IncreaseScores s;
+    s.achieved = achieved;
+    s.share = share;
+    s.guaranteed = guaranteed;
+    return s;
+  };
+  ZoomedFrameScore a;
+  a.frame = 11;
+  a.objects = {{"robot", inc(6, 0.6, 4)}, {"drone", inc(2, 0.1, 1)}};
+  ZoomedFrameScore b;
+  b.frame = 13;
+  b.objects = {{"robot", inc(5, 0.5, 3)}};
+  ZoomedFrameScore none;  // a world that cannot tell objects apart: left out
+  none.frame = 15;
+  run.zoomed = {a, b, none};
+  const RunSummary s = summarize_run(run);
+  ASSERT_TRUE(s.min_object_increase.mean && s.min_object_share.mean &&
+              s.min_object_guaranteed.mean);
+  EXPECT_DOUBLE_EQ(*s.min_object_increase.mean, 3.5);
+  EXPECT_DOUBLE_EQ(*s.min_object_share.mean, 0.3);
+  EXPECT_DOUBLE_EQ(*s.min_object_guaranteed.mean, 2.0);
+  EXPECT_EQ(s.min_object_increase.count, 2u);
+  ASSERT_EQ(s.objects.size(), 2u);
+  EXPECT_EQ(s.objects[0].name, "robot");
+  EXPECT_DOUBLE_EQ(*s.objects[0].increase.mean, 5.5);
+  EXPECT_DOUBLE_EQ(*s.objects[0].guaranteed_increase.mean, 3.5);
+  EXPECT_EQ(s.objects[1].name, "drone");
+  EXPECT_DOUBLE_EQ(*s.objects[1].share_of_potential.mean, 0.1);
+  EXPECT_EQ(s.objects[1].increase.count, 1u);
 }
 
 }  // namespace

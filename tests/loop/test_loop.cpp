@@ -81,3 +81,102 @@ TEST(EndToEnd, ZoomedFramesPutMostLinesOnTheObject) {
 
 }  // namespace
 }  // namespace fovea::loop
+
+namespace fovea::loop {
+namespace {
+
+// Immediate steering (issue 6). The window is the flyback plus the idle end of the frame:
+// flyback 2 ms -> 76 lines of 0.5 ms in 40 ms, window 40 - 38 = 2 ms; flyback 30 ms -> 20
+// lines, window 30 ms.
+TEST(ImmediateSteering, WindowIsTheFlybackAndTheIdleEndOfTheFrame) {
+  SourceSpec spec = resolve_source("robot-crossing");
+  EXPECT_DOUBLE_EQ(FoveationLoop(make_source(spec), LoopConfig{}).steering_window_s(), 0.0);
+  spec.scanner.flyback_s = 0.002;
+  EXPECT_NEAR(FoveationLoop(make_source(spec), LoopConfig{}).steering_window_s(), 0.002, 1e-12);
+}
+
+TEST(ImmediateSteering, NeedsAFallbackDepthAndAValidLatency) {
+  LoopConfig c;
+  c.steering = Steering::immediate;
+  c.pipeline_depth = 0;
+  EXPECT_THROW(c.validate(), ConfigError);
+  c.pipeline_depth = 1;
+  c.transport_latency_ms = -1.0;
+  try {
+    c.validate();
+    FAIL();
+  } catch (const ConfigError& e) {
+    EXPECT_EQ(e.field(), "loop.transport_latency_ms");
+  }
+}
+
+// On time (30 ms window, no transport latency: attention + planning take well under a
+// millisecond here): each plan steers the very next zoomed frame. Late (transport latency
+// 100 ms > window): each plan is pipelined to 2k + 3, as the paper's loop.
+TEST(ImmediateSteering, SteersTheNextZoomedFrameWhenOnTimeAndFallsBackWhenLate) {
+  SourceSpec spec = resolve_source("robot-crossing");
+  spec.scanner.flyback_s = 0.030;
+  for (const bool late : {false, true}) {
+    SCOPED_TRACE(late ? "late" : "on time");
+    LoopConfig config;
+    config.steering = Steering::immediate;
+    config.transport_latency_ms = late ? 100.0 : 0.0;
+    FoveationLoop fl(make_source(spec), config);
+    std::map<std::uint64_t, std::int64_t> source_of;  // zoomed frame -> uniform frame
+    for (int f = 0; f < 12; ++f) {
+      StepResult step = fl.step();
+      if (f % 2 == 0) {
+        ASSERT_TRUE(step.immediate_on_time.has_value());
+        EXPECT_EQ(*step.immediate_on_time, !late);
+        EXPECT_NEAR(step.steering_window_ms, 30.0, 1e-9);
+        EXPECT_GE(step.plan_latency_ms, config.transport_latency_ms);
+        EXPECT_EQ(*step.plan_target, static_cast<std::uint64_t>(late ? f + 3 : f + 1));
+      } else {
+        source_of[static_cast<std::uint64_t>(f)] = step.frame.plan_fallback
+                                                       ? -1
+                                                       : step.frame.plan.source_uniform_frame;
+      }
+      fl.recycle(std::move(step.frame));
+    }
+    EXPECT_EQ(fl.immediate_plans(), late ? 0u : 6u);
+    EXPECT_EQ(fl.late_plans(), late ? 6u : 0u);
+    for (const auto& [zoomed, source] : source_of) {
+      if (late) {
+        EXPECT_EQ(source, zoomed < 3 ? -1 : static_cast<std::int64_t>(zoomed) - 3) << zoomed;
+      } else {
+        EXPECT_EQ(source, static_cast<std::int64_t>(zoomed) - 1) << zoomed;
+      }
+    }
+  }
+}
+
+TEST(PerObjectScores, TwoRobotsGiveEachObjectItsOwnIncrease) {
+  const SourceSpec spec = resolve_source("two-robots");
+  EvalOptions options;
+  options.frames = 24;
+  LoopConfig config;
+  config.planner.algorithm = "multi";
+  const eval::RunScores run = run_and_score(spec, config, options);
+  ASSERT_GE(run.zoomed.size(), 5u);
+  int both = 0;
+  for (const eval::ZoomedFrameScore& z : run.zoomed) {
+    int lines = 0;
+    for (const auto& o : z.objects) lines += o.increase.lines_on_object;
+    // Disjoint objects: the union's lines are the objects' lines.
+    if (z.objects.size() == 2) {
+      ++both;
+      EXPECT_EQ(lines, z.increase.lines_on_object) << "frame " << z.frame;
+      EXPECT_EQ(z.objects[0].name, "robot");
+      EXPECT_EQ(z.objects[1].name, "drone");
+    }
+  }
+  EXPECT_GE(both, 5);
+  const eval::RunSummary s = eval::summarize_run(run);
+  ASSERT_EQ(s.objects.size(), 2u);
+  ASSERT_TRUE(s.min_object_increase.mean.has_value());
+  EXPECT_LE(*s.min_object_increase.mean, *s.objects[0].increase.mean + 1e-12);
+  EXPECT_LE(*s.min_object_increase.mean, *s.objects[1].increase.mean + 1e-12);
+}
+
+}  // namespace
+}  // namespace fovea::loop

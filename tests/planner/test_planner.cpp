@@ -446,6 +446,30 @@ TEST(WtaPlanner, RandomMapsAlwaysGiveValidPlans) {
     const PlanResult r = wta(c)->plan(map, g, static_cast<std::uint64_t>(trial));
     SCOPED_TRACE("trial " + std::to_string(trial));
     expect_valid(r, g);
+    // The multi-region planner, alone and under prediction (two maps: a track is made, then
+    // updated), must keep the same promises on the same maps.
+    {
+      PlannerConfig pc;
+      pc.algorithm = "multi";
+      pc.wta = c;
+      pc.multi.max_regions = 1 + static_cast<int>(unit(rng) * 5);
+      pc.multi.min_outside_share = trial % 3 == 0 ? 0.0 : 0.5 * unit(rng);
+      pc.multi.min_weight_share = 0.3 * unit(rng);
+      const PlanResult m = make_planner(pc)->plan(map, g, 1);
+      expect_valid(m, g);
+      EXPECT_EQ(m.salient, r.salient);
+      EXPECT_LE(m.regions.size(), static_cast<std::size_t>(pc.multi.max_regions));
+      pc.predict.enabled = true;
+      pc.predict.widen_sigmas = 3.0 * unit(rng);
+      if (trial % 2 == 0) pc.algorithm = "wta";
+      auto predictor = make_planner(pc);
+      SaliencyMap later = map;
+      later.frame = map.frame + 2;
+      expect_valid(predictor->plan(map, g, 2), g);
+      PlanContext context;
+      context.target_time_s = 0.5 * unit(rng);
+      expect_valid(predictor->plan(later, g, 3, context), g);
+    }
     ASSERT_EQ(r.row_score.size(), static_cast<std::size_t>(rows));
     ASSERT_EQ(r.density_per_deg.size(), static_cast<std::size_t>(rows));
     if (r.salient) {
@@ -544,10 +568,17 @@ TEST(PlannerConfig, ValidateNamesTheFieldAndRange) {
 
 TEST(PlannerFactory, MakesWtaAndRejectsUnknownNames) {
   const auto algorithms = planner_algorithms();
-  ASSERT_EQ(algorithms.size(), 1u);
+  ASSERT_EQ(algorithms.size(), 2u);
   EXPECT_EQ(algorithms[0].name, "wta");
+  EXPECT_EQ(algorithms[1].name, "multi");
   EXPECT_FALSE(algorithms[0].description.empty());
+  EXPECT_FALSE(algorithms[1].description.empty());
   EXPECT_EQ(make_planner(PlannerConfig{})->name(), "wta");
+  PlannerConfig multi;
+  multi.algorithm = "multi";
+  EXPECT_EQ(make_planner(multi)->name(), "multi");
+  multi.predict.enabled = true;
+  EXPECT_EQ(make_planner(multi)->name(), "predict+multi");
   PlannerConfig bad;
   bad.algorithm = "nope";
   try {

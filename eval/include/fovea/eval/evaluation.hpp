@@ -18,12 +18,21 @@ struct UniformFrameScore {
   SegmentationScores segmentation;
 };
 
+/// One moving object's frame-rate increase in a zoomed frame (its own extent as E).
+struct ObjectIncrease {
+  std::string name;  ///< the world's name for it, e.g. "drone"
+  IncreaseScores increase;
+};
+
 /// Scores of one zoomed frame whose scene shows a moving object.
 struct ZoomedFrameScore {
   std::uint64_t frame = 0;
   bool plan_fallback = false;            ///< scanned uniform: no plan in time
   std::int64_t source_uniform_frame = -1;
-  IncreaseScores increase;
+  IncreaseScores increase;               ///< E = the union of every moving object's extent
+  /// Per moving object in view, when the world can tell them apart (built-in scenes); empty
+  /// otherwise.
+  std::vector<ObjectIncrease> objects;
 };
 
 /// Wall-clock times per frame, milliseconds.
@@ -39,12 +48,27 @@ struct RunScores {
   std::vector<ZoomedFrameScore> zoomed;
   std::uint64_t zoomed_frames_total = 0;  ///< zoomed frames after warm-up, object in view or not
   std::uint64_t fallbacks = 0;            ///< zoomed slots scanned uniform (whole run)
+  /// Immediate steering (loop::Steering): uniform-frame plans that made the window and steered
+  /// the next zoomed frame, and plans that were late and pipelined (whole run; both 0 with
+  /// pipelined steering).
+  std::uint64_t immediate_plans = 0;
+  std::uint64_t late_plans = 0;
   StageSeries times;
+};
+
+/// One object's scores over a run (the zoomed frames it was in view in).
+struct ObjectSummary {
+  std::string name;
+  Summary increase, share_of_potential, guaranteed_increase;
 };
 
 struct RunSummary {
   Summary object_saliency, background_saliency, precision, recall, iou;
   Summary increase, max_increase, share_of_potential, guaranteed_increase;
+  /// Per zoomed frame with per-object scores, the smallest over the objects in view of each
+  /// object's achieved increase, share and guaranteed increase; summarised over the run.
+  Summary min_object_increase, min_object_share, min_object_guaranteed;
+  std::vector<ObjectSummary> objects;  ///< in order of first appearance
   TimeSummary scan_ms, receiver_ms, attention_ms, planner_ms;
 };
 RunSummary summarize_run(const RunScores& run);

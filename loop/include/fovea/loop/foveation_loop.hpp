@@ -24,8 +24,27 @@
 
 namespace fovea::loop {
 
+/// How a plan is scheduled.
+///  pipelined: the plan from uniform frame 2k steers zoomed frame 2(k + pipeline_depth) + 1.
+///  immediate (fovea's latency-aware steering): the plan may steer zoomed frame 2k + 1, the
+///    very next one, if it arrives in time. The window it must arrive in is the time from the
+///    end of the uniform frame's last line to the start of the zoomed frame's first line: the
+///    vertical mirror's flyback plus any idle time at the end of the frame,
+///      window = frame period - lines_per_frame * line period   (0 with flyback_s = 0).
+///    The plan's latency is the measured attention + planning time of this step plus
+///    transport_latency_ms (sending the plan to the sensor); the receiver is taken as
+///    streaming during the scan, so its time is not counted. latency <= window: the plan steers
+///    2k + 1 ("immediate"); otherwise 2k + 1 keeps whatever was scheduled for it and the plan
+///    is pipelined ("pipelined": depth pipeline_depth). Either way the plan is also re-planned
+///    for, and scheduled as the fallback of, the pipelined target, so a late plan at 2k + 2
+///    leaves 2k + 3 the plan from 2k, as in the paper's regime.
+enum class Steering : std::uint8_t { pipelined = 0, immediate = 1 };
+const char* to_string(Steering steering) noexcept;
+
 struct LoopConfig {
-  int pipeline_depth = 1;  ///< see the file comment; [0, 8]
+  int pipeline_depth = 1;  ///< see the file comment; [0, 8]; with immediate steering, [1, 8]
+  Steering steering = Steering::pipelined;
+  double transport_latency_ms = 0.5;  ///< plan to sensor, added to the compute time, [0, 1000]
   receiver::ReceiverConfig receiver;
   attention::AttentionConfig attention;
   planner::PlannerConfig planner;
@@ -46,6 +65,11 @@ struct StepResult {
   std::optional<SaliencyMap> saliency;        ///< uniform frames
   std::optional<planner::PlanResult> plan;    ///< uniform frames: the plan made from it
   std::optional<std::uint64_t> plan_target;   ///< the zoomed frame that plan will steer
+  /// Immediate steering: whether this uniform frame's plan made the window (plan_target is
+  /// then frame + 1), and the latency and window it was judged by, milliseconds.
+  std::optional<bool> immediate_on_time;
+  double plan_latency_ms = 0.0;
+  double steering_window_ms = 0.0;
   StageTimes times;
 };
 
@@ -66,6 +90,19 @@ class FoveationLoop {
   sensor::SampleSource& source() noexcept { return *source_; }
   const ScanGeometry& geometry() const noexcept { return source_->geometry(); }
   const LoopConfig& config() const noexcept { return config_; }
+  /// Replaces the attention algorithm and the planner (e.g. from a viewer's controls): validates
+  /// both (throws ConfigError naming the field, and then changes nothing), recreates both, so
+  /// the attention's learnt state restarts; effective from the next step(). Plans already
+  /// scheduled for zoomed frames are kept.
+  void reconfigure(const attention::AttentionConfig& attention,
+                   const planner::PlannerConfig& planner);
+  /// As reconfigure() for the planner alone: the attention keeps its learnt state.
+  void reconfigure_planner(const planner::PlannerConfig& planner);
+  /// Immediate steering: plans that made the window, and plans that were late (pipelined).
+  std::uint64_t immediate_plans() const noexcept { return immediate_plans_; }
+  std::uint64_t late_plans() const noexcept { return late_plans_; }
+  /// The window a plan must arrive in for immediate steering, seconds (see Steering).
+  double steering_window_s() const noexcept;
   /// Plans computed whose target frame was never scanned yet.
   std::size_t pending_plans() const noexcept { return scheduled_.size(); }
 
@@ -78,6 +115,7 @@ class FoveationLoop {
   std::map<std::uint64_t, MirrorPlan> scheduled_;  ///< zoomed frame -> plan to scan it with
   std::uint64_t next_frame_ = 0;
   std::uint64_t plan_sequence_ = 1;
+  std::uint64_t immediate_plans_ = 0, late_plans_ = 0;
   Frame spare_;  ///< buffers handed back to the receiver
 };
 

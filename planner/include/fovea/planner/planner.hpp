@@ -6,6 +6,7 @@
 
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -61,12 +62,87 @@ struct WtaConfig {
   void validate() const;              ///< throws ConfigError("planner.wta.<field>", ...)
 };
 
+/// Multi-region planner ("multi", fovea's addition beyond the paper). Steps 1-4 of the
+/// winner-takes-all planner (WtaConfig: smoothing, threshold, trim, margin) find every salient
+/// run instead of the winner; then:
+///  5. the runs are ordered by their total smoothed score (saliency times size); at most
+///     max_regions are kept, and a run whose total is below min_weight_share of the strongest
+///     one is dropped (noise);
+///  6. round(min_outside_share N) lines (at least wta.outside_share's, whichever is larger) are
+///     spread over the rest of the field in proportion to the lengths of its gaps, so that a new
+///     object anywhere is still seen by the zoomed frame; the other lines go to the regions in
+///     proportion to each region's total score, so regions of equal saliency get equal line
+///     density;
+///  7. optical resolution: each group is widened about its centre (overlapping groups merged)
+///     until its lines are that far apart (as spread_lines). Step limit max_line_step_deg = s
+///     > 0: a gap of length L between two regions, or a gap at the field's end that has lines,
+///     gets at least ceil(L / s) lines, taken from the regions; if that is impossible or the
+///     plan still breaks a mirror check, all N lines are spread evenly over the span from the
+///     top region's top to the bottom region's bottom (valid whenever the uniform plan is).
+/// PlanResult::regions lists every region as its lines were finally spread (top first).
+struct MultiConfig {
+  int max_regions = 4;             ///< regions served at most, [1, 16]
+  double min_weight_share = 0.15;  ///< runs weaker than this share of the strongest dropped, [0, 1]
+  double min_outside_share = 0.05; ///< share of lines kept outside the regions, [0, 0.9]
+  void validate() const;           ///< throws ConfigError("planner.multi.<field>", ...)
+};
+
+/// Prediction (fovea's addition): a wrapper around the chosen planner ("wta" or "multi") that
+/// tracks each region of interest over uniform frames and moves it to where the object will be
+/// when the target zoomed frame is scanned (PlanContext::target_time_s).
+///  1. the base planner plans the map; each region it returns, shrunk by wta.margin_deg at both
+///     ends, is a measurement of an object's vertical centre c and extent e (radians);
+///  2. tracks: one constant-velocity Kalman filter per region for c and one for e (state value
+///     and rate; white-acceleration process noise accel_sigma_deg_s2; measurement noise
+///     measurement_sigma_deg). A measurement updates the track whose predicted band, grown by
+///     gate_deg, overlaps it (nearest centre first); one without a track starts a new track at
+///     rate 0 with rate sigma initial_rate_sigma_deg_s; a track without a measurement for
+///     more than max_coast maps is dropped;
+///  3. each updated track is predicted to the target time dt = target_time_s - map_time_s: the
+///     band c' +- e'/2, grown at both ends by widen_sigmas * sqrt(growth of var c + var e / 4
+///     from the map's time to the target time), at most max_widen_deg (the growth only: the
+///     planner's margin already covers the measurement's own row quantisation);
+///  4. the map is rewritten: rows inside a predicted band take the saliency of the region's row
+///     they came from (mapped back through the band's shift and scale; at least
+///     min(1, wta.threshold / 0.6), so that the smoothed edge rows stay salient), rows inside a
+///     measured region but outside every predicted band become 0, the rest keep their values;
+///     the base planner plans the rewritten map (so margins, outside lines, optical resolution
+///     and the step limit are handled exactly as without prediction).
+/// Without a target time (the three-argument plan()), the target is the paper's: the zoomed
+/// frame map.frame + 3 (pipeline depth 1), times from the geometry's frame timing (the frame's
+/// mid-time). Not thread-safe (the tracks are state); a new map older than the last one resets
+/// the tracks.
+struct PredictConfig {
+  bool enabled = false;                  ///< wrap the planner in the predictor
+  double accel_sigma_deg_s2 = 10.0;      ///< process noise, degrees / s^2, (0, 1e4]
+  double measurement_sigma_deg = 0.35;   ///< row quantisation and edge noise, degrees, (0, 10]
+  double initial_rate_sigma_deg_s = 10.0;  ///< a new track's rate uncertainty, deg / s, [0, 1e3]
+  double widen_sigmas = 1.0;             ///< band grown by this many sigmas, [0, 5]
+  double max_widen_deg = 2.0;            ///< at most this much at each end, degrees, [0, 30]
+  double gate_deg = 4.0;                 ///< association distance, degrees, [0, 90]
+  int max_coast = 1;                     ///< maps a track survives unmeasured, [0, 10]
+  void validate() const;                 ///< throws ConfigError("planner.predict.<field>", ...)
+};
+
 struct PlannerConfig {
   std::string algorithm = "wta";  ///< one of planner_algorithms()
   WtaConfig wta;
-  /// Throws ConfigError("planner.algorithm", ...) for an unknown name, else wta.validate().
+  MultiConfig multi;      ///< used by "multi"
+  PredictConfig predict;  ///< predict.enabled wraps the planner in the predictor
+  /// Throws ConfigError("planner.algorithm", ...) for an unknown name, else the sections'
+  /// validate().
   void validate() const;
 };
+
+/// When the plan will be used (the loop knows both). Times on the sensor's clock, seconds
+/// (ScanGeometry's frame timing). Empty fields: derived as PredictConfig says.
+struct PlanContext {
+  std::optional<double> map_time_s;     ///< when the uniform frame of the map was scanned (mid)
+  std::optional<double> target_time_s;  ///< when the target zoomed frame will be scanned (mid)
+};
+
+/// Mid-time of sensor frame `frame` (its lines' middle): frame start + flyback + N lines / 2.
+double frame_mid_time_s(const ScanGeometry& geometry, std::uint64_t frame);
 
 struct PlanResult {
   MirrorPlan plan;                         ///< kind zoomed (uniform when nothing is salient)
@@ -87,13 +163,21 @@ class Planner {
   virtual ~Planner() = default;
   virtual std::string_view name() const = 0;
   /// Plans the zoomed frame for `map`. plan.sequence = sequence, plan.source_uniform_frame =
-  /// map.frame. Pure function of its inputs for the built-in planners (they keep scratch
+  /// map.frame. Pure function of its inputs for "wta" and "multi" (the predictor keeps tracks
+  /// over the maps it is given, see PredictConfig; all of them keep scratch
   /// buffers between calls, so one instance must not be used from two threads at once).
   /// Preconditions of the "every plan passes check_plan" promise: max_line_step_deg is 0 or at
   /// least the uniform spacing V / N (otherwise the uniform plan itself breaks it), and not
   /// below the optical resolution.
   virtual PlanResult plan(const SaliencyMap& map, const ScanGeometry& geometry,
                           std::uint64_t sequence) = 0;
+  /// As plan(map, geometry, sequence), told when the plan will be scanned. Planners that do
+  /// not predict ignore the context (this default).
+  virtual PlanResult plan(const SaliencyMap& map, const ScanGeometry& geometry,
+                          std::uint64_t sequence, const PlanContext& context) {
+    (void)context;
+    return plan(map, geometry, sequence);
+  }
 };
 
 struct PlannerAlgorithmInfo {

@@ -193,6 +193,12 @@ class Scene final : public World {
                                                               double fov_h_rad,
                                                               double fov_v_rad) const override;
 
+  /// As moving_extent, per ground-truth id (each id's rays only: an object hidden behind
+  /// another moving object is not in view where it is hidden). Never nullopt. Same cost per
+  /// object as moving_extent. Throws ConfigError as moving_extent.
+  std::optional<std::vector<ObjectExtent>> moving_extents_by_object(
+      double time_s, std::uint32_t frame, double fov_h_rad, double fov_v_rad) const override;
+
   /// Casts from an explicit sensor pose (world_from_sensor) with objects at `time_s`.
   WorldHit cast_from(const Pose& world_from_sensor, double time_s, double azimuth_rad,
                      double elevation_rad) const noexcept;

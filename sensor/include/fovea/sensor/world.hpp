@@ -36,6 +36,13 @@ struct WorldInfo {
   bool camera_moving = false;
 };
 
+/// The vertical extent of one moving object (all parts sharing a ground-truth id).
+struct ObjectExtent {
+  std::string name;      ///< the first object of that id, e.g. "robot"
+  std::int16_t id = -1;  ///< ground-truth id
+  std::vector<ElevationInterval> extent;  ///< disjoint, top first; never empty
+};
+
 class World {
  public:
   virtual ~World() = default;
@@ -56,6 +63,15 @@ class World {
   /// world has no ground truth for that frame.
   virtual std::optional<std::vector<ElevationInterval>> moving_extent(
       double time_s, std::uint32_t frame, double fov_h_rad, double fov_v_rad) const = 0;
+
+  /// As moving_extent, one entry per moving object in view (grouped by ground-truth id, in the
+  /// order of the world's objects); objects not in view are left out. nullopt when the world
+  /// cannot tell its moving objects apart (this default; replay's masks cannot).
+  virtual std::optional<std::vector<ObjectExtent>> moving_extents_by_object(
+      double time_s, std::uint32_t frame, double fov_h_rad, double fov_v_rad) const {
+    (void)time_s, (void)frame, (void)fov_h_rad, (void)fov_v_rad;
+    return std::nullopt;
+  }
 };
 
 }  // namespace fovea::sensor

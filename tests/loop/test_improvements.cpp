@@ -1,0 +1,66 @@
+// End to end (issue 6): each of fovea's planning improvements beats the paper's method on a
+// built-in scene made for it, measured as the evaluation measures it.
+
+#include <gtest/gtest.h>
+
+#include "fovea/eval/evaluation.hpp"
+#include "fovea/loop/evaluation.hpp"
+
+namespace fovea::loop {
+namespace {
+
+eval::RunSummary run(const SourceSpec& spec, const LoopConfig& config, std::uint64_t frames) {
+  EvalOptions options;
+  options.frames = frames;
+  return eval::summarize_run(run_and_score(spec, config, options));
+}
+
+// Two objects at different heights: the paper's planner serves one of them, so the smaller
+// object's increase is 0 whenever it loses; the multi-region planner serves both.
+TEST(Improvements, MultiRegionServesBothObjectsOfTwoRobots) {
+  const SourceSpec spec = resolve_source("two-robots");
+  LoopConfig multi;
+  multi.planner.algorithm = "multi";
+  const eval::RunSummary base = run(spec, LoopConfig{}, 40);
+  const eval::RunSummary better = run(spec, multi, 40);
+  ASSERT_TRUE(base.min_object_increase.mean && better.min_object_increase.mean);
+  EXPECT_LT(*base.min_object_increase.mean, 0.3);
+  EXPECT_GT(*better.min_object_increase.mean, 0.8);
+  EXPECT_GT(*better.min_object_guaranteed.mean, *base.min_object_guaranteed.mean + 0.3);
+}
+
+// The robot driving at 2 m/s towards the sensor grows in elevation every frame: the band from
+// 120 ms ago misses its newest rows; prediction places the band where it will be, so no gap
+// in it is as large (guaranteed increase).
+TEST(Improvements, PredictionRaisesTheGuaranteedIncreaseOnTheApproachingRobot) {
+  const SourceSpec spec = resolve_source("robot-approach");
+  LoopConfig predict;
+  predict.planner.predict.enabled = true;
+  const eval::RunSummary base = run(spec, LoopConfig{}, 50);
+  const eval::RunSummary better = run(spec, predict, 50);
+  ASSERT_TRUE(base.guaranteed_increase.mean && better.guaranteed_increase.mean);
+  EXPECT_GT(*better.guaranteed_increase.mean, *base.guaranteed_increase.mean + 0.3);
+}
+
+// With a 10 ms flyback (60 lines, a 10 ms window) every plan is on time: the zoomed frame is
+// steered from the map 40 ms old instead of 120 ms, so the approaching robot is covered
+// better.
+TEST(Improvements, ImmediateSteeringRaisesTheGuaranteedIncreaseOnTheApproachingRobot) {
+  SourceSpec spec = resolve_source("robot-approach");
+  spec.scanner.flyback_s = 0.010;
+  LoopConfig immediate;
+  immediate.steering = Steering::immediate;
+  immediate.transport_latency_ms = 0.5;
+  EvalOptions options;
+  options.frames = 50;
+  const eval::RunScores fast = run_and_score(spec, immediate, options);
+  EXPECT_GE(fast.immediate_plans, 20u);  // of 25 (a preempted step may be late)
+  const eval::RunSummary better = eval::summarize_run(fast);
+  const eval::RunSummary base = run(spec, LoopConfig{}, 50);
+  ASSERT_TRUE(base.guaranteed_increase.mean && better.guaranteed_increase.mean);
+  EXPECT_GT(*better.guaranteed_increase.mean, *base.guaranteed_increase.mean + 0.3);
+  EXPECT_GE(*better.share_of_potential.mean, *base.share_of_potential.mean - 0.01);
+}
+
+}  // namespace
+}  // namespace fovea::loop
