@@ -1,7 +1,11 @@
+# Google Benchmark binaries: benchmarks/<name>.cpp -> <name>. Release builds only for figures.
 file(GLOB bench_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 foreach(src ${bench_sources})
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})
   target_link_libraries(${name} PRIVATE fovea::loop benchmark::benchmark)
+  if(TARGET fovea_peers)
+    target_link_libraries(${name} PRIVATE fovea::peers)
+  endif()
   fovea_target_defaults(${name})
 endforeach()

@@ -16,5 +16,6 @@ void add_demo_command(CLI::App& app);
 void add_sensor_command(CLI::App& app);
 void add_node_command(CLI::App& app);
 void add_client_command(CLI::App& app);
+void add_bench_command(CLI::App& app);
 
 }  // namespace fovea::app

@@ -22,6 +22,7 @@ int main(int argc, char** argv) {
   fovea::app::add_sensor_command(app);
   fovea::app::add_node_command(app);
   fovea::app::add_client_command(app);
+  fovea::app::add_bench_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

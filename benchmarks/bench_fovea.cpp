@@ -1,0 +1,178 @@
+// Issue 5's benchmarks: receiver, attention (heuristics on / off) at three sizes, planner, the
+// in-process loop with and without ray casting, and OpenCV's subtractors on the same frames.
+// Single thread (cv::setNumThreads(1)). Run in a Release build, e.g.
+//   build/benchmarks/bench_fovea --benchmark_repetitions=5 --benchmark_report_aggregates_only
+// Frames: scene 0 (robot-crossing) recorded once by the shipped loop; docs/benchmarks.md.
+
+#include <benchmark/benchmark.h>
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "fovea/loop/evaluation.hpp"
+#include "fovea/peers/peers.hpp"
+#include "fovea/peers/workload.hpp"
+
+namespace {
+
+using namespace fovea;
+
+struct Size {
+  int width;
+  int height;
+};
+constexpr Size kSizes[] = {{450, 80}, {366, 254}, {1200, 834}};
+
+const peers::SceneRecording& recording() {
+  static const peers::SceneRecording r = [] {
+    cv::setNumThreads(1);
+    return peers::record_scene("0", loop::LoopConfig{});
+  }();
+  return r;
+}
+
+/// Scene 0's uniform frames at size index s (0: as received).
+const std::vector<Frame>& frames(int s) {
+  static std::vector<Frame> cache[3];
+  if (cache[s].empty()) {
+    for (const Frame& f : recording().uniform) {
+      cache[s].push_back(s == 0 ? f : peers::upscale_frame(f, kSizes[s].width, kSizes[s].height));
+    }
+  }
+  return cache[s];
+}
+
+/// Ping-pong order over n frames (0 .. n-1 .. 1 ..): the motion reverses at the ends instead
+/// of jumping, so a stateful model sees a continuous sequence for ever.
+std::size_t ping_pong(std::size_t i, std::size_t n) {
+  const std::size_t period = 2 * (n - 1);
+  const std::size_t k = i % period;
+  return k < n ? k : period - k;
+}
+
+void per_pixel_counters(benchmark::State& state, const Frame& f) {
+  const double px = static_cast<double>(f.range_m.total());
+  state.counters["px"] = px;
+  state.counters["s_per_px"] = benchmark::Counter(
+      px, benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
+}
+
+void BM_Receiver(benchmark::State& state) {
+  const auto& r = recording();
+  receiver::FrameAssembler a(r.geometry);
+  Frame f;
+  std::size_t i = 0;
+  for (auto _ : state) {
+    const ScannedFrame& s = r.scanned[i++ % r.scanned.size()];
+    a.begin(s.info);
+    a.add(s.samples);
+    f = a.finish(std::move(f));
+    benchmark::DoNotOptimize(f.range_m.data);
+  }
+  state.counters["samples"] = static_cast<double>(r.scanned.front().samples.size());
+}
+BENCHMARK(BM_Receiver)->Unit(benchmark::kMicrosecond);
+
+void BM_Attention(benchmark::State& state) {
+  const bool heuristics = state.range(0) != 0;
+  const auto& fs = frames(static_cast<int>(state.range(1)));
+  attention::AttentionConfig config;
+  config.background.heuristics = heuristics;
+  auto a = attention::make_attention(config);
+  SaliencyMap map;
+  for (const Frame& f : fs) a->process_into(f, map);  // warm: model learnt, buffers made
+  std::size_t i = 0;
+  for (auto _ : state) {
+    a->process_into(fs[ping_pong(i++, fs.size())], map);
+    benchmark::DoNotOptimize(map.saliency.data);
+  }
+  per_pixel_counters(state, fs.front());
+}
+BENCHMARK(BM_Attention)
+    ->ArgNames({"heuristics", "size"})
+    ->ArgsProduct({{1, 0}, {0, 1, 2}})
+    ->Unit(benchmark::kMicrosecond);
+
+void BM_Peer(benchmark::State& state, std::string name) {
+  const auto& fs = frames(static_cast<int>(state.range(0)));
+  peers::PeerConfig config;
+  config.algorithm = name;
+  auto p = peers::make_peer(config);
+  SaliencyMap map;
+  for (const Frame& f : fs) p->process_into(f, map);
+  std::size_t i = 0;
+  for (auto _ : state) {
+    p->process_into(fs[ping_pong(i++, fs.size())], map);
+    benchmark::DoNotOptimize(map.saliency.data);
+  }
+  per_pixel_counters(state, fs.front());
+}
+
+void BM_Planner(benchmark::State& state) {
+  const auto& fs = frames(0);
+  auto a = attention::make_attention(attention::AttentionConfig{});
+  std::vector<SaliencyMap> maps;
+  for (const Frame& f : fs) maps.push_back(a->process(f));
+  auto p = planner::make_planner(planner::PlannerConfig{});
+  std::uint64_t seq = 1;
+  std::size_t i = 0;
+  for (auto _ : state) {
+    planner::PlanResult r = p->plan(maps[i++ % maps.size()], recording().geometry, seq++);
+    benchmark::DoNotOptimize(r.plan.elevation_rad.data());
+  }
+}
+BENCHMARK(BM_Planner)->Unit(benchmark::kMicrosecond);
+
+/// Receiver + attention + planner on the recorded samples of every frame (uniform and zoomed);
+/// wraps around to frame 0 after the recording's end (one jump per pass).
+void BM_LoopReplay(benchmark::State& state) {
+  const auto& r = recording();
+  loop::LoopConfig config;
+  config.attention.background.heuristics = state.range(0) != 0;
+  peers::ReplayPipeline p(r.geometry, config, state.range(1) != 0);
+  for (const ScannedFrame& s : r.scanned) p.step(s);
+  std::size_t i = 0;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(p.step(r.scanned[i++ % r.scanned.size()]));
+  }
+  state.SetItemsProcessed(state.iterations());  // items/s = sensor frames per second
+}
+BENCHMARK(BM_LoopReplay)
+    ->ArgNames({"heuristics", "reuse"})
+    ->ArgsProduct({{1, 0}, {1, 0}})
+    ->Unit(benchmark::kMicrosecond);
+
+/// The shipped loop with the simulator's ray casting (FoveationLoop::step), scene 0.
+void BM_LoopRayCasting(benchmark::State& state) {
+  const loop::SourceSpec spec = loop::resolve_source("0");
+  const std::uint64_t n = spec.world->info().frames;
+  auto fl = std::make_unique<loop::FoveationLoop>(loop::make_source(spec), loop::LoopConfig{});
+  for (auto _ : state) {
+    if (fl->next_frame() == n) {
+      state.PauseTiming();
+      fl = std::make_unique<loop::FoveationLoop>(loop::make_source(spec), loop::LoopConfig{});
+      state.ResumeTiming();
+    }
+    loop::StepResult step = fl->step();
+    fl->recycle(std::move(step.frame));
+  }
+  state.SetItemsProcessed(state.iterations());
+}
+BENCHMARK(BM_LoopRayCasting)->Unit(benchmark::kMillisecond);
+
+const bool kPeersRegistered = [] {
+  for (const auto& a : peers::peer_algorithms()) {
+    benchmark::RegisterBenchmark(("BM_Peer/" + a.name).c_str(), BM_Peer, a.name)
+        ->ArgName("size")
+        ->DenseRange(0, 2)
+        ->Unit(benchmark::kMicrosecond);
+  }
+  return true;
+}();
+
+}  // namespace
+
+BENCHMARK_MAIN();

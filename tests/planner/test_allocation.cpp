@@ -1,0 +1,65 @@
+// What the winner-takes-all planner allocates per map in steady state. Heap allocations
+// through operator new are counted (this binary replaces the global operator new; counting
+// changes nothing else). plan() returns a PlanResult by value, whose vectors (the plan's
+// elevations, the regions, row_score, density_per_deg) are necessarily new each call; the
+// test pins that the planner allocates nothing beyond its result.
+
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cstdio>
+#include <cstdlib>
+#include <new>
+
+#include "fovea/planner/planner.hpp"
+
+namespace {
+std::atomic<std::size_t> g_allocations{0};
+}  // namespace
+
+void* operator new(std::size_t size) {
+  g_allocations.fetch_add(1, std::memory_order_relaxed);
+  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
+  throw std::bad_alloc();
+}
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+
+namespace fovea::planner {
+namespace {
+
+/// A uniform-grid map (80 rows, 450 columns) with a salient block on rows top..top+rows.
+SaliencyMap block_map(const ScanGeometry& g, int top, int rows) {
+  SaliencyMap m;
+  m.saliency = cv::Mat1f(g.lines_per_frame(), 450, 0.0f);
+  m.saliency(cv::Rect(100, top, 40, rows)).setTo(0.9f);
+  for (int i = 0; i < g.lines_per_frame(); ++i) {
+    m.row_elevation_rad.push_back(g.uniform_elevation_rad(i, g.lines_per_frame()));
+  }
+  return m;
+}
+
+TEST(PlannerAllocation, SteadyStateAllocatesOnlyTheResult) {
+  const ScanGeometry g;
+  auto p = make_planner(PlannerConfig{});
+  const SaliencyMap maps[] = {block_map(g, 30, 10), block_map(g, 32, 12), block_map(g, 50, 6)};
+  for (const auto& m : maps) (void)p->plan(m, g, 1);  // warm-up: scratch buffers sized
+  std::uint64_t seq = 2;
+  for (int k = 0; k < 6; ++k) {
+    const SaliencyMap& m = maps[k % 3];
+    const std::size_t before = g_allocations.load();
+    PlanResult r = p->plan(m, g, seq++);
+    const std::size_t n = g_allocations.load() - before;
+    ASSERT_TRUE(r.salient);
+    // The result's own buffers: plan.elevation_rad, regions, row_score, density_per_deg.
+    const std::size_t result_buffers = (r.plan.elevation_rad.capacity() > 0) +
+                                       (r.regions.capacity() > 0) + (r.row_score.capacity() > 0) +
+                                       (r.density_per_deg.capacity() > 0);
+    EXPECT_EQ(result_buffers, 4u);
+    EXPECT_LE(n, result_buffers) << "map " << k << ": the planner allocates beyond its result";
+    std::printf("map %d: %zu allocations per plan()\n", k, n);
+  }
+}
+
+}  // namespace
+}  // namespace fovea::planner
