@@ -1,7 +1,7 @@
 # One GoogleTest binary per module folder: tests/<module>/*.cpp -> test_<module>.
 # Tests link every fovea library that exists (they use public headers only) and may use the
 # fixture helpers in tests/support/.
-set(fovea_modules core io sensor replay receiver viz attention planner eval loop protocol runtime)
+set(fovea_modules core io sensor replay receiver viz attention planner eval loop protocol runtime peers)
 set(fovea_libs "")
 foreach(m ${fovea_modules})
   if(TARGET fovea_${m})
@@ -16,8 +16,13 @@ foreach(m ${fovea_modules} apps)
   endif()
 endforeach()
 
+# The viewer: its server's GoogleTest binary and the browser test (tests/viewer/).
+add_subdirectory(viewer)
+
 # The fovea command end to end, as a user runs it (tests/cli/cli_test.sh).
 if(TARGET fovea)
   add_test(NAME cli.end_to_end COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/cli_test.sh $<TARGET_FILE:fovea>)
   set_tests_properties(cli.end_to_end PROPERTIES TIMEOUT 300 LABELS cli)
+  add_test(NAME cli.bench_quick COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/bench_test.sh $<TARGET_FILE:fovea>)
+  set_tests_properties(cli.bench_quick PROPERTIES TIMEOUT 300 LABELS cli)
 endif()

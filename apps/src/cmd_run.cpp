@@ -1,11 +1,15 @@
+#include <chrono>
 #include <cstdio>
 #include <iostream>
 #include <memory>
+#include <thread>
 
 #include "commands.hpp"
 #include "fovea/core/units.hpp"
 #include "fovea/eval/metrics.hpp"
 #include "fovea/loop/evaluation.hpp"
+#include "fovea/viewer/loop_view.hpp"
+#include "fovea/viewer/server.hpp"
 #include "options.hpp"
 #include "render.hpp"
 
@@ -18,6 +22,49 @@ struct RunOptions {
   std::uint64_t frames = 0;
   std::string png;
   bool quiet = false;
+  std::string http;       ///< HOST:PORT of the live viewer; empty: none
+  double hold_s = 0.0;    ///< keep the viewer up this long after the last frame
+  bool realtime = false;  ///< pace the loop at the sensor's frame rate
+  bool paused = false;    ///< with --http: start paused (the page's resume or step runs it)
+};
+
+using Clock = std::chrono::steady_clock;
+
+double ms_since(Clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+}
+
+/// The live viewer of `fovea run --http`: server, snapshot builder and the pages' controls.
+struct LiveView {
+  viewer::ViewerServer server;
+  viewer::SnapshotBuilder builder;
+  viewer::LoopControls controls;
+  std::vector<double> publish_ms;  ///< per published frame: fold in + copy + publish
+  bool published_paused = false;
+
+  LiveView(const std::string& listen, const loop::SourceSpec& spec, const ScanGeometry& g,
+           bool start_paused)
+      : server(viewer::parse_listen(listen)),
+        builder(spec.name, g, spec.world->info().max_range_m),
+        controls(start_paused) {}
+
+  void publish(const loop::FoveationLoop& fl) {
+    const viewer::ViewerStats st = server.stats();
+    builder.set_extra_counters(
+        {{"plan fallbacks (zoomed scanned uniform)", fl.source().fallbacks()},
+         {"viewer: snapshots published", st.published},
+         {"viewer: dropped before sending", st.dropped_unsent},
+         {"viewer: dropped for a slow page", st.dropped_slow_page},
+         {"viewer: controls refused", st.refused}});
+    builder.set_control(controls.state(fl));
+    published_paused = controls.paused();
+    server.publish(builder.snapshot());
+  }
+  /// Applies the pages' requests; republishes when pause state changed (the page shows it).
+  void poll(loop::FoveationLoop& fl) {
+    controls.poll(server, fl);
+    if (controls.paused() != published_paused) publish(fl);
+  }
 };
 
 void run_loop(const RunOptions& o) {
@@ -27,16 +74,44 @@ void run_loop(const RunOptions& o) {
   const ScanGeometry& g = fl.geometry();
   const std::uint64_t frames = o.frames > 0 ? o.frames : spec.world->info().frames;
   if (!o.png.empty()) std::filesystem::create_directories(o.png);
+  std::unique_ptr<LiveView> live;
+  if (!o.http.empty()) {
+    live = std::make_unique<LiveView>(o.http, spec, g, o.paused);
+    const viewer::ViewerConfig listen = viewer::parse_listen(o.http);
+    const bool v6 = listen.address.find(':') != std::string::npos;
+    std::printf("viewer: http://%s%s%s:%d/\n", v6 ? "[" : "", listen.address.c_str(), v6 ? "]" : "",
+                live->server.port());
+    std::fflush(stdout);
+  }
+  const auto run_start = Clock::now();
+  auto frame_time = [&](std::uint64_t f) {  // --realtime: frame f's start after the origin
+    return std::chrono::duration_cast<Clock::duration>(
+        std::chrono::duration<double>(static_cast<double>(f) * g.frame_period_s()));
+  };
+  auto pace_origin = run_start;
 
   std::vector<double> receiver_ms, attention_ms, planner_ms, share;
-  std::printf("%s: %llu frames, %d lines x %d samples per frame, attention %s%s, planner %s, "
-              "pipeline depth %d\n",
-              spec.name.c_str(), static_cast<unsigned long long>(frames), g.lines_per_frame(),
-              g.active_samples_per_line(), config.attention.algorithm.c_str(),
-              config.attention.background.heuristics ? "" : " (no heuristics)",
-              config.planner.algorithm.c_str(), config.pipeline_depth);
+  std::printf(
+      "%s: %llu frames, %d lines x %d samples per frame, attention %s%s, planner %s, "
+      "pipeline depth %d\n",
+      spec.name.c_str(), static_cast<unsigned long long>(frames), g.lines_per_frame(),
+      g.active_samples_per_line(), config.attention.algorithm.c_str(),
+      config.attention.background.heuristics ? "" : " (no heuristics)",
+      config.planner.algorithm.c_str(), config.pipeline_depth);
   for (std::uint64_t f = 0; f < frames; ++f) {
+    if (live) {
+      live->poll(fl);
+      if (!live->controls.may_step()) {  // paused: the server keeps serving on its own thread
+        std::this_thread::sleep_for(std::chrono::milliseconds(10));
+        pace_origin = Clock::now() - frame_time(f);  // --realtime resumes at the frame rate
+        --f;
+        continue;
+      }
+      live->controls.stepped();
+    }
+    if (o.realtime) std::this_thread::sleep_until(pace_origin + frame_time(f));
     loop::StepResult step = fl.step();
+    std::optional<eval::IncreaseScores> increase;
     const Frame& frame = step.frame;
     receiver_ms.push_back(step.times.receiver_ms);
     std::string line;
@@ -80,6 +155,7 @@ void run_loop(const RunOptions& o) {
                         inc->maximum, 100 * inc->share);
           line += s;
           share.push_back(inc->share);
+          increase = inc;
         }
       }
     }
@@ -88,17 +164,45 @@ void run_loop(const RunOptions& o) {
                   to_string(frame.kind), line.c_str(), frame.complete ? "" : " [incomplete]");
     }
     if (!o.png.empty()) write_step_png(o.png, spec, step, g);
+    if (live) {
+      const auto t0 = Clock::now();
+      live->builder.add(step, increase);
+      live->publish(fl);
+      live->publish_ms.push_back(ms_since(t0));
+    }
     fl.recycle(std::move(step.frame));
   }
+  const double loop_s = ms_since(run_start) / 1000.0;
   const auto r = eval::summarize_times(receiver_ms);
   const auto a = eval::summarize_times(attention_ms);
   const auto p = eval::summarize_times(planner_ms);
   const auto s = eval::summarize(share);
-  std::printf("median ms: receiver %.3f, attention %.3f, planner %.3f; zoomed frames with the "
-              "object: %zu, mean share of potential %s; plan fallbacks %llu\n",
-              r.median.value_or(0), a.median.value_or(0), p.median.value_or(0), s.count,
-              s.mean ? (std::to_string(static_cast<int>(100 * *s.mean + 0.5)) + "%").c_str() : "-",
-              static_cast<unsigned long long>(fl.source().fallbacks()));
+  std::printf(
+      "median ms: receiver %.3f, attention %.3f, planner %.3f; zoomed frames with the "
+      "object: %zu, mean share of potential %s; plan fallbacks %llu\n",
+      r.median.value_or(0), a.median.value_or(0), p.median.value_or(0), s.count,
+      s.mean ? (std::to_string(static_cast<int>(100 * *s.mean + 0.5)) + "%").c_str() : "-",
+      static_cast<unsigned long long>(fl.source().fallbacks()));
+  std::printf("loop: %.1f frames/s over %.2f s\n", loop_s > 0 ? frames / loop_s : 0.0, loop_s);
+  if (live) {
+    const auto pub = eval::summarize_times(live->publish_ms);
+    const viewer::ViewerStats st = live->server.stats();
+    std::printf(
+        "viewer: publish median %.3f ms, p99 %.3f ms per frame; %llu published, %llu "
+        "sent, %llu dropped before sending, %llu for slow pages\n",
+        pub.median.value_or(0), pub.p99.value_or(0), static_cast<unsigned long long>(st.published),
+        static_cast<unsigned long long>(st.sent),
+        static_cast<unsigned long long>(st.dropped_unsent),
+        static_cast<unsigned long long>(st.dropped_slow_page));
+    std::fflush(stdout);
+    // Keep serving (and answering controls) until --hold-s has passed.
+    const auto hold_end = Clock::now() + std::chrono::duration_cast<Clock::duration>(
+                                             std::chrono::duration<double>(o.hold_s));
+    while (Clock::now() < hold_end) {
+      live->poll(fl);
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+  }
 }
 
 }  // namespace
@@ -112,6 +216,15 @@ void add_run_command(CLI::App& app) {
   cmd->add_option("--frames", options->frames, "sensor frames (0 = the source's length)");
   cmd->add_option("--png", options->png, "write a PNG panel per frame into this folder");
   cmd->add_flag("--quiet", options->quiet, "only the summary");
+  cmd->add_option("--http", options->http,
+                  "serve the live viewer on HOST:PORT (e.g. 127.0.0.1:8080; port 0: any free "
+                  "port, printed on stdout)");
+  cmd->add_option("--hold-s", options->hold_s,
+                  "with --http: keep serving this many seconds after the last frame")
+      ->check(CLI::Range(0.0, 86400.0));
+  cmd->add_flag("--realtime", options->realtime, "pace the loop at the sensor's frame rate");
+  cmd->add_flag("--paused", options->paused,
+                "with --http: start paused; the page's resume or step runs the loop");
   cmd->callback([options] { run_loop(*options); });
 }
 

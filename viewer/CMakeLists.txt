@@ -1,0 +1,24 @@
+# The live viewer (issue 7): HTTP + WebSocket server on Boost.Beast (header-only; Boost.Asio),
+# the page embedded into the library at build time.
+find_package(Boost 1.74 REQUIRED)
+fovea_add_module(NAME viewer
+  PUBLIC_DEPS fovea::loop
+  PRIVATE_DEPS Boost::headers Threads::Threads nlohmann_json::nlohmann_json opencv_imgproc)
+if(TARGET fovea_viewer)
+  set(web_files
+    ${CMAKE_CURRENT_SOURCE_DIR}/web/index.html
+    ${CMAKE_CURRENT_SOURCE_DIR}/web/app.js
+    ${CMAKE_CURRENT_SOURCE_DIR}/web/style.css)
+  set(web_cpp ${CMAKE_CURRENT_BINARY_DIR}/web_assets_data.cpp)
+  add_custom_command(OUTPUT ${web_cpp}
+    COMMAND ${CMAKE_COMMAND} "-DFILES=${web_files}" -DOUTPUT=${web_cpp}
+            -P ${CMAKE_CURRENT_SOURCE_DIR}/cmake/embed_web.cmake
+    DEPENDS ${web_files} ${CMAKE_CURRENT_SOURCE_DIR}/cmake/embed_web.cmake
+    COMMENT "Embedding the viewer's page"
+    VERBATIM)
+  target_sources(fovea_viewer PRIVATE ${web_cpp})
+  target_include_directories(fovea_viewer PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+  # Beast needs Boost.Asio; the runtime's standalone Asio lives in other translation units.
+  # No Beast configuration macros here: tests include Beast too, and one instantiation of each
+  # template must be the same everywhere.
+endif()

@@ -1,0 +1,523 @@
+// The viewer's HTTP + WebSocket server on Boost.Beast (server.hpp). Everything network-side
+// runs on one private I/O thread; the loop's thread only touches the mutex-guarded slot, the
+// control queue and the counters.
+
+#include "fovea/viewer/server.hpp"
+
+#include <boost/asio.hpp>
+#include <boost/beast/core.hpp>
+#include <boost/beast/http.hpp>
+#include <boost/beast/websocket.hpp>
+
+#include <array>
+#include <deque>
+#include <mutex>
+#include <thread>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "fovea/core/errors.hpp"
+#include "web_assets.hpp"
+
+namespace fovea::viewer {
+namespace {
+
+namespace asio = boost::asio;
+namespace beast = boost::beast;
+namespace http = beast::http;
+namespace websocket = beast::websocket;
+using tcp = asio::ip::tcp;
+using nlohmann::json;
+
+constexpr std::size_t kHeaderLimitBytes = 8 * 1024;
+constexpr std::size_t kMaxQueuedTexts = 256;  // acknowledgements waiting for one slow page
+
+}  // namespace
+
+void ViewerConfig::validate() const {
+  boost::system::error_code ec;
+  asio::ip::make_address(address, ec);
+  if (ec) {
+    throw ConfigError("viewer.address", "'" + address + "' is not an IPv4 or IPv6 address");
+  }
+  require_in_range("viewer.port", port, 0, 65535);
+  require_in_range("viewer.max_control_bytes", static_cast<double>(max_control_bytes), 64, 65536);
+  require_in_range("viewer.max_clients", max_clients, 1, 64);
+  require_in_range("viewer.control_queue", static_cast<double>(control_queue), 1, 4096);
+}
+
+ViewerConfig parse_listen(const std::string& host_port) {
+  const auto colon = host_port.rfind(':');
+  if (colon == std::string::npos || colon == 0 || colon + 1 == host_port.size()) {
+    throw ConfigError("viewer.listen",
+                      "'" + host_port + "' is not HOST:PORT (e.g. 127.0.0.1:8080)");
+  }
+  std::string host = host_port.substr(0, colon);
+  const std::string port_text = host_port.substr(colon + 1);
+  if (host.size() >= 2 && host.front() == '[' && host.back() == ']') {
+    host = host.substr(1, host.size() - 2);
+  }
+  if (port_text.size() > 5 || port_text.find_first_not_of("0123456789") != std::string::npos) {
+    throw ConfigError("viewer.listen", "port '" + port_text + "' is not a number in [0, 65535]");
+  }
+  ViewerConfig config;
+  config.address = host == "localhost" ? "127.0.0.1" : host;
+  config.port = std::stoi(port_text);
+  config.validate();
+  return config;
+}
+
+std::optional<Control> parse_control(const std::string& text, std::string* error) {
+  auto fail = [&](const std::string& why) -> std::optional<Control> {
+    if (error) *error = why;
+    return std::nullopt;
+  };
+  const json j = json::parse(text, nullptr, false);
+  if (j.is_discarded() || !j.is_object()) return fail("not a JSON object");
+  Control c;
+  if (!j.contains("id") || !j["id"].is_number_unsigned()) {
+    return fail("'id' must be a non-negative integer");
+  }
+  c.id = j["id"].get<std::uint64_t>();
+  if (!j.contains("type") || !j["type"].is_string()) return fail("'type' must be a string");
+  const std::string type = j["type"].get<std::string>();
+  if (type == "pause") {
+    c.kind = Control::Kind::pause;
+  } else if (type == "resume") {
+    c.kind = Control::Kind::resume;
+  } else if (type == "step") {
+    c.kind = Control::Kind::step;
+  } else if (type == "set") {
+    c.kind = Control::Kind::set;
+  } else {
+    return fail("unknown type '" + type + "' (set, pause, resume, step)");
+  }
+  for (const auto& [key, value] : j.items()) {
+    if (key == "id" || key == "type") continue;
+    if (c.kind != Control::Kind::set) return fail("'" + key + "' is not allowed with " + type);
+    if (key == "attention" || key == "planner") {
+      if (!value.is_string()) return fail("'" + key + "' must be a string");
+      (key == "attention" ? c.attention : c.planner) = value.get<std::string>();
+    } else if (key == "heuristics") {
+      if (!value.is_boolean()) return fail("'heuristics' must be true or false");
+      c.heuristics = value.get<bool>();
+    } else if (key == "threshold" || key == "sigma_deg" || key == "margin_deg") {
+      if (!value.is_number()) return fail("'" + key + "' must be a number");
+      const double v = value.get<double>();
+      if (key == "threshold") c.threshold = v;
+      if (key == "sigma_deg") c.sigma_deg = v;
+      if (key == "margin_deg") c.margin_deg = v;
+    } else {
+      return fail("unknown field '" + key + "'");
+    }
+  }
+  return c;
+}
+
+struct ViewerServer::Impl {
+  class WsSession;
+  class HttpSession;
+
+  ViewerConfig config;
+  int bound_port = 0;
+
+  mutable std::mutex mutex;  // guards slot, wake_posted, controls, stats
+  std::shared_ptr<Snapshot> slot;
+  bool wake_posted = false;
+  std::deque<Control> controls;
+  ViewerStats stats;
+
+  // I/O thread only.
+  std::vector<std::weak_ptr<WsSession>> sessions;
+  std::shared_ptr<const std::vector<std::uint8_t>> latest;
+
+  // Declared last: destroyed first, with the sessions its handlers own (they use the above).
+  asio::io_context ioc{1};
+  tcp::acceptor acceptor{ioc};
+  std::thread thread;
+
+  void count(std::uint64_t ViewerStats::*field) {
+    std::lock_guard lock(mutex);
+    ++(stats.*field);
+  }
+
+  void accept();
+  void take_snapshot();
+  void broadcast_text(const std::string& text);
+  void on_control_text(const std::shared_ptr<WsSession>& from, const std::string& text);
+  bool host_allowed(std::string_view host) const;
+};
+
+// ---- WebSocket page -------------------------------------------------------------------------
+
+class ViewerServer::Impl::WsSession : public std::enable_shared_from_this<WsSession> {
+ public:
+  WsSession(Impl& server, tcp::socket socket) : server_(server), ws_(std::move(socket)) {}
+
+  void start(http::request<http::empty_body> request) {
+    ws_.set_option(websocket::stream_base::timeout::suggested(beast::role_type::server));
+    ws_.read_message_max(server_.config.max_control_bytes);
+    ws_.async_accept(request, [self = shared_from_this()](beast::error_code ec) {
+      if (ec) return;
+      self->open_ = true;
+      {
+        std::lock_guard lock(self->server_.mutex);
+        ++self->server_.stats.clients;
+      }
+      if (self->server_.latest) self->send_snapshot(self->server_.latest);
+      self->read();
+    });
+  }
+
+  ~WsSession() {
+    if (open_) {
+      std::lock_guard lock(server_.mutex);
+      --server_.stats.clients;
+    }
+  }
+
+  void send_snapshot(std::shared_ptr<const std::vector<std::uint8_t>> message) {
+    if (!open_) return;
+    if (pending_snapshot_) server_.count(&ViewerStats::dropped_slow_page);
+    pending_snapshot_ = std::move(message);
+    write_next();
+  }
+
+  void send_text(const std::string& text) {
+    if (!open_ || texts_.size() >= kMaxQueuedTexts) return;
+    texts_.push_back(text);
+    write_next();
+  }
+
+  void close() {
+    if (!open_) return;
+    beast::error_code ec;
+    beast::get_lowest_layer(ws_).socket().close(ec);
+  }
+
+ private:
+  void read() {
+    ws_.async_read(buffer_, [self = shared_from_this()](beast::error_code ec, std::size_t) {
+      if (ec) {
+        if (ec == websocket::error::message_too_big) self->server_.count(&ViewerStats::refused);
+        self->close();
+        return;
+      }
+      std::string text = beast::buffers_to_string(self->buffer_.data());
+      self->buffer_.consume(self->buffer_.size());
+      if (!self->ws_.got_text()) {
+        self->server_.count(&ViewerStats::refused);
+        self->send_text(
+            json{{"ack", nullptr}, {"ok", false}, {"message", "binary messages are not controls"}}
+                .dump());
+      } else {
+        self->server_.on_control_text(self, text);
+      }
+      self->read();
+    });
+  }
+
+  void write_next() {
+    if (writing_) return;
+    if (!texts_.empty()) {
+      writing_ = true;
+      current_text_ = std::move(texts_.front());
+      texts_.pop_front();
+      ws_.text(true);
+      ws_.async_write(asio::buffer(current_text_),
+                      [self = shared_from_this()](beast::error_code ec, std::size_t) {
+                        self->writing_ = false;
+                        if (ec) return self->close();
+                        self->write_next();
+                      });
+    } else if (pending_snapshot_) {
+      writing_ = true;
+      current_snapshot_ = std::move(pending_snapshot_);
+      pending_snapshot_.reset();
+      ws_.binary(true);
+      ws_.async_write(asio::buffer(*current_snapshot_),
+                      [self = shared_from_this()](beast::error_code ec, std::size_t) {
+                        self->writing_ = false;
+                        if (ec) return self->close();
+                        self->server_.count(&ViewerStats::sent);
+                        self->write_next();
+                      });
+    }
+  }
+
+  Impl& server_;
+  websocket::stream<beast::tcp_stream> ws_;
+  beast::flat_buffer buffer_;
+  bool open_ = false;
+  bool writing_ = false;
+  std::deque<std::string> texts_;
+  std::string current_text_;
+  std::shared_ptr<const std::vector<std::uint8_t>> pending_snapshot_;
+  std::shared_ptr<const std::vector<std::uint8_t>> current_snapshot_;
+};
+
+// ---- HTTP: the page's files and the upgrade to /ws -------------------------------------------
+
+class ViewerServer::Impl::HttpSession : public std::enable_shared_from_this<HttpSession> {
+ public:
+  HttpSession(Impl& server, tcp::socket socket) : server_(server), stream_(std::move(socket)) {}
+
+  void start() { read(); }
+
+ private:
+  void read() {
+    parser_.emplace();
+    parser_->header_limit(kHeaderLimitBytes);
+    parser_->body_limit(0);
+    stream_.expires_after(std::chrono::seconds(30));
+    http::async_read(
+        stream_, buffer_, *parser_,
+        [self = shared_from_this()](beast::error_code ec, std::size_t) { self->on_read(ec); });
+  }
+
+  void on_read(beast::error_code ec) {
+    if (ec == http::error::end_of_stream || ec == beast::error::timeout) return close();
+    if (ec) {
+      // Over-long headers or a body: answer once and close.
+      const bool body = ec == http::error::body_limit || ec == http::error::unexpected_body;
+      return reply(
+          body ? http::status::payload_too_large : http::status::request_header_fields_too_large,
+          "text/plain", body ? "request bodies are not accepted\n" : "request header too large\n",
+          false, false);
+    }
+    server_.count(&ViewerStats::http_requests);
+    const auto& req = parser_->get();
+    const std::string_view target(req.target().data(), req.target().size());
+    const std::string_view host(req[http::field::host].data(), req[http::field::host].size());
+    if (!server_.host_allowed(host)) {
+      return reply(http::status::forbidden, "text/plain", "unexpected Host header\n",
+                   req.keep_alive(), false);
+    }
+    if (req.method() != http::verb::get && req.method() != http::verb::head) {
+      return reply(http::status::method_not_allowed, "text/plain", "only GET\n", req.keep_alive(),
+                   false);
+    }
+    if (target == "/ws") {
+      if (!websocket::is_upgrade(req)) {
+        return reply(http::status::bad_request, "text/plain", "WebSocket only\n", false, false);
+      }
+      // A page from another origin must not steer the scanner (cross-site WebSocket).
+      const auto origin = req[http::field::origin];
+      if (!origin.empty() &&
+          std::string_view(origin.data(), origin.size()) != "http://" + std::string(host)) {
+        return reply(http::status::forbidden, "text/plain", "cross-origin WebSocket refused\n",
+                     false, false);
+      }
+      int clients = 0;
+      {
+        std::lock_guard lock(server_.mutex);
+        clients = server_.stats.clients;
+      }
+      if (clients >= server_.config.max_clients) {
+        return reply(http::status::service_unavailable, "text/plain", "too many pages open\n",
+                     false, false);
+      }
+      auto session = std::make_shared<WsSession>(server_, stream_.release_socket());
+      server_.sessions.push_back(session);
+      session->start(parser_->release());
+      return;
+    }
+    const auto asset = detail::find_web_asset(target);
+    if (!asset) {
+      server_.count(&ViewerStats::not_found);
+      return reply(http::status::not_found, "text/plain", "not found\n", req.keep_alive(), false);
+    }
+    reply(http::status::ok, asset->content_type, asset->content, req.keep_alive(),
+          req.method() == http::verb::head);
+  }
+
+  void reply(http::status status, std::string_view type, std::string_view body, bool keep_alive,
+             bool head) {
+    auto res = std::make_shared<http::response<http::string_body>>(status, 11);
+    res->set(http::field::server, "fovea-viewer");
+    res->set(http::field::content_type, std::string(type));
+    res->set(http::field::cache_control, "no-store");
+    res->set("X-Content-Type-Options", "nosniff");
+    res->set("Content-Security-Policy",
+             "default-src 'self'; connect-src 'self' ws: ; img-src 'self' data: blob:");
+    res->keep_alive(keep_alive);
+    if (head) {
+      res->content_length(body.size());
+    } else {
+      res->body() = std::string(body);
+      res->prepare_payload();
+    }
+    http::async_write(stream_, *res,
+                      [self = shared_from_this(), res](beast::error_code ec, std::size_t) {
+                        if (ec) return;
+                        if (!res->keep_alive()) return self->close();
+                        self->read();
+                      });
+  }
+
+  // Lingering close: stop sending, then read and discard what the peer still sends (a refused
+  // request's rest) for up to a second, so that closing with unread data does not reset the
+  // connection before the peer has read our answer.
+  void close() {
+    beast::error_code ec;
+    stream_.socket().shutdown(tcp::socket::shutdown_send, ec);
+    stream_.expires_after(std::chrono::seconds(1));
+    drain();
+  }
+  void drain() {
+    stream_.async_read_some(asio::buffer(scratch_),
+                            [self = shared_from_this()](beast::error_code ec, std::size_t) {
+                              if (!ec) self->drain();
+                            });
+  }
+  std::array<char, 4096> scratch_{};
+
+  Impl& server_;
+  beast::tcp_stream stream_;
+  beast::flat_buffer buffer_;
+  std::optional<http::request_parser<http::empty_body>> parser_;
+};
+
+// ---- Impl -----------------------------------------------------------------------------------
+
+bool ViewerServer::Impl::host_allowed(std::string_view host) const {
+  // Loopback-bound: only loopback names (a DNS-rebinding page names its own host).
+  const auto address = asio::ip::make_address(config.address);
+  if (!address.is_loopback()) return true;
+  const std::string port = ":" + std::to_string(bound_port);
+  for (const char* name : {"127.0.0.1", "localhost", "[::1]"}) {
+    if (host == std::string(name) + port || host == name) return true;
+  }
+  return false;
+}
+
+// One thread runs the io_context, so no two handlers ever run at once: the sessions, `sessions`
+// and `latest` need no locking among themselves (the strand below is only nominal).
+void ViewerServer::Impl::accept() {
+  acceptor.async_accept(asio::make_strand(ioc), [this](beast::error_code ec, tcp::socket socket) {
+    if (ec) return;  // acceptor closed
+    std::make_shared<HttpSession>(*this, std::move(socket))->start();
+    accept();
+  });
+}
+
+void ViewerServer::Impl::take_snapshot() {
+  std::shared_ptr<Snapshot> snapshot;
+  {
+    std::lock_guard lock(mutex);
+    snapshot = std::move(slot);
+    slot.reset();
+    wake_posted = false;
+    if (!snapshot) return;
+    ++stats.encoded;
+  }
+  latest = std::make_shared<const std::vector<std::uint8_t>>(encode_snapshot(*snapshot));
+  std::erase_if(sessions, [](const auto& w) { return w.expired(); });
+  for (const auto& w : sessions) {
+    if (auto s = w.lock()) s->send_snapshot(latest);
+  }
+}
+
+void ViewerServer::Impl::broadcast_text(const std::string& text) {
+  std::erase_if(sessions, [](const auto& w) { return w.expired(); });
+  for (const auto& w : sessions) {
+    if (auto s = w.lock()) s->send_text(text);
+  }
+}
+
+void ViewerServer::Impl::on_control_text(const std::shared_ptr<WsSession>& from,
+                                         const std::string& text) {
+  std::string error;
+  auto control = parse_control(text, &error);
+  if (control) {
+    std::lock_guard lock(mutex);
+    if (controls.size() >= config.control_queue) {
+      error = "too many pending requests";
+      control.reset();
+    } else {
+      controls.push_back(*control);
+      ++stats.controls;
+      return;
+    }
+  }
+  count(&ViewerStats::refused);
+  // The id, when one can be read, so the page can match the refusal to its request.
+  const json j = json::parse(text, nullptr, false);
+  json id = nullptr;
+  if (j.is_object() && j.contains("id") && j["id"].is_number_unsigned()) id = j["id"];
+  from->send_text(json{{"ack", id}, {"ok", false}, {"message", error}}.dump(
+      -1, ' ', false, json::error_handler_t::replace));
+}
+
+// ---- ViewerServer ---------------------------------------------------------------------------
+
+ViewerServer::ViewerServer(const ViewerConfig& config) : impl_(std::make_unique<Impl>()) {
+  config.validate();
+  impl_->config = config;
+  const tcp::endpoint endpoint(asio::ip::make_address(config.address),
+                               static_cast<unsigned short>(config.port));
+  beast::error_code ec;
+  auto& a = impl_->acceptor;
+  a.open(endpoint.protocol(), ec);
+  if (!ec) a.set_option(asio::socket_base::reuse_address(true), ec);
+  if (!ec) a.bind(endpoint, ec);
+  if (!ec) a.listen(asio::socket_base::max_listen_connections, ec);
+  if (ec) {
+    throw std::runtime_error("viewer: cannot listen on " + config.address + ":" +
+                             std::to_string(config.port) + ": " + ec.message());
+  }
+  impl_->bound_port = a.local_endpoint().port();
+  impl_->accept();
+  impl_->thread = std::thread([impl = impl_.get()] { impl->ioc.run(); });
+}
+
+ViewerServer::~ViewerServer() {
+  asio::post(impl_->ioc, [impl = impl_.get()] {
+    beast::error_code ec;
+    impl->acceptor.close(ec);
+    for (const auto& w : impl->sessions) {
+      if (auto s = w.lock()) s->close();
+    }
+    impl->ioc.stop();
+  });
+  impl_->thread.join();
+}
+
+int ViewerServer::port() const noexcept { return impl_->bound_port; }
+
+void ViewerServer::publish(Snapshot snapshot) {
+  bool post = false;
+  {
+    std::lock_guard lock(impl_->mutex);
+    snapshot.sequence = ++impl_->stats.published;
+    if (impl_->slot) ++impl_->stats.dropped_unsent;
+    impl_->slot = std::make_shared<Snapshot>(std::move(snapshot));
+    post = !impl_->wake_posted;
+    impl_->wake_posted = true;
+  }
+  if (post) asio::post(impl_->ioc, [impl = impl_.get()] { impl->take_snapshot(); });
+}
+
+std::optional<Control> ViewerServer::poll_control() {
+  std::lock_guard lock(impl_->mutex);
+  if (impl_->controls.empty()) return std::nullopt;
+  Control c = std::move(impl_->controls.front());
+  impl_->controls.pop_front();
+  return c;
+}
+
+void ViewerServer::acknowledge(std::uint64_t id, bool ok, std::uint64_t frame,
+                               const std::string& message) {
+  std::string text = json{{"ack", id}, {"ok", ok}, {"frame", frame}, {"message", message}}.dump(
+      -1, ' ', false, json::error_handler_t::replace);
+  asio::post(impl_->ioc,
+             [impl = impl_.get(), text = std::move(text)] { impl->broadcast_text(text); });
+}
+
+ViewerStats ViewerServer::stats() const {
+  std::lock_guard lock(impl_->mutex);
+  return impl_->stats;
+}
+
+}  // namespace fovea::viewer
