@@ -21,3 +21,9 @@ if(TARGET fovea)
   add_test(NAME cli.end_to_end COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/cli_test.sh $<TARGET_FILE:fovea>)
   set_tests_properties(cli.end_to_end PROPERTIES TIMEOUT 300 LABELS cli)
 endif()
+
+# tests/apps/ drive the built fovea command as child processes.
+if(TARGET test_apps AND TARGET fovea)
+  target_compile_definitions(test_apps PRIVATE FOVEA_BINARY="$<TARGET_FILE:fovea>")
+  add_dependencies(test_apps fovea)
+endif()
