@@ -4,7 +4,9 @@
 #   realtime     25 Hz, 2,000 frames (80 s): deadline misses, plan latency p99, network p99
 #   accelerated  --speed S: samples/s sustained by sensor -> node -> one client, drops
 # Usage: benchmarks/runtime.sh [realtime|accelerated|all] [FOVEA_BINARY]
-#   env: FRAMES (2000), SPEEDS ("10 20"), ACCEL_FRAMES (1000), SCENE (0), OUT (a temp folder)
+#   env: FRAMES (2000), SPEEDS ("12 20"), ACCEL_FRAMES (1000), OUT (a temp folder),
+#        SCENE (0: a built-in scene, ray cast per sample) or REPLAY (a range-sequence folder the
+#        sensor replays: a look-up per sample instead of ray casting, for the accelerated runs)
 # Prints a summary and leaves the JSON statistics in $OUT. Loopback only; every process is
 # bounded by --frames and --duration.
 set -euo pipefail
@@ -14,6 +16,8 @@ frames="${FRAMES:-2000}"
 speeds="${SPEEDS:-12 20}"
 accel_frames="${ACCEL_FRAMES:-1000}"
 scene="${SCENE:-0}"
+source_args=(--scene "$scene")
+[ -n "${REPLAY:-}" ] && source_args=(--replay "$REPLAY")
 out="${OUT:-$(mktemp -d -t fovea-bench-XXXXXX)}"
 mkdir -p "$out"
 [ -x "$fovea" ] || { echo "runtime.sh: no fovea binary at $fovea" >&2; exit 2; }
@@ -36,7 +40,7 @@ run() {
   local name="$1" speed="$2" n="$3"; shift 3
   local dir="$out/$name"; mkdir -p "$dir"
   local seconds; seconds=$(python3 -c "print(int($n * 0.04 / $speed + 30))")
-  "$fovea" sensor --scene "$scene" --listen 127.0.0.1:0 --speed "$speed" --frames "$n" \
+  "$fovea" sensor "${source_args[@]}" --listen 127.0.0.1:0 --speed "$speed" --frames "$n" \
     --duration "$seconds" --stats-json "$dir/sensor.json" >"$dir/sensor.log" 2>&1 &
   pids+=($!); local sensor_pid=$!
   local sport; sport=$(wait_port "$dir/sensor.log")

@@ -413,7 +413,9 @@ bool RangeSequenceReader::angles_pixel(double azimuth_rad, double elevation_rad,
   }
   const double w = meta_.width, h = meta_.height;
   // Azimuth relative to the field's centre, wrapped into [-pi, pi].
-  const double delta = std::remainder(azimuth_rad - az_center_rad_, 2.0 * kPi);
+  // (std::remainder is the identity on [-pi, pi], the common case: skip its cost there.)
+  const double offset = azimuth_rad - az_center_rad_;
+  const double delta = std::abs(offset) <= kPi ? offset : std::remainder(offset, 2.0 * kPi);
   double c = (0.5 * fov_h_rad_ - delta) / col_step_rad_ - 0.5;
   if (c >= w - 0.5 && meta_.fov_h_deg >= 360.0) c -= w;  // a full circle wraps
   if (!(c >= -0.5 && c < w - 0.5)) return false;

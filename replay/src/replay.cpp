@@ -52,14 +52,27 @@ class ReplayWorld final : public sensor::World {
     info_.max_range_m = m.max_range_m;
     info_.has_truth = reader_.frames_with_truth() > 0;
     info_.camera_moving = m.camera_motion == "moving";
-    if (config_.validate_frames) reader_.validate_all();
+    // Preload: every frame decoded once, here, and kept (validates them too).
+    const std::size_t bytes_per_frame =
+        static_cast<std::size_t>(m.width) * m.height * (sizeof(float) * 2 + 1);
+    const double preload_mb = static_cast<double>(bytes_per_frame) * m.frames / (1024.0 * 1024.0);
+    if (config_.validate_frames && config_.preload_max_mb > 0 &&
+        preload_mb <= config_.preload_max_mb) {
+      preloaded_.reserve(m.frames);
+      for (std::uint32_t i = 0; i < m.frames; ++i) {
+        preloaded_.push_back(std::make_shared<const io::SequenceFrame>(reader_.read(i)));
+      }
+    } else if (config_.validate_frames) {
+      reader_.validate_all();
+    }
   }
 
   const sensor::WorldInfo& info() const override { return info_; }
 
   sensor::WorldHit cast(double /*time_s*/, std::uint32_t frame, double azimuth_rad,
                         double elevation_rad) const override {
-    const auto f = decoded(frame);
+    std::shared_ptr<const io::SequenceFrame> keep;
+    const io::SequenceFrame* f = decoded_fast(frame, keep);
     sensor::WorldHit hit;
     hit.hit = false;
     hit.object = kNoObject;
@@ -149,8 +162,17 @@ class ReplayWorld final : public sensor::World {
   }
 
   // The decoded recording frame for a sensor frame, from the LRU cache.
+  // Preloaded: a plain look-up (no lock: the vector is immutable after construction).
+  const io::SequenceFrame* decoded_fast(std::uint32_t sensor_frame,
+                                        std::shared_ptr<const io::SequenceFrame>& keep) const {
+    if (!preloaded_.empty()) return preloaded_[recording_frame(sensor_frame)].get();
+    keep = decoded(sensor_frame);
+    return keep.get();
+  }
+
   std::shared_ptr<const io::SequenceFrame> decoded(std::uint32_t sensor_frame) const {
     const std::uint32_t k = recording_frame(sensor_frame);
+    if (!preloaded_.empty()) return preloaded_[k];
     const std::lock_guard lock(mutex_);
     for (auto it = cache_.begin(); it != cache_.end(); ++it) {
       if (it->first == k) {
@@ -167,6 +189,7 @@ class ReplayWorld final : public sensor::World {
   io::RangeSequenceReader reader_;
   ReplayConfig config_;
   sensor::WorldInfo info_;
+  std::vector<std::shared_ptr<const io::SequenceFrame>> preloaded_;  ///< all frames, or empty
   mutable std::mutex mutex_;
   mutable std::list<std::pair<std::uint32_t, std::shared_ptr<const io::SequenceFrame>>> cache_;
 };
@@ -176,6 +199,7 @@ class ReplayWorld final : public sensor::World {
 void ReplayConfig::validate() const {
   require_in_range("replay.edge_jump_m", edge_jump_m, 0.0, 1000.0);
   require_in_range("replay.cache_frames", cache_frames, 1.0, 1000.0);
+  require_in_range("replay.preload_max_mb", preload_max_mb, 0.0, 1e6);
 }
 
 std::shared_ptr<const sensor::World> make_replay_world(const std::filesystem::path& folder,

@@ -194,6 +194,7 @@ ScannedFrame SimulatedScanner::scan(std::uint64_t frame, const MirrorPlan* plan)
   std::array<Phasor, kJitterTones> jaz{}, jel{};
 
   out.samples.reserve(static_cast<std::size_t>(lines) * static_cast<std::size_t>(end - first));
+  const bool range_noise = noise_.range_sigma_m > 0.0;
   for (int l = 0; l < lines; ++l) {
     const double el_cmd = scanned->elevation_rad[static_cast<std::size_t>(l)];
     const bool left_to_right = geometry_.sweeps_left_to_right(frame, l);
@@ -227,7 +228,7 @@ ScannedFrame SimulatedScanner::scan(std::uint64_t frame, const MirrorPlan* plan)
       const WorldHit hit = world.cast(t, frame32, az, el);
       // A fixed set of draws per sample, whatever happens to it (see scanner.hpp).
       const double u_dropout = unit_uniform(rng);
-      const double n_range = gauss(rng);
+      const double n_range = range_noise ? gauss(rng) : 0.0;
       const double u_mixed = unit_uniform(rng);
       const double u_blend = unit_uniform(rng);
 

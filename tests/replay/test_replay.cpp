@@ -444,6 +444,7 @@ TEST(Replay, ConcurrentCastsAgreeWithSequentialOnes) {
   TempDir dir;
   ReplayConfig config;
   config.cache_frames = 1;  // every frame switch evicts: the cache is exercised hard
+  config.preload_max_mb = 0.0;
   const auto world = make_replay_world(write_recording(dir), config);
   const auto sweep = [&](std::uint32_t first_frame) {
     double sum = 0.0;
@@ -463,6 +464,46 @@ TEST(Replay, ConcurrentCastsAgreeWithSequentialOnes) {
   tb.join();
   EXPECT_DOUBLE_EQ(a, expected_a);
   EXPECT_DOUBLE_EQ(b, expected_b);
+}
+
+TEST(Replay, PreloadedAndCachedWorldsAnswerAlike) {
+  TempDir dir;
+  const auto folder = write_recording(dir);
+  ReplayConfig cached;
+  cached.preload_max_mb = 0.0;
+  cached.cache_frames = 1;
+  ReplayConfig tiny;  // a limit below the recording's size: not preloaded either
+  tiny.preload_max_mb = 1e-6;
+  const auto preloaded = make_replay_world(folder);
+  const auto lazy = make_replay_world(folder, cached);
+  const auto too_big = make_replay_world(folder, tiny);
+  int hits = 0, moving = 0;
+  for (int n = 0; n < 2000; ++n) {
+    const std::uint32_t frame = static_cast<std::uint32_t>(n % 4);  // 3 frames: the last is held
+    const double az = az_rad(0.41 * (n % 29)), el = el_rad(0.31 * (n % 23));
+    const sensor::WorldHit a = preloaded->cast(0.0, frame, az, el);
+    for (const auto* other : {lazy.get(), too_big.get()}) {
+      const sensor::WorldHit b = other->cast(0.0, frame, az, el);
+      ASSERT_EQ(a.hit, b.hit) << n;
+      EXPECT_EQ(a.range_m, b.range_m) << n;
+      EXPECT_EQ(a.reflectivity, b.reflectivity) << n;
+      EXPECT_EQ(a.moving, b.moving) << n;
+      EXPECT_EQ(a.has_truth, b.has_truth) << n;
+    }
+    hits += a.hit;
+    moving += a.moving;
+  }
+  EXPECT_GT(hits, 1000);  // the sweep sees the recording, and its moving box
+  EXPECT_GT(moving, 0);
+  const auto ea = preloaded->moving_extent(0.0, 1, 1.5, 1.0);
+  const auto eb = lazy->moving_extent(0.0, 1, 1.5, 1.0);
+  ASSERT_TRUE(ea && eb);
+  ASSERT_EQ(ea->size(), eb->size());
+  ASSERT_FALSE(ea->empty());
+  for (std::size_t i = 0; i < ea->size(); ++i) {
+    EXPECT_EQ((*ea)[i].top_rad, (*eb)[i].top_rad);
+    EXPECT_EQ((*ea)[i].bottom_rad, (*eb)[i].bottom_rad);
+  }
 }
 
 }  // namespace

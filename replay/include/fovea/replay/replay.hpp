@@ -32,11 +32,12 @@
 //    span, see io::SequenceMeta). The scanner's field is centred on the optical axis; a
 //    recording whose field is not (az_center_deg, el_center_deg, an off-centre principal
 //    point) is sampled where the two overlap.
-//  - Cost and threads: decoded frames are kept in a small LRU cache (cache_frames) behind a
-//    mutex, so every const function may be called from several threads; each recording frame is
-//    decoded once while the sensor scans it. A cast is a cache look-up plus a few multiplies.
-//  - Errors: with validate_frames (the default) every frame is decoded once when the world is
-//    made, so a broken frame is a FormatError there and cast() never throws. Without it a broken
+//  - Cost and threads: a sequence that fits preload_max_mb is decoded whole when the world is
+//    made; otherwise decoded frames are kept in a small LRU cache (cache_frames) behind a
+//    mutex and each recording frame is decoded once while the sensor scans it. Every const
+//    function may be called from several threads. A cast is a look-up plus a few multiplies.
+//  - Errors: with preloading or validate_frames (the default) every frame is decoded once when
+//    the world is made, so a broken frame is a FormatError there and cast() never throws. Without it a broken
 //    frame throws FormatError from the first call that needs it.
 
 #include <filesystem>
@@ -55,8 +56,14 @@ namespace fovea::replay {
 struct ReplayConfig {
   /// Neighbours whose ranges differ by more than this are not interpolated, metres, [0, 1000].
   double edge_jump_m = 0.15;
-  /// Decoded frames kept in memory, [1, 1000].
+  /// Decoded frames kept in memory when the sequence is not preloaded, [1, 1000].
   int cache_frames = 4;
+  /// Preload (with validate_frames, which decodes every frame anyway): when all decoded frames
+  /// together (range and intensity as float, mask as byte) take at most this many MiB, they
+  /// are decoded once in make_replay_world and kept; cast() is then a look-up without a lock or
+  /// a decode (the replay sensor's fast path: about 70 MiB for 80 frames of 366 x 254).
+  /// 0 never preloads. [0, 1e6], default 512.
+  double preload_max_mb = 512.0;
   /// Decode every frame once in make_replay_world (see Errors above).
   bool validate_frames = true;
   void validate() const;

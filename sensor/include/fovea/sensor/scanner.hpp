@@ -38,7 +38,8 @@
 //  - Randomness. The noise stream of frame f is seeded from splitmix64 of (noise.seed, f), and
 //    every active sample draws the same fixed set of numbers whatever its outcome, so frame f
 //    is the same whatever was scanned before or in which order, and changing one threshold
-//    does not reshuffle the noise of other samples.
+//    does not reshuffle the noise of other samples. (With range_sigma_m = 0 the Gaussian draw
+//    is skipped: the set is fixed per configuration; it costs a third of a replayed sample.)
 //  - Odometry. ScanInfo::odometry is world_from_sensor at the frame's mid time (start +
 //    period / 2): nullopt when odometry is disabled or the world has no true pose; nullopt and
 //    counted in invalid_poses() when the world's pose fails is_valid_pose(). A world whose
