@@ -78,7 +78,10 @@ class ReplayWorld final : public sensor::World {
     hit.object = kNoObject;
     hit.moving = false;
     hit.cos_incidence = 1.0;
-    hit.has_truth = !f->truth.empty();
+    // (A decoded plane is whole or absent: data == nullptr tests it without cv::Mat::empty(),
+    // which is not inline and was a tenth of a cast.)
+    const bool has_intensity = f->intensity.data != nullptr, has_mask = f->truth.data != nullptr;
+    hit.has_truth = has_mask;
     double row = 0.0, col = 0.0;
     if (!reader_.angles_pixel(azimuth_rad, elevation_rad, f->row_elevation_rad, row, col)) {
       return hit;
@@ -102,16 +105,16 @@ class ReplayWorld final : public sensor::World {
     };
     if (smooth) {
       hit.range_m = bilinear(f->range_m);
-      hit.reflectivity = f->intensity.empty() ? 0.5f : static_cast<float>(bilinear(f->intensity));
+      hit.reflectivity = !has_intensity ? 0.5f : static_cast<float>(bilinear(f->intensity));
     } else {
       const double r = f->range_m(ni, nj);
       if (!has_return(r)) return hit;
       hit.range_m = r;
-      hit.reflectivity = f->intensity.empty() ? 0.5f : f->intensity(ni, nj);
+      hit.reflectivity = !has_intensity ? 0.5f : f->intensity(ni, nj);
     }
     hit.hit = true;
     hit.object = 0;
-    if (!f->truth.empty()) {
+    if (has_mask) {
       const std::uint8_t t = f->truth(ni, nj);
       hit.moving = t == kTruthMoving;
       hit.object = hit.moving ? 1 : 0;
