@@ -26,3 +26,9 @@ if(TARGET fovea)
   add_test(NAME cli.bench_quick COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/bench_test.sh $<TARGET_FILE:fovea>)
   set_tests_properties(cli.bench_quick PROPERTIES TIMEOUT 300 LABELS cli)
 endif()
+
+# tests/apps/ drive the built fovea command as child processes.
+if(TARGET test_apps AND TARGET fovea)
+  target_compile_definitions(test_apps PRIVATE FOVEA_BINARY="$<TARGET_FILE:fovea>")
+  add_dependencies(test_apps fovea)
+endif()
