@@ -24,8 +24,8 @@
 //   update_and_score     steps 6-7, turns each Label into a learning rate, updates, scores the
 //                        band (elsewhere nothing is accepted, saliency 0)
 // classify and update_and_score are branch-free row loops over restrict pointers that GCC
-// vectorises (SSE2 baseline); nothing is allocated after the first frame of a grid except by
-// OpenCV inside connectedComponentsWithStats (its scratch; our output Mats are reused).
+// vectorises (SSE2 baseline); nothing is allocated after the first frame of a grid (step 5's
+// labeller keeps its buffers; they grow only for a frame with more components than any before).
 //
 // Float arithmetic: the kernels work in float, in a fixed order of operations, without
 // fast-math, so a scalar per-pixel reference that follows the same formulas gives bit-identical
@@ -44,6 +44,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "fovea/attention/background_attention.hpp"
+#include "fovea/attention/components.hpp"
 #include "fovea/attention/model_warp.hpp"
 #include "fovea/core/geometry.hpp"
 
@@ -328,7 +329,8 @@ class BackgroundAttentionImpl final : public BackgroundAttention {
   std::vector<std::uint8_t> no_missing_;  // a row of zeros for frames without a missing mask
   cv::Mat1b foreground_mask_;
   cv::Mat1i component_of_;
-  cv::Mat component_stats_, component_centroids_;
+  ComponentLabeller labeller_;                  // step 5: allocation-free labelling
+  std::vector<ComponentStats> component_stats_;  // step 5: per component of the last labelling
   std::vector<Label> component_label_;
   std::vector<int> flood_;         // step 5: pixels to visit while attaching slivers
   int first_foreground_row_ = -1;  // rows [first, last] hold every foreground pixel; -1: none
@@ -373,6 +375,11 @@ void BackgroundAttentionImpl::adopt_grid(const Frame& frame) {
   col_azimuth_rad_ = frame.col_azimuth_rad;
   const auto h = static_cast<std::size_t>(height_);
   const auto w = static_cast<std::size_t>(width_);
+  // Step 5's buffers, for the most components an 8-connected mask of this size can hold
+  // (every other pixel of every other row), so that no frame makes them grow.
+  labeller_.reserve(height_, width_);
+  const std::size_t most_components = ((h + 1) / 2) * ((w + 1) / 2) + 1;
+  component_stats_.reserve(most_components);
   row_cos_.resize(h);
   row_sin_.resize(h);
   for (std::size_t i = 0; i < h; ++i) {
@@ -746,8 +753,8 @@ int BackgroundAttentionImpl::cut_slivers(const cv::Range& band) {
 // diagonal slivers a moving depth edge leaves): misclassified (fast_relearn_rate, not salient).
 // The rest are accepted: salient, learning as step 3 decided (halted when closer/farther is on).
 // Last, slivers hanging on an accepted component join it (attach_slivers, slivers_attach).
-// BBDT (CCL_GRANA) is asked for explicitly: with statistics it ran about 3x faster than
-// OpenCV 4.6's default (Spaghetti) on 450 x 80 masks, single-threaded.
+// Labelling: ComponentLabeller (components.hpp), which gives cv::connectedComponentsWithStats'
+// answer (tests/attention/test_components.cpp) without its per-call scratch allocations.
 void BackgroundAttentionImpl::filter_components(BackgroundFrameCounts& counts) {
   // Only the band of rows holding foreground is labelled (area, bounding box and fill do not
   // change); the band's label Mat is a view into the preallocated one, so nothing reallocates.
@@ -760,13 +767,13 @@ void BackgroundAttentionImpl::filter_components(BackgroundFrameCounts& counts) {
   if (config_.min_component_cols > 1 || min_rows_ > 1) {
     // Size before shape: a component too small is noise whatever its shape. Its pixels leave
     // the mask, then the slivers are cut from what is left.
-    cv::connectedComponentsWithStats(mask, labels, component_stats_, component_centroids_, 8,
-                                     CV_32S, cv::CCL_GRANA);
+    labeller_.label(mask, labels, component_stats_);
     const int* component = labels.ptr<int>(0);
     std::uint8_t* m = mask.ptr<std::uint8_t>(0);
     for (std::size_t i = begin; i < end; ++i) {
       const int c = component[i - begin];
-      if (c == 0 || component_stats_.at<int>(c, cv::CC_STAT_AREA) >= config_.min_component_pixels) {
+      if (c == 0 || component_stats_[static_cast<std::size_t>(c)].area >=
+                        config_.min_component_pixels) {
         continue;
       }
       label_[i] = kNoise;
@@ -777,14 +784,13 @@ void BackgroundAttentionImpl::filter_components(BackgroundFrameCounts& counts) {
     counts.slivers = slivers;
     counts.misclassified += slivers;
   }
-  const int count = cv::connectedComponentsWithStats(
-      mask, labels, component_stats_, component_centroids_, 8, CV_32S, cv::CCL_GRANA);
+  const int count = labeller_.label(mask, labels, component_stats_);
   const double max_area = config_.max_component_share * static_cast<double>(pixels());
   component_label_.assign(static_cast<std::size_t>(count), kInvalid);
   for (int c = 1; c < count; ++c) {
-    const int* s = component_stats_.ptr<int>(c);
-    const double area = s[cv::CC_STAT_AREA];
-    const double box = static_cast<double>(s[cv::CC_STAT_WIDTH]) * s[cv::CC_STAT_HEIGHT];
+    const ComponentStats& s = component_stats_[static_cast<std::size_t>(c)];
+    const double area = s.area;
+    const double box = static_cast<double>(s.width) * s.height;
     Label l = kAccepted;
     if (area < config_.min_component_pixels) {
       l = kNoise;

@@ -29,6 +29,13 @@ void ComponentLabeller::unite(int a, int b) noexcept {
   }
 }
 
+void ComponentLabeller::reserve(int rows, int cols) {
+  const std::size_t capacity = static_cast<std::size_t>(std::max(rows, 0)) *
+                                   static_cast<std::size_t>(std::max(cols, 0)) +
+                               1;
+  if (parent_.size() < capacity) parent_.resize(capacity);
+}
+
 int ComponentLabeller::label(const cv::Mat1b& mask, cv::Mat1i& labels,
                              std::vector<ComponentStats>& stats) {
   const int rows = mask.rows, cols = mask.cols;

@@ -75,11 +75,10 @@ void expect_no_allocation_per_frame(bool heuristics) {
   std::printf("worst allocations per frame (heuristics %d): %zu\n", heuristics ? 1 : 0, worst);
 }
 
-// Disabled: fails today. Measured (issue 5, gdb on this test): 28-43 operator-new calls per
-// frame, every one inside cv::connectedComponentsWithStats (step 5): about 12 in the calling
-// thread (its label-equivalence tables and stats Mats' headers) and the rest in OpenCV's TBB
-// workers (its parallel labelling). Enable once step 5 owns its labelling scratch.
-TEST(AttentionAllocation, DISABLED_SteadyStateWithHeuristicsAllocatesNothing) {
+// With cv::connectedComponentsWithStats in step 5 this measured 28-43 operator-new calls per
+// frame (about 12 in the calling thread, the rest in OpenCV's TBB workers); step 5 now labels
+// with ComponentLabeller, which keeps its buffers.
+TEST(AttentionAllocation, SteadyStateWithHeuristicsAllocatesNothing) {
   expect_no_allocation_per_frame(true);
 }
 

@@ -22,11 +22,9 @@
 //
 // Thread safety: not thread-safe (one thread at a time). Allocation: the model and its scratch
 // are allocated on the first frame (and on a grid change); afterwards process_into() allocates
-// nothing of its own. OpenCV's connectedComponentsWithStats, called only on frames with
-// foreground candidates, uses internal scratch and resizes its statistics output when the
-// number of components changes. process() allocates the map it returns. The algorithm owns no
-// threads; that OpenCV call may use OpenCV's own pool unless the application limits it
-// (cv::setNumThreads), with identical results either way.
+// nothing (step 5 labels with ComponentLabeller, whose buffers grow only when a frame has more
+// components than any before; tests/attention/test_allocation.cpp counts). process()
+// allocates the map it returns. The algorithm owns no threads.
 
 #include <cstdint>
 #include <memory>

@@ -34,6 +34,9 @@ class ComponentLabeller {
   /// Returns n = components + 1, as OpenCV does. Allocates only when the mask is larger than
   /// any before (and `labels` / `stats` when they are too small).
   int label(const cv::Mat1b& mask, cv::Mat1i& labels, std::vector<ComponentStats>& stats);
+  /// Sizes the internal buffers for masks of up to rows x cols pixels (label() then allocates
+  /// nothing of its own for them).
+  void reserve(int rows, int cols);
 
  private:
   int find(int x) noexcept;
