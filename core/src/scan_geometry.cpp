@@ -1,6 +1,7 @@
 #include "fovea/core/scan_geometry.hpp"
 
 #include <cmath>
+#include <limits>
 
 #include "fovea/core/errors.hpp"
 #include "fovea/core/units.hpp"
@@ -12,6 +13,12 @@ namespace {
 int whole_ratio(const std::string& field, double numerator, double denominator) {
   const double ratio = numerator / denominator;
   const double rounded = std::round(ratio);
+  // Checked before the cast below: a ratio beyond int is undefined behaviour to convert (found
+  // by fuzz/protocol.cpp: a sensor_hello with a mirror_frequency_hz of 1e-200).
+  if (!(rounded <= static_cast<double>(std::numeric_limits<int>::max()))) {
+    throw ConfigError(field, "gives " + std::to_string(ratio) + " samples, more than " +
+                                 std::to_string(std::numeric_limits<int>::max()));
+  }
   if (rounded < 1.0 || std::abs(ratio - rounded) > 1e-6 * std::max(1.0, ratio)) {
     throw ConfigError(field, "gives " + std::to_string(ratio) +
                                  " samples, which must be a whole number >= 1");
@@ -38,12 +45,29 @@ void ScannerConfig::validate() const {
   const int per_line = whole_ratio("scanner.sample_rate_hz / (2 scanner.mirror_frequency_hz)",
                                    sample_rate_hz, 2.0 * mirror_frequency_hz);
   const double lines = (1.0 / frame_rate_hz - flyback_s) * 2.0 * mirror_frequency_hz;
+  // Not implied by the ratios above: with denormal rates 1 / frame_rate_hz overflows to inf
+  // (found by fuzz/plan.cpp: frame_rate_hz = 8e-313, mirror_frequency_hz = 2e-310).
+  if (!(lines <= static_cast<double>(std::numeric_limits<int>::max()))) {
+    throw ConfigError("scanner.mirror_frequency_hz",
+                      "gives " + std::to_string(lines) + " lines per frame, more than " +
+                          std::to_string(std::numeric_limits<int>::max()));
+  }
   if (std::floor(lines + 1e-9) < 2.0) {
     throw ConfigError("scanner.mirror_frequency_hz",
                       "gives fewer than 2 lines per frame at this frame rate and flyback");
   }
   if (per_line - static_cast<int>(std::round(per_line * blanking_share)) < 2) {
     throw ConfigError("scanner.blanking_share", "leaves fewer than 2 active samples per line");
+  }
+  // A step limit below the uniform spacing would forbid the uniform plan itself, which every
+  // uniform frame is scanned with (found by fuzz/plan.cpp: max_line_step_deg = 5e-310).
+  const double uniform_spacing_deg = fov_v_deg / std::floor(lines + 1e-9);
+  if (max_line_step_deg > 0.0 && max_line_step_deg < uniform_spacing_deg) {
+    throw ConfigError("scanner.max_line_step_deg",
+                      std::to_string(max_line_step_deg) + " is below the uniform line spacing " +
+                          std::to_string(uniform_spacing_deg) +
+                          " deg (fov_v_deg / lines per frame), so not even the uniform plan "
+                          "could be scanned; 0 = unlimited");
   }
 }
 

@@ -111,6 +111,22 @@ cv::Mat load_png(const fs::path& path, const SequenceMeta& meta, bool allow_8, b
   if (bytes.size() < 8 || !std::equal(kSignature, kSignature + 8, bytes.begin())) {
     throw FormatError(path.string(), "is not a PNG file (bad signature)");
   }
+  // The size in the IHDR chunk (always first: bytes 16..23, big-endian) is checked before
+  // decoding, so a small file claiming a huge image cannot make the decoder allocate it.
+  if (bytes.size() >= 24 && std::equal(bytes.begin() + 12, bytes.begin() + 16, "IHDR")) {
+    auto be32 = [&](std::size_t at) {
+      return std::uint32_t{bytes[at]} << 24 | std::uint32_t{bytes[at + 1]} << 16 |
+             std::uint32_t{bytes[at + 2]} << 8 | std::uint32_t{bytes[at + 3]};
+    };
+    const std::uint32_t w = be32(16), h = be32(20);
+    if (w != static_cast<std::uint32_t>(meta.width) ||
+        h != static_cast<std::uint32_t>(meta.height)) {
+      throw FormatError(path.string(), "wrong image size " + std::to_string(w) + " x " +
+                                           std::to_string(h) + ", sequence.json says " +
+                                           std::to_string(meta.width) + " x " +
+                                           std::to_string(meta.height) + " (width x height)");
+    }
+  }
   cv::Mat image;
   try {
     image = cv::imdecode(bytes, cv::IMREAD_UNCHANGED);

@@ -109,6 +109,8 @@ struct FoveationNode::Impl {
   double backoff_s;
   std::uint64_t link_session = 0;  ///< incremented per connection
   bool session_streaming = false;  ///< a frame_start arrived in this session
+  /// The newest frame started, over every session (gaps across a reconnection count as lost).
+  std::optional<std::uint64_t> last_frame_started;
 
   // --------------------------------------------------- shared state under `mutex`
   mutable std::mutex mutex;
@@ -209,8 +211,11 @@ struct FoveationNode::Impl {
     handlers.on_message = [this, weak](protocol::Message&& m) {
       if (auto c = weak.lock(); c && c == sensor_conn) on_sensor_message(std::move(m));
     };
-    handlers.on_decode_error = [this](const protocol::DecodeError&, bool) {
-      locked([&] { ++counters.rejected_messages; });
+    handlers.on_decode_error = [this](const protocol::DecodeError& e, bool) {
+      locked([&] {
+        ++counters.rejected_messages;
+        counters.last_rejected = "sensor: " + e.reason;
+      });
     };
     handlers.on_close = [this, weak](const std::string& why) {
       auto c = weak.lock();
@@ -267,7 +272,12 @@ struct FoveationNode::Impl {
             });
             cv.notify_all();
           } else {
-            locked([&] { ++counters.rejected_messages; });  // not a sensor's message
+            locked([&] {  // not a sensor's message
+              ++counters.rejected_messages;
+              counters.last_rejected = std::string("sensor: ") +
+                                       protocol::to_string(protocol::type_of(message)) +
+                                       " does not belong on the sensor link";
+            });
           }
         },
         message);
@@ -293,7 +303,10 @@ struct FoveationNode::Impl {
 
   void on_frame_start(const protocol::FrameStart& m, Clock::time_point t0) {
     if (!assembler) {
-      locked([&] { ++counters.rejected_messages; });  // frame_start before sensor_hello
+      locked([&] {
+        ++counters.rejected_messages;
+        counters.last_rejected = "sensor: frame_start before sensor_hello";
+      });
       return;
     }
     if (frame_open) finish_frame();  // the previous frame's end never came
@@ -309,6 +322,11 @@ struct FoveationNode::Impl {
       });
       cv.notify_all();
     }
+    if (last_frame_started && m.info.frame > *last_frame_started + 1) {
+      // Frames between were started by the sensor but never reached the assembler.
+      locked([&] { counters.frames_lost += m.info.frame - *last_frame_started - 1; });
+    }
+    last_frame_started = m.info.frame;
     assembler->begin(m.info);
     frame_open = true;
     open_frame = m.info.frame;
@@ -317,9 +335,21 @@ struct FoveationNode::Impl {
 
   void on_batch(const protocol::SampleBatch& m, Clock::time_point t0) {
     if (!m.samples.empty()) {
-      have_sample_clock = true;
-      last_sample_time_s = m.samples.back().time_s;
-      last_sample_received = t0;
+      // Timestamps outside their frame's slot (by more than a frame period) are kept with the
+      // samples but not trusted as the sensor clock: a clock that jumps would make every plan
+      // look late (or early) until the next batch.
+      const auto outside_slot = [&](const Sample& sample) {
+        if (!geometry) return false;
+        const double start = geometry->frame_start_s(m.frame), period = geometry->frame_period_s();
+        return !(sample.time_s >= start - period && sample.time_s <= start + 2.0 * period);
+      };
+      if (outside_slot(m.samples.front()) || outside_slot(m.samples.back())) {
+        locked([&] { ++counters.clock_anomalies; });
+      } else {
+        have_sample_clock = true;
+        last_sample_time_s = m.samples.back().time_s;
+        last_sample_received = t0;
+      }
     }
     if (!frame_open || m.frame != open_frame) {
       locked([&] { counters.stray_samples += m.samples.size(); });
@@ -585,8 +615,11 @@ struct FoveationNode::Impl {
       handlers.on_message = [this, key](protocol::Message&& m) {
         on_client_message(key, std::move(m));
       };
-      handlers.on_decode_error = [this](const protocol::DecodeError&, bool) {
-        locked([&] { ++counters.rejected_messages; });
+      handlers.on_decode_error = [this, peer = conn->peer()](const protocol::DecodeError& e, bool) {
+        locked([&] {
+          ++counters.rejected_messages;
+          counters.last_rejected = "client " + peer + ": " + e.reason;
+        });
       };
       handlers.on_close = [this, key](const std::string&) { on_client_closed(key); };
       conn->start(std::move(handlers));
@@ -825,7 +858,14 @@ std::string format_stats(const NodeStats& s) {
       static_cast<unsigned long long>(s.rejected_messages),
       s.sensor.connected ? "connected" : "not connected",
       static_cast<unsigned long long>(s.sensor.connects));
-  return std::string(buf) + "\n  data receiver     " + format_summary(s.receiver_ms) +
+  std::string lost;
+  if (s.frames_lost > 0) lost = "; " + std::to_string(s.frames_lost) + " frames lost";
+  if (s.clock_anomalies > 0) {
+    lost +=
+        "; " + std::to_string(s.clock_anomalies) + " batches with timestamps outside their slot";
+  }
+  if (!s.last_rejected.empty()) lost += "; last rejected: " + s.last_rejected;
+  return std::string(buf) + lost + "\n  data receiver     " + format_summary(s.receiver_ms) +
          "\n  attention         " + format_summary(s.attention_ms) + "\n  planner           " +
          format_summary(s.planner_ms) + "\n  sensor control    " +
          format_summary(s.control_cycle_ms) + "\n  plan latency      " +
@@ -868,6 +908,9 @@ std::string to_json(const NodeStats& s) {
                  {"last_error", s.sensor.last_error}};
   j["rejected_messages"] = s.rejected_messages;
   j["stray_samples"] = s.stray_samples;
+  j["frames_lost"] = s.frames_lost;
+  j["clock_anomalies"] = s.clock_anomalies;
+  j["last_rejected"] = s.last_rejected;
   j["timing_ms"] = {{"data_receiver", summary_json(s.receiver_ms)},
                     {"attention", summary_json(s.attention_ms)},
                     {"planner", summary_json(s.planner_ms)},

@@ -111,10 +111,12 @@ TEST(MirrorPlan, CheckRejectsEachViolation) {
   std::swap(p.elevation_rad[3], p.elevation_rad[4]);
   EXPECT_NE(check_plan(p, g)->find("scan order"), std::string::npos);
   ScannerConfig c;
-  c.max_line_step_deg = 0.5;
+  c.max_line_step_deg = 0.8;  // the uniform spacing is 62.5 / 80 = 0.78125 deg
   const ScanGeometry limited(c);
-  EXPECT_NE(check_plan(uniform_plan(limited), limited)->find("max_line_step_deg"),
-            std::string::npos);
+  EXPECT_FALSE(check_plan(uniform_plan(limited), limited));
+  p = uniform_plan(limited);
+  p.elevation_rad[0] = deg_to_rad(31.25);  // 31.25 - 30.078125 = 1.171875 deg above line 1
+  EXPECT_NE(check_plan(p, limited)->find("max_line_step_deg"), std::string::npos);
 }
 
 TEST(Geometry, RayDirectionRoundTrips) {

@@ -94,6 +94,18 @@ struct NodeStats {
   std::uint64_t sensor_disconnects = 0;
   std::uint64_t rejected_messages = 0;  ///< undecodable messages from sensor or clients
   std::uint64_t stray_samples = 0;      ///< rejected by the assembler or of no open frame
+  /// Frame numbers skipped between two frame_starts the node assembled: frames whose
+  /// frame_start was rejected (e.g. a NaN pose; their samples are counted in stray_samples),
+  /// frames lost with a sensor link that went down, and slots the sensor let pass while no
+  /// node controlled it. For one sensor numbering from 0: frames + frames_lost = newest + 1.
+  std::uint64_t frames_lost = 0;
+  /// Sample batches whose timestamps lie outside their frame's slot by more than a frame period
+  /// (a sensor clock that went backwards or jumped): the samples are kept, but not used to
+  /// estimate the sensor clock for plan deadlines.
+  std::uint64_t clock_anomalies = 0;
+  /// Why the newest rejected message was rejected, with its link: "sensor: <reason>" or
+  /// "client <address>: <reason>" ("" when none was).
+  std::string last_rejected;
   // clients
   std::uint64_t clients_connected = 0;   ///< now
   std::uint64_t clients_subscribed = 0;  ///< now: connected and subscribed (frames go to these)

@@ -1,0 +1,121 @@
+#!/usr/bin/env python3
+"""Writes the seed corpora of the fuzz targets into fuzz/corpus/<target>/ (deterministic).
+
+protocol: one valid message of every type (from tests/protocol/malformed/generate.py's
+          independent encoder), in both input modes of fuzz/protocol.cpp, plus the malformed
+          files of tests/protocol/malformed/ as raw streams;
+sequence: small valid range sequences (4 x 3 pixels) in fuzz/sequence.cpp's split format:
+          with and without poses, lines/, a mask and intensity;
+plan:     the default scanner with the uniform plan, patched plans and raw plans.
+Run: python3 fuzz/gen_corpus.py
+"""
+import glob
+import os
+import struct
+import sys
+import zlib
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+ROOT = os.path.dirname(HERE)
+sys.path.insert(0, os.path.join(ROOT, 'tests', 'protocol', 'malformed'))
+import generate as g  # noqa: E402
+
+
+def out(target, name, data):
+    d = os.path.join(HERE, 'corpus', target)
+    os.makedirs(d, exist_ok=True)
+    with open(os.path.join(d, name), 'wb') as f:
+        f.write(data)
+
+
+def protocol():
+    plan80 = g.plan(1, 7, 4, [0.5 - 0.01 * i for i in range(80)])
+    msgs = {
+        'sensor_hello': g.s('fovea-sim') + g.scanner() + struct.pack('<dBQQ', 4.0, 1, 0, 0),
+        'controller_hello': g.s('fovea-node'),
+        'frame_start': g.frame_start(1, 1, 0, 0.04, plan80, g.pose(1, 0.06, (1, 2, 0.5))),
+        'sample_batch': g.batch(3, [g.sample(0.12 + 1e-6 * i, 2, 25 + i, 0.3, 0.1, 4.5, 0.4,
+                                             0b011 if i else 0b111, 2) for i in range(3)] +
+                                [g.sample(0.13, 2, 30, 0.3, 0.1, 0.0, 0.0, 0, -1)]),
+        'frame_end': struct.pack('<QId', 3, 36000, 0.159),
+        'mirror_plan': struct.pack('<Q', 5) + plan80,
+        'plan_ack': struct.pack('<QQdd', 7, 5, 1.5, 60.0),
+        'plan_rejected': struct.pack('<QQB', 7, 5, 2) + g.s('late: the slot had begun'),
+        'controller_refused': g.s('already controlled'),
+        'node_hello': g.s('fovea-node') + struct.pack('<B', 1) + g.scanner(),
+        'subscribe': g.s('robot') + struct.pack('<B', 7),
+        'range_frame': g.range_frame(rows=2, cols=3, flags=3, truth=[0, 170, 255, 0, 0, 255],
+                                     missing=[0] * 6),
+        'saliency': struct.pack('<QdII', 4, 0.3, 2, 2) + struct.pack('<2d', 0.2, 0.1) +
+                    struct.pack('<4f', 0.0, 0.5, 1.0, 0.25),
+        'region_of_interest': struct.pack('<QQQBBBI', 4, 7, 3, 0, 1, 1, 1) +
+                              struct.pack('<dd', 0.2, -0.1),
+        'user_input': struct.pack('<IB', 9, 1) + g.s('background') + struct.pack('<H', 1) +
+                      g.s('attention.background.match_sigmas') + struct.pack('<d', 2.5),
+        'user_input_roi': struct.pack('<IB', 10, 3) + struct.pack('<ddI', 0.2, -0.1, 20),
+        'user_input_reply': struct.pack('<IB', 9, 1) + g.s('applies from the next uniform frame'),
+        'input_in_force': g.input_state(3, 'background', 1, 1, 0.2, -0.1, 5, 12),
+    }
+    for name, payload in msgs.items():
+        mtype = g.T[name.replace('_roi', '')]
+        out('protocol', 'framed_' + name, b'\x00' + g.frame(mtype, payload))
+        out('protocol', 'payload_' + name, b'\x01' + bytes([mtype]) + payload)
+    # two messages back to back, with garbage between
+    out('protocol', 'stream_pair', b'\x00' + g.frame(0x10, msgs['controller_hello']) + b'junk' +
+        g.frame(0x04, msgs['frame_end']))
+    for path in sorted(glob.glob(os.path.join(ROOT, 'tests', 'protocol', 'malformed', '*.bin'))):
+        with open(path, 'rb') as f:
+            data = f.read()
+        if len(data) <= 4096:
+            out('protocol', 'malformed_' + os.path.basename(path), b'\x00' + data)
+
+
+def png(width, height, bits, values):
+    raw = b''
+    for r in range(height):
+        raw += b'\x00'
+        for c in range(width):
+            v = values[r * width + c]
+            raw += struct.pack('>H', v) if bits == 16 else bytes([v])
+
+    def chunk(tag, body):
+        return struct.pack('>I', len(body)) + tag + body + struct.pack('>I', zlib.crc32(tag + body))
+    return (b'\x89PNG\r\n\x1a\n' + chunk(b'IHDR', struct.pack('>IIBBBBB', width, height, bits, 0, 0, 0, 0)) +
+            chunk(b'IDAT', zlib.compress(raw)) + chunk(b'IEND', b''))
+
+
+def sequence():
+    sep = b'\n##\n'
+    meta = (b'{"format": "range-sequence/1", "name": "fuzz", "width": 4, "height": 3, '
+            b'"frames": %d, "frame_rate_hz": 25.0, "range_unit_m": 0.001, "max_range_m": 20.0, '
+            b'"projection": {"type": "spherical", "fov_h_deg": 90.0, "fov_v_deg": 62.5, '
+            b'"az_center_deg": 0.0, "el_center_deg": 0.0}, "camera_motion": "static"}')
+    pinhole = (b'{"format": "range-sequence/1", "width": 4, "height": 3, "frames": 1, '
+               b'"frame_rate_hz": 25.0, "range_unit_m": 0.001, "max_range_m": 20.0, '
+               b'"projection": {"type": "pinhole", "fx": 2.0, "fy": 2.0, "cx": 1.5, "cy": 1.0}, '
+               b'"camera_motion": "moving"}')
+    rng = png(4, 3, 16, [1000 * (i + 1) for i in range(12)])
+    mask = png(4, 3, 8, [0, 255, 170, 0] * 3)
+    inten = png(4, 3, 8, [10 * i for i in range(12)])
+    pose = b'0.0 1 2 0.5 0 0 0 1\n'
+    lines = b'20\n0\n-20\n'
+    out('sequence', 'minimal', sep.join([meta % 1, b'', b'', rng]))
+    out('sequence', 'everything', sep.join([meta % 1, pose, lines, rng, mask, inten]))
+    out('sequence', 'two_frames', sep.join([meta % 2, pose + b'0.04 1 2 0.5 0 0 0.6 0.8\n', b'', rng,
+                                            b'', b'', rng]))
+    out('sequence', 'pinhole', sep.join([pinhole, b'', b'', rng, mask]))
+
+
+def plan():
+    config = struct.pack('<9d', 90.0, 62.5, 1e6, 25.0, 1000.0, 0.1, 0.082, 0.0, 0.0)
+    stepped = struct.pack('<9d', 90.0, 62.5, 1e6, 25.0, 1000.0, 0.1, 0.082, 2.0, 0.004)
+    out('plan', 'uniform', config + b'\x01')
+    out('plan', 'patched', config + b'\x01' + struct.pack('<Hd', 3, 0.2) + struct.pack('<Hd', 79, -0.6))
+    out('plan', 'raw80', config + b'\x00' + b''.join(struct.pack('<d', 0.5 - 0.012 * i) for i in range(80)))
+    out('plan', 'stepped', stepped + b'\x01' + struct.pack('<Hd', 10, 0.0))
+
+
+if __name__ == '__main__':
+    protocol()
+    sequence()
+    plan()
