@@ -2,12 +2,15 @@
 #include <fstream>
 #include <iostream>
 #include <memory>
+#include <optional>
 #include <thread>
 
 #include "commands.hpp"
 #include "evaluate.hpp"
 #include "fovea/eval/report.hpp"
 #include "fovea/sensor/scenes.hpp"
+#include "fovea/viewer/loop_view.hpp"
+#include "fovea/viewer/server.hpp"
 #include "options.hpp"
 
 namespace fovea::app {
@@ -23,6 +26,7 @@ struct DemoOptions {
   bool ablation = true;
   double ablation_flyback_ms = 2.0;
   unsigned threads = 0;  ///< 0: hardware_concurrency
+  std::string http;      ///< live viewer address, empty: none
 };
 
 std::string machine_description() {
@@ -50,6 +54,30 @@ void run_demo(const DemoOptions& o) {
   options.warmup_frames = o.warmup;
   if (o.frames > 0) options.frames = o.frames;
   options.figures = figures;
+  // --http: the live viewer shows Table 2's runs as they go (with heuristics; read-only: the
+  // runs are fixed by the demo; `fovea run --http` has the controls).
+  std::unique_ptr<viewer::ViewerServer> live;
+  std::optional<viewer::SnapshotBuilder> builder;
+  std::string builder_source;
+  if (!o.http.empty()) {
+    live = std::make_unique<viewer::ViewerServer>(viewer::parse_listen(o.http));
+    std::printf("viewer: http://%s:%u/\n", viewer::parse_listen(o.http).address.c_str(),
+                static_cast<unsigned>(live->port()));
+    std::fflush(stdout);
+    options.live = [&](const std::string& source, const ScanGeometry& geometry, double max_range_m,
+                       const loop::StepResult& step) {
+      if (!builder || builder_source != source) {
+        builder.emplace(source, geometry, max_range_m);
+        builder_source = source;
+      }
+      builder->add(step);
+      live->publish(builder->snapshot());
+      while (auto control = live->poll_control()) {
+        live->acknowledge(control->id, false, step.frame.number,
+                          "the demo's runs are fixed: use fovea run --http for the controls");
+      }
+    };
+  }
 
   std::vector<eval::SourceEvaluation> results;
   std::vector<EvaluatedSource> evaluated;
@@ -145,6 +173,8 @@ void add_demo_command(CLI::App& app) {
   add_loop_options(cmd, options->loop);
   add_improvement_options(cmd, options->loop.config, options->improvements);
   cmd->add_option("--out", options->out, "report folder")->capture_default_str();
+  cmd->add_option("--http", options->http,
+                  "serve the live viewer of Table 2's runs on HOST:PORT (port 0: any free port)");
   cmd->add_option("--warmup", options->warmup, "sensor frames left out at the start")
       ->capture_default_str()
       ->check(CLI::Range(0, 100000));

@@ -4,8 +4,13 @@
 #include <fstream>
 #include <memory>
 
+#include <mutex>
+#include <optional>
+
 #include "commands.hpp"
 #include "fovea/runtime/node.hpp"
+#include "fovea/viewer/loop_view.hpp"
+#include "fovea/viewer/server.hpp"
 #include "fovea/runtime/run_control.hpp"
 #include "options.hpp"
 #include "stats_output.hpp"
@@ -26,6 +31,41 @@ struct NodeOptions {
   bool stats = false;
   double stats_every_s = 5.0;
   std::string stats_json;
+  std::string http;
+};
+
+/// The live viewer of `fovea node --http`: what the node's threads observe, folded into
+/// snapshots (one mutex: the attention and receiver threads both call it) and published
+/// latest-wins. The page's controls are refused: a node is steered by its clients' user input
+/// (`fovea client --attention/--param/--heuristics/--roi`), which it validates and reports.
+class NodeViewer {
+ public:
+  explicit NodeViewer(const std::string& listen) : server_(viewer::parse_listen(listen)) {}
+  std::uint16_t port() const { return server_.port(); }
+  void observe(const runtime::NodeObservation& seen) {
+    std::lock_guard lock(mutex_);
+    if (!builder_) builder_.emplace("fovea node", *seen.geometry);
+    if (seen.saliency != nullptr && seen.plan != nullptr) {
+      builder_->add_uniform(*seen.frame, *seen.saliency, *seen.plan, seen.plan_target);
+      loop::StageTimes times;
+      times.attention_ms = seen.attention_ms;
+      times.planner_ms = seen.planner_ms;
+      builder_->add_times(seen.frame->number, times);
+    } else {
+      builder_->add_zoomed(*seen.frame, std::nullopt);
+    }
+    server_.publish(builder_->snapshot());
+    while (auto control = server_.poll_control()) {
+      server_.acknowledge(control->id, false, seen.frame->number,
+                          "a node is steered by its clients' user input (fovea client "
+                          "--attention, --param, --heuristics, --roi)");
+    }
+  }
+
+ private:
+  viewer::ViewerServer server_;
+  std::mutex mutex_;
+  std::optional<viewer::SnapshotBuilder> builder_;
 };
 
 void run_node(const NodeOptions& o) {
@@ -36,6 +76,13 @@ void run_node(const NodeOptions& o) {
   config.plan_margin_ms = o.plan_margin_ms;
   config.client_queue_frames = o.client_queue;
   config.reconnect = !o.no_reconnect;
+  std::unique_ptr<NodeViewer> live;
+  if (!o.http.empty()) {
+    live = std::make_unique<NodeViewer>(o.http);
+    config.observer = [v = live.get()](const runtime::NodeObservation& seen) { v->observe(seen); };
+    std::printf("fovea node: viewer on http://%s:%u/\n",
+                viewer::parse_listen(o.http).address.c_str(), static_cast<unsigned>(live->port()));
+  }
   runtime::FoveationNode node(config);
   node.start();
   std::printf("fovea node: listening for clients on %s:%u, sensor %s\n", config.listen.host.c_str(),
@@ -89,6 +136,7 @@ void add_node_command(CLI::App& app) {
       ->capture_default_str()
       ->check(CLI::Range(0.1, 3600.0));
   cmd->add_option("--stats-json", o->stats_json, "write the statistics as JSON at exit");
+  cmd->add_option("--http", o->http, "serve the live viewer on HOST:PORT (port 0: any free port)");
   cmd->callback([o] { run_node(*o); });
 }
 

@@ -54,6 +54,15 @@ EvaluatedSource evaluate_one(const std::string& source, const EvaluateOptions& o
       }
     };
   }
+  if (options.live) {
+    const ScanGeometry live_geometry(spec.scanner);
+    const double max_range_m = spec.world->info().max_range_m;
+    eo.observer = [&options, &spec, live_geometry, max_range_m,
+                   figures = std::move(eo.observer)](const loop::StepResult& step) {
+      if (figures) figures(step);
+      options.live(spec.name, live_geometry, max_range_m, step);
+    };
+  }
   spdlog::info("evaluating {} ({} frames, with and without heuristics)", spec.name, frames);
   out.evaluation = loop::evaluate_source(spec, options.config, eo);
 

@@ -1,6 +1,7 @@
 #pragma once
 // Shared by `eval` and `demo`: evaluate sources with and without heuristics, draw their figures.
 
+#include <functional>
 #include <filesystem>
 #include <optional>
 #include <string>
@@ -21,6 +22,10 @@ struct EvaluateOptions {
   std::optional<std::filesystem::path> figures;  ///< folder for Figure 4 and 5 PNGs
   std::optional<std::uint64_t> figure_frame;     ///< uniform frame of Figure 4; default middle
   std::optional<double> flyback_s;               ///< overrides the scanner's flyback_s
+  /// Called after every step of the with-heuristics run (fovea demo --http's live viewer),
+  /// with the source's name, scan geometry and maximum range; may be empty.
+  std::function<void(const std::string&, const ScanGeometry&, double, const loop::StepResult&)>
+      live;
 };
 
 struct EvaluatedSource {

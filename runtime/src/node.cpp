@@ -409,6 +409,12 @@ struct FoveationNode::Impl {
     if (frame.kind == FrameKind::uniform) {
       job.emplace(AttentionJob{frame, *geometry, link_session, last_sample_received});
     }
+    if (config.observer && frame.kind != FrameKind::uniform) {
+      NodeObservation seen;
+      seen.frame = &frame;
+      seen.geometry = &*geometry;
+      observe(seen);
+    }
     auto item = std::make_shared<FrameItem>();
     item->frame = std::move(frame);
     item->ready = ready;
@@ -476,6 +482,14 @@ struct FoveationNode::Impl {
 
   // ============================================================= attention thread
 
+  void observe(const NodeObservation& seen) noexcept {
+    try {
+      config.observer(seen);
+    } catch (...) {
+      // an observer's failure must not stop the loop (see NodeConfig::observer)
+    }
+  }
+
   void run_attention() {
     std::unique_ptr<attention::Attention> attention;
     std::unique_ptr<planner::Planner> planner;
@@ -527,7 +541,8 @@ struct FoveationNode::Impl {
 
       auto t = Clock::now();
       SaliencyMap map = attention->process(job.frame);
-      attention_ms.record(detail::ms_between(t, Clock::now()));
+      const double attend_ms = detail::ms_between(t, Clock::now());
+      attention_ms.record(attend_ms);
 
       auto roi = std::make_shared<protocol::RegionOfInterest>();
       roi->uniform_frame = frame_number;
@@ -560,7 +575,23 @@ struct FoveationNode::Impl {
         roi->salient = result.salient;
         roi->regions = std::move(result.regions);
       }
-      planner_ms.record(detail::ms_between(t, Clock::now()));
+      const double plan_ms = detail::ms_between(t, Clock::now());
+      planner_ms.record(plan_ms);
+      if (config.observer) {
+        planner::PlanResult seen_plan;
+        seen_plan.plan = plan;
+        seen_plan.salient = roi->salient;
+        seen_plan.regions = roi->regions;
+        NodeObservation seen;
+        seen.frame = &job.frame;
+        seen.geometry = &job.geometry;
+        seen.saliency = &map;
+        seen.plan = &seen_plan;
+        seen.plan_target = roi->target_frame;
+        seen.attention_ms = attend_ms;
+        seen.planner_ms = plan_ms;
+        observe(seen);
+      }
       ++sequence;
       locked([&] { ++counters.plans_computed; });
 

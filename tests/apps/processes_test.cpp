@@ -7,8 +7,11 @@
 // balance. Every process is bounded by --duration and killed if it outlives the test's
 // deadline. Loopback only.
 
+#include <arpa/inet.h>
 #include <fcntl.h>
+#include <netinet/in.h>
 #include <signal.h>
+#include <sys/socket.h>
 #include <spawn.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -118,6 +121,30 @@ class Child {
   fs::path log_;
 };
 
+/// The status line of GET `path` from 127.0.0.1:port ("" when nothing answered).
+std::string http_status(int port, const std::string& path) {
+  const int fd = socket(AF_INET, SOCK_STREAM, 0);
+  if (fd < 0) return "";
+  timeval timeout{5, 0};
+  setsockopt(fd, SOL_SOCKET, SO_RCVTIMEO, &timeout, sizeof timeout);
+  sockaddr_in addr{};
+  addr.sin_family = AF_INET;
+  addr.sin_port = htons(static_cast<std::uint16_t>(port));
+  addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  std::string answer;
+  if (connect(fd, reinterpret_cast<const sockaddr*>(&addr), sizeof addr) == 0) {
+    const std::string request =
+        "GET " + path + " HTTP/1.1\r\nHost: 127.0.0.1\r\nConnection: close\r\n\r\n";
+    if (send(fd, request.data(), request.size(), 0) == static_cast<ssize_t>(request.size())) {
+      char buffer[256];
+      const ssize_t n = recv(fd, buffer, sizeof buffer, 0);
+      if (n > 0) answer.assign(buffer, static_cast<std::size_t>(n));
+    }
+  }
+  close(fd);
+  return answer.substr(0, answer.find("\r\n"));
+}
+
 class ProcessesTest : public ::testing::Test {
  protected:
   void SetUp() override {
@@ -148,11 +175,21 @@ TEST_F(ProcessesTest, SensorNodeClientOverLoopbackBalanceTheirBooks) {
 
   Child node({"node", "--sensor", "127.0.0.1:" + std::to_string(*sensor_port), "--listen",
               "127.0.0.1:0", "--frames", frames, "--duration", "60", "--no-reconnect",
-              "--client-queue", "512", "--stats-json", (dir_ / "node.json").string()},
+              "--client-queue", "512", "--http", "127.0.0.1:0", "--stats-json",
+              (dir_ / "node.json").string()},
              dir_ / "node.log");
   ASSERT_TRUE(node.started());
   const auto node_port = node.wait_port(20s);
   ASSERT_TRUE(node_port) << node.log();
+  // The node's live viewer serves its page, and nothing else.
+  std::smatch viewer;
+  const std::string node_log = node.log();
+  ASSERT_TRUE(std::regex_search(node_log, viewer,
+                                std::regex(R"(viewer on http://127\.0\.0\.1:([0-9]+)/)")))
+      << node_log;
+  const int viewer_port = std::stoi(viewer[1].str());
+  EXPECT_EQ(http_status(viewer_port, "/"), "HTTP/1.1 200 OK");
+  EXPECT_EQ(http_status(viewer_port, "/../etc/passwd"), "HTTP/1.1 404 Not Found");
 
   Child client({"client", "--node", "127.0.0.1:" + std::to_string(*node_port), "--duration", "60",
                 "--save", (dir_ / "saved").string(), "--ply", "--stats-json",

@@ -4,6 +4,7 @@
 // without a plan is a deadline miss counted by cause on the node and on the sensor, and every
 // count adds up. How many deadlines are met is measured by benchmarks/runtime.sh, not here.
 
+#include <atomic>
 #include <gtest/gtest.h>
 
 #include "harness.hpp"
@@ -21,6 +22,21 @@ TEST(RuntimeIntegration, ThreeProgramsCloseTheLoopOverTcp) {
   const ScanGeometry geometry = sensor.geometry();
   NodeConfig nc = node_config(sensor.port());
   nc.client_queue_frames = 256;  // holds the whole run: the node never has to drop for it
+  // The observer (fovea node --http's viewer) sees every uniform frame with its saliency and
+  // plan, and every zoomed frame.
+  std::atomic<std::uint64_t> seen_uniform{0}, seen_zoomed{0}, seen_bad{0};
+  nc.observer = [&](const NodeObservation& o) {
+    if (o.frame == nullptr || o.geometry == nullptr) {
+      ++seen_bad;
+    } else if (o.frame->kind == FrameKind::uniform) {
+      const bool whole = o.saliency != nullptr && o.plan != nullptr &&
+                         o.saliency->saliency.rows == o.frame->height() &&
+                         o.plan_target == o.frame->number + 3;
+      ++(whole ? seen_uniform : seen_bad);
+    } else {
+      ++(o.saliency == nullptr ? seen_zoomed : seen_bad);
+    }
+  };
   FoveationNode node(nc);
   FrameLog log;
   RegionLog regions;
@@ -48,6 +64,9 @@ TEST(RuntimeIntegration, ThreeProgramsCloseTheLoopOverTcp) {
   const ClientStats cs = client.stats();
   SCOPED_TRACE(format_stats(ss) + "\n" + format_stats(ns) + "\n" + format_stats(cs));
   ASSERT_TRUE(settled);
+  EXPECT_EQ(seen_uniform.load(), ns.plans_computed);
+  EXPECT_EQ(seen_zoomed.load(), ns.zoomed_frames);
+  EXPECT_EQ(seen_bad.load(), 0u);
 
   // Sensor: every slot streamed, nothing dropped or rejected, one controller.
   EXPECT_EQ(ss.slots, kFrames);

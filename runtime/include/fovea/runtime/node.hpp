@@ -36,6 +36,7 @@
 
 #include <chrono>
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <string>
 
@@ -44,6 +45,18 @@
 #include "fovea/runtime/stats.hpp"
 
 namespace fovea::runtime {
+
+/// What the node saw, for an observer (the live viewer of `fovea node --http`). Pointers are
+/// valid only during the call.
+struct NodeObservation {
+  const Frame* frame = nullptr;
+  const ScanGeometry* geometry = nullptr;
+  const SaliencyMap* saliency = nullptr;      ///< uniform frames: the attention's map
+  const planner::PlanResult* plan = nullptr;  ///< uniform frames: the plan made from it
+  std::uint64_t plan_target = 0;              ///< uniform frames: the zoomed frame it steers
+  double attention_ms = 0.0;                  ///< uniform frames
+  double planner_ms = 0.0;                    ///< uniform frames
+};
 
 struct NodeConfig {
   Endpoint sensor{"127.0.0.1", 0};  ///< where the sensor listens (port required)
@@ -56,6 +69,12 @@ struct NodeConfig {
   bool reconnect = true;                   ///< reconnect to the sensor when it goes away
   double reconnect_initial_s = 0.05;       ///< first backoff, doubled per failure, (0, 60]
   double reconnect_max_s = 2.0;            ///< [reconnect_initial_s, 600]
+  /// Optional observer: called on the attention thread for every uniform frame after planning
+  /// (frame, saliency, plan) and on the receiver thread for every zoomed frame (frame only).
+  /// It must be quick, thread-safe and must not throw (an exception is caught and ignored);
+  /// it runs on the real-time path, so hand the work to another thread (the viewer's publish
+  /// is latest-wins and never blocks).
+  std::function<void(const NodeObservation&)> observer;
   /// Throws ConfigError naming "node.<field>" (or the loop's field) and its allowed range.
   void validate() const;
 };
