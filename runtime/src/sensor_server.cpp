@@ -428,17 +428,39 @@ void SensorServer::stop() {
   }
   impl_->cv.notify_all();
   if (impl_->scanner.joinable()) impl_->scanner.join();
-  // Close everything on the I/O thread, give writes a moment, then stop it.
-  auto closed = std::make_shared<std::promise<void>>();
-  auto done = closed->get_future();
-  asio::post(impl_->io.io(), [this, closed] {
-    std::error_code ec;
-    impl_->acceptor.close(ec);
-    auto connections = impl_->connections;
-    for (const auto& c : connections) c->close("sensor stopping");
-    closed->set_value();
-  });
-  if (impl_->started) done.wait_for(std::chrono::seconds(2));
+  // Close everything on the I/O thread after writing what is queued (a stream that has just
+  // finished still has its last frames' batches in the queue: cut, the node would see them
+  // incomplete), waiting at most 2 s for a slow reader, then close hard and stop the thread.
+  const auto on_io = [this](auto&& work) {
+    auto promise = std::make_shared<std::promise<bool>>();
+    auto future = promise->get_future();
+    asio::post(impl_->io.io(), [promise, work] { promise->set_value(work()); });
+    return future.wait_for(std::chrono::seconds(2)) == std::future_status::ready && future.get();
+  };
+  if (impl_->started) {
+    on_io([this] {
+      std::error_code ec;
+      impl_->acceptor.close(ec);
+      auto connections = impl_->connections;
+      for (const auto& c : connections) c->close_after_flush("sensor stopping");
+      return true;
+    });
+    const auto flushed = [this] {
+      for (const auto& c : impl_->connections) {
+        if (!c->closed()) return false;
+      }
+      return true;
+    };
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(2);
+    while (!on_io(flushed) && std::chrono::steady_clock::now() < deadline) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+    on_io([this] {
+      auto connections = impl_->connections;
+      for (const auto& c : connections) c->close("sensor stopping");
+      return true;
+    });
+  }
   impl_->io.stop();
   {
     std::lock_guard lock(impl_->mutex);
