@@ -6,6 +6,8 @@
 
 #include <gtest/gtest.h>
 
+#include "../support/counting_new.hpp"
+
 #include <algorithm>
 #include <atomic>
 #include <cstdio>
@@ -18,17 +20,6 @@
 #include "fovea/sensor/scanner.hpp"
 #include "fovea/sensor/scenes.hpp"
 
-namespace {
-std::atomic<std::size_t> g_allocations{0};
-}  // namespace
-
-void* operator new(std::size_t size) {
-  g_allocations.fetch_add(1, std::memory_order_relaxed);
-  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
-  throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
 
 namespace fovea::attention {
 namespace {

@@ -4,6 +4,8 @@
 
 #include <gtest/gtest.h>
 
+#include "../support/counting_new.hpp"
+
 #include <atomic>
 #include <cstdlib>
 #include <new>
@@ -11,17 +13,6 @@
 #include "fovea/receiver/receiver.hpp"
 #include "synthetic_scan.hpp"
 
-namespace {
-std::atomic<std::size_t> g_allocations{0};
-}  // namespace
-
-void* operator new(std::size_t size) {
-  g_allocations.fetch_add(1, std::memory_order_relaxed);
-  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
-  throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
 
 namespace fovea::receiver {
 namespace {
