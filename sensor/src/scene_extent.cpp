@@ -103,6 +103,33 @@ struct Row {
 };
 
 /// Scans one window; appends the elevation intervals of its hit rows.
+// The angular window (sensor axes) that bounds one object's primitives at its pose: each
+// primitive's bounding box corners, clipped to the horizontal field; a plane is unbounded.
+Window object_window(const std::vector<CompiledPrimitive>& primitives, const CompiledObject& obj,
+                     const std::vector<Rigid>& poses, const Rigid& sensor_from_world,
+                     double az_half) {
+  const Rigid world_from_object =
+      obj.animated ? poses[static_cast<std::size_t>(obj.slot)] : Rigid::identity();
+  const Rigid sensor_from_object = sensor_from_world * world_from_object;
+  Window window;
+  for (std::uint32_t k = obj.first; k < obj.first + obj.count; ++k) {
+    const CompiledPrimitive& p = primitives[k];
+    if (p.shape == Shape::plane) {  // unbounded: the whole field
+      return {-kPi, kPi, -kPi, kPi};
+    }
+    const Rigid sensor_from_local = sensor_from_object * p.local_from_object.inverse();
+    std::array<Eigen::Vector3d, 8> corner;
+    for (int q = 0; q < 8; ++q) {
+      const Eigen::Vector3d local((q & 1) ? p.half.x() : -p.half.x(),
+                                  (q & 2) ? p.half.y() : -p.half.y(),
+                                  (q & 4) ? p.half.z() : -p.half.z());
+      corner[static_cast<std::size_t>(q)] = sensor_from_local.r * local + sensor_from_local.t;
+    }
+    add_clipped_box(corner, az_half, window);
+  }
+  return window;
+}
+
 void scan_window(const Window& window, double az_half, double el_half,
                  const std::function<bool(double, double)>& hits_moving,
                  std::vector<ElevationInterval>& out) {
@@ -181,26 +208,7 @@ std::optional<std::vector<ElevationInterval>> Scene::moving_extent(double time_s
   std::vector<ElevationInterval> intervals;
   for (const CompiledObject& obj : c.objects) {
     if (!obj.moving) continue;
-    const Rigid world_from_object =
-        obj.animated ? poses[static_cast<std::size_t>(obj.slot)] : Rigid::identity();
-    const Rigid sensor_from_object = sensor_from_world * world_from_object;
-    Window window;
-    for (std::uint32_t k = obj.first; k < obj.first + obj.count; ++k) {
-      const CompiledPrimitive& p = c.primitives[k];
-      if (p.shape == Shape::plane) {  // unbounded: the whole field
-        window = {-kPi, kPi, -kPi, kPi};
-        break;
-      }
-      const Rigid sensor_from_local = sensor_from_object * p.local_from_object.inverse();
-      std::array<Eigen::Vector3d, 8> corner;
-      for (int q = 0; q < 8; ++q) {
-        const Eigen::Vector3d local((q & 1) ? p.half.x() : -p.half.x(),
-                                    (q & 2) ? p.half.y() : -p.half.y(),
-                                    (q & 4) ? p.half.z() : -p.half.z());
-        corner[static_cast<std::size_t>(q)] = sensor_from_local.r * local + sensor_from_local.t;
-      }
-      add_clipped_box(corner, az_half, window);
-    }
+    const Window window = object_window(c.primitives, obj, poses, sensor_from_world, az_half);
     if (!window.empty()) scan_window(window, az_half, el_half, hits_moving, intervals);
   }
   return merge_intervals(std::move(intervals));
@@ -237,26 +245,7 @@ std::optional<std::vector<ObjectExtent>> Scene::moving_extents_by_object(double 
     std::vector<ElevationInterval> intervals;
     for (const CompiledObject& obj : c.objects) {
       if (!obj.moving || obj.id != id) continue;
-      const Rigid world_from_object =
-          obj.animated ? poses[static_cast<std::size_t>(obj.slot)] : Rigid::identity();
-      const Rigid sensor_from_object = sensor_from_world * world_from_object;
-      Window window;
-      for (std::uint32_t k = obj.first; k < obj.first + obj.count; ++k) {
-        const CompiledPrimitive& p = c.primitives[k];
-        if (p.shape == Shape::plane) {
-          window = {-kPi, kPi, -kPi, kPi};
-          break;
-        }
-        const Rigid sensor_from_local = sensor_from_object * p.local_from_object.inverse();
-        std::array<Eigen::Vector3d, 8> corner;
-        for (int q = 0; q < 8; ++q) {
-          const Eigen::Vector3d local((q & 1) ? p.half.x() : -p.half.x(),
-                                      (q & 2) ? p.half.y() : -p.half.y(),
-                                      (q & 4) ? p.half.z() : -p.half.z());
-          corner[static_cast<std::size_t>(q)] = sensor_from_local.r * local + sensor_from_local.t;
-        }
-        add_clipped_box(corner, az_half, window);
-      }
+      const Window window = object_window(c.primitives, obj, poses, sensor_from_world, az_half);
       if (!window.empty()) scan_window(window, az_half, el_half, hits_this, intervals);
     }
     intervals = merge_intervals(std::move(intervals));
