@@ -7,8 +7,12 @@
 
 #include "commands.hpp"
 #include "fovea/core/errors.hpp"
+#include "fovea/runtime/memory.hpp"
 
 int main(int argc, char** argv) {
+  // Every command streams or loops over frames: reuse their buffers rather than fault them in
+  // afresh each frame (fovea/runtime/memory.hpp).
+  fovea::runtime::keep_freed_memory();
   CLI::App app{"fovea: makes a foveating 3D laser scanner look where it matters"};
   app.require_subcommand(1);
   app.set_version_flag("--version", "fovea 0.1.0");

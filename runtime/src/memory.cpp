@@ -1,0 +1,22 @@
+#include "fovea/runtime/memory.hpp"
+
+#include <cstdlib>  // defines __GLIBC__ where the C library is glibc
+
+#if defined(__GLIBC__)
+#include <malloc.h>
+#endif
+
+namespace fovea::runtime {
+
+AllocatorTuning keep_freed_memory() noexcept {
+  AllocatorTuning t;
+  t.mmap_threshold_bytes = 32L << 20;
+  t.trim_threshold_bytes = 512L << 20;
+#if defined(__GLIBC__)
+  t.applied = mallopt(M_MMAP_THRESHOLD, static_cast<int>(t.mmap_threshold_bytes)) == 1 &&
+              mallopt(M_TRIM_THRESHOLD, static_cast<int>(t.trim_threshold_bytes)) == 1;
+#endif
+  return t;
+}
+
+}  // namespace fovea::runtime
