@@ -15,6 +15,7 @@
 #include "fovea/loop/evaluation.hpp"
 #include "fovea/peers/peers.hpp"
 #include "fovea/peers/workload.hpp"
+#include "fovea/protocol/codec.hpp"
 
 namespace {
 
@@ -125,6 +126,34 @@ void BM_Planner(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_Planner)->Unit(benchmark::kMicrosecond);
+
+/// The node's share of the network interface: a zoomed frame encoded once for every client
+/// (range, intensity, validity, line elevations; CRC over the payload).
+void BM_EncodeRangeFrame(benchmark::State& state) {
+  protocol::RangeFrame m;
+  m.frame = frames(0).front();
+  protocol::SharedRangeFrame shared;
+  for (auto _ : state) {
+    if (!protocol::encode_range_frame_tail(m, shared)) state.SkipWithError("encode failed");
+    benchmark::DoNotOptimize(shared.tail.data());
+  }
+  state.counters["bytes"] = static_cast<double>(shared.tail.size());
+}
+BENCHMARK(BM_EncodeRangeFrame)->Unit(benchmark::kMicrosecond);
+
+/// The client's share: one encoded range frame decoded (CRC checked, images rebuilt).
+void BM_DecodeRangeFrame(benchmark::State& state) {
+  protocol::RangeFrame m;
+  m.frame = frames(0).front();
+  const std::vector<std::uint8_t> bytes = protocol::encode(protocol::Message{m});
+  for (auto _ : state) {
+    protocol::DecodeResult r = protocol::decode(bytes);
+    if (!r.message) state.SkipWithError("decode failed");
+    benchmark::DoNotOptimize(r);
+  }
+  state.counters["bytes"] = static_cast<double>(bytes.size());
+}
+BENCHMARK(BM_DecodeRangeFrame)->Unit(benchmark::kMicrosecond);
 
 /// Receiver + attention + planner on the recorded samples of every frame (uniform and zoomed);
 /// wraps around to frame 0 after the recording's end (one jump per pass).
