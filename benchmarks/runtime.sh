@@ -6,7 +6,9 @@
 # Usage: benchmarks/runtime.sh [realtime|accelerated|all] [FOVEA_BINARY]
 #   env: FRAMES (2000), SPEEDS ("12 20"), ACCEL_FRAMES (1000), OUT (a temp folder),
 #        SCENE (0: a built-in scene, ray cast per sample) or REPLAY (a range-sequence folder the
-#        sensor replays: a look-up per sample instead of ray casting, for the accelerated runs)
+#        sensor replays: a look-up per sample instead of ray casting, for the accelerated runs),
+#        RT_PRIORITY (0: ordinary scheduling; N: --rt-priority N for sensor and node, SCHED_FIFO
+#        on their deadline-path threads, needs root or CAP_SYS_NICE)
 # Prints a summary and leaves the JSON statistics in $OUT. Loopback only; every process is
 # bounded by --frames and --duration.
 set -euo pipefail
@@ -18,6 +20,8 @@ accel_frames="${ACCEL_FRAMES:-1000}"
 scene="${SCENE:-0}"
 source_args=(--scene "$scene")
 [ -n "${REPLAY:-}" ] && source_args=(--replay "$REPLAY")
+rt_args=()
+[ "${RT_PRIORITY:-0}" != 0 ] && rt_args=(--rt-priority "$RT_PRIORITY")
 out="${OUT:-$(mktemp -d -t fovea-bench-XXXXXX)}"
 mkdir -p "$out"
 [ -x "$fovea" ] || { echo "runtime.sh: no fovea binary at $fovea" >&2; exit 2; }
@@ -41,11 +45,11 @@ run() {
   local dir="$out/$name"; mkdir -p "$dir"
   local seconds; seconds=$(python3 -c "print(int($n * 0.04 / $speed + 30))")
   "$fovea" sensor "${source_args[@]}" --listen 127.0.0.1:0 --speed "$speed" --frames "$n" \
-    --duration "$seconds" --stats-json "$dir/sensor.json" >"$dir/sensor.log" 2>&1 &
+    --duration "$seconds" --stats-json "$dir/sensor.json" "${rt_args[@]}" >"$dir/sensor.log" 2>&1 &
   pids+=($!); local sensor_pid=$!
   local sport; sport=$(wait_port "$dir/sensor.log")
   "$fovea" node --sensor "127.0.0.1:$sport" --listen 127.0.0.1:0 --frames "$n" --no-reconnect \
-    --duration "$seconds" --client-queue 64 --stats --stats-every 10 --stats-json "$dir/node.json" "$@" \
+    --duration "$seconds" --client-queue 64 --stats --stats-every 10 --stats-json "$dir/node.json" "${rt_args[@]}" "$@" \
     >"$dir/node.log" 2>&1 &
   pids+=($!); local node_pid=$!
   local nport; nport=$(wait_port "$dir/node.log")
@@ -69,6 +73,10 @@ def f(x): return "-" if x is None else f"{x:.3f}"
 print(f"== {d} (speed {speed:g}) ==")
 print(f"frames: sensor {s['frames_streamed']}, node {n['frames']['total']}, client {c['frames']['total']}"
       f" (dropped by node {c['dropped_by_node']}, gaps {c['frame_number_gaps']})")
+print(f"scheduling: node {'SCHED_FIFO' if n.get('realtime') else 'ordinary'}"
+      f"{' (refused: ' + n['realtime_error'] + ')' if n.get('realtime_error') else ''}, sensor I/O "
+      f"{'SCHED_FIFO' if s.get('realtime') else 'ordinary'}"
+      f"{' (refused: ' + s['realtime_error'] + ')' if s.get('realtime_error') else ''}")
 print(f"deadline misses: node {n['deadline_misses']['total']} {n['deadline_misses']}, sensor "
       f"{s['deadline_misses']} (start-up fallbacks {s['startup_fallbacks']}); plans late {s['plans']['late']}")
 for key in ["data_receiver", "attention", "planner", "sensor_control_cycle", "plan_latency",

@@ -9,6 +9,7 @@
 
 #include "commands.hpp"
 #include "fovea/runtime/node.hpp"
+#include "fovea/runtime/scheduling.hpp"
 #include "fovea/viewer/loop_view.hpp"
 #include "fovea/viewer/server.hpp"
 #include "fovea/runtime/run_control.hpp"
@@ -31,6 +32,7 @@ struct NodeOptions {
   bool stats = false;
   double stats_every_s = 5.0;
   std::string stats_json;
+  int rt_priority = 0;
   std::string http;
 };
 
@@ -76,6 +78,7 @@ void run_node(const NodeOptions& o) {
   config.plan_margin_ms = o.plan_margin_ms;
   config.client_queue_frames = o.client_queue;
   config.reconnect = !o.no_reconnect;
+  config.realtime_priority = o.rt_priority;
   std::unique_ptr<NodeViewer> live;
   if (!o.http.empty()) {
     live = std::make_unique<NodeViewer>(o.http);
@@ -95,6 +98,10 @@ void run_node(const NodeOptions& o) {
     throw std::runtime_error(status.last_error.empty()
                                  ? "no sensor at " + runtime::to_string(config.sensor)
                                  : status.last_error);
+  }
+  if (const auto s = node.stats(); !s.realtime_error.empty()) {
+    std::fprintf(stderr, "fovea node: warning: runs with ordinary scheduling: %s\n",
+                 s.realtime_error.c_str());
   }
   runtime::RunLimits limits;
   if (o.duration_s > 0) limits.duration = std::chrono::duration<double>(o.duration_s);
@@ -136,6 +143,10 @@ void add_node_command(CLI::App& app) {
       ->capture_default_str()
       ->check(CLI::Range(0.1, 3600.0));
   cmd->add_option("--stats-json", o->stats_json, "write the statistics as JSON at exit");
+  cmd->add_option("--rt-priority", o->rt_priority,
+                  "SCHED_FIFO priority of the receiver and attention threads (client thread one "
+                  "below; 0: ordinary scheduling; needs root or CAP_SYS_NICE)")
+      ->check(CLI::Range(0, runtime::kMaxRealtimePriority));
   cmd->add_option("--http", o->http, "serve the live viewer on HOST:PORT (port 0: any free port)");
   cmd->callback([o] { run_node(*o); });
 }

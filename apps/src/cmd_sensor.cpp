@@ -25,6 +25,7 @@ struct SensorOptions {
   bool stats = false;
   double stats_every_s = 5.0;
   std::string stats_json;
+  int rt_priority = 0;
 };
 
 void run_sensor(const SensorOptions& o) {
@@ -35,6 +36,7 @@ void run_sensor(const SensorOptions& o) {
   runtime::SensorServerConfig config;
   config.listen = runtime::parse_endpoint(o.listen, "--listen");
   config.speed = o.speed;
+  config.realtime_priority = o.rt_priority;
   if (o.frames > 0) config.frames = o.frames;
   const loop::SourceSpec spec = loop::resolve_source(o.scene.empty() ? o.replay : o.scene);
   runtime::SensorServer server(loop::make_source(spec), config);
@@ -75,6 +77,10 @@ void add_sensor_command(CLI::App& app) {
       ->capture_default_str()
       ->check(CLI::Range(0.1, 3600.0));
   cmd->add_option("--stats-json", o->stats_json, "write the statistics as JSON at exit");
+  cmd->add_option("--rt-priority", o->rt_priority,
+                  "SCHED_FIFO priority of the I/O thread (plans in, samples out; 0: ordinary "
+                  "scheduling; needs root or CAP_SYS_NICE)")
+      ->check(CLI::Range(0, runtime::kMaxRealtimePriority));
   cmd->callback([o] { run_sensor(*o); });
 }
 

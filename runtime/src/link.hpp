@@ -240,8 +240,14 @@ class IoThread {
  public:
   IoThread() : guard_(asio::make_work_guard(io_)) {}
   ~IoThread() { stop(); }
-  void start() {
-    if (!thread_.joinable()) thread_ = std::thread([this] { io_.run(); });
+  /// Starts the thread; `first` (optional) runs on it before any handler (e.g. to set its
+  /// scheduling).
+  void start(std::function<void()> first = {}) {
+    if (thread_.joinable()) return;
+    thread_ = std::thread([this, first = std::move(first)] {
+      if (first) first();
+      io_.run();
+    });
   }
   void stop() {
     guard_.reset();

@@ -11,6 +11,7 @@
 
 #include "fovea/core/errors.hpp"
 #include "fovea/receiver/receiver.hpp"
+#include "fovea/runtime/scheduling.hpp"
 #include "fovea/runtime/user_input.hpp"
 #include "link.hpp"
 #include "stats_json.hpp"
@@ -30,6 +31,8 @@ void NodeConfig::validate() const {
                    64.0);
   require_in_half_open("node.reconnect_initial_s", reconnect_initial_s, 0.0, 60.0);
   require_in_range("node.reconnect_max_s", reconnect_max_s, reconnect_initial_s, 600.0);
+  require_in_range("node.realtime_priority", static_cast<double>(realtime_priority), 0.0,
+                   static_cast<double>(kMaxRealtimePriority));
   loop.validate();
 }
 
@@ -121,6 +124,7 @@ struct FoveationNode::Impl {
   std::optional<ScannerConfig> sensor_scanner;
   DurationRecorder receiver_ms, attention_ms, planner_ms, control_cycle_ms, plan_latency_ms,
       plan_turnaround_ms, network_ms;
+  int realtime_threads_asked = 0;
   std::atomic<std::uint64_t> current_session{0};
 
   // steering, under `mutex`
@@ -490,6 +494,19 @@ struct FoveationNode::Impl {
     }
   }
 
+  /// Called first on each of the node's threads (NodeConfig::realtime_priority).
+  void become_realtime(int priority) {
+    if (priority == 0) return;
+    const std::string why = make_current_thread_realtime(priority);
+    locked([&] {
+      if (++realtime_threads_asked == 1) counters.realtime = true;
+      if (!why.empty()) {
+        counters.realtime = false;
+        if (counters.realtime_error.empty()) counters.realtime_error = why;
+      }
+    });
+  }
+
   void run_attention() {
     std::unique_ptr<attention::Attention> attention;
     std::unique_ptr<planner::Planner> planner;
@@ -784,11 +801,15 @@ std::uint16_t FoveationNode::port() const noexcept {
 void FoveationNode::start() {
   if (impl_->started) return;
   impl_->started = true;
-  impl_->attention_thread = std::thread([this] { impl_->run_attention(); });
+  const int p = impl_->config.realtime_priority;
+  impl_->attention_thread = std::thread([this, p] {
+    impl_->become_realtime(p);
+    impl_->run_attention();
+  });
   asio::post(impl_->client_io.io(), [this] { impl_->accept(); });
   asio::post(impl_->sensor_io.io(), [this] { impl_->connect(); });
-  impl_->client_io.start();
-  impl_->sensor_io.start();
+  impl_->client_io.start([this, p] { impl_->become_realtime(p > 0 ? std::max(1, p - 1) : 0); });
+  impl_->sensor_io.start([this, p] { impl_->become_realtime(p); });
 }
 
 void FoveationNode::stop() {
@@ -896,6 +917,7 @@ std::string format_stats(const NodeStats& s) {
         "; " + std::to_string(s.clock_anomalies) + " batches with timestamps outside their slot";
   }
   if (!s.last_rejected.empty()) lost += "; last rejected: " + s.last_rejected;
+  if (!s.realtime_error.empty()) lost += "; real-time scheduling refused: " + s.realtime_error;
   return std::string(buf) + lost + "\n  data receiver     " + format_summary(s.receiver_ms) +
          "\n  attention         " + format_summary(s.attention_ms) + "\n  planner           " +
          format_summary(s.planner_ms) + "\n  sensor control    " +
@@ -942,6 +964,8 @@ std::string to_json(const NodeStats& s) {
   j["frames_lost"] = s.frames_lost;
   j["clock_anomalies"] = s.clock_anomalies;
   j["last_rejected"] = s.last_rejected;
+  j["realtime"] = s.realtime;
+  j["realtime_error"] = s.realtime_error;
   j["timing_ms"] = {{"data_receiver", summary_json(s.receiver_ms)},
                     {"attention", summary_json(s.attention_ms)},
                     {"planner", summary_json(s.planner_ms)},

@@ -14,6 +14,7 @@
 #include <nlohmann/json.hpp>
 
 #include "fovea/core/errors.hpp"
+#include "fovea/runtime/scheduling.hpp"
 #include "link.hpp"
 #include "stats_json.hpp"
 
@@ -32,6 +33,8 @@ void SensorServerConfig::validate() const {
   require_in_range("sensor_server.drop_every_nth_batch", drop_every_nth_batch, 0.0, 1e6);
   require_in_range("sensor_server.corrupt_every_nth_batch", corrupt_every_nth_batch, 0.0, 1e6);
   require_in_range("sensor_server.scanner_nice", scanner_nice, 0.0, 19.0);
+  require_in_range("sensor_server.realtime_priority", static_cast<double>(realtime_priority), 0.0,
+                   static_cast<double>(kMaxRealtimePriority));
   if (frames && *frames == 0) {
     throw ConfigError("sensor_server.frames", "= 0: must be at least 1 when given");
   }
@@ -415,7 +418,14 @@ void SensorServer::start() {
   if (impl_->started) return;
   impl_->started = true;
   asio::post(impl_->io.io(), [this] { impl_->accept(); });
-  impl_->io.start();
+  impl_->io.start([this] {
+    const int p = impl_->config.realtime_priority;
+    if (p == 0) return;
+    const std::string why = make_current_thread_realtime(p);
+    std::lock_guard lock(impl_->mutex);
+    impl_->counters.realtime = why.empty();
+    impl_->counters.realtime_error = why;
+  });
   impl_->scanner = std::thread([this] { impl_->run_scanner(); });
 }
 
@@ -506,13 +516,18 @@ std::string format_stats(const SensorServerStats& s) {
                 static_cast<unsigned long long>(s.controllers_refused),
                 static_cast<unsigned long long>(s.dropped_messages),
                 static_cast<unsigned long long>(s.rejected_messages), s.max_lag_ms);
+  std::string rt;
+  if (s.realtime) rt = "\n  real-time (SCHED_FIFO) I/O thread";
+  if (!s.realtime_error.empty()) rt = "\n  real-time scheduling refused: " + s.realtime_error;
   return std::string(buf) + "\n  scan " + format_summary(s.scan_ms) + "\n  plan latency " +
-         format_summary(s.plan_latency_ms);
+         format_summary(s.plan_latency_ms) + rt;
 }
 
 std::string to_json(const SensorServerStats& s) {
   nlohmann::json j;
   j["slots"] = s.slots;
+  j["realtime"] = s.realtime;
+  j["realtime_error"] = s.realtime_error;
   j["frames_streamed"] = s.frames_streamed;
   j["samples_sent"] = s.samples_sent;
   j["bytes_sent"] = s.bytes_sent;

@@ -69,6 +69,11 @@ struct NodeConfig {
   bool reconnect = true;                   ///< reconnect to the sensor when it goes away
   double reconnect_initial_s = 0.05;       ///< first backoff, doubled per failure, (0, 60]
   double reconnect_max_s = 2.0;            ///< [reconnect_initial_s, 600]
+  /// SCHED_FIFO priority of the deadline path, [0, kMaxRealtimePriority]: the receiver and
+  /// attention threads run at it, the client thread one below (at least 1); 0: ordinary
+  /// scheduling. Needs privilege; when refused the node runs on and says why
+  /// (NodeStats::realtime_error). fovea/runtime/scheduling.hpp.
+  int realtime_priority = 0;
   /// Optional observer: called on the attention thread for every uniform frame after planning
   /// (frame, saliency, plan) and on the receiver thread for every zoomed frame (frame only).
   /// It must be quick, thread-safe and must not throw (an exception is caught and ignored);
@@ -125,6 +130,10 @@ struct NodeStats {
   /// Why the newest rejected message was rejected, with its link: "sensor: <reason>" or
   /// "client <address>: <reason>" ("" when none was).
   std::string last_rejected;
+  /// Real-time scheduling (NodeConfig::realtime_priority): true when every thread asked for it
+  /// got it; otherwise the first refusal ("" when none was asked for or all were granted).
+  bool realtime = false;
+  std::string realtime_error;
   // clients
   std::uint64_t clients_connected = 0;   ///< now
   std::uint64_t clients_subscribed = 0;  ///< now: connected and subscribed (frames go to these)

@@ -38,6 +38,7 @@
 #include <string>
 
 #include "fovea/runtime/endpoint.hpp"
+#include "fovea/runtime/scheduling.hpp"
 #include "fovea/runtime/stats.hpp"
 #include "fovea/sensor/scanner.hpp"
 
@@ -58,6 +59,11 @@ struct SensorServerConfig {
   /// simulator on a machine busy with normal-priority work (it then lags its clock and catches
   /// up), so tests that share a loaded machine use 0.
   int scanner_nice = 10;
+  /// SCHED_FIFO priority of the I/O thread (plans in, samples out), [0, kMaxRealtimePriority];
+  /// 0: ordinary scheduling. The scanner thread (the simulator, standing in for hardware)
+  /// keeps ordinary scheduling. When refused the sensor runs on and says why
+  /// (SensorServerStats::realtime_error). fovea/runtime/scheduling.hpp.
+  int realtime_priority = 0;
   /// Testing aid, 0 by default: every n-th sample_batch is not sent (a lossy link), [0, 1e6].
   std::uint32_t drop_every_nth_batch = 0;
   /// Testing aid, 0 by default: in every n-th sample_batch one payload byte is flipped after
@@ -91,6 +97,8 @@ struct SensorServerStats {
   DurationSummary plan_latency_ms;  ///< last sample of the source uniform frame sent ->
                                     ///< plan received (one clock: the sensor's)
   bool finished = false;            ///< every slot of `frames` has been streamed
+  bool realtime = false;            ///< the I/O thread got SCHED_FIFO (realtime_priority > 0)
+  std::string realtime_error;       ///< why it did not ("" when granted or not asked for)
 };
 
 class SensorServer {
