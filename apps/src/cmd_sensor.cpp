@@ -26,6 +26,7 @@ struct SensorOptions {
   double stats_every_s = 5.0;
   std::string stats_json;
   int rt_priority = 0;
+  int scanner_nice = runtime::SensorServerConfig{}.scanner_nice;
 };
 
 void run_sensor(const SensorOptions& o) {
@@ -37,6 +38,7 @@ void run_sensor(const SensorOptions& o) {
   config.listen = runtime::parse_endpoint(o.listen, "--listen");
   config.speed = o.speed;
   config.realtime_priority = o.rt_priority;
+  config.scanner_nice = o.scanner_nice;
   if (o.frames > 0) config.frames = o.frames;
   const loop::SourceSpec spec = loop::resolve_source(o.scene.empty() ? o.replay : o.scene);
   runtime::SensorServer server(loop::make_source(spec), config);
@@ -81,6 +83,11 @@ void add_sensor_command(CLI::App& app) {
                   "SCHED_FIFO priority of the I/O thread (plans in, samples out; 0: ordinary "
                   "scheduling; needs root or CAP_SYS_NICE)")
       ->check(CLI::Range(0, runtime::kMaxRealtimePriority));
+  cmd->add_option("--scanner-nice", o->scanner_nice,
+                  "niceness added to the simulator's scanner thread, so that its ray casting "
+                  "yields to the I/O threads (0: same priority as the rest)")
+      ->check(CLI::Range(0, 19))
+      ->capture_default_str();
   cmd->callback([o] { run_sensor(*o); });
 }
 
