@@ -155,6 +155,25 @@ void BM_DecodeRangeFrame(benchmark::State& state) {
 }
 BENCHMARK(BM_DecodeRangeFrame)->Unit(benchmark::kMicrosecond);
 
+/// The sensor's per-line work: one line of samples (450) encoded as a sample_batch message.
+void BM_EncodeSampleBatch(benchmark::State& state) {
+  const ScannedFrame& s = recording().scanned.front();
+  protocol::SampleBatch batch;
+  batch.frame = s.info.frame;
+  for (const Sample& x : s.samples) {
+    if (x.line == 0) batch.samples.push_back(x);
+  }
+  std::vector<std::uint8_t> bytes;
+  for (auto _ : state) {
+    bytes.clear();
+    if (!protocol::encode(protocol::Message{batch}, bytes)) state.SkipWithError("encode failed");
+    benchmark::DoNotOptimize(bytes.data());
+  }
+  state.counters["samples"] = static_cast<double>(batch.samples.size());
+  state.counters["bytes"] = static_cast<double>(bytes.size());
+}
+BENCHMARK(BM_EncodeSampleBatch)->Unit(benchmark::kMicrosecond);
+
 /// Receiver + attention + planner on the recorded samples of every frame (uniform and zoomed);
 /// wraps around to frame 0 after the recording's end (one jump per pass).
 void BM_LoopReplay(benchmark::State& state) {
