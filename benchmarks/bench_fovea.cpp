@@ -96,6 +96,28 @@ BENCHMARK(BM_Attention)
     ->ArgsProduct({{1, 0}, {0, 1, 2}})
     ->Unit(benchmark::kMicrosecond);
 
+/// BM_Attention with the row kernels' SSE2 baseline build (BackgroundModelConfig::wide_simd
+/// off), to show what the AVX2 build contributes on this CPU; the outputs are identical.
+void BM_AttentionBaseline(benchmark::State& state) {
+  const auto& fs = frames(static_cast<int>(state.range(1)));
+  attention::AttentionConfig config;
+  config.background.heuristics = state.range(0) != 0;
+  config.background.wide_simd = false;
+  auto a = attention::make_attention(config);
+  SaliencyMap map;
+  for (const Frame& f : fs) a->process_into(f, map);
+  std::size_t i = 0;
+  for (auto _ : state) {
+    a->process_into(fs[ping_pong(i++, fs.size())], map);
+    benchmark::DoNotOptimize(map.saliency.data);
+  }
+  per_pixel_counters(state, fs.front());
+}
+BENCHMARK(BM_AttentionBaseline)
+    ->ArgNames({"heuristics", "size"})
+    ->ArgsProduct({{1, 0}, {0, 1, 2}})
+    ->Unit(benchmark::kMicrosecond);
+
 void BM_Peer(benchmark::State& state, std::string name) {
   const auto& fs = frames(static_cast<int>(state.range(0)));
   peers::PeerConfig config;

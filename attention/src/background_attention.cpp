@@ -24,8 +24,12 @@
 //   update_and_score     steps 6-7, turns each Label into a learning rate, updates, scores the
 //                        band (elsewhere nothing is accepted, saliency 0)
 // classify and update_and_score are branch-free row loops over restrict pointers that GCC
-// vectorises (SSE2 baseline); nothing is allocated after the first frame of a grid (step 5's
-// labeller keeps its buffers; they grow only for a frame with more components than any before).
+// vectorises, their arithmetic at one 32-bit lane per pixel (bytes are widened and narrowed in
+// separate loops over an L1 row scratch), built twice: SSE2 baseline and AVX2, chosen at run
+// time, bit-identical (RowKernels). search_neighbourhood visits only rows where classify left a
+// candidate; step 5 walks the labeller's runs, not the band's pixels. Nothing is allocated
+// after the first frame of a grid (step 5's labeller keeps its buffers; they grow only for a
+// frame with more components than any before).
 //
 // Float arithmetic: the kernels work in float, in a fixed order of operations, without
 // fast-math, so a scalar per-pixel reference that follows the same formulas gives bit-identical
@@ -121,7 +125,9 @@ struct ClassifyRow {
   const float* __restrict ray_z;
   std::uint8_t* __restrict label;
   std::uint8_t* __restrict mask;
-  float cos_el, sin_el;  // the row's elevation
+  std::int32_t* __restrict ok;    // row scratch: valid and not missing, as 32-bit lanes
+  std::int32_t* __restrict code;  // row scratch: the labels as 32-bit lanes
+  float cos_el, sin_el;           // the row's elevation
 };
 
 struct UpdateRow {
@@ -131,7 +137,17 @@ struct UpdateRow {
   float* __restrict variance;
   float* __restrict samples;
   float* __restrict saliency;
+  std::int32_t* __restrict code;  // row scratch: the labels as 32-bit lanes
 };
+
+// Where the row kernels get a second, AVX2 build (see RowKernels): x86-64 with GCC.
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__)
+#define FOVEA_ATTENTION_AVX2 1
+#define FOVEA_KERNEL_INLINE inline __attribute__((always_inline))
+#else
+#define FOVEA_ATTENTION_AVX2 0
+#define FOVEA_KERNEL_INLINE inline
+#endif
 
 // Branch-free select: c ? a : b. A ternary on computed floats becomes a branch, and GCC 12
 // will not if-convert the correlated branches of the kernels below; the bitwise blend is what
@@ -142,18 +158,29 @@ inline float select(bool c, float a, float b) noexcept {
                               (std::bit_cast<std::uint32_t>(b) & ~m));
 }
 
+// The row kernels below keep their arithmetic loop free of 8-bit data: GCC vectorises a loop at
+// the lane count of its narrowest type, so one loop mixing the frame's and the labels' bytes
+// with float arithmetic ran 16 pixels per iteration, every float operation four times over and
+// every byte flag widened again for each use (about 900 instructions per 16 pixels in
+// classify). Each kernel therefore widens its bytes into a 32-bit row scratch first, does the
+// arithmetic at 4 lanes (SSE2) with one 32-bit lane per pixel, and narrows its labels in a last
+// byte loop; the scratch rows stay in L1.
+
 // Steps 1-3 for one row (formulas in BackgroundAttentionImpl::classify).
 template <bool kOdometry>
-void classify_row(int width, ClassifyRow q, KernelParams p, MotionParams motion,
+FOVEA_KERNEL_INLINE void classify_row(int width, ClassifyRow q, KernelParams p, MotionParams motion,
                   ClassifyCounts& counts) {
+  for (int x = 0; x < width; ++x) {
+    q.ok[x] = (q.valid[x] != 0) & (q.missing[x] == 0);
+  }
   const float ce = q.cos_el;
   const float sx = q.sin_el * motion.r02, sy = q.sin_el * motion.r12, sz = q.sin_el * motion.r22;
   const float tx = motion.tx, ty = motion.ty, tz = motion.tz;
-  const Label foreground_label = p.components ? kForeground : kAccepted;
+  const std::int32_t foreground_label = p.components ? kForeground : kAccepted;
   int valid = 0, learnt = 0, candidates = 0, camera = 0, foreground = 0, farther = 0;
   for (int x = 0; x < width; ++x) {
     const float r = q.range[x], m = q.mean[x], v = q.variance[x], n = q.samples[x];
-    const bool ok = (q.valid[x] != 0) & (q.missing[x] == 0) & (r > 0.0f) & (r <= kMaxRange);
+    const bool ok = (q.ok[x] != 0) & (r > 0.0f) & (r <= kMaxRange);
     const bool modelled = n > 0.0f;
     // Step 1: deviation beyond match_sigmas * sigma.
     const float d = r - m;
@@ -183,14 +210,13 @@ void classify_row(int width, ClassifyRow q, KernelParams p, MotionParams motion,
     const bool far = moving & !fg;
     const bool learn = ok & !modelled;
 
-    Label l = ok ? kMatch : kInvalid;
+    std::int32_t l = ok ? kMatch : kInvalid;
     l = learn ? kLearnt : l;
     l = carried ? kCarried : l;
     l = explained ? kCamera : l;
     l = far ? kFarther : l;
     l = fg ? foreground_label : l;
-    q.label[x] = l;
-    q.mask[x] = fg ? 255 : 0;
+    q.code[x] = l;
 
     valid += ok;
     learnt += learn;
@@ -198,6 +224,11 @@ void classify_row(int width, ClassifyRow q, KernelParams p, MotionParams motion,
     camera += explained;
     foreground += fg;
     farther += far;
+  }
+  for (int x = 0; x < width; ++x) {
+    const std::int32_t l = q.code[x];
+    q.label[x] = static_cast<Label>(l);
+    q.mask[x] = l == foreground_label ? 255 : 0;
   }
   counts.valid += valid;
   counts.learnt += learnt;
@@ -210,14 +241,15 @@ void classify_row(int width, ClassifyRow q, KernelParams p, MotionParams motion,
 // Steps 6-7 for one row (formulas in BackgroundAttentionImpl::update_and_score). kScore false:
 // the row holds no accepted pixel, so only the model is updated and the saliency row is zero.
 template <bool kScore>
-void update_row(int width, UpdateRow q, KernelParams p) {
+FOVEA_KERNEL_INLINE void update_row(int width, UpdateRow q, KernelParams p) {
+  for (int x = 0; x < width; ++x) q.code[x] = q.label[x];
   // deviation = max(-e, k e): |e| when two-sided (k = 1), max(-e, 0) on the closer side (k = 0).
   const float k = p.two_sided ? 1.0f : 0.0f;
   const float accepted_factor = p.halting ? 0.0f : 1.0f;
   const bool accepted_gain = !p.halting;
   const bool scene = p.scene;
   for (int x = 0; x < width; ++x) {
-    const Label l = q.label[x];
+    const std::int32_t l = q.code[x];
     const float m = q.mean[x], v = q.variance[x], n = q.samples[x];
     const bool valid = l != kInvalid;
     const float r = select(valid, q.range[x], m);  // an invalid range never enters the sums
@@ -258,9 +290,64 @@ void update_row(int width, UpdateRow q, KernelParams p) {
   }
 }
 
+// The four row kernels as the background model calls them, compiled twice on x86-64 with GCC:
+// for the project's SSE2 baseline and, by a function attribute, for AVX2 (8 float lanes,
+// three-operand encoding, blends). No FMA is enabled, so no product is fused into a sum: every
+// operation rounds as in the baseline build (sqrt, division, min and max are correctly rounded
+// IEEE operations in both), and the two builds give bit-identical results
+// (tests/attention/test_parity.cpp runs both against a scalar reference). The AVX2 build is
+// chosen per instance when the CPU has AVX2 and BackgroundModelConfig::wide_simd is on; the
+// project-wide flags are unchanged and no intrinsics are used.
+struct RowKernels {
+  void (*classify_odometry)(int, const ClassifyRow&, const KernelParams&, const MotionParams&,
+                            ClassifyCounts&);
+  void (*classify_still)(int, const ClassifyRow&, const KernelParams&, const MotionParams&,
+                         ClassifyCounts&);
+  void (*update_scored)(int, const UpdateRow&, const KernelParams&);
+  void (*update_unscored)(int, const UpdateRow&, const KernelParams&);
+};
+
+#define FOVEA_ROW_KERNELS(prefix, attributes)                                                    \
+  attributes void prefix##_classify_odometry(int width, const ClassifyRow& q,                   \
+                                             const KernelParams& p, const MotionParams& motion, \
+                                             ClassifyCounts& counts) {                          \
+    classify_row<true>(width, q, p, motion, counts);                                            \
+  }                                                                                             \
+  attributes void prefix##_classify_still(int width, const ClassifyRow& q, const KernelParams& p, \
+                                          const MotionParams& motion, ClassifyCounts& counts) {  \
+    classify_row<false>(width, q, p, motion, counts);                                           \
+  }                                                                                             \
+  attributes void prefix##_update_scored(int width, const UpdateRow& q, const KernelParams& p) { \
+    update_row<true>(width, q, p);                                                              \
+  }                                                                                             \
+  attributes void prefix##_update_unscored(int width, const UpdateRow& q,                       \
+                                           const KernelParams& p) {                             \
+    update_row<false>(width, q, p);                                                             \
+  }
+
+FOVEA_ROW_KERNELS(baseline, )
+#if FOVEA_ATTENTION_AVX2
+FOVEA_ROW_KERNELS(avx2, __attribute__((target("avx2"))))
+#endif
+#undef FOVEA_ROW_KERNELS
+
+// The build of the row kernels for this CPU (AVX2 when it has it and `wide` asks for it).
+RowKernels row_kernels(bool wide) {
+#if FOVEA_ATTENTION_AVX2
+  if (wide && __builtin_cpu_supports("avx2")) {
+    return {avx2_classify_odometry, avx2_classify_still, avx2_update_scored, avx2_update_unscored};
+  }
+#else
+  (void)wide;
+#endif
+  return {baseline_classify_odometry, baseline_classify_still, baseline_update_scored,
+          baseline_update_unscored};
+}
+
 class BackgroundAttentionImpl final : public BackgroundAttention {
  public:
-  explicit BackgroundAttentionImpl(const BackgroundModelConfig& config) : config_(config) {
+  explicit BackgroundAttentionImpl(const BackgroundModelConfig& config)
+      : config_(config), kernels_(row_kernels(config.wide_simd)) {
     config_.validate();
   }
 
@@ -314,6 +401,7 @@ class BackgroundAttentionImpl final : public BackgroundAttention {
   cv::Mat1f plane_copy(int plane, bool square_root) const;
 
   BackgroundModelConfig config_;
+  RowKernels kernels_;  // the row kernels' build for this CPU
   int width_ = 0;
   int height_ = 0;
   std::vector<double> row_elevation_rad_, col_azimuth_rad_;  // the grid the model lives on
@@ -327,8 +415,9 @@ class BackgroundAttentionImpl final : public BackgroundAttention {
   std::vector<Label> previous_label_;  // the previous processed frame's (kInvalid after a reset)
   std::vector<float> predicted_, band_;   // step 2: each model pixel's prediction and band
   std::vector<std::uint8_t> no_missing_;  // a row of zeros for frames without a missing mask
+  std::vector<std::int32_t> row_ok_, row_code_;  // the kernels' 32-bit row scratch
+  std::vector<std::uint8_t> row_moving_;  // per row: classify left foreground or farther there
   cv::Mat1b foreground_mask_;
-  cv::Mat1i component_of_;
   ComponentLabeller labeller_;                  // step 5: allocation-free labelling
   std::vector<ComponentStats> component_stats_;  // step 5: per component of the last labelling
   std::vector<Label> component_label_;
@@ -410,13 +499,15 @@ void BackgroundAttentionImpl::adopt_grid(const Frame& frame) {
   }
   rows_per_rad_ = row_pitch_rad != 0.0 ? static_cast<float>(1.0 / row_pitch_rad) : 0.0f;
   no_missing_.assign(w, 0);
+  row_ok_.assign(w, 0);
+  row_moving_.assign(h, 0);
+  row_code_.assign(w, 0);
   model_.assign(3 * pixels(), 0.0f);
   label_.assign(pixels(), kInvalid);
   previous_label_.assign(pixels(), kInvalid);
   predicted_.assign(pixels(), 0.0f);
   band_.assign(pixels(), -1.0f);
   foreground_mask_.create(height_, width_);
-  component_of_.create(height_, width_);
   // At most one 8-connected component per 2 x 2 block, plus the background label.
   component_label_.reserve((h + 1) / 2 * ((w + 1) / 2) + 1);
   flood_.reserve(pixels());
@@ -531,14 +622,21 @@ void BackgroundAttentionImpl::classify(const Frame& frame, const KernelParams& p
                           ray_z_.data(),
                           label_.data() + o,
                           foreground_mask_.ptr<std::uint8_t>(y),
+                          row_ok_.data(),
+                          row_code_.data(),
                           row_cos_[static_cast<std::size_t>(y)],
                           row_sin_[static_cast<std::size_t>(y)]};
-    const int before = c.foreground;
-    classify_row<kOdometry>(width_, row, p, motion, c);
+    const int before = c.foreground, before_moving = c.foreground + c.farther;
+    if constexpr (kOdometry) {
+      kernels_.classify_odometry(width_, row, p, motion, c);
+    } else {
+      kernels_.classify_still(width_, row, p, motion, c);
+    }
     if (c.foreground > before) {
       if (first_foreground_row_ < 0) first_foreground_row_ = y;
       last_foreground_row_ = y;
     }
+    row_moving_[static_cast<std::size_t>(y)] = c.foreground + c.farther > before_moving;
   }
   counts.valid = c.valid;
   counts.learnt = c.learnt;
@@ -626,6 +724,7 @@ void BackgroundAttentionImpl::search_neighbourhood(const Frame& frame, const Ker
   const float* band = band_.data();
   int explained_foreground = 0, explained_farther = 0;
   for (int y = 0; y < height_; ++y) {
+    if (!row_moving_[static_cast<std::size_t>(y)]) continue;  // no candidate left in the row
     const std::size_t o = static_cast<std::size_t>(y) * width_;
     const float* range = frame.range_m.ptr<float>(y);
     const float* mean_row = mean() + o;
@@ -696,7 +795,9 @@ void BackgroundAttentionImpl::search_neighbourhood(const Frame& frame, const Ker
 // least min_component_rows, is a depth-edge sliver: taken out of the mask and labelled
 // misclassified. This is the opening of the mask by a line of that length, written as a run
 // scan (exact for any length, where OpenCV's morphologyEx anchors an even-length line off
-// centre, and no scratch image). Returns the number of pixels cut.
+// centre, and no scratch image). The horizontal runs are the labeller's runs of the size
+// labelling (filter_components), less those of noise components (already out of the mask).
+// Returns the number of pixels cut.
 int BackgroundAttentionImpl::cut_slivers(const cv::Range& band) {
   const int min_cols = config_.min_component_cols;
   const int min_rows = min_rows_;
@@ -709,18 +810,16 @@ int BackgroundAttentionImpl::cut_slivers(const cv::Range& band) {
     cut += length;
   };
   if (min_cols > 1) {
-    for (int y = band.start; y < band.end; ++y) {
-      std::uint8_t* m = foreground_mask_.ptr<std::uint8_t>(y);
-      Label* l = label_.data() + static_cast<std::size_t>(y) * width_;
-      for (int x = 0; x < width_;) {
-        if (m[x] == 0) {
-          ++x;
-          continue;
-        }
-        const int start = x;
-        while (x < width_ && m[x] != 0) ++x;
-        if (x - start < min_cols) cut_run(m + start, l + start, x - start, 1);
+    for (const ComponentRun& run : labeller_.runs()) {
+      const int length = run.end - run.begin;
+      if (length >= min_cols ||
+          component_stats_[static_cast<std::size_t>(run.component)].area <
+              config_.min_component_pixels) {
+        continue;
       }
+      const int y = band.start + run.row;
+      cut_run(foreground_mask_.ptr<std::uint8_t>(y) + run.begin,
+              label_.data() + static_cast<std::size_t>(y) * width_ + run.begin, length, 1);
     }
   }
   if (min_rows > 1) {
@@ -754,37 +853,40 @@ int BackgroundAttentionImpl::cut_slivers(const cv::Range& band) {
 // The rest are accepted: salient, learning as step 3 decided (halted when closer/farther is on).
 // Last, slivers hanging on an accepted component join it (attach_slivers, slivers_attach).
 // Labelling: ComponentLabeller (components.hpp), which gives cv::connectedComponentsWithStats'
-// answer (tests/attention/test_components.cpp) without its per-call scratch allocations.
+// answer (tests/attention/test_components.cpp) without its per-call scratch allocations. Its
+// runs are walked instead of a label image: the mask's nonzero pixels are exactly the pixels
+// labelled kForeground (classify and search_neighbourhood keep the two in step, and every
+// relabelling below takes the pixel out of the mask), so a run is a run of kForeground pixels.
 void BackgroundAttentionImpl::filter_components(BackgroundFrameCounts& counts) {
   // Only the band of rows holding foreground is labelled (area, bounding box and fill do not
-  // change); the band's label Mat is a view into the preallocated one, so nothing reallocates.
+  // change); the band's mask is a view into the preallocated one, so nothing reallocates.
   const cv::Range band(first_foreground_row_, last_foreground_row_ + 1);
   cv::Mat1b mask = foreground_mask_.rowRange(band);
-  cv::Mat1i labels = component_of_.rowRange(band);
-  const std::size_t begin = static_cast<std::size_t>(band.start) * width_;
-  const std::size_t end = static_cast<std::size_t>(band.end) * width_;
+  const auto fill_run = [&](const ComponentRun& run, Label l) {
+    const std::size_t o = static_cast<std::size_t>(band.start + run.row) * width_;
+    std::fill(label_.begin() + static_cast<std::ptrdiff_t>(o + run.begin),
+              label_.begin() + static_cast<std::ptrdiff_t>(o + run.end), l);
+  };
   int slivers = 0;
   if (config_.min_component_cols > 1 || min_rows_ > 1) {
     // Size before shape: a component too small is noise whatever its shape. Its pixels leave
     // the mask, then the slivers are cut from what is left.
-    labeller_.label(mask, labels, component_stats_);
-    const int* component = labels.ptr<int>(0);
-    std::uint8_t* m = mask.ptr<std::uint8_t>(0);
-    for (std::size_t i = begin; i < end; ++i) {
-      const int c = component[i - begin];
-      if (c == 0 || component_stats_[static_cast<std::size_t>(c)].area >=
-                        config_.min_component_pixels) {
+    labeller_.label_runs(mask, component_stats_);
+    for (const ComponentRun& run : labeller_.runs()) {
+      if (component_stats_[static_cast<std::size_t>(run.component)].area >=
+          config_.min_component_pixels) {
         continue;
       }
-      label_[i] = kNoise;
-      m[i - begin] = 0;
-      ++counts.noise;
+      fill_run(run, kNoise);
+      std::fill(mask.ptr<std::uint8_t>(run.row) + run.begin,
+                mask.ptr<std::uint8_t>(run.row) + run.end, std::uint8_t{0});
+      counts.noise += run.end - run.begin;
     }
     slivers = cut_slivers(band);
     counts.slivers = slivers;
     counts.misclassified += slivers;
   }
-  const int count = labeller_.label(mask, labels, component_stats_);
+  const int count = labeller_.label_runs(mask, component_stats_);
   const double max_area = config_.max_component_share * static_cast<double>(pixels());
   component_label_.assign(static_cast<std::size_t>(count), kInvalid);
   for (int c = 1; c < count; ++c) {
@@ -801,15 +903,13 @@ void BackgroundAttentionImpl::filter_components(BackgroundFrameCounts& counts) {
     }
     component_label_[static_cast<std::size_t>(c)] = l;
   }
-  // The band is continuous: full rows of a continuous Mat created by adopt_grid.
-  const int* component = labels.ptr<int>(0);
-  for (std::size_t i = begin; i < end; ++i) {
-    if (label_[i] != kForeground) continue;
-    const Label l = component_label_[static_cast<std::size_t>(component[i - begin])];
-    label_[i] = l;
-    counts.accepted += l == kAccepted;
-    counts.noise += l == kNoise;
-    counts.misclassified += l == kMisclassified;
+  for (const ComponentRun& run : labeller_.runs()) {
+    const Label l = component_label_[static_cast<std::size_t>(run.component)];
+    fill_run(run, l);
+    const int length = run.end - run.begin;
+    counts.accepted += l == kAccepted ? length : 0;
+    counts.noise += l == kNoise ? length : 0;
+    counts.misclassified += l == kMisclassified ? length : 0;
   }
   if (slivers == 0) return;
   const int attached = config_.slivers_attach ? attach_slivers(band) : 0;
@@ -817,41 +917,42 @@ void BackgroundAttentionImpl::filter_components(BackgroundFrameCounts& counts) {
   counts.slivers_attached = attached;
   counts.slivers -= attached;
   counts.misclassified -= attached;
+  const std::size_t begin = static_cast<std::size_t>(band.start) * width_;
+  const std::size_t end = static_cast<std::size_t>(band.end) * width_;
   for (std::size_t i = begin; i < end; ++i) {
-    if (label_[i] == kSliver) label_[i] = kMisclassified;
+    label_[i] = label_[i] == kSliver ? kMisclassified : label_[i];
   }
 }
 
 // Step 5: slivers 8-connected to an accepted component, directly or through other slivers, are
 // part of that object (a thin post on a robot, an arm's thin gripper): accepted. Returns how
-// many. A flood fill from the accepted pixels over the sliver pixels of the band.
+// many. A flood fill over the sliver pixels of the band, seeded from the accepted components'
+// runs (the last labelling's): the sliver pixels touching a run are those of the three rows
+// around it, from one column before to one after.
 int BackgroundAttentionImpl::attach_slivers(const cv::Range& band) {
-  const auto sliver_neighbours = [&](int y, int x, auto&& visit) {
-    for (int yy = std::max(band.start, y - 1); yy <= std::min(band.end - 1, y + 1); ++yy) {
-      for (int xx = std::max(0, x - 1); xx <= std::min(width_ - 1, x + 1); ++xx) {
-        const std::size_t j = static_cast<std::size_t>(yy) * width_ + xx;
-        if (label_[j] == kSliver) visit(j);
-      }
-    }
-  };
   flood_.clear();
   int attached = 0;
-  const auto accept = [&](std::size_t j) {
-    label_[j] = kAccepted;
-    flood_.push_back(static_cast<int>(j));
-    ++attached;
-  };
-  for (int y = band.start; y < band.end; ++y) {
-    for (int x = 0; x < width_; ++x) {
-      if (label_[static_cast<std::size_t>(y) * width_ + x] == kAccepted) {
-        sliver_neighbours(y, x, accept);
+  const auto visit_rows = [&](int y, int x0, int x1) {  // columns [x0, x1] of rows y-1..y+1
+    x0 = std::max(0, x0);
+    x1 = std::min(width_ - 1, x1);
+    for (int yy = std::max(band.start, y - 1); yy <= std::min(band.end - 1, y + 1); ++yy) {
+      const std::size_t o = static_cast<std::size_t>(yy) * width_;
+      for (int xx = x0; xx <= x1; ++xx) {
+        if (label_[o + xx] != kSliver) continue;
+        label_[o + xx] = kAccepted;
+        flood_.push_back(static_cast<int>(o + xx));
+        ++attached;
       }
     }
+  };
+  for (const ComponentRun& run : labeller_.runs()) {
+    if (component_label_[static_cast<std::size_t>(run.component)] != kAccepted) continue;
+    visit_rows(band.start + run.row, run.begin - 1, run.end);
   }
   while (!flood_.empty()) {
     const int i = flood_.back();
     flood_.pop_back();
-    sliver_neighbours(i / width_, i % width_, accept);
+    visit_rows(i / width_, i % width_ - 1, i % width_ + 1);
   }
   return attached;
 }
@@ -886,13 +987,13 @@ void BackgroundAttentionImpl::update_and_score(const Frame& frame, const KernelP
     const std::size_t o = static_cast<std::size_t>(y) * width_;
     const UpdateRow row{
         frame.range_m.ptr<float>(y), label_.data() + o, mean() + o, variance() + o, samples() + o,
-        saliency.ptr<float>(y)};
+        saliency.ptr<float>(y),      row_code_.data()};
     // Accepted pixels are foreground pixels, which lie in the band classify found.
     const bool score = !p.scene && y >= first_foreground_row_ && y <= last_foreground_row_;
     if (score) {
-      update_row<true>(width_, row, p);
+      kernels_.update_scored(width_, row, p);
     } else {
-      update_row<false>(width_, row, p);
+      kernels_.update_unscored(width_, row, p);
     }
   }
 }

@@ -52,6 +52,135 @@ void expect_same_as_opencv(const cv::Mat1b& mask, const char* what) {
   }
 }
 
+// The previous implementation, pixel by pixel (two passes, union-find over provisional pixel
+// labels), kept as a second reference for the run-based labeller: same numbering (raster
+// order of first pixels), same statistics including the background's (stats[0]).
+int pixel_labeller(const cv::Mat1b& mask, cv::Mat1i& labels, std::vector<ComponentStats>& stats) {
+  const int rows = mask.rows, cols = mask.cols;
+  labels.create(rows, cols);
+  std::vector<int> parent(static_cast<std::size_t>(rows) * cols + 1);
+  const auto find = [&](int x) {
+    while (parent[static_cast<std::size_t>(x)] != x) x = parent[static_cast<std::size_t>(x)];
+    return x;
+  };
+  int next = 1;
+  for (int y = 0; y < rows; ++y) {
+    for (int x = 0; x < cols; ++x) {
+      if (mask(y, x) == 0) {
+        labels(y, x) = 0;
+        continue;
+      }
+      int lab = 0;
+      for (const auto& [dy, dx] : {std::pair{0, -1}, {-1, -1}, {-1, 0}, {-1, 1}}) {
+        const int yy = y + dy, xx = x + dx;
+        if (yy < 0 || xx < 0 || xx >= cols || labels(yy, xx) == 0) continue;
+        const int n = find(labels(yy, xx));
+        if (lab == 0) {
+          lab = n;
+        } else if (n != lab) {
+          parent[static_cast<std::size_t>(std::max(n, lab))] = std::min(n, lab);
+          lab = std::min(n, lab);
+        }
+      }
+      if (lab == 0) {
+        lab = next++;
+        parent[static_cast<std::size_t>(lab)] = lab;
+      }
+      labels(y, x) = lab;
+    }
+  }
+  std::vector<int> final_label(static_cast<std::size_t>(next), 0);
+  int count = 1;
+  for (int k = 1; k < next; ++k) {
+    const int r = find(k);
+    final_label[static_cast<std::size_t>(k)] =
+        r == k ? count++ : final_label[static_cast<std::size_t>(r)];
+  }
+  stats.assign(static_cast<std::size_t>(count), ComponentStats{0, cols, rows, -1, -1});
+  for (int y = 0; y < rows; ++y) {
+    for (int x = 0; x < cols; ++x) {
+      const int f = labels(y, x) == 0 ? 0 : final_label[static_cast<std::size_t>(labels(y, x))];
+      labels(y, x) = f;
+      ComponentStats& s = stats[static_cast<std::size_t>(f)];
+      ++s.area;
+      s.left = std::min(s.left, x);
+      s.top = std::min(s.top, y);
+      s.width = std::max(s.width, x);
+      s.height = std::max(s.height, y);
+    }
+  }
+  for (ComponentStats& s : stats) {
+    if (s.area == 0) {
+      s = ComponentStats{};
+    } else {
+      s.width = s.width - s.left + 1;
+      s.height = s.height - s.top + 1;
+    }
+  }
+  return count;
+}
+
+// Identical to the pixel labeller (labels, count, every statistic); label_runs() agrees, and
+// its runs are exactly the mask's maximal horizontal runs, each with its pixels' label.
+void expect_same_as_pixel_labeller(const cv::Mat1b& mask, const char* what) {
+  cv::Mat1i ref_labels;
+  std::vector<ComponentStats> ref_stats;
+  const int ref_n = pixel_labeller(mask, ref_labels, ref_stats);
+  ComponentLabeller labeller;
+  cv::Mat1i labels;
+  std::vector<ComponentStats> stats;
+  ASSERT_EQ(labeller.label(mask, labels, stats), ref_n) << what;
+  ASSERT_EQ(cv::norm(labels, ref_labels, cv::NORM_INF), 0.0) << what;
+  for (int c = 0; c < ref_n; ++c) {
+    const ComponentStats& a = stats[static_cast<std::size_t>(c)];
+    const ComponentStats& b = ref_stats[static_cast<std::size_t>(c)];
+    ASSERT_EQ(a.area, b.area) << what << " component " << c;
+    ASSERT_EQ(a.left, b.left) << what << " component " << c;
+    ASSERT_EQ(a.top, b.top) << what << " component " << c;
+    ASSERT_EQ(a.width, b.width) << what << " component " << c;
+    ASSERT_EQ(a.height, b.height) << what << " component " << c;
+  }
+  std::vector<ComponentStats> run_stats;
+  ASSERT_EQ(labeller.label_runs(mask, run_stats), ref_n) << what;
+  cv::Mat1i from_runs(mask.size(), 0);
+  int previous_row = -1, previous_end = -1;
+  for (const ComponentRun& r : labeller.runs()) {
+    ASSERT_LT(r.begin, r.end) << what;
+    ASSERT_TRUE(r.row > previous_row || r.begin > previous_end) << what << ": raster order";
+    if (r.begin > 0) {
+      ASSERT_EQ(mask(r.row, r.begin - 1), 0) << what << ": run not maximal";
+    }
+    if (r.end < mask.cols) {
+      ASSERT_EQ(mask(r.row, r.end), 0) << what << ": run not maximal";
+    }
+    from_runs.row(r.row).colRange(r.begin, r.end).setTo(r.component);
+    previous_row = r.row;
+    previous_end = r.end;
+  }
+  ASSERT_EQ(cv::norm(from_runs, ref_labels, cv::NORM_INF), 0.0) << what;
+  ASSERT_EQ(run_stats[0].area, ref_stats[0].area) << what;
+}
+
+TEST(ComponentLabeller, IdenticalToThePixelLabellerOnRandomMasks) {
+  std::mt19937 rng(11);
+  for (const double density : {0.0, 0.02, 0.2, 0.45, 0.6, 0.9, 1.0}) {
+    for (const auto& [rows, cols] : std::vector<std::pair<int, int>>{
+             {80, 450}, {1, 37}, {23, 1}, {17, 19}, {9, 8}, {5, 16}, {254, 366}}) {
+      std::bernoulli_distribution on(density);
+      cv::Mat1b mask(rows, cols);
+      for (auto& v : mask) v = on(rng) ? static_cast<std::uint8_t>(1 + rng() % 255) : 0;
+      expect_same_as_pixel_labeller(mask, "random");
+    }
+  }
+  // Runs crossing the 8-byte words at every offset, and a mask that is a view (not continuous).
+  cv::Mat1b stripes(12, 67, std::uint8_t{0});
+  for (int y = 0; y < stripes.rows; ++y) stripes.row(y).colRange(y, y + 3 + 4 * y).setTo(255);
+  expect_same_as_pixel_labeller(stripes, "stripes");
+  cv::Mat1b big(40, 90, std::uint8_t{0});
+  cv::randu(big, 0, 2);
+  expect_same_as_pixel_labeller(big(cv::Rect(3, 5, 61, 30)), "view");
+}
+
 TEST(ComponentLabeller, MatchesOpenCvOnRandomMasks) {
   std::mt19937 rng(7);
   for (const double density : {0.02, 0.2, 0.45, 0.6, 0.9}) {

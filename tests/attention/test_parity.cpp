@@ -15,6 +15,9 @@
 #include <opencv2/imgproc.hpp>
 
 #include "fovea/attention/background_attention.hpp"
+#include "fovea/receiver/receiver.hpp"
+#include "fovea/sensor/scanner.hpp"
+#include "fovea/sensor/scenes.hpp"
 #include "synthetic.hpp"
 
 namespace fovea::attention {
@@ -342,6 +345,14 @@ class Reference {
     return m;
   }
 
+  cv::Mat1f sigma(int h, int w) const {
+    cv::Mat1f m(h, w);
+    for (int k = 0; k < h * w; ++k) {
+      m(k / w, k % w) = std::sqrt(pixels_[static_cast<std::size_t>(k)].var);
+    }
+    return m;
+  }
+
  private:
   enum class Kind {
     invalid,
@@ -410,30 +421,130 @@ std::vector<Frame> busy_sequence() {
   return frames;
 }
 
-// Runs the sequence through both and demands identical maps and models; `sum` (if given)
-// receives the optimised side's counts summed over the frames.
-void expect_parity(const BackgroundModelConfig& c, BackgroundFrameCounts* sum = nullptr) {
-  const std::vector<Frame> frames = busy_sequence();
-  auto optimised = make_background_attention(c);
+// Runs the frames through the reference and through both builds of the optimised kernels (the
+// AVX2 build where the CPU has it, wide_simd on, and the SSE2 baseline build, wide_simd off),
+// and demands identical saliency maps, model means and model sigmas on every frame; `sum` (if
+// given) receives the optimised side's counts summed over the frames. Returns the reference's
+// total saliency.
+double expect_parity_on(const std::vector<Frame>& frames, BackgroundModelConfig c,
+                        BackgroundFrameCounts* sum = nullptr) {
+  c.wide_simd = true;
+  auto wide = make_background_attention(c);
+  c.wide_simd = false;
+  auto baseline = make_background_attention(c);
   Reference reference(c);
   double salient_sum = 0.0;
   BackgroundFrameCounts total;  // what the optimised side did
   for (const Frame& f : frames) {
     const cv::Mat1f expected = reference.process(f);
-    const SaliencyMap got = optimised->process(f);
-    const BackgroundFrameCounts& last = optimised->stats().last;
+    const cv::Mat1f expected_mean = reference.mean(f.height(), f.width());
+    const cv::Mat1f expected_sigma = reference.sigma(f.height(), f.width());
+    for (BackgroundAttention* optimised : {wide.get(), baseline.get()}) {
+      const char* build = optimised == wide.get() ? "wide" : "baseline";
+      const SaliencyMap got = optimised->process(f);
+      EXPECT_EQ(cv::norm(got.saliency, expected, cv::NORM_INF), 0.0)
+          << build << " frame " << f.number;
+      EXPECT_EQ(cv::norm(optimised->background_range_m(), expected_mean, cv::NORM_INF), 0.0)
+          << build << " frame " << f.number;
+      EXPECT_EQ(cv::norm(optimised->background_sigma_m(), expected_sigma, cv::NORM_INF), 0.0)
+          << build << " frame " << f.number;
+      if (::testing::Test::HasFailure()) return salient_sum;
+    }
+    const BackgroundFrameCounts& last = wide->stats().last;
     total.neighbourhood += last.neighbourhood;
     total.slivers += last.slivers;
     total.slivers_attached += last.slivers_attached;
-    ASSERT_EQ(cv::norm(got.saliency, expected, cv::NORM_INF), 0.0) << "frame " << f.number;
-    ASSERT_EQ(cv::norm(optimised->background_range_m(), reference.mean(f.height(), f.width()),
-                       cv::NORM_INF),
-              0.0)
-        << "frame " << f.number;
+    total.accepted += last.accepted;
     salient_sum += cv::sum(expected)[0];
   }
-  EXPECT_GT(salient_sum, 1000.0);  // the sequence does exercise the salient path
   if (sum) *sum = total;
+  return salient_sum;
+}
+
+void expect_parity(const BackgroundModelConfig& c, BackgroundFrameCounts* sum = nullptr) {
+  static const std::vector<Frame> frames = busy_sequence();
+  EXPECT_GT(expect_parity_on(frames, c, sum), 1000.0);  // the sequence exercises saliency
+}
+
+// Real frames: uniform frames 0, 2, .. of a built-in scene as the simulated scanner and the
+// receiver produce them (noise, dropouts, mixed pixels, missing cells, odometry).
+std::vector<Frame> scene_frames(const char* scene_name, int count) {
+  const sensor::SceneSpec scene = sensor::make_builtin_scene(scene_name);
+  sensor::SimulatedScanner scanner(scene.world, ScannerConfig{}, scene.noise, scene.odometry);
+  std::vector<Frame> out;
+  for (int f = 0; f < 2 * count; f += 2) {
+    out.push_back(receiver::assemble(scanner.geometry(),
+                                     scanner.scan(static_cast<std::uint64_t>(f), nullptr)));
+  }
+  return out;
+}
+
+// Random frames: every pixel a random range, some pixels jumping nearer or farther per frame
+// (random components of every size and shape), random dropouts and missing cells, and a small
+// random sensor motion with odometry on every frame.
+std::vector<Frame> random_frames(int count) {
+  const Grid grid = default_grid(97, 41);
+  std::mt19937 rng(23);
+  std::uniform_real_distribution<float> base(2.0f, 9.0f), jump(-1.5f, 1.5f), unit(0.0f, 1.0f);
+  cv::Mat1f scene(grid.height, grid.width);
+  for (auto& r : scene) r = base(rng);
+  std::vector<Frame> frames;
+  Pose pose = Pose::Identity();
+  for (int k = 0; k < count; ++k) {
+    cv::Mat1f r = scene.clone();
+    const float share = k % 5 == 4 ? 0.5f : 0.03f;  // now and then a frame of scene motion
+    for (auto& v : r) {
+      if (unit(rng) < share) v = std::max(0.3f, v + jump(rng));
+    }
+    for (int b = 0; b < 12; ++b) {  // blocks of 1 x 1 to 16 x 8 pixels jump together
+      const int w = 1 + static_cast<int>(rng() % 16), h = 1 + static_cast<int>(rng() % 8);
+      const cv::Rect block(static_cast<int>(rng() % (grid.width - w)),
+                           static_cast<int>(rng() % (grid.height - h)), w, h);
+      cv::Mat1f part = r(block);
+      part = cv::max(part + jump(rng) * 2.0f, 0.3f);
+    }
+    add_noise(r, rng, 0.012);
+    pose.translation() += Eigen::Vector3d(0.01 * unit(rng), 0.005 * unit(rng), 0.0);
+    pose.linear() = pose.linear() * Eigen::AngleAxisd(0.002 * unit(rng), Eigen::Vector3d::UnitZ())
+                                        .matrix();
+    Frame f = make_frame(grid, static_cast<std::uint64_t>(k), r, pose);
+    for (auto& v : f.valid) v = unit(rng) < 0.03f ? 0 : v;
+    if (k % 3 == 1) {
+      f.missing = cv::Mat1b(r.size(), std::uint8_t{0});
+      for (auto& v : f.missing) v = unit(rng) < 0.05f ? 255 : 0;
+    }
+    frames.push_back(std::move(f));
+  }
+  return frames;
+}
+
+TEST(BackgroundParity, RealFramesOfStaticAndMovingScenes) {
+  for (const char* scene : {"0", "2", "4"}) {
+    SCOPED_TRACE(scene);
+    const std::vector<Frame> frames = scene_frames(scene, 24);
+    BackgroundFrameCounts sum;
+    const double salient = expect_parity_on(frames, BackgroundModelConfig{}, &sum);
+    EXPECT_GT(salient, 10.0);  // the robot (or the arm) was found: the salient path ran
+    EXPECT_GT(sum.accepted, 100);
+    BackgroundModelConfig plain;
+    plain.heuristics = false;
+    expect_parity_on(frames, plain);
+  }
+}
+
+TEST(BackgroundParity, RandomFrames) {
+  const std::vector<Frame> frames = random_frames(40);
+  BackgroundFrameCounts sum;
+  EXPECT_GT(expect_parity_on(frames, BackgroundModelConfig{}, &sum), 1.0);
+  EXPECT_GT(sum.accepted, 100);
+  BackgroundModelConfig c;
+  c.closer_farther = false;
+  c.min_component_pixels = 3;
+  c.min_component_rows = 3;
+  c.odometry_search_directed = false;
+  expect_parity_on(frames, c);
+  c.heuristics = false;
+  expect_parity_on(frames, c);
 }
 
 TEST(BackgroundParity, DefaultHeuristics) {

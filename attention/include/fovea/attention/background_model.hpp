@@ -209,6 +209,16 @@ struct BackgroundModelConfig {
   /// per frame scored 22,676 pixels in 35 frames with 1, none with 2.
   int motion_compensation_min_rows = 2;
 
+  // --- implementation ---
+
+  /// Default true: on x86-64 CPUs with AVX2 (GCC builds) the per-pixel row kernels run their
+  /// AVX2 build (8 float lanes) instead of the SSE2 baseline build, chosen at run time; the
+  /// project's compile flags are unchanged. Results are bit-identical either way (no fused
+  /// multiply-add; tests/attention/test_parity.cpp checks both builds against a scalar
+  /// reference): this only changes speed (measured, README "Performance"). false: the baseline
+  /// build everywhere. No effect on other CPUs and compilers (one build).
+  bool wide_simd = true;
+
   /// Throws ConfigError("attention.background.<field>", ...) naming the field and its allowed
   /// range when a value is outside it (never replaces a bad value).
   void validate() const;
