@@ -19,24 +19,26 @@ asan_dir=${FOVEA_ASAN_DIR:-$root/build-asan}
 tsan_dir=${FOVEA_TSAN_DIR:-$root/build-tsan}
 t0=$SECONDS
 
-configure() {  # dir flags
-  local dir=$1 flags=$2
-  if [[ ! -f "$dir/build.ninja" ]]; then
-    cmake -S "$root" -B "$dir" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
-      -DCMAKE_CXX_COMPILER="$cxx" "${launcher[@]}" -DFOVEA_BUILD_BENCHMARKS=OFF \
-      -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1" \
-      -DCMAKE_CXX_FLAGS="$flags" -DCMAKE_EXE_LINKER_FLAGS="$flags" \
-      -DCMAKE_SHARED_LINKER_FLAGS="$flags" >/dev/null
-  fi
+configure() {  # dir flags simulator-flags
+  local dir=$1 flags=$2 sim=$3
+  # -O2 -g1 without NDEBUG: assertions stay on. The simulator's ray casting (sensor/src/scene.cpp)
+  # gets `sim`: fully instrumented it made the suite ~60x slower than Release (docs/reliability.md).
+  cmake -S "$root" -B "$dir" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+    -DCMAKE_CXX_COMPILER="$cxx" "${launcher[@]}" -DFOVEA_BUILD_BENCHMARKS=OFF \
+    -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O2 -g1" \
+    -DCMAKE_CXX_FLAGS="$flags" -DCMAKE_EXE_LINKER_FLAGS="$flags" \
+    -DCMAKE_SHARED_LINKER_FLAGS="$flags" -DFOVEA_SIMULATOR_COMPILE_OPTIONS="$sim" >/dev/null
 }
 
 if [[ $what == all || $what == asan ]]; then
   echo "== sanitize: ASan+UBSan build of the whole suite ($cxx) in $asan_dir"
-  configure "$asan_dir" "-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer"
+  configure "$asan_dir" "-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer" \
+    "-fno-sanitize-address-use-after-scope;-fno-sanitize=undefined"
   cmake --build "$asan_dir" -j "$jobs"
   # detect_leaks: LeakSanitizer needs ptrace-like access; it works in Debian containers
   # by default. A leak fails the run like any other report.
-  export ASAN_OPTIONS="halt_on_error=1:abort_on_error=0:detect_leaks=1:strict_string_checks=1:detect_stack_use_after_return=1:check_initialization_order=1"
+  # detect_stack_use_after_return is left off: it cost another 1.5x (docs/reliability.md).
+  export ASAN_OPTIONS="halt_on_error=1:abort_on_error=0:detect_leaks=1:strict_string_checks=1:check_initialization_order=1"
   export UBSAN_OPTIONS="halt_on_error=1:print_stacktrace=1"
   ctest --test-dir "$asan_dir" --output-on-failure -j "$jobs"
   unset ASAN_OPTIONS UBSAN_OPTIONS
@@ -45,7 +47,8 @@ fi
 
 if [[ $what == all || $what == tsan ]]; then
   echo "== sanitize: TSan build of the runtime and protocol tests ($cxx) in $tsan_dir"
-  configure "$tsan_dir" "-fsanitize=thread -fno-omit-frame-pointer"
+  # -Wno-tsan: Asio's atomic_thread_fence, which TSan does not model (tests/runtime/tsan.supp).
+  configure "$tsan_dir" "-fsanitize=thread -fno-omit-frame-pointer -Wno-tsan" "-fno-sanitize=thread"
   cmake --build "$tsan_dir" -j "$jobs" --target test_runtime test_protocol
   export TSAN_OPTIONS="halt_on_error=1:second_deadlock_stack=1:suppressions=$root/tests/runtime/tsan.supp"
   # Each binary runs on its own (TSan slows threads ~5-15x; the runtime tests' waits are

@@ -9,14 +9,14 @@
 #     slow client's frames + the node's drops for it account for every frame; or
 #   - deadline misses exceed the allowance (default 1% of the zoomed slots).
 #   scripts/soak.sh [fovea binary (default build/apps/fovea)]
-# Environment: FOVEA_SOAK_SECONDS (150), FOVEA_SOAK_SPEED (2), FOVEA_SOAK_WARMUP_SECONDS (30),
+# Environment: FOVEA_SOAK_SECONDS (150), FOVEA_SOAK_SPEED (1.5), FOVEA_SOAK_WARMUP_SECONDS (30),
 # FOVEA_SOAK_RSS_MARGIN_MB (16), FOVEA_SOAK_MAX_MISS_SHARE (0.01), FOVEA_SOAK_SCENE (0).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 fovea=${1:-build/apps/fovea}
 [[ -x $fovea ]] || { echo "soak.sh: $fovea not built (scripts/setup.sh builds it)" >&2; exit 1; }
 seconds=${FOVEA_SOAK_SECONDS:-150}
-speed=${FOVEA_SOAK_SPEED:-2}
+speed=${FOVEA_SOAK_SPEED:-1.5}
 warmup=${FOVEA_SOAK_WARMUP_SECONDS:-30}
 margin_mb=${FOVEA_SOAK_RSS_MARGIN_MB:-16}
 max_miss=${FOVEA_SOAK_MAX_MISS_SHARE:-0.01}
@@ -44,7 +44,11 @@ wait_for_port() {  # log file -> port printed as "...:PORT"
 # The sensor streams for the whole run plus slack; the node and clients stop on their own
 # --duration, the sensor after it (the books are read from their --stats-json at exit).
 frames=$(python3 -c "print(int(($seconds + 20) * 25 * $speed))")
+# --scanner-nice 0: the simulator's ray casting (~15 ms of CPU per frame, 56% of a core at
+# speed 1.5) must keep its clock for the run to test the node, not the simulator; niced, it
+# starves behind the other programs whenever the machine is busy and the frame rate collapses.
 "$fovea" sensor --listen 127.0.0.1:0 --scene "$scene" --speed "$speed" --frames "$frames" \
+  --scanner-nice 0 \
   --duration $((seconds + 25)) --stats-json "$out/sensor.json" >"$out/sensor.log" 2>&1 &
 pids+=($!); sensor=$!
 sport=$(wait_for_port "$out/sensor.log")

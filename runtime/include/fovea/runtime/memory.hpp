@@ -21,7 +21,7 @@ struct AllocatorTuning {
 /// streamed frames are reused from the heap instead of mapped, faulted in and unmapped per frame.
 /// Call once, early in main, before threads start. Resident memory then stays at its high-water
 /// mark (a few tens of MB for fovea's programs) instead of shrinking between frames. A no-op
-/// returning applied = false where the C library is not glibc.
+/// returning applied = false where the C library is not glibc or a sanitizer's allocator replaces it.
 AllocatorTuning keep_freed_memory() noexcept;
 
 }  // namespace fovea::runtime
