@@ -8,7 +8,8 @@
 #        SCENE (0: a built-in scene, ray cast per sample) or REPLAY (a range-sequence folder the
 #        sensor replays: a look-up per sample instead of ray casting, for the accelerated runs),
 #        RT_PRIORITY (0: ordinary scheduling; N: --rt-priority N for sensor and node, SCHED_FIFO
-#        on their deadline-path threads, needs root or CAP_SYS_NICE)
+#        on their deadline-path threads, needs root or CAP_SYS_NICE), SCANNER_NICE (the sensor's
+#        --scanner-nice: unset keeps its default, 10, in realtime runs and 0 in accelerated ones)
 # Prints a summary and leaves the JSON statistics in $OUT. Loopback only; every process is
 # bounded by --frames and --duration.
 set -euo pipefail
@@ -22,6 +23,15 @@ source_args=(--scene "$scene")
 [ -n "${REPLAY:-}" ] && source_args=(--replay "$REPLAY")
 rt_args=()
 [ "${RT_PRIORITY:-0}" != 0 ] && rt_args=(--rt-priority "$RT_PRIORITY")
+sensor_args=()
+# Accelerated runs un-nice the simulator by default: at 12x its thread needs most of a core, and
+# niced (the real-time default, so that ray casting yields to the I/O threads) it starves
+# behind them and lags its clock (measured: 8.0 M samples/s niced, 10.1-10.6 M un-niced).
+if [ -n "${SCANNER_NICE:-}" ]; then
+  sensor_args=(--scanner-nice "$SCANNER_NICE")
+elif [ "$mode" = accelerated ]; then
+  sensor_args=(--scanner-nice 0)
+fi
 out="${OUT:-$(mktemp -d -t fovea-bench-XXXXXX)}"
 mkdir -p "$out"
 [ -x "$fovea" ] || { echo "runtime.sh: no fovea binary at $fovea" >&2; exit 2; }
@@ -45,7 +55,7 @@ run() {
   local dir="$out/$name"; mkdir -p "$dir"
   local seconds; seconds=$(python3 -c "print(int($n * 0.04 / $speed + 30))")
   "$fovea" sensor "${source_args[@]}" --listen 127.0.0.1:0 --speed "$speed" --frames "$n" \
-    --duration "$seconds" --stats-json "$dir/sensor.json" "${rt_args[@]}" >"$dir/sensor.log" 2>&1 &
+    --duration "$seconds" --stats-json "$dir/sensor.json" "${rt_args[@]}" "${sensor_args[@]}" >"$dir/sensor.log" 2>&1 &
   pids+=($!); local sensor_pid=$!
   local sport; sport=$(wait_port "$dir/sensor.log")
   "$fovea" node --sensor "127.0.0.1:$sport" --listen 127.0.0.1:0 --frames "$n" --no-reconnect \

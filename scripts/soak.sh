@@ -128,5 +128,6 @@ check(w['dropped_by_node'] > 0, 'the slow client was never slow enough to be dro
 check(f['dropped_by_node'] == 0, 'the fast client had frames dropped for it')
 zoomed = n['frames']['zoomed']
 check(n['deadline_misses']['total'] <= max(1, max_miss * zoomed), f"deadline misses above {max_miss:.0%} of {zoomed} zoomed slots")
+print("  soak: passed" if ok else "  soak: FAILED")
 sys.exit(0 if ok else 1)
 PY
