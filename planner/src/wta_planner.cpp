@@ -38,7 +38,11 @@ std::optional<std::string> map_problem(const SaliencyMap& map) {
 
 void use_uniform_plan(const ScanGeometry& geometry, PlanResult& result) {
   result.plan.kind = FrameKind::uniform;
-  result.plan.elevation_rad = uniform_plan(geometry).elevation_rad;
+  const int n = geometry.lines_per_frame();
+  result.plan.elevation_rad.resize(static_cast<std::size_t>(n));  // capacity reused
+  for (int i = 0; i < n; ++i) {
+    result.plan.elevation_rad[static_cast<std::size_t>(i)] = geometry.uniform_elevation_rad(i, n);
+  }
   result.salient = false;
   result.regions.clear();
 }
@@ -53,8 +57,22 @@ WtaPlanner::WtaPlanner(const WtaConfig& config, std::optional<MultiConfig> multi
 
 PlanResult WtaPlanner::plan(const SaliencyMap& map, const ScanGeometry& geometry,
                             std::uint64_t sequence) {
-  const auto start = std::chrono::steady_clock::now();
   PlanResult result;
+  plan_into(map, geometry, sequence, PlanContext{}, result);
+  return result;
+}
+
+void WtaPlanner::plan_into(const SaliencyMap& map, const ScanGeometry& geometry,
+                           std::uint64_t sequence, const PlanContext& /*context*/,
+                           PlanResult& result) {
+  const auto start = std::chrono::steady_clock::now();
+  // Every field is overwritten below; the vectors and the error string keep their capacity.
+  result.salient = false;
+  result.regions.clear();
+  result.row_score.clear();
+  result.density_per_deg.clear();
+  result.error.clear();
+  result.compute_ms = 0.0;
   result.plan.sequence = sequence;
   result.plan.source_uniform_frame = static_cast<std::int64_t>(map.frame);
   const auto finish = [&] {
@@ -65,13 +83,13 @@ PlanResult WtaPlanner::plan(const SaliencyMap& map, const ScanGeometry& geometry
   if (map.saliency.empty()) {
     use_uniform_plan(geometry, result);
     finish();
-    return result;
+    return;
   }
   if (auto problem = map_problem(map)) {
     result.error = std::move(*problem);
     use_uniform_plan(geometry, result);
     finish();
-    return result;
+    return;
   }
 
   // Steps 1-2: per-row maximum, smoothed with sigma converted to rows by the mean row spacing.
@@ -103,17 +121,17 @@ PlanResult WtaPlanner::plan(const SaliencyMap& map, const ScanGeometry& geometry
                 [](const Run& a, const Run& b) { return a.first < b.first; });  // top first
       const double half = 0.5 * geometry.fov_v_rad();
       const double margin = deg_to_rad(config_.margin_deg);
-      std::vector<ElevationInterval> bands;
-      std::vector<double> weights;
+      bands_.clear();
+      weights_.clear();
       for (Run& run : runs_) {
         if (config_.trim_to_raw) trim_to_raw(run);
-        bands.push_back(ElevationInterval{
+        bands_.push_back(ElevationInterval{
             std::clamp(bound_rad_[static_cast<std::size_t>(run.first)] + margin, -half, half),
             std::clamp(bound_rad_[static_cast<std::size_t>(run.last) + 1] - margin, -half,
                        half)});
-        weights.push_back(run.total);
+        weights_.push_back(run.total);
       }
-      lay_out_multi(bands, weights, geometry, result);
+      lay_out_multi(bands_, weights_, geometry, result);
     }
   } else if (std::optional<Run> run = winning_run()) {
     // Steps 3-5: the winning run, its band, the lines.
@@ -140,7 +158,6 @@ PlanResult WtaPlanner::plan(const SaliencyMap& map, const ScanGeometry& geometry
     line_density(result);
   }
   finish();
-  return result;
 }
 
 void WtaPlanner::row_bounds(const std::vector<double>& el, double fov_v_rad) {
@@ -254,8 +271,11 @@ void WtaPlanner::lay_out_multi(const std::vector<ElevationInterval>& bands_in,
   const double step = deg_to_rad(geometry.config().max_line_step_deg);
 
   // Merge overlapping bands (top first on input), pooling their weights.
-  std::vector<ElevationInterval> bands;
-  std::vector<double> weights;
+  // Scratch members (capacity reused: no allocation per plan in steady state).
+  std::vector<ElevationInterval>& bands = merged_bands_;
+  bands.clear();
+  std::vector<double>& weights = merged_weights_;
+  weights.clear();
   for (std::size_t i = 0; i < bands_in.size(); ++i) {
     if (!bands.empty() && bands_in[i].top_rad >= bands.back().bottom_rad) {
       bands.back().bottom_rad = std::min(bands.back().bottom_rad, bands_in[i].bottom_rad);
@@ -267,7 +287,8 @@ void WtaPlanner::lay_out_multi(const std::vector<ElevationInterval>& bands_in,
   }
 
   // Gaps: above the first band, between bands, below the last (length may be 0).
-  std::vector<double> gap_length;
+  std::vector<double>& gap_length = gap_length_;
+  gap_length.clear();
   gap_length.push_back(half - bands.front().top_rad);
   for (std::size_t i = 1; i < bands.size(); ++i) {
     gap_length.push_back(bands[i - 1].bottom_rad - bands[i].top_rad);
@@ -284,7 +305,8 @@ void WtaPlanner::lay_out_multi(const std::vector<ElevationInterval>& bands_in,
                     ? static_cast<int>(std::lround(share * n_lines))
                     : 0;
   outside = std::clamp(outside, 0, n_lines - static_cast<int>(bands.size()));
-  std::vector<int> gap_lines;
+  std::vector<int>& gap_lines = gap_lines_;
+  gap_lines.clear();
   split_by_weight(gap_length, outside, gap_lines);
   if (step > 0.0) {
     const auto needed = [&](double length) {
@@ -297,7 +319,8 @@ void WtaPlanner::lay_out_multi(const std::vector<ElevationInterval>& bands_in,
   }
   int used_outside = 0;
   for (int k : gap_lines) used_outside += k;
-  std::vector<int> band_lines;
+  std::vector<int>& band_lines = band_lines_;
+  band_lines.clear();
   const int inside = n_lines - used_outside;
   bool fallback = inside < static_cast<int>(bands.size());
   if (!fallback) {

@@ -22,6 +22,8 @@ class WtaPlanner final : public Planner {
   using Planner::plan;
   PlanResult plan(const SaliencyMap& map, const ScanGeometry& geometry,
                   std::uint64_t sequence) override;
+  void plan_into(const SaliencyMap& map, const ScanGeometry& geometry, std::uint64_t sequence,
+                 const PlanContext& context, PlanResult& out) override;
 
  private:
   struct Run {
@@ -44,6 +46,12 @@ class WtaPlanner final : public Planner {
   WtaConfig config_;
   std::optional<MultiConfig> multi_;
   std::vector<Run> runs_;
+  std::vector<ElevationInterval> bands_;  ///< multi: the kept runs' bands (scratch)
+  std::vector<double> weights_;           ///< multi: their totals (scratch)
+  // lay_out_multi's scratch: merged bands and weights, gap lengths, lines per gap and band.
+  std::vector<ElevationInterval> merged_bands_;
+  std::vector<double> merged_weights_, gap_length_;
+  std::vector<int> gap_lines_, band_lines_;
   // Scratch, one entry per map row unless noted.
   std::vector<double> bound_rad_;  // rows + 1 cell boundaries: row i covers [b[i+1], b[i]]
   std::vector<double> row_max_, score_;

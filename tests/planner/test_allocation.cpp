@@ -15,7 +15,6 @@
 
 #include "fovea/planner/planner.hpp"
 
-
 namespace fovea::planner {
 namespace {
 
@@ -49,6 +48,42 @@ TEST(PlannerAllocation, SteadyStateAllocatesOnlyTheResult) {
     EXPECT_EQ(result_buffers, 4u);
     EXPECT_LE(n, result_buffers) << "map " << k << ": the planner allocates beyond its result";
     std::printf("map %d: %zu allocations per plan()\n", k, n);
+  }
+}
+
+/// plan_into() with one PlanResult kept across calls: nothing at all in steady state, for the
+/// winner-takes-all and the multi-region planner, salient maps and an empty one alike; and
+/// the same plans as plan().
+TEST(PlannerAllocation, PlanIntoAReusedResultAllocatesNothing) {
+  const ScanGeometry g;
+  for (const char* algorithm : {"wta", "multi"}) {
+    PlannerConfig config;
+    config.algorithm = algorithm;
+    auto p = make_planner(config);
+    auto reference = make_planner(config);
+    SaliencyMap quiet = block_map(g, 30, 10);
+    quiet.saliency.setTo(0.0f);
+    const SaliencyMap maps[] = {block_map(g, 30, 10), block_map(g, 32, 12), quiet,
+                                block_map(g, 50, 6)};
+    PlanResult r;
+    std::uint64_t seq = 1;
+    for (int k = 0; k < 4; ++k) p->plan_into(maps[k], g, seq++, PlanContext{}, r);  // warm-up
+    for (int k = 0; k < 8; ++k) {
+      const SaliencyMap& m = maps[k % 4];
+      const std::size_t before = g_allocations.load();
+      p->plan_into(m, g, seq, PlanContext{}, r);
+      const std::size_t n = g_allocations.load() - before;
+      EXPECT_EQ(n, 0u) << algorithm << ", map " << k;
+      const PlanResult expected = reference->plan(m, g, seq++);
+      EXPECT_EQ(r.plan.elevation_rad, expected.plan.elevation_rad) << algorithm << ", map " << k;
+      EXPECT_EQ(r.plan.kind, expected.plan.kind);
+      EXPECT_EQ(r.plan.sequence, expected.plan.sequence);
+      EXPECT_EQ(r.salient, expected.salient);
+      EXPECT_EQ(r.regions.size(), expected.regions.size());
+      EXPECT_EQ(r.row_score, expected.row_score);
+      EXPECT_EQ(r.density_per_deg, expected.density_per_deg);
+      EXPECT_EQ(r.error, expected.error);
+    }
   }
 }
 

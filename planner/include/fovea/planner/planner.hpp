@@ -178,6 +178,14 @@ class Planner {
     (void)context;
     return plan(map, geometry, sequence);
   }
+  /// As plan(map, geometry, sequence, context), into `out`, whose vectors' capacity is reused:
+  /// a caller that keeps one PlanResult for the loop's lifetime gets plans without heap
+  /// allocation in steady state ("wta" and "multi" without prediction: tests/planner's
+  /// allocation test). Every field of `out` is overwritten. This default calls plan().
+  virtual void plan_into(const SaliencyMap& map, const ScanGeometry& geometry,
+                         std::uint64_t sequence, const PlanContext& context, PlanResult& out) {
+    out = plan(map, geometry, sequence, context);
+  }
 };
 
 struct PlannerAlgorithmInfo {
