@@ -205,7 +205,8 @@ SequenceMeta parse_meta(const std::string& text, const fs::path& json_path,
   json root;
   try {
     root = json::parse(text);
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) {
+    // parse_error, and out_of_range for a number beyond double ("311e1201"): both broken JSON.
     throw FormatError(json_path.string(), std::string("broken JSON: ") + e.what());
   }
   if (!root.is_object()) {

@@ -5,6 +5,10 @@
 
 #include <gtest/gtest.h>
 
+#include <fstream>
+#include <iterator>
+#include <string>
+
 #include <opencv2/core.hpp>
 
 #include "sequence_fixtures.hpp"
@@ -28,6 +32,28 @@ TEST(RangeSequenceRegressions, PngClaimingAHugeSizeIsRefusedBeforeDecoding) {
   const io::RangeSequenceReader reader(dir.path());
   expect_format_error([&] { reader.read(0); }, range,
                       "wrong image size 30000 x 30000, sequence.json says 8 x 6");
+}
+
+// Found by fuzz_sequence in a 60 s CI run: a sequence.json holding a number beyond double
+// ("311e1201") made nlohmann::json throw out_of_range.406, which escaped the reader as a JSON
+// exception instead of a FormatError naming the file. Input kept in tests/io/regressions/
+// (the fuzzer's format: sequence.json is everything before the first "\n##\n").
+TEST(RangeSequenceRegressions, NumberBeyondDoubleInSequenceJsonIsBrokenJson) {
+  TempDir dir;
+  std::ifstream in(
+      fs::path(FOVEA_SOURCE_DIR) / "tests/io/regressions/sequence_json_number_overflow.bin",
+      std::ios::binary);
+  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  ASSERT_NE(text.find("311e1201"), std::string::npos);
+  text = text.substr(0, text.find("\n##\n"));
+  {
+    std::ofstream out(dir / "sequence.json", std::ios::binary);
+    out << text;
+  }
+  expect_format_error([&] { io::RangeSequenceReader reader(dir.path()); }, dir / "sequence.json",
+                      "broken JSON");
+  expect_format_error([&] { io::RangeSequenceReader reader(dir.path()); }, dir / "sequence.json",
+                      "number overflow");
 }
 
 }  // namespace
