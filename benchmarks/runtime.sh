@@ -27,11 +27,7 @@ sensor_args=()
 # Accelerated runs un-nice the simulator by default: at 12x its thread needs most of a core, and
 # niced (the real-time default, so that ray casting yields to the I/O threads) it starves
 # behind them and lags its clock (measured: 8.0 M samples/s niced, 10.1-10.6 M un-niced).
-if [ -n "${SCANNER_NICE:-}" ]; then
-  sensor_args=(--scanner-nice "$SCANNER_NICE")
-elif [ "$mode" = accelerated ]; then
-  sensor_args=(--scanner-nice 0)
-fi
+[ -n "${SCANNER_NICE:-}" ] && sensor_args=(--scanner-nice "$SCANNER_NICE")
 out="${OUT:-$(mktemp -d -t fovea-bench-XXXXXX)}"
 mkdir -p "$out"
 [ -x "$fovea" ] || { echo "runtime.sh: no fovea binary at $fovea" >&2; exit 2; }
@@ -54,8 +50,10 @@ run() {
   local name="$1" speed="$2" n="$3"; shift 3
   local dir="$out/$name"; mkdir -p "$dir"
   local seconds; seconds=$(python3 -c "print(int($n * 0.04 / $speed + 30))")
+  local nice_args=("${sensor_args[@]}")
+  [[ -z "${SCANNER_NICE:-}" && $name == accelerated* ]] && nice_args=(--scanner-nice 0)
   "$fovea" sensor "${source_args[@]}" --listen 127.0.0.1:0 --speed "$speed" --frames "$n" \
-    --duration "$seconds" --stats-json "$dir/sensor.json" "${rt_args[@]}" "${sensor_args[@]}" >"$dir/sensor.log" 2>&1 &
+    --duration "$seconds" --stats-json "$dir/sensor.json" "${rt_args[@]}" "${nice_args[@]}" >"$dir/sensor.log" 2>&1 &
   pids+=($!); local sensor_pid=$!
   local sport; sport=$(wait_port "$dir/sensor.log")
   "$fovea" node --sensor "127.0.0.1:$sport" --listen 127.0.0.1:0 --frames "$n" --no-reconnect \
