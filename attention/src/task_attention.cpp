@@ -67,6 +67,28 @@ inline float ramp(float value, float lo, float hi) noexcept {
 }
 
 // ---------------------------------------------------------------------------------------
+// A stateless map of one frame (depth edges, normals): timed, on the frame's grid, no model.
+
+class FrameMapAttention : public Attention {
+ public:
+  SaliencyMap process(const Frame& frame) final {
+    SaliencyMap out;
+    process_into(frame, out);
+    return out;
+  }
+  void process_into(const Frame& frame, SaliencyMap& out) final {
+    const Stopwatch watch;
+    if (begin_map(frame, out)) compute(frame, out.saliency);
+    out.compute_ms = watch.ms();
+  }
+  void reset() final {}
+
+ protected:
+  /// Fills `saliency` (already sized to the frame's grid by begin_map) from `frame`.
+  virtual void compute(const Frame& frame, cv::Mat1f& saliency) = 0;
+};
+
+// ---------------------------------------------------------------------------------------
 // "depth-edges"
 
 // The edge excess at the centre of five log ranges a, b, c, d, e (c the pixel), or 0 when the
@@ -78,26 +100,15 @@ inline float edge_excess(float a, float b, float c, float d, float e) noexcept {
   return (excess > 0.0f && near_side) ? excess : 0.0f;
 }
 
-class DepthEdgeAttention final : public Attention {
+class DepthEdgeAttention final : public FrameMapAttention {
  public:
   explicit DepthEdgeAttention(const DepthEdgeConfig& config) : config_(config) {
     config_.validate();
   }
   std::string_view name() const override { return "depth-edges"; }
-  SaliencyMap process(const Frame& frame) override {
-    SaliencyMap out;
-    process_into(frame, out);
-    return out;
-  }
-  void process_into(const Frame& frame, SaliencyMap& out) override {
-    const Stopwatch watch;
-    if (begin_map(frame, out)) compute(frame, out.saliency);
-    out.compute_ms = watch.ms();
-  }
-  void reset() override {}
 
  private:
-  void compute(const Frame& frame, cv::Mat1f& saliency) {
+  void compute(const Frame& frame, cv::Mat1f& saliency) override {
     log_range(frame, log_);
     const int w = log_.cols, h = log_.rows;
     const float lo = static_cast<float>(config_.min_excess);
@@ -126,24 +137,13 @@ class DepthEdgeAttention final : public Attention {
 // ---------------------------------------------------------------------------------------
 // "normals"
 
-class NormalsAttention final : public Attention {
+class NormalsAttention final : public FrameMapAttention {
  public:
   explicit NormalsAttention(const NormalsConfig& config) : config_(config) {
     config_.validate();
     horizontal_ = config_.mode == "horizontal";
   }
   std::string_view name() const override { return "normals"; }
-  SaliencyMap process(const Frame& frame) override {
-    SaliencyMap out;
-    process_into(frame, out);
-    return out;
-  }
-  void process_into(const Frame& frame, SaliencyMap& out) override {
-    const Stopwatch watch;
-    if (begin_map(frame, out)) compute(frame, out.saliency);
-    out.compute_ms = watch.ms();
-  }
-  void reset() override {}
 
  private:
   void adopt_grid(const Frame& frame) {
@@ -162,7 +162,7 @@ class NormalsAttention final : public Attention {
     cols_ = frame.col_azimuth_rad;
   }
 
-  void compute(const Frame& frame, cv::Mat1f& saliency) {
+  void compute(const Frame& frame, cv::Mat1f& saliency) override {
     if (rays_.size() != frame.range_m.size() || rows_ != frame.row_elevation_rad ||
         cols_ != frame.col_azimuth_rad) {
       adopt_grid(frame);
