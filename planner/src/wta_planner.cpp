@@ -215,26 +215,13 @@ void WtaPlanner::smooth_rows(double sigma_rows) {
   }
 }
 
-std::optional<WtaPlanner::Run> WtaPlanner::winning_run() const {
+// The salient run with the largest total (step 3): every run, then the strongest.
+std::optional<WtaPlanner::Run> WtaPlanner::winning_run() {
+  all_runs(runs_);
   std::optional<Run> best;
-  Run current;
-  bool inside = false;
-  const auto consider = [&] {
-    if (!best || current.total > best->total) best = current;  // ties: the earlier (upper) run
-  };
-  for (int i = 0; i < static_cast<int>(score_.size()); ++i) {
-    const double s = score_[static_cast<std::size_t>(i)];
-    if (s >= config_.threshold) {
-      if (!inside) current = Run{i, i, 0.0};
-      inside = true;
-      current.last = i;
-      current.total += s;
-    } else if (inside) {
-      consider();
-      inside = false;
-    }
+  for (const Run& run : runs_) {
+    if (!best || run.total > best->total) best = run;  // ties: the earlier (upper) run
   }
-  if (inside) consider();
   return best;
 }
 

@@ -34,7 +34,7 @@ class WtaPlanner final : public Planner {
   void row_bounds(const std::vector<double>& elevation_rad, double fov_v_rad);
   void row_maxima(const cv::Mat1f& saliency);
   void smooth_rows(double sigma_rows);
-  std::optional<Run> winning_run() const;
+  std::optional<Run> winning_run();  ///< fills runs_ (scratch)
   void all_runs(std::vector<Run>& runs) const;
   void lay_out_multi(const std::vector<ElevationInterval>& bands,
                      const std::vector<double>& weights, const ScanGeometry& geometry,
