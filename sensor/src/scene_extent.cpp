@@ -184,6 +184,31 @@ void scan_window(const Window& window, double az_half, double el_half,
   }
 }
 
+/// The elevation intervals where the rays hit a moving object that `counts` (a predicate on
+/// CompiledObject): each such object's window is scanned for hits on any object `counts`
+/// accepts, and the intervals merged. Shared by moving_extent (every moving object) and
+/// moving_extents_by_object (one ground-truth id).
+/// `CompiledScene` is Scene::Compiled (private to Scene, so deduced rather than named).
+template <class CompiledScene, class Counts>
+std::vector<ElevationInterval> extent_of(const CompiledScene& c, const std::vector<Rigid>& poses,
+                                         const FixedPoses& posed, const Rigid& world_from_sensor,
+                                         double fov_h_rad, double fov_v_rad, Counts counts) {
+  const Rigid sensor_from_world = world_from_sensor.inverse();
+  const double az_half = 0.5 * fov_h_rad, el_half = 0.5 * fov_v_rad;
+  const std::function<bool(double, double)> hits = [&](double az, double el) {
+    const Eigen::Vector3d d = world_from_sensor.r * ray_direction(az, el);
+    const TraceHit h = trace(c, world_from_sensor.t, d, posed);
+    return h.object >= 0 && counts(c.objects[static_cast<std::size_t>(h.object)]);
+  };
+  std::vector<ElevationInterval> intervals;
+  for (const CompiledObject& obj : c.objects) {
+    if (!counts(obj)) continue;
+    const Window window = object_window(c.primitives, obj, poses, sensor_from_world, az_half);
+    if (!window.empty()) scan_window(window, az_half, el_half, hits, intervals);
+  }
+  return merge_intervals(std::move(intervals));
+}
+
 }  // namespace
 
 std::optional<std::vector<ElevationInterval>> Scene::moving_extent(double time_s,
@@ -196,22 +221,8 @@ std::optional<std::vector<ElevationInterval>> Scene::moving_extent(double time_s
   const std::vector<Rigid> poses = c.all_poses(time_s);
   const FixedPoses posed(c, poses);
   const Rigid world_from_sensor = Rigid::from(definition_.sensor.at(time_s));
-  const Rigid sensor_from_world = world_from_sensor.inverse();
-  const double az_half = 0.5 * fov_h_rad, el_half = 0.5 * fov_v_rad;
-
-  const std::function<bool(double, double)> hits_moving = [&](double az, double el) {
-    const Eigen::Vector3d d = world_from_sensor.r * ray_direction(az, el);
-    const TraceHit h = trace(c, world_from_sensor.t, d, posed);
-    return h.object >= 0 && c.objects[static_cast<std::size_t>(h.object)].moving;
-  };
-
-  std::vector<ElevationInterval> intervals;
-  for (const CompiledObject& obj : c.objects) {
-    if (!obj.moving) continue;
-    const Window window = object_window(c.primitives, obj, poses, sensor_from_world, az_half);
-    if (!window.empty()) scan_window(window, az_half, el_half, hits_moving, intervals);
-  }
-  return merge_intervals(std::move(intervals));
+  return extent_of(c, poses, posed, world_from_sensor, fov_h_rad, fov_v_rad,
+                   [](const CompiledObject& o) { return o.moving; });
 }
 
 // Added with issue 6 (per-object evaluation): moving_extent per ground-truth id.
@@ -225,9 +236,6 @@ std::optional<std::vector<ObjectExtent>> Scene::moving_extents_by_object(double 
   const std::vector<Rigid> poses = c.all_poses(time_s);
   const FixedPoses posed(c, poses);
   const Rigid world_from_sensor = Rigid::from(definition_.sensor.at(time_s));
-  const Rigid sensor_from_world = world_from_sensor.inverse();
-  const double az_half = 0.5 * fov_h_rad, el_half = 0.5 * fov_v_rad;
-
   std::vector<ObjectExtent> out;
   std::vector<std::int16_t> done;
   for (std::size_t i = 0; i < c.objects.size(); ++i) {
@@ -235,20 +243,9 @@ std::optional<std::vector<ObjectExtent>> Scene::moving_extents_by_object(double 
     if (!first.moving || std::find(done.begin(), done.end(), first.id) != done.end()) continue;
     done.push_back(first.id);
     const std::int16_t id = first.id;
-    const std::function<bool(double, double)> hits_this = [&](double az, double el) {
-      const Eigen::Vector3d d = world_from_sensor.r * ray_direction(az, el);
-      const TraceHit h = trace(c, world_from_sensor.t, d, posed);
-      if (h.object < 0) return false;
-      const CompiledObject& o = c.objects[static_cast<std::size_t>(h.object)];
-      return o.moving && o.id == id;
-    };
-    std::vector<ElevationInterval> intervals;
-    for (const CompiledObject& obj : c.objects) {
-      if (!obj.moving || obj.id != id) continue;
-      const Window window = object_window(c.primitives, obj, poses, sensor_from_world, az_half);
-      if (!window.empty()) scan_window(window, az_half, el_half, hits_this, intervals);
-    }
-    intervals = merge_intervals(std::move(intervals));
+    std::vector<ElevationInterval> intervals =
+        extent_of(c, poses, posed, world_from_sensor, fov_h_rad, fov_v_rad,
+                  [id](const CompiledObject& o) { return o.moving && o.id == id; });
     if (intervals.empty()) continue;
     ObjectExtent e;
     e.name = first.source ? first.source->name : std::string();
