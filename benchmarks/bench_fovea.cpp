@@ -97,13 +97,21 @@ BENCHMARK(BM_Attention)
     ->ArgsProduct({{1, 0}, {0, 1, 2}})
     ->Unit(benchmark::kMicrosecond);
 
-/// BM_Attention with the row kernels' SSE2 baseline build (BackgroundModelConfig::wide_simd
-/// off), to show what the AVX2 build contributes on this CPU; the outputs are identical.
-void BM_AttentionBaseline(benchmark::State& state) {
+/// BM_Attention (heuristics on) with each build of the row kernels
+/// (BackgroundModelConfig::kernels: 0 AVX-512, 1 AVX2, 2 the SSE2 baseline), to show what each
+/// contributes on this CPU; the outputs are identical. A build this CPU lacks is skipped.
+void BM_AttentionKernels(benchmark::State& state) {
+  constexpr attention::KernelBuild kBuilds[] = {attention::KernelBuild::avx512,
+                                                attention::KernelBuild::avx2,
+                                                attention::KernelBuild::baseline};
+  const attention::KernelBuild build = kBuilds[state.range(0)];
+  if (!attention::kernel_build_available(build)) {
+    state.SkipWithError("this CPU does not run that build");
+    return;
+  }
   const auto& fs = frames(static_cast<int>(state.range(1)));
   attention::AttentionConfig config;
-  config.background.heuristics = state.range(0) != 0;
-  config.background.wide_simd = false;
+  config.background.kernels = build;
   auto a = attention::make_attention(config);
   SaliencyMap map;
   for (const Frame& f : fs) a->process_into(f, map);
@@ -113,10 +121,11 @@ void BM_AttentionBaseline(benchmark::State& state) {
     benchmark::DoNotOptimize(map.saliency.data);
   }
   per_pixel_counters(state, fs.front());
+  state.SetLabel(std::string(attention::to_string(build)));
 }
-BENCHMARK(BM_AttentionBaseline)
-    ->ArgNames({"heuristics", "size"})
-    ->ArgsProduct({{1, 0}, {0, 1, 2}})
+BENCHMARK(BM_AttentionKernels)
+    ->ArgNames({"build", "size"})
+    ->ArgsProduct({{0, 1, 2}, {0, 1, 2}})
     ->Unit(benchmark::kMicrosecond);
 
 void BM_Peer(benchmark::State& state, std::string name) {

@@ -9,9 +9,11 @@
 // need strided loads and shuffles here. The frame's decisions live in one byte per pixel (a
 // Label), plus the foreground mask step 5 hands to OpenCV, so a frame streams the model twice
 // (classify reads it, and carries the means when the odometry is used; update_and_score reads
-// and writes it) and little else. With the odometry, classify also writes each model pixel's
-// predicted range and match band into two more planes, which the neighbourhood test reads; the
-// previous frame's labels are kept (two label planes, swapped per frame) for that test too.
+// and writes it) and little else. The neighbourhood test recomputes the predicted range and
+// match band of the model pixels in its windows, row by row and only for the rows it needs,
+// rather than classify storing two more planes for every pixel (those stores were a quarter of
+// the frame's time: the frame is bound by memory traffic, not arithmetic); it also reads the
+// previous frame's labels (two label planes, swapped per frame).
 //
 // Per frame:
 //   classify             steps 1-3, writes a Label per pixel, the mask and the band of rows
@@ -25,9 +27,10 @@
 //                        band (elsewhere nothing is accepted, saliency 0)
 // classify and update_and_score are branch-free row loops over restrict pointers that GCC
 // vectorises, their arithmetic at one 32-bit lane per pixel (bytes are widened and narrowed in
-// separate loops over an L1 row scratch), built twice: SSE2 baseline and AVX2, chosen at run
-// time, bit-identical (RowKernels). search_neighbourhood visits only rows where classify left a
-// candidate; step 5 walks the labeller's runs, not the band's pixels. Nothing is allocated
+// separate loops over an L1 row scratch), built three times: SSE2 baseline, AVX2 and AVX-512,
+// chosen at run time, bit-identical (RowKernels). search_neighbourhood visits only the
+// candidates classify left (found eight labels at a time); step 5 walks the labeller's runs,
+// not the band's pixels. Nothing is allocated
 // after the first frame of a grid (step 5's labeller keeps its buffers; they grow only for a
 // frame with more components than any before).
 //
@@ -51,6 +54,8 @@
 #include "fovea/attention/components.hpp"
 #include "fovea/attention/model_warp.hpp"
 #include "fovea/core/geometry.hpp"
+
+#include "byte_scan.hpp"
 
 namespace fovea::attention {
 namespace {
@@ -76,6 +81,7 @@ constexpr float kMaxRange = std::numeric_limits<float>::max();
 // Per-frame constants of the kernels, in float.
 struct KernelParams {
   float match_sigmas = 0, min_sigma_m = 0, initial_var = 0, history = 0, inv_scale = 0;
+  float inv_history = 0;  // 1 / history, in float (the default rate of a mature pixel)
   float tolerance_m = 0, farther_rate = 0, fast_rate = 0, scene_rate = 0;
   bool halting = false;      // accepted foreground stops learning (closer/farther on)
   bool two_sided = false;    // foreground on both sides of the model (closer/farther off)
@@ -115,9 +121,7 @@ struct ClassifyRow {
   const float* __restrict range;
   const std::uint8_t* __restrict valid;
   const std::uint8_t* __restrict missing;
-  float* __restrict mean;       // written only when step 2 carries the model
-  float* __restrict predicted;  // step 2: the model's predicted range (written with odometry)
-  float* __restrict band;       // step 2: its match band, < 0 where there is no model
+  float* __restrict mean;  // written only when step 2 carries the model
   const float* __restrict variance;
   const float* __restrict samples;
   const float* __restrict ray_x;  // per column: R (cos az, sin az, 0), step 2 only
@@ -128,6 +132,21 @@ struct ClassifyRow {
   std::int32_t* __restrict ok;    // row scratch: valid and not missing, as 32-bit lanes
   std::int32_t* __restrict code;  // row scratch: the labels as 32-bit lanes
   float cos_el, sin_el;           // the row's elevation
+};
+
+// One row of the model for predict_row (the neighbourhood test's predictions).
+struct PredictRow {
+  const float* __restrict mean;
+  const float* __restrict variance;
+  const float* __restrict samples;
+  const std::uint8_t* __restrict label;  // as classify wrote them
+  const float* __restrict ray_x;
+  const float* __restrict ray_y;
+  const float* __restrict ray_z;
+  float* __restrict predicted;
+  float* __restrict band;
+  std::int32_t* __restrict code;  // row scratch
+  float cos_el, sin_el;
 };
 
 struct UpdateRow {
@@ -158,6 +177,23 @@ inline float select(bool c, float a, float b) noexcept {
                               (std::bit_cast<std::uint32_t>(b) & ~m));
 }
 
+// Step 2's prediction for a model pixel with mean m on a ray of the row (cos_el ce) and column
+// (ray_* = R (cos az, sin az, 0)), s* = sin_el R e_z, t the translation: |m R ray + t|. The
+// one formula classify_row and predict_row share, so the neighbourhood test sees bit for bit
+// what the per-pixel test saw.
+FOVEA_KERNEL_INLINE float predicted_range(float m, float ce, float rx, float ry, float rz, float sx,
+                                          float sy, float sz, float tx, float ty, float tz) {
+  const float px = m * (ce * rx + sx) + tx;
+  const float py = m * (ce * ry + sy) + ty;
+  const float pz = m * (ce * rz + sz) + tz;
+  return std::sqrt(px * px + py * py + pz * pz);
+}
+
+// Step 1's match threshold, match_sigmas * sigma.
+FOVEA_KERNEL_INLINE float match_threshold(float variance, const KernelParams& p) {
+  return p.match_sigmas * std::max(std::sqrt(variance), p.min_sigma_m);
+}
+
 // The row kernels below keep their arithmetic loop free of 8-bit data: GCC vectorises a loop at
 // the lane count of its narrowest type, so one loop mixing the frame's and the labels' bytes
 // with float arithmetic ran 16 pixels per iteration, every float operation four times over and
@@ -169,7 +205,7 @@ inline float select(bool c, float a, float b) noexcept {
 // Steps 1-3 for one row (formulas in BackgroundAttentionImpl::classify).
 template <bool kOdometry>
 FOVEA_KERNEL_INLINE void classify_row(int width, ClassifyRow q, KernelParams p, MotionParams motion,
-                  ClassifyCounts& counts) {
+                                      ClassifyCounts& counts) {
   for (int x = 0; x < width; ++x) {
     q.ok[x] = (q.valid[x] != 0) & (q.missing[x] == 0);
   }
@@ -184,21 +220,15 @@ FOVEA_KERNEL_INLINE void classify_row(int width, ClassifyRow q, KernelParams p, 
     const bool modelled = n > 0.0f;
     // Step 1: deviation beyond match_sigmas * sigma.
     const float d = r - m;
-    const float threshold = p.match_sigmas * std::max(std::sqrt(v), p.min_sigma_m);
+    const float threshold = match_threshold(v, p);
     const bool candidate = ok & modelled & (std::fabs(d) > threshold);
     // Step 2: explained by the sensor's own motion.
     bool explained = false;
     bool carried = false;
     if constexpr (kOdometry) {
-      const float px = m * (ce * q.ray_x[x] + sx) + tx;
-      const float py = m * (ce * q.ray_y[x] + sy) + ty;
-      const float pz = m * (ce * q.ray_z[x] + sz) + tz;
-      const float predicted = std::sqrt(px * px + py * py + pz * pz);
-      const float band = p.tolerance_m + threshold;
-      explained = candidate & (std::fabs(r - predicted) < band);
-      // For the neighbourhood test (search_neighbourhood): what this model pixel predicts.
-      q.predicted[x] = predicted;
-      q.band[x] = select(modelled, band, -1.0f);
+      const float predicted =
+          predicted_range(m, ce, q.ray_x[x], q.ray_y[x], q.ray_z[x], sx, sy, sz, tx, ty, tz);
+      explained = candidate & (std::fabs(r - predicted) < p.tolerance_m + threshold);
       // The pixel's background is carried to the new viewpoint before it learns.
       const bool carry = p.carry_model & ok & modelled & !explained;
       q.mean[x] = select(carry, predicted, m);
@@ -240,10 +270,14 @@ FOVEA_KERNEL_INLINE void classify_row(int width, ClassifyRow q, KernelParams p, 
 
 // Steps 6-7 for one row (formulas in BackgroundAttentionImpl::update_and_score). kScore false:
 // the row holds no accepted pixel, so only the model is updated and the saliency row is zero.
-template <bool kScore>
-FOVEA_KERNEL_INLINE void update_row(int width, UpdateRow q, KernelParams p) {
-  for (int x = 0; x < width; ++x) q.code[x] = q.label[x];
-  // deviation = max(-e, k e): |e| when two-sided (k = 1), max(-e, 0) on the closer side (k = 0).
+// kYoung false: no valid pixel of the row with a model (among them every one that learns at the
+// default rate 1 / min(n + 1, history)) has n + 1 < history, so that rate is 1 / history for
+// all of them and the per-pixel division (a tenth of the frame's time) is not done; the same
+// value, so the same bits. After the first history_frames frames most rows are such rows.
+template <bool kScore, bool kYoung>
+FOVEA_KERNEL_INLINE void update_pixels(int width, UpdateRow q, KernelParams p) {
+  // q.code holds the labels (update_row). deviation = max(-e, k e): |e| when two-sided (k = 1),
+  // max(-e, 0) on the closer side (k = 0).
   const float k = p.two_sided ? 1.0f : 0.0f;
   const float accepted_factor = p.halting ? 0.0f : 1.0f;
   const bool accepted_gain = !p.halting;
@@ -260,7 +294,7 @@ FOVEA_KERNEL_INLINE void update_row(int width, UpdateRow q, KernelParams p) {
     const bool accepted = l == kAccepted;
     const bool relearn = scene & valid & !learn & !camera;
     // Step 6: the learning rate the steps decided.
-    const float default_rate = 1.0f / std::min(n + 1.0f, p.history);
+    const float default_rate = kYoung ? 1.0f / std::min(n + 1.0f, p.history) : p.inv_history;
     float a = select(normal, default_rate, 0.0f);
     a = select(accepted, accepted_factor * default_rate, a);
     a = select(l == kFarther, p.farther_rate, a);
@@ -290,14 +324,64 @@ FOVEA_KERNEL_INLINE void update_row(int width, UpdateRow q, KernelParams p) {
   }
 }
 
-// The four row kernels as the background model calls them, compiled twice on x86-64 with GCC:
-// for the project's SSE2 baseline and, by a function attribute, for AVX2 (8 float lanes,
-// three-operand encoding, blends). No FMA is enabled, so no product is fused into a sum: every
-// operation rounds as in the baseline build (sqrt, division, min and max are correctly rounded
-// IEEE operations in both), and the two builds give bit-identical results
-// (tests/attention/test_parity.cpp runs both against a scalar reference). The AVX2 build is
-// chosen per instance when the CPU has AVX2 and BackgroundModelConfig::wide_simd is on; the
-// project-wide flags are unchanged and no intrinsics are used.
+template <bool kScore>
+FOVEA_KERNEL_INLINE void update_row(int width, UpdateRow q, KernelParams p) {
+  for (int x = 0; x < width; ++x) q.code[x] = q.label[x];
+  // Every label that learns at the default rate (kMatch, kNoise, kCarried, kAccepted) is above
+  // kLearnt: one comparison, so the loop vectorises (GCC turns a test of the four labels into a
+  // scalar bit test), and an int reduction (a bool one it does not vectorise).
+  static_assert(kInvalid == 0 && kLearnt == 1 && kMatch > kLearnt && kNoise > kLearnt &&
+                kCarried > kLearnt && kAccepted > kLearnt);
+  // And a row without an accepted pixel has no saliency: it need not be scored.
+  std::int32_t young = 0, accepted = 0;
+  for (int x = 0; x < width; ++x) {
+    const std::int32_t l = q.code[x];
+    young |= static_cast<std::int32_t>((l > kLearnt) & (q.samples[x] + 1.0f < p.history));
+    accepted |= static_cast<std::int32_t>(l == kAccepted);
+  }
+  const bool score = kScore && accepted != 0;
+  if (score && young != 0) {
+    update_pixels<true, true>(width, q, p);
+  } else if (score) {
+    update_pixels<true, false>(width, q, p);
+  } else if (young != 0) {
+    update_pixels<false, true>(width, q, p);
+  } else {
+    update_pixels<false, false>(width, q, p);
+  }
+}
+
+// Step 2's neighbourhood test input for one row of model pixels (search_neighbourhood): each
+// pixel's predicted range and match band as classify_row computed them, recomputed from the
+// model as classify left it. A pixel whose mean classify carried (valid, modelled, not
+// explained: its label is neither kInvalid nor kCamera) holds its prediction already; any other
+// still holds the mean the prediction came from. band < 0 where there is no model.
+FOVEA_KERNEL_INLINE void predict_row(int width, PredictRow q, KernelParams p, MotionParams motion) {
+  for (int x = 0; x < width; ++x) q.code[x] = q.label[x];
+  const float ce = q.cos_el;
+  const float sx = q.sin_el * motion.r02, sy = q.sin_el * motion.r12, sz = q.sin_el * motion.r22;
+  for (int x = 0; x < width; ++x) {
+    const std::int32_t l = q.code[x];
+    const float m = q.mean[x];
+    const bool modelled = q.samples[x] > 0.0f;
+    const bool carried = p.carry_model & modelled & (l != kInvalid) & (l != kCamera);
+    const float predicted = predicted_range(m, ce, q.ray_x[x], q.ray_y[x], q.ray_z[x], sx, sy, sz,
+                                            motion.tx, motion.ty, motion.tz);
+    q.predicted[x] = select(carried, m, predicted);
+    q.band[x] = select(modelled, p.tolerance_m + match_threshold(q.variance[x], p), -1.0f);
+  }
+}
+
+// The row kernels as the background model calls them, compiled three times on x86-64 with
+// GCC: for the project's SSE2 baseline and, by function attributes, for AVX2 (8 float lanes,
+// three-operand encoding, blends) and AVX-512 F/VL/BW/DQ preferring 512-bit vectors (16 float
+// lanes, 32 registers, so the classify loop's values no longer spill to the stack, and mask
+// registers for its comparisons and selects). No FMA is enabled in any of them, so no product
+// is fused into a sum: every operation rounds as in the baseline build (sqrt, division, min and
+// max are correctly rounded IEEE operations in each), and the builds give bit-identical results
+// (tests/attention/test_parity.cpp runs each against a scalar reference). The build is chosen
+// per instance from BackgroundModelConfig::kernels and the CPU; the project-wide flags are
+// unchanged and no intrinsics are used.
 struct RowKernels {
   void (*classify_odometry)(int, const ClassifyRow&, const KernelParams&, const MotionParams&,
                             ClassifyCounts&);
@@ -305,50 +389,78 @@ struct RowKernels {
                          ClassifyCounts&);
   void (*update_scored)(int, const UpdateRow&, const KernelParams&);
   void (*update_unscored)(int, const UpdateRow&, const KernelParams&);
+  void (*predict)(int, const PredictRow&, const KernelParams&, const MotionParams&);
+  std::string_view name;
 };
 
-#define FOVEA_ROW_KERNELS(prefix, attributes)                                                    \
-  attributes void prefix##_classify_odometry(int width, const ClassifyRow& q,                   \
-                                             const KernelParams& p, const MotionParams& motion, \
-                                             ClassifyCounts& counts) {                          \
-    classify_row<true>(width, q, p, motion, counts);                                            \
-  }                                                                                             \
-  attributes void prefix##_classify_still(int width, const ClassifyRow& q, const KernelParams& p, \
-                                          const MotionParams& motion, ClassifyCounts& counts) {  \
-    classify_row<false>(width, q, p, motion, counts);                                           \
-  }                                                                                             \
-  attributes void prefix##_update_scored(int width, const UpdateRow& q, const KernelParams& p) { \
-    update_row<true>(width, q, p);                                                              \
-  }                                                                                             \
-  attributes void prefix##_update_unscored(int width, const UpdateRow& q,                       \
-                                           const KernelParams& p) {                             \
-    update_row<false>(width, q, p);                                                             \
-  }
+#define FOVEA_ROW_KERNELS(prefix, attributes)                                                      \
+  attributes void prefix##_classify_odometry(int width, const ClassifyRow& q,                      \
+                                             const KernelParams& p, const MotionParams& motion,    \
+                                             ClassifyCounts& counts) {                             \
+    classify_row<true>(width, q, p, motion, counts);                                               \
+  }                                                                                                \
+  attributes void prefix##_classify_still(int width, const ClassifyRow& q, const KernelParams& p,  \
+                                          const MotionParams& motion, ClassifyCounts& counts) {    \
+    classify_row<false>(width, q, p, motion, counts);                                              \
+  }                                                                                                \
+  attributes void prefix##_update_scored(int width, const UpdateRow& q, const KernelParams& p) {   \
+    update_row<true>(width, q, p);                                                                 \
+  }                                                                                                \
+  attributes void prefix##_update_unscored(int width, const UpdateRow& q, const KernelParams& p) { \
+    update_row<false>(width, q, p);                                                                \
+  }                                                                                                \
+  attributes void prefix##_predict(int width, const PredictRow& q, const KernelParams& p,          \
+                                   const MotionParams& motion) {                                   \
+    predict_row(width, q, p, motion);                                                              \
+  }                                                                                                \
+  constexpr RowKernels prefix##_kernels{prefix##_classify_odometry, prefix##_classify_still,       \
+                                        prefix##_update_scored,     prefix##_update_unscored,      \
+                                        prefix##_predict,           #prefix};
 
 FOVEA_ROW_KERNELS(baseline, )
 #if FOVEA_ATTENTION_AVX2
 FOVEA_ROW_KERNELS(avx2, __attribute__((target("avx2"))))
+FOVEA_ROW_KERNELS(avx512, __attribute__((target("avx2,avx512f,avx512vl,avx512bw,avx512dq,"
+                                                "prefer-vector-width=512"))))
 #endif
 #undef FOVEA_ROW_KERNELS
 
-// The build of the row kernels for this CPU (AVX2 when it has it and `wide` asks for it).
-RowKernels row_kernels(bool wide) {
+bool cpu_runs_avx512() {
 #if FOVEA_ATTENTION_AVX2
-  if (wide && __builtin_cpu_supports("avx2")) {
-    return {avx2_classify_odometry, avx2_classify_still, avx2_update_scored, avx2_update_unscored};
-  }
+  return __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512vl") &&
+         __builtin_cpu_supports("avx512bw") && __builtin_cpu_supports("avx512dq");
 #else
-  (void)wide;
+  return false;
 #endif
-  return {baseline_classify_odometry, baseline_classify_still, baseline_update_scored,
-          baseline_update_unscored};
+}
+
+bool cpu_runs_avx2() {
+#if FOVEA_ATTENTION_AVX2
+  return __builtin_cpu_supports("avx2");
+#else
+  return false;
+#endif
+}
+
+// The build of the row kernels for this CPU: the widest it runs, at most `build`.
+RowKernels row_kernels(KernelBuild build) {
+#if FOVEA_ATTENTION_AVX2
+  const bool up_to_avx512 = build == KernelBuild::widest || build == KernelBuild::avx512;
+  const bool up_to_avx2 = up_to_avx512 || build == KernelBuild::avx2;
+  if (up_to_avx512 && cpu_runs_avx512()) return avx512_kernels;
+  if (up_to_avx2 && cpu_runs_avx2()) return avx2_kernels;
+#else
+  (void)build;
+#endif
+  return baseline_kernels;
 }
 
 class BackgroundAttentionImpl final : public BackgroundAttention {
  public:
   explicit BackgroundAttentionImpl(const BackgroundModelConfig& config)
-      : config_(config), kernels_(row_kernels(config.wide_simd)) {
+      : config_(config), kernels_(row_kernels(config.kernels)) {
     config_.validate();
+    stats_.kernels = kernels_.name;
   }
 
   std::string_view name() const override {
@@ -392,8 +504,9 @@ class BackgroundAttentionImpl final : public BackgroundAttention {
   bool compensate(const Frame& frame, const Pose& motion, BackgroundFrameCounts& counts);
   int count_matches(const Frame& frame, const float* mean, const float* variance,
                     const float* samples) const;
-  void search_neighbourhood(const Frame& frame, const KernelParams& p, const SearchParams& s,
-                            BackgroundFrameCounts& counts);
+  void search_neighbourhood(const Frame& frame, const KernelParams& p, const MotionParams& motion,
+                            const SearchParams& s, BackgroundFrameCounts& counts);
+  void predict_rows(int first, int last, const KernelParams& p, const MotionParams& motion);
   int cut_slivers(const cv::Range& band);
   int attach_slivers(const cv::Range& band);
   void filter_components(BackgroundFrameCounts& counts);
@@ -413,12 +526,14 @@ class BackgroundAttentionImpl final : public BackgroundAttention {
   std::vector<float> model_;           // [mean | variance | samples], each width * height (see top)
   std::vector<Label> label_;           // this frame's decision per pixel
   std::vector<Label> previous_label_;  // the previous processed frame's (kInvalid after a reset)
-  std::vector<float> predicted_, band_;   // step 2: each model pixel's prediction and band
-  std::vector<std::uint8_t> no_missing_;  // a row of zeros for frames without a missing mask
+  std::vector<float> predicted_, band_;      // step 2: model pixels' prediction and band (by row)
+  std::vector<std::uint8_t> row_predicted_;  // per row: predicted_ and band_ hold this frame's
+  std::vector<int> explained_;               // step 2: candidates the neighbourhood test explained
+  std::vector<std::uint8_t> no_missing_;     // a row of zeros for frames without a missing mask
   std::vector<std::int32_t> row_ok_, row_code_;  // the kernels' 32-bit row scratch
   std::vector<std::uint8_t> row_moving_;  // per row: classify left foreground or farther there
   cv::Mat1b foreground_mask_;
-  ComponentLabeller labeller_;                  // step 5: allocation-free labelling
+  ComponentLabeller labeller_;                   // step 5: allocation-free labelling
   std::vector<ComponentStats> component_stats_;  // step 5: per component of the last labelling
   std::vector<Label> component_label_;
   std::vector<int> flood_;         // step 5: pixels to visit while attaching slivers
@@ -507,6 +622,9 @@ void BackgroundAttentionImpl::adopt_grid(const Frame& frame) {
   previous_label_.assign(pixels(), kInvalid);
   predicted_.assign(pixels(), 0.0f);
   band_.assign(pixels(), -1.0f);
+  row_predicted_.assign(h, 0);
+  explained_.clear();
+  explained_.reserve(pixels());
   foreground_mask_.create(height_, width_);
   // At most one 8-connected component per 2 x 2 block, plus the background label.
   component_label_.reserve((h + 1) / 2 * ((w + 1) / 2) + 1);
@@ -548,6 +666,7 @@ KernelParams BackgroundAttentionImpl::kernel_params() const {
   p.min_sigma_m = static_cast<float>(c.min_sigma_m);
   p.initial_var = static_cast<float>(c.initial_sigma_m * c.initial_sigma_m);
   p.history = static_cast<float>(c.history_frames);
+  p.inv_history = 1.0f / p.history;
   p.inv_scale = static_cast<float>(1.0 / c.saliency_scale_sigmas);
   p.tolerance_m = static_cast<float>(c.odometry_tolerance_m);
   p.farther_rate = static_cast<float>(c.farther_rate);
@@ -613,8 +732,6 @@ void BackgroundAttentionImpl::classify(const Frame& frame, const KernelParams& p
                           frame.valid.ptr<std::uint8_t>(y),
                           has_missing ? frame.missing.ptr<std::uint8_t>(y) : no_missing_.data(),
                           mean() + o,
-                          predicted_.data() + o,
-                          band_.data() + o,
                           variance() + o,
                           samples() + o,
                           ray_x_.data(),
@@ -686,6 +803,31 @@ inline void window_extent(float shift, int cap, bool directed, int least, int& l
   hi = directed && shift > 0.0f ? 0 : reach;
 }
 
+// Fills predicted_ and band_ for rows [first, last] not yet filled in this search (predict_row:
+// what classify computed for each model pixel).
+void BackgroundAttentionImpl::predict_rows(int first, int last, const KernelParams& p,
+                                           const MotionParams& motion) {
+  for (int y = first; y <= last; ++y) {
+    std::uint8_t& done = row_predicted_[static_cast<std::size_t>(y)];
+    if (done) continue;
+    done = 1;
+    const std::size_t o = static_cast<std::size_t>(y) * width_;
+    const PredictRow row{mean() + o,
+                         variance() + o,
+                         samples() + o,
+                         label_.data() + o,
+                         ray_x_.data(),
+                         ray_y_.data(),
+                         ray_z_.data(),
+                         predicted_.data() + o,
+                         band_.data() + o,
+                         row_code_.data(),
+                         row_cos_[static_cast<std::size_t>(y)],
+                         row_sin_[static_cast<std::size_t>(y)]};
+    kernels_.predict(width_, row, p, motion);
+  }
+}
+
 // Step 2's neighbourhood test (odometry_search; beyond the paper's per-pixel test, in its
 // spirit: still each pixel against model pixels, nothing re-projected). Under rotation and
 // translation the image slides, so near a depth edge a pixel may now see the surface that its
@@ -694,7 +836,8 @@ inline void window_extent(float shift, int cap, bool directed, int least, int& l
 // candidate the per-pixel test left unexplained is camera motion when |r - predicted_k| <
 // band_k for ANY model pixel k in a window around it, predicted_k and band_k being what
 // classify computed for pixel k (its model point moved by the odometry, and
-// odometry_tolerance_m + match_sigmas * sigma_k). Such a pixel is labelled like any camera
+// odometry_tolerance_m + match_sigmas * sigma_k; recomputed by predict_row for the rows the
+// windows reach, bit-identical). Such a pixel is labelled like any camera
 // motion (relearnt at once, mean := r). Candidates (closer or farther) are searched, except,
 // with odometry_search_keeps_accepted, those accepted as a moving object on the previous frame.
 //
@@ -714,14 +857,18 @@ inline void window_extent(float shift, int cap, bool directed, int least, int& l
 // already failed, so a still sensor is unchanged.
 //
 // Cost: only candidates are searched, at most (cols + 1)(rows + 1) comparisons each directed,
-// (2 cols + 1)(2 rows + 1) symmetric, against the two planes classify filled; nothing is
-// allocated.
+// (2 cols + 1)(2 rows + 1) symmetric, plus predict_row once per row a window reaches (none on
+// a still sensor, where every window is the pixel itself); nothing is allocated. The pixels it
+// explains are relabelled after the search, so every prediction sees classify's labels.
 void BackgroundAttentionImpl::search_neighbourhood(const Frame& frame, const KernelParams& p,
+                                                   const MotionParams& motion,
                                                    const SearchParams& s,
                                                    BackgroundFrameCounts& counts) {
   const Label foreground_label = p.components ? kForeground : kAccepted;
   const float* predicted = predicted_.data();
   const float* band = band_.data();
+  std::fill(row_predicted_.begin(), row_predicted_.end(), 0);
+  explained_.clear();  // relabelled after the search: predict_row reads classify's labels
   int explained_foreground = 0, explained_farther = 0;
   for (int y = 0; y < height_; ++y) {
     if (!row_moving_[static_cast<std::size_t>(y)]) continue;  // no candidate left in the row
@@ -734,10 +881,9 @@ void BackgroundAttentionImpl::search_neighbourhood(const Frame& frame, const Ker
     const float ce = row_cos_[static_cast<std::size_t>(y)];
     const float se = row_sin_[static_cast<std::size_t>(y)];
     const float cols_per_rad = row_cols_per_rad_[static_cast<std::size_t>(y)];
-    for (int x = 0; x < width_; ++x) {
-      const Label l = label[x];
-      const bool foreground = l == foreground_label;
-      if (!foreground && l != kFarther) continue;
+    for (int x = detail::next_either(label, 0, width_, foreground_label, kFarther); x < width_;
+         x = detail::next_either(label, x + 1, width_, foreground_label, kFarther)) {
+      const bool foreground = label[x] == foreground_label;
       if (s.keep_accepted && previous[x] == kAccepted) continue;
       const float r = range[x];
       const float rho = std::min(r, mean_row[x]);
@@ -754,8 +900,11 @@ void BackgroundAttentionImpl::search_neighbourhood(const Frame& frame, const Ker
       window_extent(vertical * s.rows_per_rad, s.max_rows, s.directed, s.min_rows, r_lo, r_hi);
       counts.search_cols = std::max(counts.search_cols, std::max(-c_lo, c_hi));
       counts.search_rows = std::max(counts.search_rows, std::max(-r_lo, r_hi));
+      // The pixel alone already failed its own test in classify.
+      if (c_lo == 0 && c_hi == 0 && r_lo == 0 && r_hi == 0) continue;
       const int y0 = std::max(0, y + r_lo), y1 = std::min(height_ - 1, y + r_hi);
       const int x0 = std::max(0, x + c_lo), x1 = std::min(width_ - 1, x + c_hi);
+      predict_rows(y0, y1, p, motion);
       bool match = false;
       for (int yy = y0; yy <= y1; ++yy) {
         const std::size_t k = static_cast<std::size_t>(yy) * width_;
@@ -764,12 +913,13 @@ void BackgroundAttentionImpl::search_neighbourhood(const Frame& frame, const Ker
         }
       }
       if (!match) continue;
-      label[x] = kCamera;
+      explained_.push_back(static_cast<int>(o) + x);
       mask[x] = 0;
       explained_foreground += foreground;
       explained_farther += !foreground;
     }
   }
+  for (const int i : explained_) label_[static_cast<std::size_t>(i)] = kCamera;
   const int explained = explained_foreground + explained_farther;
   counts.camera_motion += explained;
   counts.neighbourhood = explained;
@@ -812,9 +962,8 @@ int BackgroundAttentionImpl::cut_slivers(const cv::Range& band) {
   if (min_cols > 1) {
     for (const ComponentRun& run : labeller_.runs()) {
       const int length = run.end - run.begin;
-      if (length >= min_cols ||
-          component_stats_[static_cast<std::size_t>(run.component)].area <
-              config_.min_component_pixels) {
+      if (length >= min_cols || component_stats_[static_cast<std::size_t>(run.component)].area <
+                                    config_.min_component_pixels) {
         continue;
       }
       const int y = band.start + run.row;
@@ -1030,7 +1179,8 @@ void BackgroundAttentionImpl::process_into(const Frame& frame, SaliencyMap& out)
     std::copy(col_cos_.begin(), col_cos_.end(), ray_x_.begin());
     std::copy(col_sin_.begin(), col_sin_.end(), ray_y_.begin());
     std::fill(ray_z_.begin(), ray_z_.end(), 0.0f);
-    classify<true>(frame, p, MotionParams{0.0f, 0.0f, 1.0f, 0.0f, 0.0f, 0.0f}, counts);
+    const MotionParams still{0.0f, 0.0f, 1.0f, 0.0f, 0.0f, 0.0f};
+    classify<true>(frame, p, still, counts);
     counts.odometry_used = true;
     if (counts.warped) min_rows_ = std::max(min_rows_, config_.motion_compensation_min_rows);
     const int cols = config_.motion_compensation_search_cols;
@@ -1042,7 +1192,7 @@ void BackgroundAttentionImpl::process_into(const Frame& frame, SaliencyMap& out)
       s.min_rows = rows;
       s.max_cols = std::max(s.max_cols, cols);
       s.max_rows = std::max(s.max_rows, rows);
-      search_neighbourhood(frame, p, s, counts);
+      search_neighbourhood(frame, p, still, s, counts);
     }
   } else if (compensating) {
     // The odometry is unusable for this frame (rejected by the image, or a grid the warp
@@ -1064,7 +1214,7 @@ void BackgroundAttentionImpl::process_into(const Frame& frame, SaliencyMap& out)
     classify<true>(frame, p, m, counts);
     counts.odometry_used = true;
     if (config_.odometry_search && counts.foreground + counts.farther > 0) {
-      search_neighbourhood(frame, p, search_params(*motion), counts);
+      search_neighbourhood(frame, p, m, search_params(*motion), counts);
     }
   } else {
     classify<false>(frame, p, MotionParams{}, counts);
@@ -1180,6 +1330,33 @@ cv::Mat1f BackgroundAttentionImpl::plane_copy(int plane, bool square_root) const
 std::unique_ptr<BackgroundAttention> make_background_attention(
     const BackgroundModelConfig& config) {
   return std::make_unique<BackgroundAttentionImpl>(config);
+}
+
+bool kernel_build_available(KernelBuild build) {
+  switch (build) {
+    case KernelBuild::widest:
+    case KernelBuild::baseline:
+      return true;
+    case KernelBuild::avx2:
+      return cpu_runs_avx2();
+    case KernelBuild::avx512:
+      return cpu_runs_avx512();
+  }
+  return false;
+}
+
+std::string_view to_string(KernelBuild build) {
+  switch (build) {
+    case KernelBuild::widest:
+      return "widest";
+    case KernelBuild::avx512:
+      return "avx512";
+    case KernelBuild::avx2:
+      return "avx2";
+    case KernelBuild::baseline:
+      return "baseline";
+  }
+  return "unknown";
 }
 
 }  // namespace fovea::attention

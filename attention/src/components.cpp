@@ -4,20 +4,14 @@
 
 #include <algorithm>
 #include <bit>
-#include <cstring>
+
+#include "byte_scan.hpp"
 
 namespace fovea::attention {
 namespace {
 
-constexpr bool kLittleEndian = std::endian::native == std::endian::little;
-constexpr std::uint64_t kOnes = 0x0101010101010101ull;
-constexpr std::uint64_t kHighs = 0x8080808080808080ull;
-
-inline std::uint64_t load8(const std::uint8_t* p) noexcept {
-  std::uint64_t w;
-  std::memcpy(&w, p, sizeof w);
-  return w;
-}
+using detail::kLittleEndian;
+using detail::load8;
 
 // First x' >= x with m[x'] != 0, or cols. Eight bytes at a time: on a little-endian machine
 // the lowest set bit of a word lies in its first nonzero byte.
@@ -32,13 +26,12 @@ inline int next_nonzero(const std::uint8_t* m, int x, int cols) noexcept {
   return x;
 }
 
-// First x' >= x with m[x'] == 0, or cols. (w - 0x01..) & ~w & 0x80.. flags zero bytes; its
-// lowest flag is exactly the first zero byte (a borrow only runs upwards from a zero byte).
+// First x' >= x with m[x'] == 0, or cols (detail::zero_byte_flags).
 inline int next_zero(const std::uint8_t* m, int x, int cols) noexcept {
   if constexpr (kLittleEndian) {
     for (; x + 8 <= cols; x += 8) {
       const std::uint64_t w = load8(m + x);
-      const std::uint64_t zero = (w - kOnes) & ~w & kHighs;
+      const std::uint64_t zero = detail::zero_byte_flags(w);
       if (zero != 0) return x + std::countr_zero(zero) / 8;
     }
   }

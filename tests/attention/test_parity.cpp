@@ -421,17 +421,20 @@ std::vector<Frame> busy_sequence() {
   return frames;
 }
 
-// Runs the frames through the reference and through both builds of the optimised kernels (the
-// AVX2 build where the CPU has it, wide_simd on, and the SSE2 baseline build, wide_simd off),
+// Runs the frames through the reference and through every build of the optimised kernels this
+// CPU runs (KernelBuild: the SSE2 baseline always, AVX2 and AVX-512 where the CPU has them),
 // and demands identical saliency maps, model means and model sigmas on every frame; `sum` (if
-// given) receives the optimised side's counts summed over the frames. Returns the reference's
+// given) receives the widest build's counts summed over the frames. Returns the reference's
 // total saliency.
 double expect_parity_on(const std::vector<Frame>& frames, BackgroundModelConfig c,
                         BackgroundFrameCounts* sum = nullptr) {
-  c.wide_simd = true;
-  auto wide = make_background_attention(c);
-  c.wide_simd = false;
-  auto baseline = make_background_attention(c);
+  std::vector<std::unique_ptr<BackgroundAttention>> builds;
+  for (const KernelBuild build : {KernelBuild::avx512, KernelBuild::avx2, KernelBuild::baseline}) {
+    if (!kernel_build_available(build)) continue;
+    c.kernels = build;
+    builds.push_back(make_background_attention(c));
+    EXPECT_EQ(builds.back()->stats().kernels, to_string(build));
+  }
   Reference reference(c);
   double salient_sum = 0.0;
   BackgroundFrameCounts total;  // what the optimised side did
@@ -439,8 +442,8 @@ double expect_parity_on(const std::vector<Frame>& frames, BackgroundModelConfig 
     const cv::Mat1f expected = reference.process(f);
     const cv::Mat1f expected_mean = reference.mean(f.height(), f.width());
     const cv::Mat1f expected_sigma = reference.sigma(f.height(), f.width());
-    for (BackgroundAttention* optimised : {wide.get(), baseline.get()}) {
-      const char* build = optimised == wide.get() ? "wide" : "baseline";
+    for (const auto& optimised : builds) {
+      const std::string_view build = optimised->stats().kernels;
       const SaliencyMap got = optimised->process(f);
       EXPECT_EQ(cv::norm(got.saliency, expected, cv::NORM_INF), 0.0)
           << build << " frame " << f.number;
@@ -450,7 +453,7 @@ double expect_parity_on(const std::vector<Frame>& frames, BackgroundModelConfig 
           << build << " frame " << f.number;
       if (::testing::Test::HasFailure()) return salient_sum;
     }
-    const BackgroundFrameCounts& last = wide->stats().last;
+    const BackgroundFrameCounts& last = builds.front()->stats().last;
     total.neighbourhood += last.neighbourhood;
     total.slivers += last.slivers;
     total.slivers_attached += last.slivers_attached;
@@ -505,8 +508,8 @@ std::vector<Frame> random_frames(int count) {
     }
     add_noise(r, rng, 0.012);
     pose.translation() += Eigen::Vector3d(0.01 * unit(rng), 0.005 * unit(rng), 0.0);
-    pose.linear() = pose.linear() * Eigen::AngleAxisd(0.002 * unit(rng), Eigen::Vector3d::UnitZ())
-                                        .matrix();
+    pose.linear() =
+        pose.linear() * Eigen::AngleAxisd(0.002 * unit(rng), Eigen::Vector3d::UnitZ()).matrix();
     Frame f = make_frame(grid, static_cast<std::uint64_t>(k), r, pose);
     for (auto& v : f.valid) v = unit(rng) < 0.03f ? 0 : v;
     if (k % 3 == 1) {
@@ -572,6 +575,21 @@ TEST(BackgroundParity, TwoSidedTighterAndSlowerRelearning) {
   c.odometry_tolerance_m = 0.02;
   c.odometry_carries_model = false;
   expect_parity(c);
+}
+
+// A short history: after a few frames every modelled pixel has learnt history_frames samples,
+// so the update runs its rows without the per-pixel division (rate 1 / history); a fractional
+// history saturates the sample count at a non-integer value.
+TEST(BackgroundParity, MatureModelShortAndFractionalHistory) {
+  for (const double history : {10.0, 12.5}) {
+    SCOPED_TRACE(history);
+    BackgroundModelConfig c;
+    c.history_frames = history;
+    expect_parity(c);  // with the saliency guard
+    c.heuristics = false;
+    static const std::vector<Frame> frames = busy_sequence();
+    expect_parity_on(frames, c);  // the plain model soon learns the box: little saliency
+  }
 }
 
 TEST(BackgroundParity, SymmetricSmallWindowRowSliversOldNoiseRule) {

@@ -28,6 +28,7 @@
 
 #include <cstdint>
 #include <memory>
+#include <string_view>
 
 #include <opencv2/core.hpp>
 
@@ -84,6 +85,9 @@ struct BackgroundModelStats {
   std::uint64_t compensation_unavailable_frames = 0;  ///< grids the warp cannot map (angles
                                                       ///< not strictly monotonic): not warped
   BackgroundFrameCounts last;                         ///< the last processed frame
+  /// The row kernels' build in use ("avx512", "avx2" or "baseline"; see
+  /// BackgroundModelConfig::kernels).
+  std::string_view kernels = "baseline";
 };
 
 class BackgroundAttention : public Attention {

@@ -1,4 +1,7 @@
 #pragma once
+
+#include <string_view>
+
 // Parameters of the background-model motion attention (paper Section 4): a per-pixel Gaussian
 // model of range (Stauffer and Grimson [19]) with the paper's heuristics for a moving sensor.
 // Each heuristic is switchable so its effect can be measured; `heuristics = false` runs the
@@ -17,6 +20,14 @@
 // sigma = max(sqrt(variance), min_sigma_m).
 
 namespace fovea::attention {
+
+/// The builds of the background model's row kernels (BackgroundModelConfig::kernels).
+enum class KernelBuild { widest, avx512, avx2, baseline };
+
+/// Whether this CPU and this build of fovea run `build` as such (widest and baseline: always).
+bool kernel_build_available(KernelBuild build);
+/// "widest", "avx512", "avx2", "baseline".
+std::string_view to_string(KernelBuild build);
 
 struct BackgroundModelConfig {
   // --- the plain model (steps 1, 6, 7) ---
@@ -211,13 +222,16 @@ struct BackgroundModelConfig {
 
   // --- implementation ---
 
-  /// Default true: on x86-64 CPUs with AVX2 (GCC builds) the per-pixel row kernels run their
-  /// AVX2 build (8 float lanes) instead of the SSE2 baseline build, chosen at run time; the
-  /// project's compile flags are unchanged. Results are bit-identical either way (no fused
-  /// multiply-add; tests/attention/test_parity.cpp checks both builds against a scalar
-  /// reference): this only changes speed (measured, README "Performance"). false: the baseline
-  /// build everywhere. No effect on other CPUs and compilers (one build).
-  bool wide_simd = true;
+  /// Which build of the per-pixel row kernels runs. On x86-64 with GCC they are compiled three
+  /// times, by function attributes (the project's compile flags are unchanged, no intrinsics):
+  /// the SSE2 baseline, AVX2 (8 float lanes) and AVX-512 (F, VL, BW, DQ: 16 float lanes, 32
+  /// vector registers, mask registers), chosen at run time. Results are bit-identical in every
+  /// build (no fused multiply-add; tests/attention/test_parity.cpp checks each build this CPU
+  /// runs against a scalar reference): this only changes speed (README "Performance").
+  /// widest (default): the widest build this CPU runs; avx512 / avx2: at most that build
+  /// (narrower when the CPU lacks it); baseline: the SSE2 build. Other CPUs and compilers
+  /// have one build. stats().kernels names the build in use.
+  KernelBuild kernels = KernelBuild::widest;
 
   /// Throws ConfigError("attention.background.<field>", ...) naming the field and its allowed
   /// range when a value is outside it (never replaces a bad value).
