@@ -130,26 +130,47 @@ struct Row {
   std::string note;
 };
 
-/// Times `algorithm` on each frame list (one scene each, reset in between), `repeat` times.
-/// Quality and saliency maps are collected on the first repetition after `warmup` frames.
-Times time_attention(const Algorithm& algorithm,
-                     const std::vector<const std::vector<Frame>*>& scenes, int repeat, int warmup,
-                     Quality* quality, std::vector<SaliencyMap>* maps) {
-  Times ms;
+/// Frames of the model's warm-up after a reset: the background model's default history_frames
+/// (its learning rate is 1 / min(n, history) until a pixel has learnt that many samples).
+constexpr int kSettleFrames = 50;
+
+/// The i-th frame of a list played forward, back, forward, ... (ping-pong), so that a sensor's
+/// poses stay continuous however long it is played.
+std::size_t ping_pong(std::size_t i, std::size_t n) {
+  if (n < 2) return 0;
+  const std::size_t p = i % (2 * n - 2);
+  return p < n ? p : 2 * n - 2 - p;
+}
+
+struct AttentionTimes {
+  Times steady;  // after kSettleFrames frames of each scene: what a running loop sees
+  Times young;   // the first kSettleFrames frames after each reset
+};
+
+/// Times `algorithm` on each frame list (one scene each, reset in between): the list is played
+/// ping-pong without reset; its first kSettleFrames frames are timed as `young`, the next
+/// `repeat` passes of the list as `steady`. Quality and saliency maps are collected on the
+/// first forward pass after `warmup` frames.
+AttentionTimes time_attention(const Algorithm& algorithm,
+                              const std::vector<const std::vector<Frame>*>& scenes, int repeat,
+                              int warmup, Quality* quality, std::vector<SaliencyMap>* maps) {
+  AttentionTimes ms;
   auto a = algorithm.make();
   SaliencyMap map;
-  for (int r = 0; r < repeat; ++r) {
-    for (const auto* frames : scenes) {
-      a->reset();
-      for (std::size_t k = 0; k < frames->size(); ++k) {
-        const Frame& f = (*frames)[k];
-        const Stopwatch sw;
-        a->process_into(f, map);
-        sw.stop(ms);
-        if (r == 0 && static_cast<int>(k) >= warmup) {
-          if (quality && f.has_truth()) quality->add(map.saliency, f.truth);
+  for (const auto* frames : scenes) {
+    a->reset();
+    const std::size_t n = frames->size();
+    const std::size_t total = kSettleFrames + static_cast<std::size_t>(repeat) * n;
+    for (std::size_t i = 0; i < total; ++i) {
+      const Frame& f = (*frames)[ping_pong(i, n)];
+      const Stopwatch sw;
+      a->process_into(f, map);
+      sw.stop(i < kSettleFrames ? ms.young : ms.steady);
+      if (i < n) {
+        if (quality && static_cast<int>(i) >= warmup && f.has_truth()) {
+          quality->add(map.saliency, f.truth);
         }
-        if (r == 0 && maps) {
+        if (maps) {
           SaliencyMap copy = map;
           copy.saliency = map.saliency.clone();
           maps->push_back(std::move(copy));
@@ -282,11 +303,21 @@ void run_bench(const BenchOptions& o) {
     for (int h = 0; h < 2; ++h) {
       Row row{h == 0 ? "attention, heuristics" : "attention, no heuristics", grid, {}, {}, {}, ""};
       const bool main_grid = sc.width == 0;
-      const Times t = time_attention(algorithms[static_cast<std::size_t>(h)], lists, repeat, warmup,
-                                     main_grid ? &quality[static_cast<std::size_t>(h)] : nullptr,
-                                     main_grid && h == 0 ? &fovea_maps : nullptr);
+      const AttentionTimes times =
+          time_attention(algorithms[static_cast<std::size_t>(h)], lists, repeat, warmup,
+                         main_grid ? &quality[static_cast<std::size_t>(h)] : nullptr,
+                         main_grid && h == 0 ? &fovea_maps : nullptr);
+      const Times& t = times.steady;
       row.fovea = eval::summarize_times(t.wall);
       row.fovea_cpu_median = eval::summarize_times(t.cpu).median;
+      // The warm-up after a reset, at the sensor's grid: fovea and each peer.
+      Row young{
+          "attention, heuristics, first " + std::to_string(kSettleFrames) + " frames after a reset",
+          grid,
+          eval::summarize_times(times.young.wall),
+          eval::summarize_times(times.young.cpu).median,
+          {},
+          ""};
       if (h == 0) {
         const double px = static_cast<double>(lists.front()->front().range_m.total());
         ns_per_px.push_back(*row.fovea_cpu_median * 1e6 / px);
@@ -297,12 +328,15 @@ void run_bench(const BenchOptions& o) {
       // Peers once per size, on the heuristics row (they have no heuristics switch).
       if (h == 0) {
         for (std::size_t p = 2; p < algorithms.size(); ++p) {
-          const auto ms = time_attention(algorithms[p], lists, main_grid ? repeat : 1, warmup,
-                                         main_grid ? &quality[p] : nullptr, nullptr);
-          row.peer_median_ms.push_back(eval::summarize_times(ms.cpu).median);
+          const AttentionTimes ms =
+              time_attention(algorithms[p], lists, main_grid ? repeat : 1, warmup,
+                             main_grid ? &quality[p] : nullptr, nullptr);
+          row.peer_median_ms.push_back(eval::summarize_times(ms.steady.cpu).median);
+          young.peer_median_ms.push_back(eval::summarize_times(ms.young.cpu).median);
         }
       }
       rows.push_back(row);
+      if (h == 0 && main_grid) rows.push_back(young);
     }
   }
 
