@@ -35,6 +35,15 @@ const peers::SceneRecording& recording() {
   return r;
 }
 
+/// Scene 2's uniform frames (robot-crossing-moving: the sensor on a moving base, odometry).
+const std::vector<Frame>& moving_frames() {
+  static const std::vector<Frame> frames = [] {
+    cv::setNumThreads(1);
+    return peers::record_scene("2", loop::LoopConfig{}).uniform;
+  }();
+  return frames;
+}
+
 /// Scene 0's uniform frames at size index s (0: as received).
 const std::vector<Frame>& frames(int s) {
   static std::vector<Frame> cache[3];
@@ -126,6 +135,28 @@ void BM_AttentionKernels(benchmark::State& state) {
 BENCHMARK(BM_AttentionKernels)
     ->ArgNames({"build", "size"})
     ->ArgsProduct({{0, 1, 2}, {0, 1, 2}})
+    ->Unit(benchmark::kMicrosecond);
+
+/// Attention with heuristics on a moving sensor (scene 2, 450 x 80): "background" (the paper's
+/// per-pixel odometry test and fovea's neighbourhood test) and "background-mc" (the model warped
+/// into each new viewpoint first: ModelWarp).
+void BM_AttentionMoving(benchmark::State& state, std::string algorithm) {
+  const auto& fs = moving_frames();
+  attention::AttentionConfig config;
+  config.algorithm = algorithm;
+  auto a = attention::make_attention(config);
+  SaliencyMap map;
+  for (const Frame& f : fs) a->process_into(f, map);
+  std::size_t i = 0;
+  for (auto _ : state) {
+    a->process_into(fs[ping_pong(i++, fs.size())], map);
+    benchmark::DoNotOptimize(map.saliency.data);
+  }
+  per_pixel_counters(state, fs.front());
+}
+BENCHMARK_CAPTURE(BM_AttentionMoving, background, std::string("background"))
+    ->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_AttentionMoving, background_mc, std::string("background-mc"))
     ->Unit(benchmark::kMicrosecond);
 
 void BM_Peer(benchmark::State& state, std::string name) {

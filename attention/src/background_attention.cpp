@@ -56,6 +56,7 @@
 #include "fovea/core/geometry.hpp"
 
 #include "byte_scan.hpp"
+#include "lanes.hpp"
 
 namespace fovea::attention {
 namespace {
@@ -168,14 +169,7 @@ struct UpdateRow {
 #define FOVEA_KERNEL_INLINE inline
 #endif
 
-// Branch-free select: c ? a : b. A ternary on computed floats becomes a branch, and GCC 12
-// will not if-convert the correlated branches of the kernels below; the bitwise blend is what
-// the SIMD code does anyway.
-inline float select(bool c, float a, float b) noexcept {
-  const std::uint32_t m = 0u - static_cast<std::uint32_t>(c);
-  return std::bit_cast<float>((std::bit_cast<std::uint32_t>(a) & m) |
-                              (std::bit_cast<std::uint32_t>(b) & ~m));
-}
+using detail::select;
 
 // Step 2's prediction for a model pixel with mean m on a ray of the row (cos_el ce) and column
 // (ray_* = R (cos az, sin az, 0)), s* = sin_el R e_z, t the translation: |m R ray + t|. The

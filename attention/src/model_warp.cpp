@@ -9,6 +9,8 @@
 #include <stdexcept>
 #include <string>
 
+#include "lanes.hpp"
+
 namespace fovea::attention {
 namespace {
 
@@ -24,6 +26,7 @@ constexpr float kReachRows = 0.75f;
 // atan2 for the warp, as a minimax polynomial of atan on [-1, 1] (error below 1e-5 rad, a
 // few thousandths of the default grid's 0.2 deg column pitch). std::atan2 would cost about
 // half of the warp's time.
+// Branch-free (selects), so the projection loop vectorises.
 inline float fast_atan2(float y, float x) noexcept {
   const float ax = std::fabs(x), ay = std::fabs(y);
   const float big = std::max(ax, ay), small = std::min(ax, ay);
@@ -34,8 +37,8 @@ inline float fast_atan2(float y, float x) noexcept {
            z2 * (-0.33262347f +
                  z2 * (0.19354346f + z2 * (-0.11643287f + z2 * (0.05265332f - z2 * 0.01172120f)))));
   constexpr float kHalfPi = 1.57079633f, kPi = 3.14159265f;
-  const float a1 = ay > ax ? kHalfPi - p : p;
-  const float a2 = x < 0.0f ? kPi - a1 : a1;
+  const float a1 = detail::select(ay > ax, kHalfPi - p, p);
+  const float a2 = detail::select(x < 0.0f, kPi - a1, a1);
   return std::copysign(a2, y);
 }
 
@@ -84,17 +87,52 @@ void check_axis(const std::vector<double>& angles, const char* what) {
 }
 
 // The model's range gradient along one axis at a pixel, metres per pixel, from its neighbours
-// before (b) and after (a) it; has_b / has_a: those neighbours have a model.
+// before (b) and after (a) it; has_b / has_a: those neighbours have a model (b and a are then
+// their means; otherwise any finite value). Every case computed and selected, branch-free, so
+// the row loop vectorises (the branches were mispredicted at every depth edge and cost a
+// quarter of the warp).
 inline float edge_aware_gradient(float m, float b, bool has_b, float a, bool has_a) noexcept {
-  if (has_a && has_b) {
-    const float back = m - b, ahead = a - m;
-    const float larger = std::max(std::fabs(back), std::fabs(ahead));
-    if (std::fabs(ahead - back) <= 0.05f + 0.25f * larger) return 0.5f * (ahead + back);
-    return std::fabs(back) < std::fabs(ahead) ? back : ahead;
+  const float back = m - b, ahead = a - m;
+  const float larger = std::max(std::fabs(back), std::fabs(ahead));
+  const bool smooth = std::fabs(ahead - back) <= 0.05f + 0.25f * larger;
+  const float edge = detail::select(std::fabs(back) < std::fabs(ahead), back, ahead);
+  const float both = detail::select(smooth, 0.5f * (ahead + back), edge);
+  return detail::select(has_a & has_b, both,
+                        detail::select(has_a, ahead, detail::select(has_b, back, 0.0f)));
+}
+
+// One row of the forward projection (ModelWarp::warp): the row's model points moved by the
+// motion, their fractional grid position (u, v: uniform angles) and range.
+struct ProjectRow {
+  const float* __restrict mean;
+  const float* __restrict samples;
+  const float* __restrict ray_x;  // per column: R (cos az, sin az, 0)
+  const float* __restrict ray_y;
+  const float* __restrict ray_z;
+  float* __restrict u;  // NaN: no model, or behind the sensor
+  float* __restrict v;
+  float* __restrict range;
+  float ce, sx, sy, sz;  // the row's cos el, and sin el R e_z
+  float tx, ty, tz;
+  float col_first, col_inv_pitch, row_first, row_inv_pitch;
+};
+
+// Branch-free over restrict rows, so GCC vectorises it (inside warp() it did not).
+inline void project_row(int w, const ProjectRow q) noexcept {
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  for (int x = 0; x < w; ++x) {
+    const float m = q.mean[x];
+    const float qx = m * (q.ce * q.ray_x[x] + q.sx) + q.tx;
+    const float qy = m * (q.ce * q.ray_y[x] + q.sy) + q.ty;
+    const float qz = m * (q.ce * q.ray_z[x] + q.sz) + q.tz;
+    const float horizontal = std::sqrt(qx * qx + qy * qy);
+    const float az = fast_atan2(qy, qx);
+    const float el = fast_atan2(qz, horizontal);
+    const bool ok = (q.samples[x] > 0.0f) & (m > 0.0f) & (qx > 0.0f);
+    q.u[x] = detail::select(ok, (az - q.col_first) * q.col_inv_pitch, nan);
+    q.v[x] = (el - q.row_first) * q.row_inv_pitch;
+    q.range[x] = std::sqrt(horizontal * horizontal + qz * qz);
   }
-  if (has_a) return a - m;
-  if (has_b) return m - b;
-  return 0.0f;
 }
 
 }  // namespace
@@ -146,25 +184,43 @@ ModelWarpCounts ModelWarp::warp(const Pose& current_from_previous, const float* 
   const int w = width_, h = height_;
   const std::size_t n = static_cast<std::size_t>(w) * h;
 
-  // The model's range gradients, metres per pixel, edge-aware (header).
+  // The model's range gradients, metres per pixel, edge-aware (header). A missing neighbour
+  // row is stood in for by the row itself, flagged absent; the first and last columns have one
+  // horizontal neighbour.
   for (int y = 0; y < h; ++y) {
     const std::size_t o = static_cast<std::size_t>(y) * w;
-    for (int x = 0; x < w; ++x) {
-      const std::size_t i = o + x;
-      if (samples[i] <= 0.0f) {
-        grad_col_[i] = 0.0f;
-        grad_row_[i] = 0.0f;
-        continue;
-      }
-      const bool has_l = x > 0 && samples[i - 1] > 0.0f;
-      const bool has_r = x + 1 < w && samples[i + 1] > 0.0f;
-      const bool has_u = y > 0 && samples[i - w] > 0.0f;
-      const bool has_d = y + 1 < h && samples[i + w] > 0.0f;
-      grad_col_[i] = edge_aware_gradient(mean[i], has_l ? mean[i - 1] : 0.0f, has_l,
-                                         has_r ? mean[i + 1] : 0.0f, has_r);
-      grad_row_[i] = edge_aware_gradient(mean[i], has_u ? mean[i - w] : 0.0f, has_u,
-                                         has_d ? mean[i + w] : 0.0f, has_d);
+    const bool up = y > 0, down = y + 1 < h;
+    const float* __restrict m_row = mean + o;
+    const float* __restrict n_row = samples + o;
+    const float* __restrict m_up = up ? m_row - w : m_row;
+    const float* __restrict n_up = up ? n_row - w : n_row;
+    const float* __restrict m_down = down ? m_row + w : m_row;
+    const float* __restrict n_down = down ? n_row + w : n_row;
+    float* __restrict g_col = grad_col_.data() + o;
+    float* __restrict g_row = grad_row_.data() + o;
+    const auto pixel = [&](int x, bool has_l, bool has_r) {
+      const bool modelled = n_row[x] > 0.0f;
+      const bool has_u = up & (n_up[x] > 0.0f), has_d = down & (n_down[x] > 0.0f);
+      const float l = has_l ? m_row[x - 1] : 0.0f, r = has_r ? m_row[x + 1] : 0.0f;
+      g_col[x] = detail::select(modelled, edge_aware_gradient(m_row[x], l, has_l, r, has_r), 0.0f);
+      g_row[x] = detail::select(
+          modelled, edge_aware_gradient(m_row[x], m_up[x], has_u, m_down[x], has_d), 0.0f);
+    };
+    if (w == 1) {
+      pixel(0, false, false);
+      continue;
     }
+    pixel(0, false, n_row[1] > 0.0f);
+    for (int x = 1; x + 1 < w; ++x) {
+      const bool modelled = n_row[x] > 0.0f;
+      const bool has_l = n_row[x - 1] > 0.0f, has_r = n_row[x + 1] > 0.0f;
+      const bool has_u = up & (n_up[x] > 0.0f), has_d = down & (n_down[x] > 0.0f);
+      g_col[x] = detail::select(
+          modelled, edge_aware_gradient(m_row[x], m_row[x - 1], has_l, m_row[x + 1], has_r), 0.0f);
+      g_row[x] = detail::select(
+          modelled, edge_aware_gradient(m_row[x], m_up[x], has_u, m_down[x], has_d), 0.0f);
+    }
+    pixel(w - 1, n_row[w - 2] > 0.0f, false);
   }
 
   // Forward projection with a z-buffer: first, per row and branch-free (so the compiler can
@@ -180,7 +236,6 @@ ModelWarpCounts ModelWarp::warp(const Pose& current_from_previous, const float* 
     ray_y_[j] = r(1, 0) * col_cos_[j] + r(1, 1) * col_sin_[j];
     ray_z_[j] = r(2, 0) * col_cos_[j] + r(2, 1) * col_sin_[j];
   }
-  const float nan = std::numeric_limits<float>::quiet_NaN();
   for (int y = 0; y < h; ++y) {
     const float ce = row_cos_[static_cast<std::size_t>(y)];
     const float sx = row_sin_[static_cast<std::size_t>(y)] * r(0, 2);
@@ -195,20 +250,19 @@ ModelWarpCounts ModelWarp::warp(const Pose& current_from_previous, const float* 
     const float* __restrict rx = ray_x_.data();
     const float* __restrict ry = ray_y_.data();
     const float* __restrict rz = ray_z_.data();
-    for (int x = 0; x < w; ++x) {
-      const float m = m_row[x];
-      const float qx = m * (ce * rx[x] + sx) + tx;
-      const float qy = m * (ce * ry[x] + sy) + ty;
-      const float qz = m * (ce * rz[x] + sz) + tz;
-      const float horizontal = std::sqrt(qx * qx + qy * qy);
-      const float az = fast_atan2(qy, qx);
-      const float el = fast_atan2(qz, horizontal);
-      const bool ok = (n_row[x] > 0.0f) & (m > 0.0f) & (qx > 0.0f);
-      u_row[x] = ok ? (az - col_first_) * col_inv_pitch_ : nan;
-      v_row[x] = (el - row_first_) * row_inv_pitch_;
-      range_row[x] = std::sqrt(horizontal * horizontal + qz * qz);
-      if (!cols_uniform_ || !rows_uniform_) {
-        // Unevenly spaced angles: the indices by search (scalar).
+    project_row(w, ProjectRow{m_row, n_row, rx, ry, rz, u_row, v_row, range_row, ce, sx, sy, sz, tx,
+                              ty, tz, col_first_, col_inv_pitch_, row_first_, row_inv_pitch_});
+    if (!cols_uniform_ || !rows_uniform_) {
+      // Unevenly spaced angles: the indices by search (scalar), from the same az and el.
+      for (int x = 0; x < w; ++x) {
+        const float m = m_row[x];
+        const float qx = m * (ce * rx[x] + sx) + tx;
+        const float qy = m * (ce * ry[x] + sy) + ty;
+        const float qz = m * (ce * rz[x] + sz) + tz;
+        const float horizontal = std::sqrt(qx * qx + qy * qy);
+        const float az = fast_atan2(qy, qx);
+        const float el = fast_atan2(qz, horizontal);
+        const bool ok = (n_row[x] > 0.0f) & (m > 0.0f) & (qx > 0.0f);
         if (ok && !cols_uniform_) u_row[x] = w > 1 ? searched_index(col_azimuth_rad_, az) : 0.0f;
         if (!rows_uniform_) v_row[x] = h > 1 ? searched_index(row_elevation_rad_, el) : 0.0f;
       }
