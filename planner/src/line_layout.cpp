@@ -47,10 +47,23 @@ void fit_segments(std::vector<Segment>& segments, double min_spacing_rad, double
     // can change only where two segments overlap, and those are merged here).
     std::sort(segments.begin(), segments.end(),
               [](const Segment& a, const Segment& b) { return a.top_rad > b.top_rad; });
+    // A marked segment widened into an unmarked neighbour (a region into the gap beside it)
+    // takes the overlap from the gap when the rest still holds the gap's lines.
     std::size_t out = 0;
     for (std::size_t i = 1; i < segments.size(); ++i) {
       Segment& last = segments[out];
-      const Segment& next = segments[i];
+      Segment next = segments[i];
+      if (next.top_rad > last.bottom_rad && last.marked != next.marked) {
+        Segment& gap = last.marked ? next : last;
+        const double top = last.marked ? last.bottom_rad : gap.top_rad;
+        const double bottom = last.marked ? gap.bottom_rad : next.top_rad;
+        if (top - bottom >= gap.lines * std::max(min_spacing_rad, 0.0) * (1.0 + kShortSlack) &&
+            top > bottom) {
+          gap.top_rad = top;
+          gap.bottom_rad = bottom;
+          changed = true;
+        }
+      }
       if (next.top_rad > last.bottom_rad) {  // strict: touching segments stay apart
         last.bottom_rad = std::min(last.bottom_rad, next.bottom_rad);
         last.lines += next.lines;

@@ -130,6 +130,32 @@ TEST(MultiPlanner, StepLimitFillsTheGapsBetweenRegions) {
             static_cast<int>(std::ceil(gap_deg / 2.0)) - 1);
 }
 
+// A region too short for its lines at the optical resolution is widened about its centre into
+// the gaps beside it, which keep their lines outside it (they used to be merged with it, and
+// every line went uniformly over the whole field).
+TEST(MultiPlanner, ANarrowRegionIsWidenedIntoTheGapsNotMergedWithThem) {
+  const ScanGeometry g;  // 80 lines, optical resolution 0.082 deg
+  SaliencyMap map = grid_map(g, 4);
+  paint_rows(map, 38, 40, 0.9f);  // [1.5625, -0.78125] deg: 2.34 deg
+  PlannerConfig c = multi_config();
+  c.wta.margin_deg = 0.0;
+  c.wta.row_filter_sigma_deg = 0.0;
+  c.multi.min_outside_share = 0.05;  // 4 lines outside, 76 in the region: 6.232 deg needed
+  const PlanResult r = make_planner(c)->plan(map, g, 1);
+  expect_valid(r, g);
+  ASSERT_EQ(r.regions.size(), 1u);
+  const double centre = 0.5 * (1.5625 - 0.78125);
+  EXPECT_NEAR(rad_to_deg(r.regions[0].top_rad), centre + 0.5 * 76 * 0.082, 1e-6);
+  EXPECT_NEAR(rad_to_deg(r.regions[0].bottom_rad), centre - 0.5 * 76 * 0.082, 1e-6);
+  EXPECT_EQ(count_in(r.plan.elevation_rad, r.regions[0]), 76);
+  EXPECT_EQ(count_in(r.plan.elevation_rad, {deg_to_rad(31.25), r.regions[0].top_rad}) +
+                count_in(r.plan.elevation_rad, {r.regions[0].bottom_rad, deg_to_rad(-31.25)}),
+            4);
+  for (std::size_t i = 1; i < r.plan.elevation_rad.size(); ++i) {
+    EXPECT_GE(rad_to_deg(r.plan.elevation_rad[i - 1] - r.plan.elevation_rad[i]), 0.082 - 1e-9);
+  }
+}
+
 TEST(MultiPlanner, ValidateNamesTheField) {
   PlannerConfig c = multi_config();
   c.multi.max_regions = 0;
@@ -242,7 +268,7 @@ TEST(Prediction, TwoMovingBlobsAreTrackedSeparately) {
     expect_valid(r, g);
   }
   ASSERT_EQ(r.regions.size(), 2u);
-  const double a_now = 31.25 - (8 + 11) * kSpacingDeg;  // centre of rows 16..21
+  const double a_now = 31.25 - (8 + 11) * kSpacingDeg;   // centre of rows 16..21
   const double b_now = 31.25 - (73 - 11) * kSpacingDeg;  // centre of rows 59..64 + 0.5
   EXPECT_NEAR(centre_deg(r.regions[0]), a_now - 1.171875, 0.5 * kSpacingDeg + 1e-6);
   EXPECT_NEAR(centre_deg(r.regions[1]), b_now + 1.171875, 0.5 * kSpacingDeg + 1e-6);
