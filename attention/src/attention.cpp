@@ -140,6 +140,7 @@ void BackgroundModelConfig::validate() const {
   require_in_half_open(p + "scene_motion_share", scene_motion_share, 0.0, 1.0);
   require_in_half_open(p + "scene_relearn_rate", scene_relearn_rate, 0.0, 1.0);
   require_in_range(p + "min_component_pixels", min_component_pixels, 1.0, 1e8);
+  require_in_range(p + "min_persistent_pixels", min_persistent_pixels, 0.0, 1e8);
   require_in_half_open(p + "max_component_share", max_component_share, 0.0, 1.0);
   require_in_range(p + "min_fill", min_fill, 0.0, 1.0);
   require_in_range(p + "min_component_cols", min_component_cols, 1.0, 1e6);

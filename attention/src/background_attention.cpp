@@ -504,6 +504,8 @@ class BackgroundAttentionImpl final : public BackgroundAttention {
   int cut_slivers(const cv::Range& band);
   int attach_slivers(const cv::Range& band);
   void filter_components(BackgroundFrameCounts& counts);
+  void mark_sized(int count, const cv::Range& band);
+  bool sized(int component) const { return sized_[static_cast<std::size_t>(component)] != 0; }
   void update_and_score(const Frame& frame, const KernelParams& p, cv::Mat1f& saliency);
   cv::Mat1f plane_copy(int plane, bool square_root) const;
 
@@ -530,8 +532,9 @@ class BackgroundAttentionImpl final : public BackgroundAttention {
   ComponentLabeller labeller_;                   // step 5: allocation-free labelling
   std::vector<ComponentStats> component_stats_;  // step 5: per component of the last labelling
   std::vector<Label> component_label_;
-  std::vector<int> flood_;         // step 5: pixels to visit while attaching slivers
-  int first_foreground_row_ = -1;  // rows [first, last] hold every foreground pixel; -1: none
+  std::vector<std::uint8_t> sized_;  // step 5: per component of the last labelling: not noise
+  std::vector<int> flood_;           // step 5: pixels to visit while attaching slivers
+  int first_foreground_row_ = -1;    // rows [first, last] hold every foreground pixel; -1: none
   int last_foreground_row_ = -1;
 
   std::optional<Pose> previous_pose_;
@@ -578,6 +581,7 @@ void BackgroundAttentionImpl::adopt_grid(const Frame& frame) {
   labeller_.reserve(height_, width_);
   const std::size_t most_components = ((h + 1) / 2) * ((w + 1) / 2) + 1;
   component_stats_.reserve(most_components);
+  sized_.reserve(most_components);
   row_cos_.resize(h);
   row_sin_.resize(h);
   for (std::size_t i = 0; i < h; ++i) {
@@ -956,10 +960,7 @@ int BackgroundAttentionImpl::cut_slivers(const cv::Range& band) {
   if (min_cols > 1) {
     for (const ComponentRun& run : labeller_.runs()) {
       const int length = run.end - run.begin;
-      if (length >= min_cols || component_stats_[static_cast<std::size_t>(run.component)].area <
-                                    config_.min_component_pixels) {
-        continue;
-      }
+      if (length >= min_cols || !sized(run.component)) continue;
       const int y = band.start + run.row;
       cut_run(foreground_mask_.ptr<std::uint8_t>(y) + run.begin,
               label_.data() + static_cast<std::size_t>(y) * width_ + run.begin, length, 1);
@@ -983,6 +984,35 @@ int BackgroundAttentionImpl::cut_slivers(const cv::Range& band) {
     }
   }
   return cut;
+}
+
+// Step 5's size test for the last labelling (`count` labels, band-relative rows): sized_[c]
+// when component c has min_component_pixels, or min_persistent_pixels and a pixel whose 3 x 3
+// neighbourhood held a salient or noise pixel in the previous frame (previous_label_).
+void BackgroundAttentionImpl::mark_sized(int count, const cv::Range& band) {
+  sized_.assign(static_cast<std::size_t>(std::max(count, 1)), 0);  // capacity reserved
+  const int min_pixels = config_.min_component_pixels;
+  const int min_persistent = config_.min_persistent_pixels;
+  for (int c = 1; c < count; ++c) {
+    sized_[static_cast<std::size_t>(c)] =
+        component_stats_[static_cast<std::size_t>(c)].area >= min_pixels;
+  }
+  if (min_persistent <= 0 || min_persistent >= min_pixels) return;
+  for (const ComponentRun& run : labeller_.runs()) {
+    const auto c = static_cast<std::size_t>(run.component);
+    if (sized_[c] || component_stats_[c].area < min_persistent) continue;
+    const int y = band.start + run.row;
+    const int x0 = std::max(run.begin - 1, 0), x1 = std::min(run.end + 1, width_);
+    for (int yy = std::max(y - 1, 0); yy <= std::min(y + 1, height_ - 1) && !sized_[c]; ++yy) {
+      const Label* previous = previous_label_.data() + static_cast<std::size_t>(yy) * width_;
+      for (int x = x0; x < x1; ++x) {
+        if (previous[x] == kAccepted || previous[x] == kNoise) {
+          sized_[c] = 1;
+          break;
+        }
+      }
+    }
+  }
 }
 
 // Step 5 (paper: "We remove these artifacts by filtering connected components by size and
@@ -1014,12 +1044,9 @@ void BackgroundAttentionImpl::filter_components(BackgroundFrameCounts& counts) {
   if (config_.min_component_cols > 1 || min_rows_ > 1) {
     // Size before shape: a component too small is noise whatever its shape. Its pixels leave
     // the mask, then the slivers are cut from what is left.
-    labeller_.label_runs(mask, component_stats_);
+    mark_sized(labeller_.label_runs(mask, component_stats_), band);
     for (const ComponentRun& run : labeller_.runs()) {
-      if (component_stats_[static_cast<std::size_t>(run.component)].area >=
-          config_.min_component_pixels) {
-        continue;
-      }
+      if (sized(run.component)) continue;
       fill_run(run, kNoise);
       std::fill(mask.ptr<std::uint8_t>(run.row) + run.begin,
                 mask.ptr<std::uint8_t>(run.row) + run.end, std::uint8_t{0});
@@ -1030,6 +1057,7 @@ void BackgroundAttentionImpl::filter_components(BackgroundFrameCounts& counts) {
     counts.misclassified += slivers;
   }
   const int count = labeller_.label_runs(mask, component_stats_);
+  mark_sized(count, band);
   const double max_area = config_.max_component_share * static_cast<double>(pixels());
   component_label_.assign(static_cast<std::size_t>(count), kInvalid);
   for (int c = 1; c < count; ++c) {
@@ -1037,7 +1065,7 @@ void BackgroundAttentionImpl::filter_components(BackgroundFrameCounts& counts) {
     const double area = s.area;
     const double box = static_cast<double>(s.width) * s.height;
     Label l = kAccepted;
-    if (area < config_.min_component_pixels) {
+    if (!sized(c)) {
       l = kNoise;
     } else if (area > max_area || area < config_.min_fill * box) {
       l = kMisclassified;

@@ -402,6 +402,45 @@ TEST_F(Background, TinyComponentsAreNoise) {
   }
 }
 
+// min_persistent_pixels: a component too small for min_component_pixels is kept when it
+// overlaps (8-neighbourhood) the previous frame's salient or noise pixels; a new small one, one
+// far from the last, and one below min_persistent_pixels stay noise.
+TEST_F(Background, SmallComponentsThatPersistAreKept) {
+  for (int min_persistent : {0, 6}) {
+    BackgroundModelConfig c;
+    c.min_persistent_pixels = min_persistent;
+    auto a = make(c);
+    warm_up(*a, 30);
+    const cv::Rect small(100, 20, 4, 2);      // 8 pixels: below min_component_pixels (12)
+    const cv::Rect tiny(300, 50, 5, 1);       // 5 pixels: below min_persistent_pixels too
+    const cv::Rect elsewhere(200, 60, 4, 2);  // appears only in the second frame
+    cv::Mat1f r = wall();
+    r(small).setTo(3.0f);
+    r(tiny).setTo(3.0f);
+    const SaliencyMap first = a->process(frame(r));
+    EXPECT_EQ(cv::countNonZero(first.saliency), 0) << min_persistent;  // new: noise
+    EXPECT_EQ(a->stats().last.noise, 13);
+
+    r = wall();
+    r(small + cv::Point(1, 1)).setTo(3.0f);  // moved by a pixel: overlaps the last one
+    r(tiny + cv::Point(1, 0)).setTo(3.0f);
+    r(elsewhere).setTo(3.0f);
+    const SaliencyMap second = a->process(frame(r));
+    const double in_small = mean_in(second.saliency, rect_mask(size(), small + cv::Point(1, 1)));
+    EXPECT_EQ(mean_in(second.saliency, rect_mask(size(), elsewhere)), 0.0);
+    EXPECT_EQ(mean_in(second.saliency, rect_mask(size(), tiny + cv::Point(1, 0))), 0.0);
+    if (min_persistent == 0) {
+      EXPECT_EQ(in_small, 0.0);  // the paper's size test
+      EXPECT_EQ(a->stats().last.accepted, 0);
+    } else {
+      EXPECT_GT(in_small, 0.99);
+      EXPECT_EQ(a->stats().last.accepted_components, 1);
+      EXPECT_EQ(a->stats().last.accepted, 8);
+      EXPECT_EQ(a->stats().last.noise, 13);
+    }
+  }
+}
+
 TEST_F(Background, ThinSliverIsMisclassifiedAndRelearntFast) {
   // The fill criterion on its own: by default this band (2 pixels per row) is already cut by
   // the run test of min_component_cols (test_neighbourhood.cpp), with the same outcome.

@@ -136,6 +136,14 @@ struct BackgroundModelConfig {
   /// default rate, their variance only with noise_teaches_variance). Pixels, default 12,
   /// allowed [1, 1e8].
   int min_component_pixels = 12;
+  /// Step 5, persistence: a component with at least this many pixels but fewer than
+  /// min_component_pixels is not noise when one of its pixels, or one of their 8 neighbours,
+  /// was salient or noise in the previous frame (the model's previous labels; warped into this
+  /// viewpoint with motion_compensation): a small object far away stays where it was, range
+  /// noise does not. It then goes through the shape tests as a large one. Pixels, default 0
+  /// (off: the paper's size test), allowed [0, 1e8]; values >= min_component_pixels change
+  /// nothing.
+  int min_persistent_pixels = 0;
   /// Step 5: components covering more than this share of the image are misclassified
   /// background (relearnt at fast_relearn_rate, not salient). Unitless, default 0.25, allowed
   /// (0, 1].
