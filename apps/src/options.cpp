@@ -1,7 +1,10 @@
 #include "options.hpp"
 
 #include <charconv>
+#include <cstdlib>
 #include <sstream>
+
+#include "fovea/runtime/user_input.hpp"
 
 namespace fovea::app {
 
@@ -25,10 +28,32 @@ void add_loop_options(CLI::App* command, LoopOptions& options) {
   command->add_option("--threshold", c.planner.wta.threshold,
                       "per-row saliency threshold of the winner-takes-all planner")
       ->capture_default_str();
+  command
+      ->add_option("--set", options.set,
+                   "NAME=VALUE: any steering parameter (docs/protocol.md, user_input), "
+                   "e.g. attention.background.min_component_rows=2; repeatable")
+      ->allow_extra_args(false);
 }
 
 loop::LoopConfig loop_config(const LoopOptions& options) {
   loop::LoopConfig config = options.config;
+  runtime::SteeringSettings settings;
+  settings.attention = config.attention;
+  settings.planner = config.planner;
+  for (const std::string& item : options.set) {
+    const auto eq = item.find('=');
+    const std::string name = item.substr(0, eq);
+    const std::string text = eq == std::string::npos ? "" : item.substr(eq + 1);
+    char* end = nullptr;
+    const double value = std::strtod(text.c_str(), &end);
+    if (eq == std::string::npos || text.empty() || end != text.c_str() + text.size()) {
+      throw CLI::ValidationError("--set", "'" + item + "' is not NAME=VALUE with a number");
+    }
+    const std::string problem = runtime::set_parameter(settings, name, value);
+    if (!problem.empty()) throw CLI::ValidationError("--set", problem);
+  }
+  config.attention = settings.attention;
+  config.planner = settings.planner;
   if (options.no_heuristics) config.attention.background.heuristics = false;
   config.validate();
   return config;

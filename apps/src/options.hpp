@@ -4,6 +4,7 @@
 #include <fstream>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include <CLI/CLI.hpp>
 
@@ -14,13 +15,17 @@ namespace fovea::app {
 struct LoopOptions {
   loop::LoopConfig config;
   bool no_heuristics = false;
+  std::vector<std::string> set;  ///< --set NAME=VALUE, in order
 };
 
 /// Registers --attention, --planner, --no-heuristics, --pipeline-depth, --outside-share,
-/// --margin-deg, --threshold on `command`, writing into `options`.
+/// --margin-deg, --threshold and --set NAME=VALUE (any steering parameter, e.g.
+/// attention.background.min_component_rows=2; repeatable) on `command`, writing into `options`.
 void add_loop_options(CLI::App* command, LoopOptions& options);
 
-/// The validated config (throws ConfigError naming the bad field).
+/// The validated config: --set applied in order, then --no-heuristics (throws ConfigError
+/// naming the bad field, CLI::ValidationError for a --set that is not NAME=VALUE or names no
+/// parameter).
 loop::LoopConfig loop_config(const LoopOptions& options);
 
 /// Writes `value` (anything with operator<<, e.g. nlohmann::json) and a newline to `path`;

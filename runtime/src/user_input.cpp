@@ -40,6 +40,19 @@ Setter wta(double planner::WtaConfig::*field) {
   };
 }
 
+Setter multi(double planner::MultiConfig::*field) {
+  return [field](SteeringSettings& s, double v) {
+    s.planner.multi.*field = v;
+    return std::string();
+  };
+}
+Setter predict(double planner::PredictConfig::*field) {
+  return [field](SteeringSettings& s, double v) {
+    s.planner.predict.*field = v;
+    return std::string();
+  };
+}
+
 const std::map<std::string, Setter>& setters() {
   using B = attention::BackgroundModelConfig;
   static const std::map<std::string, Setter> table = {
@@ -57,13 +70,30 @@ const std::map<std::string, Setter>& setters() {
       {"attention.background.scene_motion_share", real(&B::scene_motion_share)},
       {"attention.background.component_filter", flag(&B::component_filter)},
       {"attention.background.min_component_pixels", integer(&B::min_component_pixels)},
+      {"attention.background.min_persistent_pixels", integer(&B::min_persistent_pixels)},
       {"attention.background.max_component_share", real(&B::max_component_share)},
       {"attention.background.min_fill", real(&B::min_fill)},
       {"attention.background.fast_relearn_rate", real(&B::fast_relearn_rate)},
+      {"attention.background.min_component_cols", integer(&B::min_component_cols)},
+      {"attention.background.min_component_rows", integer(&B::min_component_rows)},
+      {"attention.background.slivers_attach", flag(&B::slivers_attach)},
+      {"attention.background.noise_teaches_variance", flag(&B::noise_teaches_variance)},
+      {"attention.background.motion_compensation", flag(&B::motion_compensation)},
+      {"attention.background.motion_compensation_check", flag(&B::motion_compensation_check)},
+      {"attention.background.motion_compensation_min_rows",
+       integer(&B::motion_compensation_min_rows)},
       {"planner.wta.row_filter_sigma_deg", wta(&planner::WtaConfig::row_filter_sigma_deg)},
       {"planner.wta.threshold", wta(&planner::WtaConfig::threshold)},
       {"planner.wta.margin_deg", wta(&planner::WtaConfig::margin_deg)},
       {"planner.wta.outside_share", wta(&planner::WtaConfig::outside_share)},
+      {"planner.multi.min_weight_share", multi(&planner::MultiConfig::min_weight_share)},
+      {"planner.multi.min_outside_share", multi(&planner::MultiConfig::min_outside_share)},
+      {"planner.predict.accel_sigma_deg_s2", predict(&planner::PredictConfig::accel_sigma_deg_s2)},
+      {"planner.predict.measurement_sigma_deg",
+       predict(&planner::PredictConfig::measurement_sigma_deg)},
+      {"planner.predict.widen_sigmas", predict(&planner::PredictConfig::widen_sigmas)},
+      {"planner.predict.max_widen_deg", predict(&planner::PredictConfig::max_widen_deg)},
+      {"planner.predict.gate_deg", predict(&planner::PredictConfig::gate_deg)},
   };
   return table;
 }
@@ -80,6 +110,16 @@ SteeringDecision refuse(const SteeringSettings& current, std::string reason) {
 
 }  // namespace
 
+std::string set_parameter(SteeringSettings& settings, const std::string& name, double value) {
+  const auto it = setters().find(name);
+  if (it == setters().end()) {
+    return "unknown parameter \"" + name + "\" (see docs/protocol.md, user_input, for the names)";
+  }
+  if (!std::isfinite(value)) return name + " is not finite";
+  const std::string problem = it->second(settings, value);
+  return problem.empty() ? problem : name + " " + problem;
+}
+
 std::vector<std::string> steering_parameter_names() {
   std::vector<std::string> names;
   for (const auto& [name, setter] : setters()) names.push_back(name);
@@ -94,14 +134,8 @@ SteeringDecision decide_steering(const SteeringSettings& current, const Steering
     case UserInputKind::set_attention: {
       next.attention.algorithm = input.algorithm;
       for (const protocol::Parameter& p : input.parameters) {
-        const auto it = setters().find(p.name);
-        if (it == setters().end()) {
-          return refuse(current, "unknown parameter \"" + p.name +
-                                     "\" (see docs/protocol.md, user_input, for the names)");
-        }
-        if (!std::isfinite(p.value)) return refuse(current, p.name + " is not finite");
-        const std::string problem = it->second(next, p.value);
-        if (!problem.empty()) return refuse(current, p.name + " " + problem);
+        std::string problem = set_parameter(next, p.name, p.value);
+        if (!problem.empty()) return refuse(current, std::move(problem));
       }
       try {
         next.attention.validate();

@@ -103,6 +103,25 @@ TEST(RuntimeSteering, AttentionParametersAreValidated) {
   EXPECT_GE(steering_parameter_names().size(), 20u);
 }
 
+TEST(RuntimeSteering, SetParameterSetsOneFieldOrSaysWhyNot) {
+  SteeringSettings s;
+  EXPECT_EQ(set_parameter(s, "attention.background.min_persistent_pixels", 6.0), "");
+  EXPECT_EQ(s.attention.background.min_persistent_pixels, 6);
+  EXPECT_EQ(set_parameter(s, "planner.multi.min_outside_share", 0.02), "");
+  EXPECT_EQ(s.planner.multi.min_outside_share, 0.02);
+  EXPECT_EQ(set_parameter(s, "attention.background.slivers_attach", 0.0), "");
+  EXPECT_FALSE(s.attention.background.slivers_attach);
+  const SteeringSettings before = s;
+  EXPECT_EQ(set_parameter(s, "attention.background.min_component_rows", 1.5),
+            "attention.background.min_component_rows must be an integer");
+  EXPECT_NE(set_parameter(s, "planner.wta.threshold", std::nan("")).find("not finite"),
+            std::string::npos);
+  EXPECT_NE(set_parameter(s, "no.such.name", 1.0).find("unknown parameter \"no.such.name\""),
+            std::string::npos);
+  EXPECT_EQ(s.attention.background.min_component_rows,
+            before.attention.background.min_component_rows);
+}
+
 TEST(RuntimeSteering, BandsHeuristicsAndWithdraw) {
   const ScanGeometry g;  // 62.5 deg vertical field, 0.082 deg optical resolution
   SteeringSettings startup;

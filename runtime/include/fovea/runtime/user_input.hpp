@@ -29,6 +29,12 @@ struct SteeringSettings {
 /// integers an integral value.
 std::vector<std::string> steering_parameter_names();
 
+/// Sets one named parameter (a steering_parameter_names() entry) in `settings`. Returns ""
+/// when set, else why not (unknown name, a value not finite, not 0 or 1 for a boolean, not
+/// integral for an integer); `settings` is then unchanged. Ranges are not checked here: the
+/// configs' validate() does that. Used by decide_steering and by the CLI's --set.
+std::string set_parameter(SteeringSettings& settings, const std::string& name, double value);
+
 struct SteeringDecision {
   bool accepted = false;
   std::string reason;         ///< why refused, or what will be applied when accepted
