@@ -175,7 +175,9 @@ void apply_improvement_options(const ImprovementOptions& options, loop::LoopConf
 
 // The ablation's persistence setting: components of 6 to 11 pixels kept when they persist
 // (measured on the six scenes with a 2 ms flyback: 4 lets the manipulator's table flicker in,
-// 6 keeps robot-approach-moving's distant robot from its first frames).
+// 6 keeps robot-approach-moving's distant robot from its first frames). Not in "all": with the
+// warped model it costs share (background-mc on robot-crossing-moving 93 -> 90%,
+// robot-approach-moving 77 -> 73%; the warp's misregistered edges persist too).
 constexpr int kAblationPersistentPixels = 6;
 
 std::vector<AblationVariant> ablation_variants(const loop::LoopConfig& base) {
@@ -225,9 +227,8 @@ std::vector<AblationVariant> ablation_variants(const loop::LoopConfig& base) {
   {
     AblationVariant a{"all", "", paper};
     a.description = std::string(mc ? "background-mc, " : "") +
-                    "persistence, prediction, immediate steering, multi-region";
+                    "prediction, immediate steering, multi-region";
     if (mc) a.config.attention.algorithm = "background-mc";
-    a.config.attention.background.min_persistent_pixels = kAblationPersistentPixels;
     a.config.planner.predict.enabled = true;
     a.config.steering = loop::Steering::immediate;
     a.config.planner.algorithm = "multi";
