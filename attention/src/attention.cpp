@@ -145,6 +145,7 @@ void BackgroundModelConfig::validate() const {
   require_in_range(p + "min_fill", min_fill, 0.0, 1.0);
   require_in_range(p + "min_component_cols", min_component_cols, 1.0, 1e6);
   require_in_range(p + "min_component_rows", min_component_rows, 1.0, 1e6);
+  require_in_range(p + "min_attach_rows", min_attach_rows, 1.0, 1e6);
   require_in_half_open(p + "fast_relearn_rate", fast_relearn_rate, 0.0, 1.0);
   require_in_range(p + "motion_compensation_search_cols", motion_compensation_search_cols, 0.0,
                    64.0);

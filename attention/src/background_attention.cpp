@@ -1095,8 +1095,9 @@ void BackgroundAttentionImpl::filter_components(BackgroundFrameCounts& counts) {
   }
 }
 
-// Step 5: slivers 8-connected to an accepted component, directly or through other slivers, are
-// part of that object (a thin post on a robot, an arm's thin gripper): accepted. Returns how
+// Step 5: slivers 8-connected to an accepted component at least min_attach_rows tall, directly
+// or through other slivers, are part of that object (a thin post on a robot, an arm's thin
+// gripper): accepted. Returns how
 // many. A flood fill over the sliver pixels of the band, seeded from the accepted components'
 // runs (the last labelling's): the sliver pixels touching a run are those of the three rows
 // around it, from one column before to one after.
@@ -1117,7 +1118,10 @@ int BackgroundAttentionImpl::attach_slivers(const cv::Range& band) {
     }
   };
   for (const ComponentRun& run : labeller_.runs()) {
-    if (component_label_[static_cast<std::size_t>(run.component)] != kAccepted) continue;
+    const auto c = static_cast<std::size_t>(run.component);
+    if (component_label_[c] != kAccepted || component_stats_[c].height < config_.min_attach_rows) {
+      continue;
+    }
     visit_rows(band.start + run.row, run.begin - 1, run.end);
   }
   while (!flood_.empty()) {

@@ -77,6 +77,7 @@ const std::map<std::string, Setter>& setters() {
       {"attention.background.min_component_cols", integer(&B::min_component_cols)},
       {"attention.background.min_component_rows", integer(&B::min_component_rows)},
       {"attention.background.slivers_attach", flag(&B::slivers_attach)},
+      {"attention.background.min_attach_rows", integer(&B::min_attach_rows)},
       {"attention.background.noise_teaches_variance", flag(&B::noise_teaches_variance)},
       {"attention.background.motion_compensation", flag(&B::motion_compensation)},
       {"attention.background.motion_compensation_check", flag(&B::motion_compensation_check)},

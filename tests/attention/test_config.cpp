@@ -163,6 +163,8 @@ TEST(BackgroundModelConfig, EveryOutOfRangeFieldIsNamed) {
       {"odometry_search_max_rows", [](auto& c) { c.odometry_search_max_rows = 65; }},
       {"min_component_cols", [](auto& c) { c.min_component_cols = 0; }},
       {"min_component_rows", [](auto& c) { c.min_component_rows = 0; }},
+      {"min_attach_rows", [](auto& c) { c.min_attach_rows = 0; }},
+      {"min_persistent_pixels", [](auto& c) { c.min_persistent_pixels = -1; }},
       {"motion_compensation_search_cols", [](auto& c) { c.motion_compensation_search_cols = -1; }},
       {"motion_compensation_search_rows", [](auto& c) { c.motion_compensation_search_rows = 65; }},
   };

@@ -231,6 +231,35 @@ TEST_F(Neighbourhood, TallOneColumnSliverIsCutAndAFiveByFiveObjectKept) {
             1e-5);
 }
 
+// A one-row component (a flickering horizontal edge) is accepted, but slivers hang on it only
+// with min_attach_rows 1: by default (2) the leg under it is cut like any table leg.
+TEST_F(Neighbourhood, SliversDoNotHangOnAOneRowComponent) {
+  for (int min_attach_rows : {1, 2}) {
+    BackgroundModelConfig c;
+    c.min_attach_rows = min_attach_rows;
+    auto a = make_background_attention(c);
+    for (int k = 0; k < 30; ++k) process(*a, scene(Pose::Identity(), {}), Pose::Identity());
+    cv::Mat1f r = scene(Pose::Identity(), {});
+    const cv::Rect edge(200, 40, 30, 1), leg(214, 41, 2, 10);
+    r(edge).setTo(3.0f);
+    r(leg).setTo(3.0f);
+    const SaliencyMap s = process(*a, r, Pose::Identity());
+    const BackgroundFrameCounts& last = a->stats().last;
+    EXPECT_GT(mean_in(s.saliency, rect_mask(size(), edge)), 0.99);
+    EXPECT_EQ(last.accepted_components, 1);
+    if (min_attach_rows == 1) {
+      EXPECT_EQ(last.slivers_attached, 20);
+      EXPECT_EQ(last.accepted, 50);
+      EXPECT_GT(mean_in(s.saliency, rect_mask(size(), leg)), 0.99);
+    } else {
+      EXPECT_EQ(last.slivers_attached, 0);
+      EXPECT_EQ(last.slivers, 20);
+      EXPECT_EQ(last.accepted, 30);
+      EXPECT_EQ(mean_in(s.saliency, rect_mask(size(), leg)), 0.0);
+    }
+  }
+}
+
 // A sliver that hangs on an accepted component (a robot's 2-column mast on its body) is part of
 // the object; with slivers_attach off it is cut like a table leg.
 TEST_F(Neighbourhood, ThinPostOnAnObjectIsAttached) {

@@ -92,6 +92,7 @@ class Reference {
     }
 
     std::vector<Kind> kind(pixels_.size(), Kind::invalid);
+    std::vector<bool> seed(pixels_.size(), false);  // step 5: slivers may attach here
     cv::Mat1b mask(h, w, std::uint8_t{0});
     int valid = 0, learnt = 0, foreground = 0, farther = 0;
     for (int i = 0; i < h; ++i) {
@@ -253,10 +254,13 @@ class Reference {
             k = Kind::misclassified;
           } else {
             k = Kind::accepted;
+            seed[static_cast<std::size_t>(i) * w + j] =
+                stats.at<int>(l, cv::CC_STAT_HEIGHT) >= c_.min_attach_rows;
           }
         }
       }
-      // Slivers touching an accepted pixel join it, until nothing changes.
+      // Slivers touching a seed (a pixel of an accepted component min_attach_rows tall, or a
+      // sliver that joined one) join it, until nothing changes.
       for (bool grew = c_.slivers_attach; grew;) {
         grew = false;
         for (int i = 0; i < h; ++i) {
@@ -266,8 +270,9 @@ class Reference {
             for (int a = std::max(0, i - 1); a <= std::min(h - 1, i + 1) && k == Kind::sliver;
                  ++a) {
               for (int b = std::max(0, j - 1); b <= std::min(w - 1, j + 1); ++b) {
-                if (kind[static_cast<std::size_t>(a) * w + b] != Kind::accepted) continue;
+                if (!seed[static_cast<std::size_t>(a) * w + b]) continue;
                 k = Kind::accepted;
+                seed[static_cast<std::size_t>(i) * w + j] = true;
                 grew = true;
                 break;
               }
