@@ -70,6 +70,20 @@ void per_pixel_counters(benchmark::State& state, const Frame& f) {
       px, benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
 }
 
+/// Times `a` (anything with process_into) in the steady state: one pass over `fs` first, then
+/// the frames played ping-pong, one per iteration, into one reused map.
+template <typename Processor>
+void time_steady_state(benchmark::State& state, Processor& a, const std::vector<Frame>& fs) {
+  SaliencyMap map;
+  for (const Frame& f : fs) a.process_into(f, map);
+  std::size_t i = 0;
+  for (auto _ : state) {
+    a.process_into(fs[ping_pong(i++, fs.size())], map);
+    benchmark::DoNotOptimize(map.saliency.data);
+  }
+  per_pixel_counters(state, fs.front());
+}
+
 void BM_Receiver(benchmark::State& state) {
   const auto& r = recording();
   receiver::FrameAssembler a(r.geometry);
@@ -92,14 +106,7 @@ void BM_Attention(benchmark::State& state) {
   attention::AttentionConfig config;
   config.background.heuristics = heuristics;
   auto a = attention::make_attention(config);
-  SaliencyMap map;
-  for (const Frame& f : fs) a->process_into(f, map);  // warm: model learnt, buffers made
-  std::size_t i = 0;
-  for (auto _ : state) {
-    a->process_into(fs[ping_pong(i++, fs.size())], map);
-    benchmark::DoNotOptimize(map.saliency.data);
-  }
-  per_pixel_counters(state, fs.front());
+  time_steady_state(state, *a, fs);  // warm: model learnt, buffers made
 }
 BENCHMARK(BM_Attention)
     ->ArgNames({"heuristics", "size"})
@@ -122,14 +129,7 @@ void BM_AttentionKernels(benchmark::State& state) {
   attention::AttentionConfig config;
   config.background.kernels = build;
   auto a = attention::make_attention(config);
-  SaliencyMap map;
-  for (const Frame& f : fs) a->process_into(f, map);
-  std::size_t i = 0;
-  for (auto _ : state) {
-    a->process_into(fs[ping_pong(i++, fs.size())], map);
-    benchmark::DoNotOptimize(map.saliency.data);
-  }
-  per_pixel_counters(state, fs.front());
+  time_steady_state(state, *a, fs);
   state.SetLabel(std::string(attention::to_string(build)));
 }
 BENCHMARK(BM_AttentionKernels)
@@ -145,14 +145,7 @@ void BM_AttentionMoving(benchmark::State& state, std::string algorithm) {
   attention::AttentionConfig config;
   config.algorithm = algorithm;
   auto a = attention::make_attention(config);
-  SaliencyMap map;
-  for (const Frame& f : fs) a->process_into(f, map);
-  std::size_t i = 0;
-  for (auto _ : state) {
-    a->process_into(fs[ping_pong(i++, fs.size())], map);
-    benchmark::DoNotOptimize(map.saliency.data);
-  }
-  per_pixel_counters(state, fs.front());
+  time_steady_state(state, *a, fs);
 }
 BENCHMARK_CAPTURE(BM_AttentionMoving, background, std::string("background"))
     ->Unit(benchmark::kMicrosecond);
@@ -164,14 +157,7 @@ void BM_Peer(benchmark::State& state, std::string name) {
   peers::PeerConfig config;
   config.algorithm = name;
   auto p = peers::make_peer(config);
-  SaliencyMap map;
-  for (const Frame& f : fs) p->process_into(f, map);
-  std::size_t i = 0;
-  for (auto _ : state) {
-    p->process_into(fs[ping_pong(i++, fs.size())], map);
-    benchmark::DoNotOptimize(map.saliency.data);
-  }
-  per_pixel_counters(state, fs.front());
+  time_steady_state(state, *p, fs);
 }
 
 void BM_Planner(benchmark::State& state) {

@@ -13,9 +13,16 @@ namespace {
 /// How a parameter value lands in the settings; returns an error text or "".
 using Setter = std::function<std::string(SteeringSettings&, double)>;
 
-Setter real(double attention::BackgroundModelConfig::*field) {
+// The settings' sections a parameter lives in.
+attention::BackgroundModelConfig& background(SteeringSettings& s) { return s.attention.background; }
+planner::WtaConfig& wta(SteeringSettings& s) { return s.planner.wta; }
+planner::MultiConfig& multi(SteeringSettings& s) { return s.planner.multi; }
+planner::PredictConfig& predict(SteeringSettings& s) { return s.planner.predict; }
+
+template <auto Section, typename Config>
+Setter real(double Config::*field) {
   return [field](SteeringSettings& s, double v) {
-    s.attention.background.*field = v;
+    Section(s).*field = v;
     return std::string();
   };
 }
@@ -33,47 +40,28 @@ Setter integer(int attention::BackgroundModelConfig::*field) {
     return std::string();
   };
 }
-Setter wta(double planner::WtaConfig::*field) {
-  return [field](SteeringSettings& s, double v) {
-    s.planner.wta.*field = v;
-    return std::string();
-  };
-}
-
-Setter multi(double planner::MultiConfig::*field) {
-  return [field](SteeringSettings& s, double v) {
-    s.planner.multi.*field = v;
-    return std::string();
-  };
-}
-Setter predict(double planner::PredictConfig::*field) {
-  return [field](SteeringSettings& s, double v) {
-    s.planner.predict.*field = v;
-    return std::string();
-  };
-}
 
 const std::map<std::string, Setter>& setters() {
   using B = attention::BackgroundModelConfig;
   static const std::map<std::string, Setter> table = {
-      {"attention.background.match_sigmas", real(&B::match_sigmas)},
-      {"attention.background.min_sigma_m", real(&B::min_sigma_m)},
-      {"attention.background.initial_sigma_m", real(&B::initial_sigma_m)},
-      {"attention.background.history_frames", real(&B::history_frames)},
-      {"attention.background.saliency_scale_sigmas", real(&B::saliency_scale_sigmas)},
+      {"attention.background.match_sigmas", real<background>(&B::match_sigmas)},
+      {"attention.background.min_sigma_m", real<background>(&B::min_sigma_m)},
+      {"attention.background.initial_sigma_m", real<background>(&B::initial_sigma_m)},
+      {"attention.background.history_frames", real<background>(&B::history_frames)},
+      {"attention.background.saliency_scale_sigmas", real<background>(&B::saliency_scale_sigmas)},
       {"attention.background.heuristics", flag(&B::heuristics)},
       {"attention.background.use_odometry", flag(&B::use_odometry)},
-      {"attention.background.odometry_tolerance_m", real(&B::odometry_tolerance_m)},
+      {"attention.background.odometry_tolerance_m", real<background>(&B::odometry_tolerance_m)},
       {"attention.background.closer_farther", flag(&B::closer_farther)},
-      {"attention.background.farther_rate", real(&B::farther_rate)},
+      {"attention.background.farther_rate", real<background>(&B::farther_rate)},
       {"attention.background.scene_motion", flag(&B::scene_motion)},
-      {"attention.background.scene_motion_share", real(&B::scene_motion_share)},
+      {"attention.background.scene_motion_share", real<background>(&B::scene_motion_share)},
       {"attention.background.component_filter", flag(&B::component_filter)},
       {"attention.background.min_component_pixels", integer(&B::min_component_pixels)},
       {"attention.background.min_persistent_pixels", integer(&B::min_persistent_pixels)},
-      {"attention.background.max_component_share", real(&B::max_component_share)},
-      {"attention.background.min_fill", real(&B::min_fill)},
-      {"attention.background.fast_relearn_rate", real(&B::fast_relearn_rate)},
+      {"attention.background.max_component_share", real<background>(&B::max_component_share)},
+      {"attention.background.min_fill", real<background>(&B::min_fill)},
+      {"attention.background.fast_relearn_rate", real<background>(&B::fast_relearn_rate)},
       {"attention.background.min_component_cols", integer(&B::min_component_cols)},
       {"attention.background.min_component_rows", integer(&B::min_component_rows)},
       {"attention.background.slivers_attach", flag(&B::slivers_attach)},
@@ -83,18 +71,19 @@ const std::map<std::string, Setter>& setters() {
       {"attention.background.motion_compensation_check", flag(&B::motion_compensation_check)},
       {"attention.background.motion_compensation_min_rows",
        integer(&B::motion_compensation_min_rows)},
-      {"planner.wta.row_filter_sigma_deg", wta(&planner::WtaConfig::row_filter_sigma_deg)},
-      {"planner.wta.threshold", wta(&planner::WtaConfig::threshold)},
-      {"planner.wta.margin_deg", wta(&planner::WtaConfig::margin_deg)},
-      {"planner.wta.outside_share", wta(&planner::WtaConfig::outside_share)},
-      {"planner.multi.min_weight_share", multi(&planner::MultiConfig::min_weight_share)},
-      {"planner.multi.min_outside_share", multi(&planner::MultiConfig::min_outside_share)},
-      {"planner.predict.accel_sigma_deg_s2", predict(&planner::PredictConfig::accel_sigma_deg_s2)},
+      {"planner.wta.row_filter_sigma_deg", real<wta>(&planner::WtaConfig::row_filter_sigma_deg)},
+      {"planner.wta.threshold", real<wta>(&planner::WtaConfig::threshold)},
+      {"planner.wta.margin_deg", real<wta>(&planner::WtaConfig::margin_deg)},
+      {"planner.wta.outside_share", real<wta>(&planner::WtaConfig::outside_share)},
+      {"planner.multi.min_weight_share", real<multi>(&planner::MultiConfig::min_weight_share)},
+      {"planner.multi.min_outside_share", real<multi>(&planner::MultiConfig::min_outside_share)},
+      {"planner.predict.accel_sigma_deg_s2",
+       real<predict>(&planner::PredictConfig::accel_sigma_deg_s2)},
       {"planner.predict.measurement_sigma_deg",
-       predict(&planner::PredictConfig::measurement_sigma_deg)},
-      {"planner.predict.widen_sigmas", predict(&planner::PredictConfig::widen_sigmas)},
-      {"planner.predict.max_widen_deg", predict(&planner::PredictConfig::max_widen_deg)},
-      {"planner.predict.gate_deg", predict(&planner::PredictConfig::gate_deg)},
+       real<predict>(&planner::PredictConfig::measurement_sigma_deg)},
+      {"planner.predict.widen_sigmas", real<predict>(&planner::PredictConfig::widen_sigmas)},
+      {"planner.predict.max_widen_deg", real<predict>(&planner::PredictConfig::max_widen_deg)},
+      {"planner.predict.gate_deg", real<predict>(&planner::PredictConfig::gate_deg)},
   };
   return table;
 }
