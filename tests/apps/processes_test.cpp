@@ -165,8 +165,11 @@ constexpr int kFrames = 240;
 
 TEST_F(ProcessesTest, SensorNodeClientOverLoopbackBalanceTheirBooks) {
   const std::string frames = std::to_string(kFrames);
+  // --scanner-nice 0 (as tests/runtime's harness): the scanner thread at its default niceness
+  // of +10 starves under a loaded machine (CTest's other tests, a build) and the 240 frames
+  // then do not fit the 60 s.
   Child sensor({"sensor", "--scene", "robot-crossing", "--listen", "127.0.0.1:0", "--speed", "4",
-                "--frames", frames, "--duration", "60", "--stats-json",
+                "--frames", frames, "--duration", "60", "--scanner-nice", "0", "--stats-json",
                 (dir_ / "sensor.json").string()},
                dir_ / "sensor.log");
   ASSERT_TRUE(sensor.started());
