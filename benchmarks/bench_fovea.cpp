@@ -12,6 +12,7 @@
 
 #include <opencv2/core.hpp>
 
+#include "fovea/attention/model_warp.hpp"
 #include "fovea/loop/evaluation.hpp"
 #include "fovea/peers/peers.hpp"
 #include "fovea/peers/workload.hpp"
@@ -151,6 +152,49 @@ BENCHMARK_CAPTURE(BM_AttentionMoving, background, std::string("background"))
     ->Unit(benchmark::kMicrosecond);
 BENCHMARK_CAPTURE(BM_AttentionMoving, background_mc, std::string("background-mc"))
     ->Unit(benchmark::kMicrosecond);
+
+/// Motion compensation's warp alone (background-mc's largest step): a model learnt on one
+/// uniform frame of robot-crossing-moving (mean = its range where valid) carried by the
+/// odometry's motion to the next uniform frame's viewpoint; avx2: 0 the baseline build, 1 AVX2.
+void BM_ModelWarp(benchmark::State& state) {
+  const auto& fs = moving_frames();
+  const Frame& previous = fs.at(fs.size() / 2);
+  const Frame& current = fs.at(fs.size() / 2 + 1);
+  if (!previous.odometry || !current.odometry) {
+    state.SkipWithError("frames without odometry");
+    return;
+  }
+  const Pose motion =
+      current.odometry->world_from_sensor.inverse() * previous.odometry->world_from_sensor;
+  const std::size_t n = previous.range_m.total();
+  std::vector<float> mean(n), variance(n, 0.01f), samples(n);
+  std::vector<std::uint8_t> label(n, 0);
+  for (int y = 0; y < previous.range_m.rows; ++y) {
+    for (int x = 0; x < previous.range_m.cols; ++x) {
+      const std::size_t i = static_cast<std::size_t>(y) * previous.range_m.cols + x;
+      const bool valid = previous.valid(y, x) != 0;
+      mean[i] = valid ? previous.range_m(y, x) : 0.0f;
+      samples[i] = valid ? 10.0f : 0.0f;
+    }
+  }
+  attention::ModelWarp warp;
+  warp.set_grid(previous.row_elevation_rad, previous.col_azimuth_rad);
+  if (warp.use_wide_build(state.range(0) != 0) != (state.range(0) != 0)) {
+    state.SkipWithError("this CPU has no AVX2");
+    return;
+  }
+  attention::ModelWarpCounts counts;
+  for (auto _ : state) {
+    counts = warp.warp(motion, mean.data(), variance.data(), samples.data(), label.data());
+    benchmark::DoNotOptimize(warp.model().data());
+  }
+  state.counters["px"] = static_cast<double>(n);
+  state.counters["reached"] = counts.reached;
+  state.counters["s_per_px"] = benchmark::Counter(
+      static_cast<double>(n), benchmark::Counter::kIsIterationInvariantRate |
+                                  benchmark::Counter::kInvert);
+}
+BENCHMARK(BM_ModelWarp)->ArgName("avx2")->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
 
 void BM_Peer(benchmark::State& state, std::string name) {
   const auto& fs = frames(static_cast<int>(state.range(0)));

@@ -11,6 +11,16 @@
 
 #include "lanes.hpp"
 
+// The warp's one body and its helpers, inlined into each build (baseline and AVX2). GCC x86-64 only; elsewhere
+// the baseline alone.
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__)
+#define FOVEA_WARP_AVX2 1
+#define FOVEA_WARP_INLINE inline __attribute__((always_inline))
+#else
+#define FOVEA_WARP_AVX2 0
+#define FOVEA_WARP_INLINE inline
+#endif
+
 namespace fovea::attention {
 namespace {
 
@@ -27,7 +37,7 @@ constexpr float kReachRows = 0.75f;
 // few thousandths of the default grid's 0.2 deg column pitch). std::atan2 would cost about
 // half of the warp's time.
 // Branch-free (selects), so the projection loop vectorises.
-inline float fast_atan2(float y, float x) noexcept {
+FOVEA_WARP_INLINE float fast_atan2(float y, float x) noexcept {
   const float ax = std::fabs(x), ay = std::fabs(y);
   const float big = std::max(ax, ay), small = std::min(ax, ay);
   const float z = small / std::max(big, 1e-30f);
@@ -91,7 +101,7 @@ void check_axis(const std::vector<double>& angles, const char* what) {
 // their means; otherwise any finite value). Every case computed and selected, branch-free, so
 // the row loop vectorises (the branches were mispredicted at every depth edge and cost a
 // quarter of the warp).
-inline float edge_aware_gradient(float m, float b, bool has_b, float a, bool has_a) noexcept {
+FOVEA_WARP_INLINE float edge_aware_gradient(float m, float b, bool has_b, float a, bool has_a) noexcept {
   const float back = m - b, ahead = a - m;
   const float larger = std::max(std::fabs(back), std::fabs(ahead));
   const bool smooth = std::fabs(ahead - back) <= 0.05f + 0.25f * larger;
@@ -118,7 +128,7 @@ struct ProjectRow {
 };
 
 // Branch-free over restrict rows, so GCC vectorises it (inside warp() it did not).
-inline void project_row(int w, const ProjectRow q) noexcept {
+FOVEA_WARP_INLINE void project_row(int w, const ProjectRow q) noexcept {
   const float nan = std::numeric_limits<float>::quiet_NaN();
   for (int x = 0; x < w; ++x) {
     const float m = q.mean[x];
@@ -165,21 +175,41 @@ void ModelWarp::set_grid(const std::vector<double>& row_elevation_rad,
   label_.assign(n, 0);
   grad_col_.assign(n, 0.0f);
   grad_row_.assign(n, 0.0f);
-  depth_.assign(n, kNoDepth);
-  source_.assign(n, -1);
+  cell_.assign(n, Cell{kNoDepth, 0.0f, -1});
   u_.assign(n, 0.0f);
   v_.assign(n, 0.0f);
   range_.assign(n, 0.0f);
-  offset_.assign(n, 0.0f);
   won_.assign(n, 0);
   ray_x_.assign(w, 0.0f);
   ray_y_.assign(w, 0.0f);
   ray_z_.assign(w, 0.0f);
 }
 
+
+bool ModelWarp::avx2_available() noexcept {
+#if FOVEA_WARP_AVX2
+  return __builtin_cpu_supports("avx2");
+#else
+  return false;
+#endif
+}
+
+bool ModelWarp::use_wide_build(bool wide) noexcept {
+  wide_ = wide && avx2_available();
+  return wide_;
+}
+
 ModelWarpCounts ModelWarp::warp(const Pose& current_from_previous, const float* mean,
                                 const float* variance, const float* samples,
                                 const std::uint8_t* label) {
+  if (wide_) return warp_avx2(current_from_previous, mean, variance, samples, label);
+  return warp_body(current_from_previous, mean, variance, samples, label);
+}
+
+FOVEA_WARP_INLINE ModelWarpCounts ModelWarp::warp_body(const Pose& current_from_previous,
+                                                       const float* mean, const float* variance,
+                                                       const float* samples,
+                                                       const std::uint8_t* label) {
   ModelWarpCounts counts;
   const int w = width_, h = height_;
   const std::size_t n = static_cast<std::size_t>(w) * h;
@@ -225,8 +255,7 @@ ModelWarpCounts ModelWarp::warp(const Pose& current_from_previous, const float* 
 
   // Forward projection with a z-buffer: first, per row and branch-free (so the compiler can
   // vectorise it), each point's fractional position (u, v) and range |p'|; then the scatter.
-  std::fill(depth_.begin(), depth_.end(), kNoDepth);
-  std::fill(source_.begin(), source_.end(), -1);
+  std::fill(cell_.begin(), cell_.end(), Cell{kNoDepth, 0.0f, -1});
   const Eigen::Matrix3f r = current_from_previous.linear().cast<float>();
   const Eigen::Vector3f t = current_from_previous.translation().cast<float>();
   const float tx = t.x(), ty = t.y(), tz = t.z();
@@ -275,46 +304,54 @@ ModelWarpCounts ModelWarp::warp(const Pose& current_from_previous, const float* 
   // depth edge reach every pixel its surface may now cover: misregistration then shows as the
   // far surface being "farther" (relearnt, never salient), not as a false "closer" line along
   // the edge.
+  // Branch-free per candidate pixel: whether a point reaches a pixel depends on its fraction
+  // of a pixel, and which of two points wins on their ranges, neither predictable; as branches
+  // they cost about 60% of the warp. A candidate that is not reached writes its cell back as
+  // it was. Only the grid's bounds are a branch (false only along the border).
   const float fw = static_cast<float>(w), fh = static_cast<float>(h);
+  Cell* const cells = cell_.data();
   for (std::size_t i = 0; i < n; ++i) {
     const float u = u_[i];
     if (std::isnan(u)) continue;
     ++counts.projected;
     const float v = v_[i];
     const float u0 = std::floor(u), v0 = std::floor(v);
-    const float scale = range_[i] / mean[i];
+    const float range = range_[i];
+    const float scale = range / mean[i];
+    const float gc = grad_col_[i], gr = grad_row_[i];
     bool inside = false;
     for (int dv = 0; dv < 2; ++dv) {
       const float tv = v0 + static_cast<float>(dv);
       if (!(tv >= 0.0f) || !(tv < fh)) continue;
+      const float ev = tv - v;
+      const bool reach_v = std::fabs(ev) <= kReachRows;
+      const std::size_t row = static_cast<std::size_t>(tv) * w;
       for (int du = 0; du < 2; ++du) {
         const float tu = u0 + static_cast<float>(du);
         if (!(tu >= 0.0f) || !(tu < fw)) continue;
+        const float eu = tu - u;
         // A point on a centre (an exact shift) covers that pixel only.
-        if (std::fabs(tu - u) > kReachCols || std::fabs(tv - v) > kReachRows) continue;
-        inside = true;
-        const float corrected =
-            range_[i] + scale * (grad_col_[i] * (tu - u) + grad_row_[i] * (tv - v));
-        const float depth = corrected > 0.0f ? corrected : range_[i];
-        const float offset = std::fabs(tu - u) + std::fabs(tv - v);
-        const std::size_t k = static_cast<std::size_t>(tv) * w + static_cast<std::size_t>(tu);
-        const float current = depth_[k];
-        const float same = 0.01f * std::min(depth, current) + 0.02f;
-        const bool wins = source_[k] < 0 || depth < current - same ||
-                          (std::fabs(depth - current) <= same && offset < offset_[k]);
-        if (wins) {
-          depth_[k] = depth;
-          offset_[k] = offset;
-          source_[k] = static_cast<int>(i);
-        }
+        const bool reach = reach_v & (std::fabs(eu) <= kReachCols);
+        inside |= reach;
+        const float corrected = range + scale * (gc * eu + gr * ev);
+        const float depth = detail::select(corrected > 0.0f, corrected, range);
+        const float offset = std::fabs(eu) + std::fabs(ev);
+        Cell& cell = cells[row + static_cast<std::size_t>(tu)];
+        const Cell old = cell;
+        const float same = 0.01f * std::min(depth, old.depth) + 0.02f;
+        const bool wins = reach & ((old.source < 0) | (depth < old.depth - same) |
+                                   ((std::fabs(depth - old.depth) <= same) & (offset < old.offset)));
+        cell.depth = detail::select(wins, depth, old.depth);
+        cell.offset = detail::select(wins, offset, old.offset);
+        cell.source = wins ? static_cast<int>(i) : old.source;
       }
     }
-    if (!inside) ++counts.outside;
+    counts.outside += !inside;
   }
   // Points that won no pixel: hidden behind a nearer surface (or crowded out by their own).
   std::fill(won_.begin(), won_.end(), std::uint8_t{0});
   for (std::size_t k = 0; k < n; ++k) {
-    if (source_[k] >= 0) won_[static_cast<std::size_t>(source_[k])] = 1;
+    if (cell_[k].source >= 0) won_[static_cast<std::size_t>(cell_[k].source)] = 1;
   }
   int winners = 0;
   for (std::size_t i = 0; i < n; ++i) winners += won_[i];
@@ -330,11 +367,11 @@ ModelWarpCounts ModelWarp::warp(const Pose& current_from_previous, const float* 
     const std::size_t o = static_cast<std::size_t>(y) * w;
     for (int x = 0; x < w; ++x) {
       const std::size_t i = o + x;
-      const int s = source_[i];
+      const int s = cell_[i].source;
       if (s >= 0) {
         ++counts.reached;
         const auto k = static_cast<std::size_t>(s);
-        out_mean[i] = depth_[i];
+        out_mean[i] = cell_[i].depth;
         out_variance[i] = variance[k];
         out_samples[i] = samples[k];
         label_[i] = label[k];
@@ -344,8 +381,8 @@ ModelWarpCounts ModelWarp::warp(const Pose& current_from_previous, const float* 
       std::size_t a = 0, b = 0;
       bool found = false;
       const auto consider = [&](std::size_t p, std::size_t q) {
-        if (source_[p] < 0 || source_[q] < 0) return;
-        if (!found || std::min(depth_[p], depth_[q]) < std::min(depth_[a], depth_[b])) {
+        if (cell_[p].source < 0 || cell_[q].source < 0) return;
+        if (!found || std::min(cell_[p].depth, cell_[q].depth) < std::min(cell_[a].depth, cell_[b].depth)) {
           a = p;
           b = q;
           found = true;
@@ -362,16 +399,16 @@ ModelWarpCounts ModelWarp::warp(const Pose& current_from_previous, const float* 
         continue;
       }
       ++counts.cracks;
-      if (depth_[b] < depth_[a]) std::swap(a, b);  // a: the nearer
-      const auto ka = static_cast<std::size_t>(source_[a]);
-      const auto kb = static_cast<std::size_t>(source_[b]);
+      if (cell_[b].depth < cell_[a].depth) std::swap(a, b);  // a: the nearer
+      const auto ka = static_cast<std::size_t>(cell_[a].source);
+      const auto kb = static_cast<std::size_t>(cell_[b].source);
       label_[i] = label[ka];
-      if (depth_[b] - depth_[a] <= 0.1f * depth_[a]) {
-        out_mean[i] = 0.5f * (depth_[a] + depth_[b]);
+      if (cell_[b].depth - cell_[a].depth <= 0.1f * cell_[a].depth) {
+        out_mean[i] = 0.5f * (cell_[a].depth + cell_[b].depth);
         out_variance[i] = std::max(variance[ka], variance[kb]);
         out_samples[i] = std::min(samples[ka], samples[kb]);
       } else {
-        out_mean[i] = depth_[a];
+        out_mean[i] = cell_[a].depth;
         out_variance[i] = variance[ka];
         out_samples[i] = samples[ka];
       }
@@ -379,5 +416,19 @@ ModelWarpCounts ModelWarp::warp(const Pose& current_from_previous, const float* 
   }
   return counts;
 }
+
+#if FOVEA_WARP_AVX2
+__attribute__((target("avx2"))) ModelWarpCounts ModelWarp::warp_avx2(
+    const Pose& current_from_previous, const float* mean, const float* variance,
+    const float* samples, const std::uint8_t* label) {
+  return warp_body(current_from_previous, mean, variance, samples, label);
+}
+#else
+ModelWarpCounts ModelWarp::warp_avx2(const Pose& current_from_previous, const float* mean,
+                                     const float* variance, const float* samples,
+                                     const std::uint8_t* label) {
+  return warp_body(current_from_previous, mean, variance, samples, label);
+}
+#endif
 
 }  // namespace fovea::attention

@@ -5,6 +5,7 @@
 
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <stdexcept>
 #include <vector>
 
@@ -210,6 +211,40 @@ TEST_F(Warp, NearestSurfaceWinsAndUncoveredPixelsHaveNoModel) {
   // (17.1 columns). About 23 in all.
   EXPECT_GE(uncovered, 21);
   EXPECT_LE(uncovered, 24);
+}
+
+// The AVX2 build is the same code compiled wider, without FMA: the same bits as the baseline
+// build on a model with depth edges, unmodelled holes and a motion that is neither a pure shift
+// nor a pure translation (so every branch of the scatter and the crack filling runs).
+TEST_F(Warp, BothBuildsGiveTheSameBits) {
+  if (!warp.use_wide_build(true)) GTEST_SKIP() << "this CPU has no AVX2 (or the build has one)";
+  cv::Mat1f range = wall_range(grid, 5.0, Pose::Identity());
+  testing::paste_plane_rect(range, grid, Pose::Identity(), 2.0, -0.3, 0.3, -0.3, 0.3);
+  testing::paste_plane_rect(range, grid, Pose::Identity(), 3.1, 0.4, 0.9, -0.5, 0.1);
+  Model m(range);
+  for (std::size_t i = 0; i < m.count.size(); i += 37) m.count[i] = 0.0f;  // no model here
+  for (std::size_t i = 0; i < m.var.size(); ++i) m.var[i] = 1e-4f * static_cast<float>(i % 13);
+  Pose motion = yaw(0.37 * column_pitch_rad(grid)) * translation(0.031, -0.012, 0.004);
+  motion.linear() = motion.linear() * Eigen::AngleAxisd(0.002, Eigen::Vector3d::UnitY()).matrix();
+  const ModelWarpCounts wide = run(m, motion);
+  const std::vector<float> wide_model = warp.model();
+  const std::vector<std::uint8_t> wide_label = warp.label();
+  ASSERT_FALSE(warp.use_wide_build(false));
+  const ModelWarpCounts base = run(m, motion);
+  EXPECT_GT(base.cracks + base.uncovered + base.occluded, 0);
+  EXPECT_EQ(wide.projected, base.projected);
+  EXPECT_EQ(wide.outside, base.outside);
+  EXPECT_EQ(wide.occluded, base.occluded);
+  EXPECT_EQ(wide.reached, base.reached);
+  EXPECT_EQ(wide.cracks, base.cracks);
+  EXPECT_EQ(wide.uncovered, base.uncovered);
+  ASSERT_EQ(wide_model.size(), warp.model().size());
+  int differing = 0;
+  for (std::size_t i = 0; i < wide_model.size(); ++i) {
+    differing += std::memcmp(&wide_model[i], &warp.model()[i], sizeof(float)) != 0;
+  }
+  EXPECT_EQ(differing, 0);
+  EXPECT_EQ(wide_label, warp.label());
 }
 
 TEST(WarpGrid, BadGridsAreRejected) {

@@ -77,7 +77,23 @@ class ModelWarp {
   /// The warped labels, width() * height() bytes.
   std::vector<std::uint8_t>& label() noexcept { return label_; }
 
+  /// The build warp() runs: the same code compiled for the baseline ISA or, on x86-64 with
+  /// GCC, for AVX2 (without FMA, so both give the same bits). By default the widest the CPU
+  /// runs; `wide` = false forces the baseline (tests compare the two). Returns whether the
+  /// AVX2 build is now in use.
+  bool use_wide_build(bool wide) noexcept;
+  bool wide_build() const noexcept { return wide_; }
+
  private:
+  ModelWarpCounts warp_body(const Pose& current_from_previous, const float* mean,
+                            const float* variance, const float* samples,
+                            const std::uint8_t* label);
+  ModelWarpCounts warp_avx2(const Pose& current_from_previous, const float* mean,
+                            const float* variance, const float* samples,
+                            const std::uint8_t* label);
+
+  static bool avx2_available() noexcept;
+  bool wide_ = avx2_available();
   int width_ = 0;
   int height_ = 0;
   std::vector<double> row_elevation_rad_, col_azimuth_rad_;
@@ -89,10 +105,14 @@ class ModelWarp {
   std::vector<float> model_;
   std::vector<std::uint8_t> label_;
   std::vector<float> grad_col_, grad_row_;    // per model pixel, metres per pixel
-  std::vector<float> depth_;                  // z-buffer: corrected range of the winner
-  std::vector<int> source_;                   // the winner's index, -1: none
+  /// The z-buffer, one cell per grid pixel (together: the scatter touches all three).
+  struct Cell {
+    float depth;   ///< corrected range of the winner
+    float offset;  ///< the winner's distance to the pixel's centre
+    int source;    ///< the winner's index, -1: none
+  };
+  std::vector<Cell> cell_;
   std::vector<float> u_, v_, range_;          // per model pixel: fractional column, row, |p'|
-  std::vector<float> offset_;                 // z-buffer: the winner's distance to the centre
   std::vector<std::uint8_t> won_;             // per model pixel: it won some grid pixel
   std::vector<float> ray_x_, ray_y_, ray_z_;  // per column: R (cos az, sin az, 0)
 };
