@@ -111,6 +111,34 @@ FOVEA_WARP_INLINE float edge_aware_gradient(float m, float b, bool has_b, float 
                         detail::select(has_a, ahead, detail::select(has_b, back, 0.0f)));
 }
 
+// One row of the model's gradients (ModelWarp::warp), its inner columns 1 .. w - 2: the rows
+// above and below stand in by the row itself when missing (up, down false).
+struct GradientRow {
+  const float* __restrict m_row;
+  const float* __restrict n_row;
+  const float* __restrict m_up;
+  const float* __restrict n_up;
+  const float* __restrict m_down;
+  const float* __restrict n_down;
+  float* __restrict g_col;
+  float* __restrict g_row;
+  bool up, down;
+};
+
+// Branch-free over restrict rows, so GCC vectorises it (inside warp() it did not).
+FOVEA_WARP_INLINE void gradient_row(int w, const GradientRow q) noexcept {
+  for (int x = 1; x + 1 < w; ++x) {
+    const bool modelled = q.n_row[x] > 0.0f;
+    const bool has_l = q.n_row[x - 1] > 0.0f, has_r = q.n_row[x + 1] > 0.0f;
+    const bool has_u = q.up & (q.n_up[x] > 0.0f), has_d = q.down & (q.n_down[x] > 0.0f);
+    q.g_col[x] = detail::select(
+        modelled, edge_aware_gradient(q.m_row[x], q.m_row[x - 1], has_l, q.m_row[x + 1], has_r),
+        0.0f);
+    q.g_row[x] = detail::select(
+        modelled, edge_aware_gradient(q.m_row[x], q.m_up[x], has_u, q.m_down[x], has_d), 0.0f);
+  }
+}
+
 // One row of the forward projection (ModelWarp::warp): the row's model points moved by the
 // motion, their fractional grid position (u, v: uniform angles) and range.
 struct ProjectRow {
@@ -241,15 +269,7 @@ FOVEA_WARP_INLINE ModelWarpCounts ModelWarp::warp_body(const Pose& current_from_
       continue;
     }
     pixel(0, false, n_row[1] > 0.0f);
-    for (int x = 1; x + 1 < w; ++x) {
-      const bool modelled = n_row[x] > 0.0f;
-      const bool has_l = n_row[x - 1] > 0.0f, has_r = n_row[x + 1] > 0.0f;
-      const bool has_u = up & (n_up[x] > 0.0f), has_d = down & (n_down[x] > 0.0f);
-      g_col[x] = detail::select(
-          modelled, edge_aware_gradient(m_row[x], m_row[x - 1], has_l, m_row[x + 1], has_r), 0.0f);
-      g_row[x] = detail::select(
-          modelled, edge_aware_gradient(m_row[x], m_up[x], has_u, m_down[x], has_d), 0.0f);
-    }
+    gradient_row(w, GradientRow{m_row, n_row, m_up, n_up, m_down, n_down, g_col, g_row, up, down});
     pixel(w - 1, n_row[w - 2] > 0.0f, false);
   }
 
@@ -319,24 +339,37 @@ FOVEA_WARP_INLINE ModelWarpCounts ModelWarp::warp_body(const Pose& current_from_
     const float range = range_[i];
     const float scale = range / mean[i];
     const float gc = grad_col_[i], gr = grad_row_[i];
+    // Per axis, the two candidate rows (columns): inside the grid, within reach, the range
+    // correction's term and the distance to the centre.
+    bool in_v[2], in_u[2], reach_v[2], reach_u[2];
+    float term_v[2], term_u[2], off_v[2], off_u[2];
+    int row[2], col[2];
+    for (int d = 0; d < 2; ++d) {
+      const float tv = v0 + static_cast<float>(d), tu = u0 + static_cast<float>(d);
+      in_v[d] = (tv >= 0.0f) & (tv < fh);
+      in_u[d] = (tu >= 0.0f) & (tu < fw);
+      const float ev = tv - v, eu = tu - u;
+      off_v[d] = std::fabs(ev);
+      off_u[d] = std::fabs(eu);
+      // A point on a centre (an exact shift) covers that pixel only.
+      reach_v[d] = off_v[d] <= kReachRows;
+      reach_u[d] = off_u[d] <= kReachCols;
+      term_v[d] = gr * ev;
+      term_u[d] = gc * eu;
+      row[d] = in_v[d] ? static_cast<int>(tv) * w : 0;
+      col[d] = in_u[d] ? static_cast<int>(tu) : 0;
+    }
     bool inside = false;
     for (int dv = 0; dv < 2; ++dv) {
-      const float tv = v0 + static_cast<float>(dv);
-      if (!(tv >= 0.0f) || !(tv < fh)) continue;
-      const float ev = tv - v;
-      const bool reach_v = std::fabs(ev) <= kReachRows;
-      const std::size_t row = static_cast<std::size_t>(tv) * w;
+      if (!in_v[dv]) continue;
       for (int du = 0; du < 2; ++du) {
-        const float tu = u0 + static_cast<float>(du);
-        if (!(tu >= 0.0f) || !(tu < fw)) continue;
-        const float eu = tu - u;
-        // A point on a centre (an exact shift) covers that pixel only.
-        const bool reach = reach_v & (std::fabs(eu) <= kReachCols);
+        if (!in_u[du]) continue;
+        const bool reach = reach_v[dv] & reach_u[du];
         inside |= reach;
-        const float corrected = range + scale * (gc * eu + gr * ev);
+        const float corrected = range + scale * (term_u[du] + term_v[dv]);
         const float depth = detail::select(corrected > 0.0f, corrected, range);
-        const float offset = std::fabs(eu) + std::fabs(ev);
-        Cell& cell = cells[row + static_cast<std::size_t>(tu)];
+        const float offset = off_u[du] + off_v[dv];
+        Cell& cell = cells[row[dv] + col[du]];
         const Cell old = cell;
         const float same = 0.01f * std::min(depth, old.depth) + 0.02f;
         const bool wins = reach & ((old.source < 0) | (depth < old.depth - same) |
