@@ -201,12 +201,12 @@ void ModelWarp::set_grid(const std::vector<double>& row_elevation_rad,
   const std::size_t n = h * w;
   model_.assign(3 * n, 0.0f);
   label_.assign(n, 0);
-  grad_col_.assign(n, 0.0f);
-  grad_row_.assign(n, 0.0f);
+  grad_col_.assign(w, 0.0f);  // row buffers: warp() works one row at a time
+  grad_row_.assign(w, 0.0f);
   cell_.assign(n, Cell{kNoDepth, 0.0f, -1});
-  u_.assign(n, 0.0f);
-  v_.assign(n, 0.0f);
-  range_.assign(n, 0.0f);
+  u_.assign(w, 0.0f);
+  v_.assign(w, 0.0f);
+  range_.assign(w, 0.0f);
   won_.assign(n, 0);
   ray_x_.assign(w, 0.0f);
   ray_y_.assign(w, 0.0f);
@@ -242,39 +242,26 @@ FOVEA_WARP_INLINE ModelWarpCounts ModelWarp::warp_body(const Pose& current_from_
   const int w = width_, h = height_;
   const std::size_t n = static_cast<std::size_t>(w) * h;
 
-  // The model's range gradients, metres per pixel, edge-aware (header). A missing neighbour
-  // row is stood in for by the row itself, flagged absent; the first and last columns have one
-  // horizontal neighbour.
-  for (int y = 0; y < h; ++y) {
-    const std::size_t o = static_cast<std::size_t>(y) * w;
-    const bool up = y > 0, down = y + 1 < h;
-    const float* __restrict m_row = mean + o;
-    const float* __restrict n_row = samples + o;
-    const float* __restrict m_up = up ? m_row - w : m_row;
-    const float* __restrict n_up = up ? n_row - w : n_row;
-    const float* __restrict m_down = down ? m_row + w : m_row;
-    const float* __restrict n_down = down ? n_row + w : n_row;
-    float* __restrict g_col = grad_col_.data() + o;
-    float* __restrict g_row = grad_row_.data() + o;
-    const auto pixel = [&](int x, bool has_l, bool has_r) {
-      const bool modelled = n_row[x] > 0.0f;
-      const bool has_u = up & (n_up[x] > 0.0f), has_d = down & (n_down[x] > 0.0f);
-      const float l = has_l ? m_row[x - 1] : 0.0f, r = has_r ? m_row[x + 1] : 0.0f;
-      g_col[x] = detail::select(modelled, edge_aware_gradient(m_row[x], l, has_l, r, has_r), 0.0f);
-      g_row[x] = detail::select(
-          modelled, edge_aware_gradient(m_row[x], m_up[x], has_u, m_down[x], has_d), 0.0f);
-    };
-    if (w == 1) {
-      pixel(0, false, false);
-      continue;
-    }
-    pixel(0, false, n_row[1] > 0.0f);
-    gradient_row(w, GradientRow{m_row, n_row, m_up, n_up, m_down, n_down, g_col, g_row, up, down});
-    pixel(w - 1, n_row[w - 2] > 0.0f, false);
-  }
-
-  // Forward projection with a z-buffer: first, per row and branch-free (so the compiler can
-  // vectorise it), each point's fractional position (u, v) and range |p'|; then the scatter.
+  // One pass over the rows, so that the per-point planes stay in the caches: each row's
+  // gradients and projection into row buffers, then that row's points scattered.
+  //
+  // The gradients: metres per pixel, edge-aware (header). A missing neighbour row is stood in
+  // for by the row itself, flagged absent; the first and last columns have one horizontal
+  // neighbour.
+  //
+  // The projection: per row and branch-free (so the compiler can vectorise it), each point's
+  // fractional position (u, v) and range |p'|.
+  //
+  // The scatter: each point covers the (up to) 2 x 2 pixels whose centres lie within one pixel
+  // of it, at its range corrected to each centre by the model's gradient. One surface (ranges
+  // within 1% + 0.02 m): the point nearest the centre wins; otherwise the nearer surface.
+  // Covering a pixel around the point (not only the nearest pixel) lets the near side of a
+  // depth edge reach every pixel its surface may now cover: misregistration then shows as the
+  // far surface being "farther" (relearnt, never salient), not as a false "closer" line along
+  // the edge. Branch-free per candidate pixel: whether a point reaches a pixel depends on its
+  // fraction of a pixel, and which of two points wins on their ranges, neither predictable; as
+  // branches they cost about 60% of the warp. A candidate that is not reached writes its cell
+  // back as it was. Only the grid's bounds are a branch (false only along the border).
   std::fill(cell_.begin(), cell_.end(), Cell{kNoDepth, 0.0f, -1});
   const Eigen::Matrix3f r = current_from_previous.linear().cast<float>();
   const Eigen::Vector3f t = current_from_previous.translation().cast<float>();
@@ -285,17 +272,45 @@ FOVEA_WARP_INLINE ModelWarpCounts ModelWarp::warp_body(const Pose& current_from_
     ray_y_[j] = r(1, 0) * col_cos_[j] + r(1, 1) * col_sin_[j];
     ray_z_[j] = r(2, 0) * col_cos_[j] + r(2, 1) * col_sin_[j];
   }
+  const float fw = static_cast<float>(w), fh = static_cast<float>(h);
+  Cell* const cells = cell_.data();
+  float* __restrict g_col = grad_col_.data();
+  float* __restrict g_row = grad_row_.data();
+  float* __restrict u_row = u_.data();
+  float* __restrict v_row = v_.data();
+  float* __restrict range_row = range_.data();
   for (int y = 0; y < h; ++y) {
+    const std::size_t o = static_cast<std::size_t>(y) * w;
+    const float* __restrict m_row = mean + o;
+    const float* __restrict n_row = samples + o;
+    {
+      const bool up = y > 0, down = y + 1 < h;
+      const float* __restrict m_up = up ? m_row - w : m_row;
+      const float* __restrict n_up = up ? n_row - w : n_row;
+      const float* __restrict m_down = down ? m_row + w : m_row;
+      const float* __restrict n_down = down ? n_row + w : n_row;
+      const auto pixel = [&](int x, bool has_l, bool has_r) {
+        const bool modelled = n_row[x] > 0.0f;
+        const bool has_u = up & (n_up[x] > 0.0f), has_d = down & (n_down[x] > 0.0f);
+        const float l = has_l ? m_row[x - 1] : 0.0f, rr = has_r ? m_row[x + 1] : 0.0f;
+        g_col[x] =
+            detail::select(modelled, edge_aware_gradient(m_row[x], l, has_l, rr, has_r), 0.0f);
+        g_row[x] = detail::select(
+            modelled, edge_aware_gradient(m_row[x], m_up[x], has_u, m_down[x], has_d), 0.0f);
+      };
+      if (w == 1) {
+        pixel(0, false, false);
+      } else {
+        pixel(0, false, n_row[1] > 0.0f);
+        gradient_row(w,
+                     GradientRow{m_row, n_row, m_up, n_up, m_down, n_down, g_col, g_row, up, down});
+        pixel(w - 1, n_row[w - 2] > 0.0f, false);
+      }
+    }
     const float ce = row_cos_[static_cast<std::size_t>(y)];
     const float sx = row_sin_[static_cast<std::size_t>(y)] * r(0, 2);
     const float sy = row_sin_[static_cast<std::size_t>(y)] * r(1, 2);
     const float sz = row_sin_[static_cast<std::size_t>(y)] * r(2, 2);
-    const std::size_t o = static_cast<std::size_t>(y) * w;
-    const float* __restrict m_row = mean + o;
-    const float* __restrict n_row = samples + o;
-    float* __restrict u_row = u_.data() + o;
-    float* __restrict v_row = v_.data() + o;
-    float* __restrict range_row = range_.data() + o;
     const float* __restrict rx = ray_x_.data();
     const float* __restrict ry = ray_y_.data();
     const float* __restrict rz = ray_z_.data();
@@ -316,70 +331,59 @@ FOVEA_WARP_INLINE ModelWarpCounts ModelWarp::warp_body(const Pose& current_from_
         if (!rows_uniform_) v_row[x] = h > 1 ? searched_index(row_elevation_rad_, el) : 0.0f;
       }
     }
-  }
-  // The scatter: each point covers the (up to) 2 x 2 pixels whose centres lie within one pixel
-  // of it, at its range corrected to each centre by the model's gradient. One surface (ranges
-  // within 1% + 0.02 m): the point nearest the centre wins; otherwise the nearer surface.
-  // Covering a pixel around the point (not only the nearest pixel) lets the near side of a
-  // depth edge reach every pixel its surface may now cover: misregistration then shows as the
-  // far surface being "farther" (relearnt, never salient), not as a false "closer" line along
-  // the edge.
-  // Branch-free per candidate pixel: whether a point reaches a pixel depends on its fraction
-  // of a pixel, and which of two points wins on their ranges, neither predictable; as branches
-  // they cost about 60% of the warp. A candidate that is not reached writes its cell back as
-  // it was. Only the grid's bounds are a branch (false only along the border).
-  const float fw = static_cast<float>(w), fh = static_cast<float>(h);
-  Cell* const cells = cell_.data();
-  for (std::size_t i = 0; i < n; ++i) {
-    const float u = u_[i];
-    if (std::isnan(u)) continue;
-    ++counts.projected;
-    const float v = v_[i];
-    const float u0 = std::floor(u), v0 = std::floor(v);
-    const float range = range_[i];
-    const float scale = range / mean[i];
-    const float gc = grad_col_[i], gr = grad_row_[i];
-    // Per axis, the two candidate rows (columns): inside the grid, within reach, the range
-    // correction's term and the distance to the centre.
-    bool in_v[2], in_u[2], reach_v[2], reach_u[2];
-    float term_v[2], term_u[2], off_v[2], off_u[2];
-    int row[2], col[2];
-    for (int d = 0; d < 2; ++d) {
-      const float tv = v0 + static_cast<float>(d), tu = u0 + static_cast<float>(d);
-      in_v[d] = (tv >= 0.0f) & (tv < fh);
-      in_u[d] = (tu >= 0.0f) & (tu < fw);
-      const float ev = tv - v, eu = tu - u;
-      off_v[d] = std::fabs(ev);
-      off_u[d] = std::fabs(eu);
-      // A point on a centre (an exact shift) covers that pixel only.
-      reach_v[d] = off_v[d] <= kReachRows;
-      reach_u[d] = off_u[d] <= kReachCols;
-      term_v[d] = gr * ev;
-      term_u[d] = gc * eu;
-      row[d] = in_v[d] ? static_cast<int>(tv) * w : 0;
-      col[d] = in_u[d] ? static_cast<int>(tu) : 0;
-    }
-    bool inside = false;
-    for (int dv = 0; dv < 2; ++dv) {
-      if (!in_v[dv]) continue;
-      for (int du = 0; du < 2; ++du) {
-        if (!in_u[du]) continue;
-        const bool reach = reach_v[dv] & reach_u[du];
-        inside |= reach;
-        const float corrected = range + scale * (term_u[du] + term_v[dv]);
-        const float depth = detail::select(corrected > 0.0f, corrected, range);
-        const float offset = off_u[du] + off_v[dv];
-        Cell& cell = cells[row[dv] + col[du]];
-        const Cell old = cell;
-        const float same = 0.01f * std::min(depth, old.depth) + 0.02f;
-        const bool wins = reach & ((old.source < 0) | (depth < old.depth - same) |
-                                   ((std::fabs(depth - old.depth) <= same) & (offset < old.offset)));
-        cell.depth = detail::select(wins, depth, old.depth);
-        cell.offset = detail::select(wins, offset, old.offset);
-        cell.source = wins ? static_cast<int>(i) : old.source;
+    for (int x = 0; x < w; ++x) {
+      const float u = u_row[x];
+      if (std::isnan(u)) continue;
+      ++counts.projected;
+      const int i = static_cast<int>(o) + x;
+      const float v = v_row[x];
+      const float u0 = std::floor(u), v0 = std::floor(v);
+      const float range = range_row[x];
+      const float scale = range / m_row[x];
+      const float gc = g_col[x], gr = g_row[x];
+      // Per axis, the two candidate rows (columns): inside the grid, within reach, the range
+      // correction's term and the distance to the centre.
+      bool in_v[2], in_u[2], reach_v[2], reach_u[2];
+      float term_v[2], term_u[2], off_v[2], off_u[2];
+      int row[2], col[2];
+      for (int d = 0; d < 2; ++d) {
+        const float tv = v0 + static_cast<float>(d), tu = u0 + static_cast<float>(d);
+        in_v[d] = (tv >= 0.0f) & (tv < fh);
+        in_u[d] = (tu >= 0.0f) & (tu < fw);
+        const float ev = tv - v, eu = tu - u;
+        off_v[d] = std::fabs(ev);
+        off_u[d] = std::fabs(eu);
+        // A point on a centre (an exact shift) covers that pixel only.
+        reach_v[d] = off_v[d] <= kReachRows;
+        reach_u[d] = off_u[d] <= kReachCols;
+        term_v[d] = gr * ev;
+        term_u[d] = gc * eu;
+        row[d] = in_v[d] ? static_cast<int>(tv) * w : 0;
+        col[d] = in_u[d] ? static_cast<int>(tu) : 0;
       }
+      bool inside = false;
+      for (int dv = 0; dv < 2; ++dv) {
+        if (!in_v[dv]) continue;
+        for (int du = 0; du < 2; ++du) {
+          if (!in_u[du]) continue;
+          const bool reach = reach_v[dv] & reach_u[du];
+          inside |= reach;
+          const float corrected = range + scale * (term_u[du] + term_v[dv]);
+          const float depth = detail::select(corrected > 0.0f, corrected, range);
+          const float offset = off_u[du] + off_v[dv];
+          Cell& cell = cells[row[dv] + col[du]];
+          const Cell old = cell;
+          const float same = 0.01f * std::min(depth, old.depth) + 0.02f;
+          const bool wins =
+              reach & ((old.source < 0) | (depth < old.depth - same) |
+                       ((std::fabs(depth - old.depth) <= same) & (offset < old.offset)));
+          cell.depth = detail::select(wins, depth, old.depth);
+          cell.offset = detail::select(wins, offset, old.offset);
+          cell.source = wins ? i : old.source;
+        }
+      }
+      counts.outside += !inside;
     }
-    counts.outside += !inside;
   }
   // Points that won no pixel: hidden behind a nearer surface (or crowded out by their own).
   std::fill(won_.begin(), won_.end(), std::uint8_t{0});

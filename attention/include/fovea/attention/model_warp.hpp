@@ -104,7 +104,7 @@ class ModelWarp {
   std::vector<float> row_cos_, row_sin_, col_cos_, col_sin_;
   std::vector<float> model_;
   std::vector<std::uint8_t> label_;
-  std::vector<float> grad_col_, grad_row_;    // per model pixel, metres per pixel
+  std::vector<float> grad_col_, grad_row_;    // per column of the row: metres per pixel
   /// The z-buffer, one cell per grid pixel (together: the scatter touches all three).
   struct Cell {
     float depth;   ///< corrected range of the winner
@@ -112,7 +112,7 @@ class ModelWarp {
     int source;    ///< the winner's index, -1: none
   };
   std::vector<Cell> cell_;
-  std::vector<float> u_, v_, range_;          // per model pixel: fractional column, row, |p'|
+  std::vector<float> u_, v_, range_;          // per column of the row: fractional column, row, |p'|
   std::vector<std::uint8_t> won_;             // per model pixel: it won some grid pixel
   std::vector<float> ray_x_, ray_y_, ray_z_;  // per column: R (cos az, sin az, 0)
 };
