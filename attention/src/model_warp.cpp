@@ -20,11 +20,26 @@
 #define FOVEA_WARP_AVX2 0
 #define FOVEA_WARP_INLINE inline
 #endif
+// GCC's (and Clang's) vector extensions for the scatter's four candidates of a point.
+#if defined(__GNUC__)
+#define FOVEA_WARP_VECTOR 1
+#else
+#define FOVEA_WARP_VECTOR 0
+#endif
 
 namespace fovea::attention {
 namespace {
 
 constexpr float kNoDepth = std::numeric_limits<float>::infinity();
+
+#if FOVEA_WARP_VECTOR
+using V4f = float __attribute__((vector_size(16)));
+using V4i = std::int32_t __attribute__((vector_size(16)));
+// |x| per lane: the sign bit cleared, as std::fabs does.
+FOVEA_WARP_INLINE V4f abs4(V4f x) noexcept {
+  return reinterpret_cast<V4f>(reinterpret_cast<V4i>(x) & 0x7fffffff);
+}
+#endif
 // A point covers the pixels whose centres lie within three quarters of a pixel of it, on each
 // axis. Measured on the moving built-in scenes: nearest-pixel only (0.5) leaves false "closer"
 // lines along edges (robot-approach-moving: background saliency 0.012, 47% of potential); a
@@ -203,7 +218,9 @@ void ModelWarp::set_grid(const std::vector<double>& row_elevation_rad,
   label_.assign(n, 0);
   grad_col_.assign(w, 0.0f);  // row buffers: warp() works one row at a time
   grad_row_.assign(w, 0.0f);
-  cell_.assign(n, Cell{kNoDepth, 0.0f, -1});
+  depth_.assign(n, kNoDepth);
+  offset_.assign(n, 0.0f);
+  source_.assign(n, -1);
   u_.assign(w, 0.0f);
   v_.assign(w, 0.0f);
   range_.assign(w, 0.0f);
@@ -262,7 +279,9 @@ FOVEA_WARP_INLINE ModelWarpCounts ModelWarp::warp_body(const Pose& current_from_
   // fraction of a pixel, and which of two points wins on their ranges, neither predictable; as
   // branches they cost about 60% of the warp. A candidate that is not reached writes its cell
   // back as it was. Only the grid's bounds are a branch (false only along the border).
-  std::fill(cell_.begin(), cell_.end(), Cell{kNoDepth, 0.0f, -1});
+  std::fill(depth_.begin(), depth_.end(), kNoDepth);
+  std::fill(offset_.begin(), offset_.end(), 0.0f);
+  std::fill(source_.begin(), source_.end(), -1);
   const Eigen::Matrix3f r = current_from_previous.linear().cast<float>();
   const Eigen::Vector3f t = current_from_previous.translation().cast<float>();
   const float tx = t.x(), ty = t.y(), tz = t.z();
@@ -273,7 +292,9 @@ FOVEA_WARP_INLINE ModelWarpCounts ModelWarp::warp_body(const Pose& current_from_
     ray_z_[j] = r(2, 0) * col_cos_[j] + r(2, 1) * col_sin_[j];
   }
   const float fw = static_cast<float>(w), fh = static_cast<float>(h);
-  Cell* const cells = cell_.data();
+  float* const depth_plane = depth_.data();
+  float* const offset_plane = offset_.data();
+  int* const source_plane = source_.data();
   float* __restrict g_col = grad_col_.data();
   float* __restrict g_row = grad_row_.data();
   float* __restrict u_row = u_.data();
@@ -362,6 +383,49 @@ FOVEA_WARP_INLINE ModelWarpCounts ModelWarp::warp_body(const Pose& current_from_
         col[d] = in_u[d] ? static_cast<int>(tu) : 0;
       }
       bool inside = false;
+#if FOVEA_WARP_VECTOR
+      if (in_v[0] & in_v[1] & in_u[0] & in_u[1]) {
+        // All four candidates inside the grid (every point but those on the border): one
+        // 4-lane pass, lanes (row 0, col 0), (0, 1), (1, 0), (1, 1), the same operations in
+        // the same order as the scalar path below, lane by lane.
+        const int k0 = row[0] + col[0], k1 = row[1] + col[0];
+        const V4i reach = V4i{reach_v[0], reach_v[0], reach_v[1], reach_v[1]} &
+                          V4i{reach_u[0], reach_u[1], reach_u[0], reach_u[1]};
+        inside = (reach[0] | reach[1] | reach[2] | reach[3]) != 0;
+        const V4f corrected =
+            range + scale * (V4f{term_u[0], term_u[1], term_u[0], term_u[1]} +
+                             V4f{term_v[0], term_v[0], term_v[1], term_v[1]});
+        const V4f depth = corrected > 0.0f ? corrected : V4f{range, range, range, range};
+        const V4f offset = V4f{off_u[0], off_u[1], off_u[0], off_u[1]} +
+                           V4f{off_v[0], off_v[0], off_v[1], off_v[1]};
+        const V4f old_depth = {depth_plane[k0], depth_plane[k0 + 1], depth_plane[k1],
+                               depth_plane[k1 + 1]};
+        const V4f old_offset = {offset_plane[k0], offset_plane[k0 + 1], offset_plane[k1],
+                                offset_plane[k1 + 1]};
+        const V4i old_source = {source_plane[k0], source_plane[k0 + 1], source_plane[k1],
+                                source_plane[k1 + 1]};
+        const V4f same = 0.01f * (old_depth < depth ? old_depth : depth) + 0.02f;
+        const V4i wins = (reach != 0) & ((old_source < 0) | (depth < old_depth - same) |
+                                         ((abs4(depth - old_depth) <= same) & (offset < old_offset)));
+        const V4f new_depth = wins ? depth : old_depth;
+        const V4f new_offset = wins ? offset : old_offset;
+        const V4i new_source = wins ? V4i{i, i, i, i} : old_source;
+        depth_plane[k0] = new_depth[0];
+        depth_plane[k0 + 1] = new_depth[1];
+        depth_plane[k1] = new_depth[2];
+        depth_plane[k1 + 1] = new_depth[3];
+        offset_plane[k0] = new_offset[0];
+        offset_plane[k0 + 1] = new_offset[1];
+        offset_plane[k1] = new_offset[2];
+        offset_plane[k1 + 1] = new_offset[3];
+        source_plane[k0] = new_source[0];
+        source_plane[k0 + 1] = new_source[1];
+        source_plane[k1] = new_source[2];
+        source_plane[k1 + 1] = new_source[3];
+        counts.outside += !inside;
+        continue;
+      }
+#endif
       for (int dv = 0; dv < 2; ++dv) {
         if (!in_v[dv]) continue;
         for (int du = 0; du < 2; ++du) {
@@ -371,15 +435,16 @@ FOVEA_WARP_INLINE ModelWarpCounts ModelWarp::warp_body(const Pose& current_from_
           const float corrected = range + scale * (term_u[du] + term_v[dv]);
           const float depth = detail::select(corrected > 0.0f, corrected, range);
           const float offset = off_u[du] + off_v[dv];
-          Cell& cell = cells[row[dv] + col[du]];
-          const Cell old = cell;
-          const float same = 0.01f * std::min(depth, old.depth) + 0.02f;
+          const int k = row[dv] + col[du];
+          const float old_depth = depth_plane[k], old_offset = offset_plane[k];
+          const int old_source = source_plane[k];
+          const float same = 0.01f * std::min(depth, old_depth) + 0.02f;
           const bool wins =
-              reach & ((old.source < 0) | (depth < old.depth - same) |
-                       ((std::fabs(depth - old.depth) <= same) & (offset < old.offset)));
-          cell.depth = detail::select(wins, depth, old.depth);
-          cell.offset = detail::select(wins, offset, old.offset);
-          cell.source = wins ? i : old.source;
+              reach & ((old_source < 0) | (depth < old_depth - same) |
+                       ((std::fabs(depth - old_depth) <= same) & (offset < old_offset)));
+          depth_plane[k] = detail::select(wins, depth, old_depth);
+          offset_plane[k] = detail::select(wins, offset, old_offset);
+          source_plane[k] = wins ? i : old_source;
         }
       }
       counts.outside += !inside;
@@ -388,7 +453,7 @@ FOVEA_WARP_INLINE ModelWarpCounts ModelWarp::warp_body(const Pose& current_from_
   // Points that won no pixel: hidden behind a nearer surface (or crowded out by their own).
   std::fill(won_.begin(), won_.end(), std::uint8_t{0});
   for (std::size_t k = 0; k < n; ++k) {
-    if (cell_[k].source >= 0) won_[static_cast<std::size_t>(cell_[k].source)] = 1;
+    if (source_[k] >= 0) won_[static_cast<std::size_t>(source_[k])] = 1;
   }
   int winners = 0;
   for (std::size_t i = 0; i < n; ++i) winners += won_[i];
@@ -404,11 +469,11 @@ FOVEA_WARP_INLINE ModelWarpCounts ModelWarp::warp_body(const Pose& current_from_
     const std::size_t o = static_cast<std::size_t>(y) * w;
     for (int x = 0; x < w; ++x) {
       const std::size_t i = o + x;
-      const int s = cell_[i].source;
+      const int s = source_[i];
       if (s >= 0) {
         ++counts.reached;
         const auto k = static_cast<std::size_t>(s);
-        out_mean[i] = cell_[i].depth;
+        out_mean[i] = depth_[i];
         out_variance[i] = variance[k];
         out_samples[i] = samples[k];
         label_[i] = label[k];
@@ -418,8 +483,8 @@ FOVEA_WARP_INLINE ModelWarpCounts ModelWarp::warp_body(const Pose& current_from_
       std::size_t a = 0, b = 0;
       bool found = false;
       const auto consider = [&](std::size_t p, std::size_t q) {
-        if (cell_[p].source < 0 || cell_[q].source < 0) return;
-        if (!found || std::min(cell_[p].depth, cell_[q].depth) < std::min(cell_[a].depth, cell_[b].depth)) {
+        if (source_[p] < 0 || source_[q] < 0) return;
+        if (!found || std::min(depth_[p], depth_[q]) < std::min(depth_[a], depth_[b])) {
           a = p;
           b = q;
           found = true;
@@ -436,16 +501,16 @@ FOVEA_WARP_INLINE ModelWarpCounts ModelWarp::warp_body(const Pose& current_from_
         continue;
       }
       ++counts.cracks;
-      if (cell_[b].depth < cell_[a].depth) std::swap(a, b);  // a: the nearer
-      const auto ka = static_cast<std::size_t>(cell_[a].source);
-      const auto kb = static_cast<std::size_t>(cell_[b].source);
+      if (depth_[b] < depth_[a]) std::swap(a, b);  // a: the nearer
+      const auto ka = static_cast<std::size_t>(source_[a]);
+      const auto kb = static_cast<std::size_t>(source_[b]);
       label_[i] = label[ka];
-      if (cell_[b].depth - cell_[a].depth <= 0.1f * cell_[a].depth) {
-        out_mean[i] = 0.5f * (cell_[a].depth + cell_[b].depth);
+      if (depth_[b] - depth_[a] <= 0.1f * depth_[a]) {
+        out_mean[i] = 0.5f * (depth_[a] + depth_[b]);
         out_variance[i] = std::max(variance[ka], variance[kb]);
         out_samples[i] = std::min(samples[ka], samples[kb]);
       } else {
-        out_mean[i] = cell_[a].depth;
+        out_mean[i] = depth_[a];
         out_variance[i] = variance[ka];
         out_samples[i] = samples[ka];
       }

@@ -105,13 +105,10 @@ class ModelWarp {
   std::vector<float> model_;
   std::vector<std::uint8_t> label_;
   std::vector<float> grad_col_, grad_row_;    // per column of the row: metres per pixel
-  /// The z-buffer, one cell per grid pixel (together: the scatter touches all three).
-  struct Cell {
-    float depth;   ///< corrected range of the winner
-    float offset;  ///< the winner's distance to the pixel's centre
-    int source;    ///< the winner's index, -1: none
-  };
-  std::vector<Cell> cell_;
+  // The z-buffer, per grid pixel: the winner's corrected range, distance to the pixel's
+  // centre and index (-1: none). Planes, so that a point's two candidate columns are adjacent.
+  std::vector<float> depth_, offset_;
+  std::vector<int> source_;
   std::vector<float> u_, v_, range_;          // per column of the row: fractional column, row, |p'|
   std::vector<std::uint8_t> won_;             // per model pixel: it won some grid pixel
   std::vector<float> ray_x_, ray_y_, ray_z_;  // per column: R (cos az, sin az, 0)
