@@ -190,9 +190,9 @@ void BM_ModelWarp(benchmark::State& state) {
   }
   state.counters["px"] = static_cast<double>(n);
   state.counters["reached"] = counts.reached;
-  state.counters["s_per_px"] = benchmark::Counter(
-      static_cast<double>(n), benchmark::Counter::kIsIterationInvariantRate |
-                                  benchmark::Counter::kInvert);
+  state.counters["s_per_px"] =
+      benchmark::Counter(static_cast<double>(n), benchmark::Counter::kIsIterationInvariantRate |
+                                                     benchmark::Counter::kInvert);
 }
 BENCHMARK(BM_ModelWarp)->ArgName("avx2")->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
 

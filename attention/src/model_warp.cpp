@@ -11,8 +11,8 @@
 
 #include "lanes.hpp"
 
-// The warp's one body and its helpers, inlined into each build (baseline and AVX2). GCC x86-64 only; elsewhere
-// the baseline alone.
+// The warp's one body and its helpers, inlined into each build (baseline and AVX2). GCC x86-64
+// only; elsewhere the baseline alone.
 #if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__)
 #define FOVEA_WARP_AVX2 1
 #define FOVEA_WARP_INLINE inline __attribute__((always_inline))
@@ -116,7 +116,8 @@ void check_axis(const std::vector<double>& angles, const char* what) {
 // their means; otherwise any finite value). Every case computed and selected, branch-free, so
 // the row loop vectorises (the branches were mispredicted at every depth edge and cost a
 // quarter of the warp).
-FOVEA_WARP_INLINE float edge_aware_gradient(float m, float b, bool has_b, float a, bool has_a) noexcept {
+FOVEA_WARP_INLINE float edge_aware_gradient(float m, float b, bool has_b, float a,
+                                            bool has_a) noexcept {
   const float back = m - b, ahead = a - m;
   const float larger = std::max(std::fabs(back), std::fabs(ahead));
   const bool smooth = std::fabs(ahead - back) <= 0.05f + 0.25f * larger;
@@ -229,7 +230,6 @@ void ModelWarp::set_grid(const std::vector<double>& row_elevation_rad,
   ray_y_.assign(w, 0.0f);
   ray_z_.assign(w, 0.0f);
 }
-
 
 bool ModelWarp::avx2_available() noexcept {
 #if FOVEA_WARP_AVX2
@@ -392,9 +392,8 @@ FOVEA_WARP_INLINE ModelWarpCounts ModelWarp::warp_body(const Pose& current_from_
         const V4i reach = V4i{reach_v[0], reach_v[0], reach_v[1], reach_v[1]} &
                           V4i{reach_u[0], reach_u[1], reach_u[0], reach_u[1]};
         inside = (reach[0] | reach[1] | reach[2] | reach[3]) != 0;
-        const V4f corrected =
-            range + scale * (V4f{term_u[0], term_u[1], term_u[0], term_u[1]} +
-                             V4f{term_v[0], term_v[0], term_v[1], term_v[1]});
+        const V4f corrected = range + scale * (V4f{term_u[0], term_u[1], term_u[0], term_u[1]} +
+                                               V4f{term_v[0], term_v[0], term_v[1], term_v[1]});
         const V4f depth = corrected > 0.0f ? corrected : V4f{range, range, range, range};
         const V4f offset = V4f{off_u[0], off_u[1], off_u[0], off_u[1]} +
                            V4f{off_v[0], off_v[0], off_v[1], off_v[1]};
@@ -405,8 +404,9 @@ FOVEA_WARP_INLINE ModelWarpCounts ModelWarp::warp_body(const Pose& current_from_
         const V4i old_source = {source_plane[k0], source_plane[k0 + 1], source_plane[k1],
                                 source_plane[k1 + 1]};
         const V4f same = 0.01f * (old_depth < depth ? old_depth : depth) + 0.02f;
-        const V4i wins = (reach != 0) & ((old_source < 0) | (depth < old_depth - same) |
-                                         ((abs4(depth - old_depth) <= same) & (offset < old_offset)));
+        const V4i wins =
+            (reach != 0) & ((old_source < 0) | (depth < old_depth - same) |
+                            ((abs4(depth - old_depth) <= same) & (offset < old_offset)));
         const V4f new_depth = wins ? depth : old_depth;
         const V4f new_offset = wins ? offset : old_offset;
         const V4i new_source = wins ? V4i{i, i, i, i} : old_source;

@@ -86,11 +86,9 @@ class ModelWarp {
 
  private:
   ModelWarpCounts warp_body(const Pose& current_from_previous, const float* mean,
-                            const float* variance, const float* samples,
-                            const std::uint8_t* label);
+                            const float* variance, const float* samples, const std::uint8_t* label);
   ModelWarpCounts warp_avx2(const Pose& current_from_previous, const float* mean,
-                            const float* variance, const float* samples,
-                            const std::uint8_t* label);
+                            const float* variance, const float* samples, const std::uint8_t* label);
 
   static bool avx2_available() noexcept;
   bool wide_ = avx2_available();
@@ -104,7 +102,7 @@ class ModelWarp {
   std::vector<float> row_cos_, row_sin_, col_cos_, col_sin_;
   std::vector<float> model_;
   std::vector<std::uint8_t> label_;
-  std::vector<float> grad_col_, grad_row_;    // per column of the row: metres per pixel
+  std::vector<float> grad_col_, grad_row_;  // per column of the row: metres per pixel
   // The z-buffer, per grid pixel: the winner's corrected range, distance to the pixel's
   // centre and index (-1: none). Planes, so that a point's two candidate columns are adjacent.
   std::vector<float> depth_, offset_;
