@@ -1,3 +1,4 @@
+#include <cstdint>
 #include <fstream>
 #include <iostream>
 #include <memory>
@@ -18,6 +19,7 @@ struct EvalCommandOptions {
   std::uint64_t frames = 0;
   std::string json;
   std::string figures;
+  std::int64_t figure_frame = -1;
 };
 
 void run_eval(const EvalCommandOptions& o) {
@@ -28,6 +30,7 @@ void run_eval(const EvalCommandOptions& o) {
   options.warmup_frames = o.warmup;
   if (o.frames > 0) options.frames = o.frames;
   if (!o.figures.empty()) options.figures = o.figures;
+  if (o.figure_frame >= 0) options.figure_frame = static_cast<std::uint64_t>(o.figure_frame);
 
   std::vector<eval::SourceEvaluation> results;
   nlohmann::json json = nlohmann::json::array();
@@ -63,6 +66,10 @@ void add_eval_command(CLI::App& app) {
   cmd->add_option("--frames", options->frames, "sensor frames to run (0 = each source's length)");
   cmd->add_option("--json", options->json, "write the results as JSON");
   cmd->add_option("--figures", options->figures, "folder for Figure 4 and Figure 5 PNGs");
+  cmd->add_option("--figure-frame", options->figure_frame,
+                  "uniform frame Figure 4 shows (an odd number: the uniform frame before it; "
+                  "default the middle of the sequence)")
+      ->check(CLI::Range(std::int64_t{0}, std::int64_t{10000000}));
   cmd->callback([options] { run_eval(*options); });
 }
 

@@ -30,6 +30,10 @@ EvaluatedSource evaluate_one(const std::string& source, const EvaluateOptions& o
   eo.warmup_frames = options.warmup_frames;
   eo.frames = options.frames;
   const std::uint64_t frames = options.frames.value_or(spec.world->info().frames);
+  if (options.figures && options.figure_frame && *options.figure_frame >= frames) {
+    throw ConfigError("--figure-frame", std::to_string(*options.figure_frame) + " is beyond " +
+                                            spec.name + "'s " + std::to_string(frames) + " frames");
+  }
   std::uint64_t figure_uniform = options.figure_frame.value_or(frames / 2);
   figure_uniform -= figure_uniform % 2;
   const std::uint64_t figure_zoomed =

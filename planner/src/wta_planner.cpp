@@ -174,6 +174,7 @@ void WtaPlanner::row_bounds(const std::vector<double>& el, double fov_v_rad) {
 
 void WtaPlanner::row_maxima(const cv::Mat1f& saliency) {
   row_max_.resize(static_cast<std::size_t>(saliency.rows));
+  row_sum_.resize(static_cast<std::size_t>(saliency.rows));
   for (int r = 0; r < saliency.rows; ++r) {
     const float* p = saliency[r];
     // `v > m` is false for NaN, so NaN (and anything below 0) counts as 0.
@@ -182,6 +183,13 @@ void WtaPlanner::row_maxima(const cv::Mat1f& saliency) {
       if (p[c] > m) m = p[c];
     }
     row_max_[static_cast<std::size_t>(r)] = std::min(static_cast<double>(m), 1.0);
+    if (config_.winner_by_mass) {
+      double sum = 0.0;
+      for (int c = 0; c < saliency.cols; ++c) {
+        sum += p[c] > 0.0f ? std::min(static_cast<double>(p[c]), 1.0) : 0.0;
+      }
+      row_sum_[static_cast<std::size_t>(r)] = sum;
+    }
   }
 }
 
@@ -220,7 +228,10 @@ std::optional<WtaPlanner::Run> WtaPlanner::winning_run() {
   all_runs(runs_);
   std::optional<Run> best;
   for (const Run& run : runs_) {
-    if (!best || run.total > best->total) best = run;  // ties: the earlier (upper) run
+    // Ties: the earlier (upper) run.
+    if (!best || (config_.winner_by_mass ? run.mass > best->mass : run.total > best->total)) {
+      best = run;
+    }
   }
   return best;
 }
@@ -233,10 +244,11 @@ void WtaPlanner::all_runs(std::vector<Run>& runs) const {
   for (int i = 0; i < static_cast<int>(score_.size()); ++i) {
     const double s = score_[static_cast<std::size_t>(i)];
     if (s >= config_.threshold) {
-      if (!inside) current = Run{i, i, 0.0};
+      if (!inside) current = Run{i, i, 0.0, 0.0};
       inside = true;
       current.last = i;
       current.total += s;
+      if (config_.winner_by_mass) current.mass += row_sum_[static_cast<std::size_t>(i)];
     } else if (inside) {
       runs.push_back(current);
       inside = false;

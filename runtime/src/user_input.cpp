@@ -26,10 +26,11 @@ Setter real(double Config::*field) {
     return std::string();
   };
 }
-Setter flag(bool attention::BackgroundModelConfig::*field) {
+template <auto Section, typename Config>
+Setter flag(bool Config::*field) {
   return [field](SteeringSettings& s, double v) {
     if (v != 0.0 && v != 1.0) return std::string("must be 0 or 1");
-    s.attention.background.*field = v == 1.0;
+    Section(s).*field = v == 1.0;
     return std::string();
   };
 }
@@ -49,14 +50,14 @@ const std::map<std::string, Setter>& setters() {
       {"attention.background.initial_sigma_m", real<background>(&B::initial_sigma_m)},
       {"attention.background.history_frames", real<background>(&B::history_frames)},
       {"attention.background.saliency_scale_sigmas", real<background>(&B::saliency_scale_sigmas)},
-      {"attention.background.heuristics", flag(&B::heuristics)},
-      {"attention.background.use_odometry", flag(&B::use_odometry)},
+      {"attention.background.heuristics", flag<background>(&B::heuristics)},
+      {"attention.background.use_odometry", flag<background>(&B::use_odometry)},
       {"attention.background.odometry_tolerance_m", real<background>(&B::odometry_tolerance_m)},
-      {"attention.background.closer_farther", flag(&B::closer_farther)},
+      {"attention.background.closer_farther", flag<background>(&B::closer_farther)},
       {"attention.background.farther_rate", real<background>(&B::farther_rate)},
-      {"attention.background.scene_motion", flag(&B::scene_motion)},
+      {"attention.background.scene_motion", flag<background>(&B::scene_motion)},
       {"attention.background.scene_motion_share", real<background>(&B::scene_motion_share)},
-      {"attention.background.component_filter", flag(&B::component_filter)},
+      {"attention.background.component_filter", flag<background>(&B::component_filter)},
       {"attention.background.min_component_pixels", integer(&B::min_component_pixels)},
       {"attention.background.min_persistent_pixels", integer(&B::min_persistent_pixels)},
       {"attention.background.max_component_share", real<background>(&B::max_component_share)},
@@ -64,11 +65,12 @@ const std::map<std::string, Setter>& setters() {
       {"attention.background.fast_relearn_rate", real<background>(&B::fast_relearn_rate)},
       {"attention.background.min_component_cols", integer(&B::min_component_cols)},
       {"attention.background.min_component_rows", integer(&B::min_component_rows)},
-      {"attention.background.slivers_attach", flag(&B::slivers_attach)},
+      {"attention.background.slivers_attach", flag<background>(&B::slivers_attach)},
       {"attention.background.min_attach_rows", integer(&B::min_attach_rows)},
-      {"attention.background.noise_teaches_variance", flag(&B::noise_teaches_variance)},
-      {"attention.background.motion_compensation", flag(&B::motion_compensation)},
-      {"attention.background.motion_compensation_check", flag(&B::motion_compensation_check)},
+      {"attention.background.noise_teaches_variance", flag<background>(&B::noise_teaches_variance)},
+      {"attention.background.motion_compensation", flag<background>(&B::motion_compensation)},
+      {"attention.background.motion_compensation_check",
+       flag<background>(&B::motion_compensation_check)},
       {"attention.background.motion_compensation_search_cols",
        integer(&B::motion_compensation_search_cols)},
       {"attention.background.motion_compensation_search_rows",
@@ -79,6 +81,7 @@ const std::map<std::string, Setter>& setters() {
       {"planner.wta.threshold", real<wta>(&planner::WtaConfig::threshold)},
       {"planner.wta.margin_deg", real<wta>(&planner::WtaConfig::margin_deg)},
       {"planner.wta.outside_share", real<wta>(&planner::WtaConfig::outside_share)},
+      {"planner.wta.winner_by_mass", flag<wta>(&planner::WtaConfig::winner_by_mass)},
       {"planner.multi.min_weight_share", real<multi>(&planner::MultiConfig::min_weight_share)},
       {"planner.multi.min_outside_share", real<multi>(&planner::MultiConfig::min_outside_share)},
       {"planner.predict.accel_sigma_deg_s2",

@@ -34,6 +34,8 @@ expect_ok "preview of the sequence" "$fovea" preview "$work/seq" --frames 0,12 -
 expect_ok "run replays the sequence" bash -c "'$fovea' run '$work/seq' --quiet | grep -q 'zoomed frames with the object'"
 expect_ok "eval of a scene and a sequence, JSON" "$fovea" eval 0 "$work/seq" --frames 24 --json "$work/r.json"
 expect_ok "JSON has both sources" bash -c "grep -c '\"without_heuristics\"' '$work/r.json' | grep -q '^2$'"
+expect_ok "eval figures of a chosen frame" "$fovea" eval 0 --frames 12 --figures "$work/fig" --figure-frame 5
+[[ -s "$work/fig/fig4_robot-crossing.png" ]] && pass "figure 4 of frame 4 written" || fail "no figure 4"
 
 # Bad input: a clear message and a non-zero exit.
 expect_error "unknown scene" 2 "valid" "$fovea" run no-such-scene
@@ -42,9 +44,10 @@ printf '{ "format": "range-sequence/1", "frames": ' >"$work/seq/sequence.json"
 expect_error "broken sequence.json" 3 "sequence.json" "$fovea" info "$work/seq"
 expect_error "bad option value" 2 "pipeline_depth" "$fovea" run 0 --pipeline-depth 99
 expect_error "bad frame list" 105 "--frames" "$fovea" preview 0 --frames 0,x
+expect_error "figure frame beyond the sequence" 2 "figure-frame: 40 is beyond robot-crossing's 12 frames" "$fovea" eval 0 --frames 12 --figures "$work/fig" --figure-frame 40
 expect_ok "--set before the sources, twice" "$fovea" eval --set attention.background.min_persistent_pixels=6 --set planner.multi.min_outside_share=0.02 0 --frames 12
 expect_error "--set unknown name" 105 "unknown parameter \"no.such\"" "$fovea" eval 0 --frames 12 --set no.such=1
 expect_error "--set out of range" 2 "min_component_rows" "$fovea" run 0 --set attention.background.min_component_rows=0
 
-echo "$((17 - failures)) passed, $failures failed"
+echo "$((20 - failures)) passed, $failures failed"
 [[ $failures -eq 0 ]]

@@ -224,6 +224,35 @@ TEST(WtaPlanner, LargestTotalWinsNotLargestPeak) {
   EXPECT_NEAR(rad_to_deg(small_wins.regions[0].bottom_rad), row_bottom_deg(59) - 1.5, 1e-9);
 }
 
+TEST(WtaPlanner, WinnerByMassPrefersTheWiderObjectToATallerSliver) {
+  // A sliver one column wide over rows 50..57 at 1.0 (a thin structure the model misregisters)
+  // and an object seven columns wide over rows 20..25 at 1.0. The paper's rule sums the
+  // smoothed row maxima: the sliver's run (about 8 rows of score ~1, plus the leak) beats the
+  // object's (6 rows). By mass the object holds 42 pixels of saliency to the sliver's 8.
+  const ScanGeometry g;
+  SaliencyMap map = uniform_map(g);
+  paint(map, 50, 57, 60, 60, 1.0f);
+  paint(map, 20, 25, 10, 16, 1.0f);
+  const PlanResult paper = wta()->plan(map, g, 1);
+  ASSERT_TRUE(paper.salient);
+  ASSERT_EQ(paper.regions.size(), 1u);
+  EXPECT_NEAR(rad_to_deg(paper.regions[0].top_rad), row_top_deg(50) + 1.5, 1e-9);
+  WtaConfig c = example_config();
+  c.winner_by_mass = true;
+  const PlanResult by_mass = wta(c)->plan(map, g, 2);
+  expect_valid(by_mass, g);
+  ASSERT_EQ(by_mass.regions.size(), 1u);
+  EXPECT_NEAR(rad_to_deg(by_mass.regions[0].top_rad), row_top_deg(20) + 1.5, 1e-9);
+  EXPECT_NEAR(rad_to_deg(by_mass.regions[0].bottom_rad), row_bottom_deg(25) - 1.5, 1e-9);
+  // With the object as tall as the sliver and one column wide too, the topmost wins the tie.
+  map.saliency.setTo(0.0f);
+  paint(map, 50, 57, 60, 60, 1.0f);
+  paint(map, 20, 27, 10, 10, 1.0f);
+  const PlanResult tie = wta(c)->plan(map, g, 3);
+  ASSERT_EQ(tie.regions.size(), 1u);
+  EXPECT_NEAR(rad_to_deg(tie.regions[0].top_rad), row_top_deg(20) + 1.5, 1e-9);
+}
+
 TEST(WtaPlanner, BlobAtTheTopOrBottomStaysInTheField) {
   const ScanGeometry g;
   const double half = 0.5 * g.fov_v_rad();

@@ -111,6 +111,10 @@ TEST(RuntimeSteering, SetParameterSetsOneFieldOrSaysWhyNot) {
   EXPECT_EQ(s.planner.multi.min_outside_share, 0.02);
   EXPECT_EQ(set_parameter(s, "attention.background.slivers_attach", 0.0), "");
   EXPECT_FALSE(s.attention.background.slivers_attach);
+  EXPECT_EQ(set_parameter(s, "planner.wta.winner_by_mass", 1.0), "");
+  EXPECT_TRUE(s.planner.wta.winner_by_mass);
+  EXPECT_EQ(set_parameter(s, "planner.wta.winner_by_mass", 0.5),
+            "planner.wta.winner_by_mass must be 0 or 1");
   const SteeringSettings before = s;
   EXPECT_EQ(set_parameter(s, "attention.background.min_component_rows", 1.5),
             "attention.background.min_component_rows must be an integer");

@@ -59,6 +59,12 @@ struct WtaConfig {
   double margin_deg = 0.4;
   bool trim_to_raw = true;            ///< step 4's trim (false: the smoothed run's span)
   double outside_share = 0.0;         ///< share of lines spread evenly outside the band, [0, 0.9]
+  /// Step 3's winner (fovea's option; false: the paper's). true: the candidate run holding the
+  /// most saliency, every pixel's saliency summed over the run's rows, so that a thin tall
+  /// sliver (a row maximum of 1 on every row, one pixel wide) does not beat a wider object.
+  /// The runs themselves are found as the paper's; ties go to the topmost. The multi planner's
+  /// weights stay the smoothed totals.
+  bool winner_by_mass = false;
   void validate() const;              ///< throws ConfigError("planner.wta.<field>", ...)
 };
 
