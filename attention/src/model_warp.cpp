@@ -16,9 +16,11 @@
 #if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__)
 #define FOVEA_WARP_AVX2 1
 #define FOVEA_WARP_INLINE inline __attribute__((always_inline))
+#define FOVEA_WARP_AVX2_TARGET __attribute__((target("avx2")))
 #else
 #define FOVEA_WARP_AVX2 0
 #define FOVEA_WARP_INLINE inline
+#define FOVEA_WARP_AVX2_TARGET
 #endif
 // GCC's (and Clang's) vector extensions for the scatter's four candidates of a point.
 #if defined(__GNUC__)
@@ -38,6 +40,19 @@ using V4i = std::int32_t __attribute__((vector_size(16)));
 // |x| per lane: the sign bit cleared, as std::fabs does.
 FOVEA_WARP_INLINE V4f abs4(V4f x) noexcept {
   return reinterpret_cast<V4f>(reinterpret_cast<V4i>(x) & 0x7fffffff);
+}
+// A point's 2 x 2 cells of one z-buffer plane as lanes (row 0, col 0), (0, 1), (1, 0), (1, 1):
+// k0 and k1 index the left cell of the upper and the lower row.
+template <typename V, typename T>
+FOVEA_WARP_INLINE V load_2x2(const T* plane, int k0, int k1) noexcept {
+  return V{plane[k0], plane[k0 + 1], plane[k1], plane[k1 + 1]};
+}
+template <typename V, typename T>
+FOVEA_WARP_INLINE void store_2x2(T* plane, int k0, int k1, V v) noexcept {
+  plane[k0] = v[0];
+  plane[k0 + 1] = v[1];
+  plane[k1] = v[2];
+  plane[k1 + 1] = v[3];
 }
 #endif
 // A point covers the pixels whose centres lie within three quarters of a pixel of it, on each
@@ -397,31 +412,16 @@ FOVEA_WARP_INLINE ModelWarpCounts ModelWarp::warp_body(const Pose& current_from_
         const V4f depth = corrected > 0.0f ? corrected : V4f{range, range, range, range};
         const V4f offset = V4f{off_u[0], off_u[1], off_u[0], off_u[1]} +
                            V4f{off_v[0], off_v[0], off_v[1], off_v[1]};
-        const V4f old_depth = {depth_plane[k0], depth_plane[k0 + 1], depth_plane[k1],
-                               depth_plane[k1 + 1]};
-        const V4f old_offset = {offset_plane[k0], offset_plane[k0 + 1], offset_plane[k1],
-                                offset_plane[k1 + 1]};
-        const V4i old_source = {source_plane[k0], source_plane[k0 + 1], source_plane[k1],
-                                source_plane[k1 + 1]};
+        const V4f old_depth = load_2x2<V4f>(depth_plane, k0, k1);
+        const V4f old_offset = load_2x2<V4f>(offset_plane, k0, k1);
+        const V4i old_source = load_2x2<V4i>(source_plane, k0, k1);
         const V4f same = 0.01f * (old_depth < depth ? old_depth : depth) + 0.02f;
         const V4i wins =
             (reach != 0) & ((old_source < 0) | (depth < old_depth - same) |
                             ((abs4(depth - old_depth) <= same) & (offset < old_offset)));
-        const V4f new_depth = wins ? depth : old_depth;
-        const V4f new_offset = wins ? offset : old_offset;
-        const V4i new_source = wins ? V4i{i, i, i, i} : old_source;
-        depth_plane[k0] = new_depth[0];
-        depth_plane[k0 + 1] = new_depth[1];
-        depth_plane[k1] = new_depth[2];
-        depth_plane[k1 + 1] = new_depth[3];
-        offset_plane[k0] = new_offset[0];
-        offset_plane[k0 + 1] = new_offset[1];
-        offset_plane[k1] = new_offset[2];
-        offset_plane[k1 + 1] = new_offset[3];
-        source_plane[k0] = new_source[0];
-        source_plane[k0 + 1] = new_source[1];
-        source_plane[k1] = new_source[2];
-        source_plane[k1 + 1] = new_source[3];
+        store_2x2(depth_plane, k0, k1, V4f(wins ? depth : old_depth));
+        store_2x2(offset_plane, k0, k1, V4f(wins ? offset : old_offset));
+        store_2x2(source_plane, k0, k1, V4i(wins ? V4i{i, i, i, i} : old_source));
         counts.outside += !inside;
         continue;
       }
@@ -519,18 +519,14 @@ FOVEA_WARP_INLINE ModelWarpCounts ModelWarp::warp_body(const Pose& current_from_
   return counts;
 }
 
-#if FOVEA_WARP_AVX2
-__attribute__((target("avx2"))) ModelWarpCounts ModelWarp::warp_avx2(
-    const Pose& current_from_previous, const float* mean, const float* variance,
-    const float* samples, const std::uint8_t* label) {
+// Without AVX2 (another compiler or CPU family) this is the baseline build again, never called
+// (use_wide_build keeps wide_ false).
+FOVEA_WARP_AVX2_TARGET ModelWarpCounts ModelWarp::warp_avx2(const Pose& current_from_previous,
+                                                            const float* mean,
+                                                            const float* variance,
+                                                            const float* samples,
+                                                            const std::uint8_t* label) {
   return warp_body(current_from_previous, mean, variance, samples, label);
 }
-#else
-ModelWarpCounts ModelWarp::warp_avx2(const Pose& current_from_previous, const float* mean,
-                                     const float* variance, const float* samples,
-                                     const std::uint8_t* label) {
-  return warp_body(current_from_previous, mean, variance, samples, label);
-}
-#endif
 
 }  // namespace fovea::attention

@@ -82,7 +82,6 @@ class ModelWarp {
   /// runs; `wide` = false forces the baseline (tests compare the two). Returns whether the
   /// AVX2 build is now in use.
   bool use_wide_build(bool wide) noexcept;
-  bool wide_build() const noexcept { return wide_; }
 
  private:
   ModelWarpCounts warp_body(const Pose& current_from_previous, const float* mean,
