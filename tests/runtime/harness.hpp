@@ -9,12 +9,14 @@
 //   by slot on both sides (audit_plans); how often deadlines are met is the benchmark's
 //   business (benchmarks/runtime.sh). The one timing-dependent check left, that the loop closes
 //   at all, asks for half the plans with a budget of two simulator scans each (the simulator,
-//   at its normal priority here, is the slowest stage by far, so that budget scales with load).
+//   at its normal priority here, is the slowest stage by far, so that budget scales with load;
+//   under ThreadSanitizer it is not, and the sensor's pace is capped: kMaxTestSpeed).
 
 #include <gtest/gtest.h>
 
 #include <asio.hpp>
 
+#include <algorithm>
 #include <chrono>
 #include <map>
 #include <memory>
@@ -39,9 +41,29 @@ inline std::unique_ptr<sensor::SampleSource> scene_source() {
   return loop::make_source(loop::resolve_source("0"));
 }
 
+/// The sensor's fastest pace in this build. Under ThreadSanitizer the node's stages run 50-100x
+/// slower than in Release (attention 17-30 ms, the receiver 15-28 ms a frame) while the
+/// simulator, built without instrumentation, scans a frame in ~50 ms on a shared 2-core machine.
+/// At speed 4 (10 ms slots) the sensor then lags and scans back to back, and the node's work
+/// competes with it for the same cores: two scans no longer cover a plan's way (CI saw 6 of 32
+/// plans on time where Release gets them all). At 0.5 (80 ms slots) the sensor idles between
+/// scans and the budget is 160 ms of wall time, as long as the lagging run took anyway.
+#if defined(__SANITIZE_THREAD__)
+inline constexpr double kMaxTestSpeed = 0.5;
+#elif defined(__has_feature)
+#if __has_feature(thread_sanitizer)
+inline constexpr double kMaxTestSpeed = 0.5;
+#else
+inline constexpr double kMaxTestSpeed = 1000.0;
+#endif
+#else
+inline constexpr double kMaxTestSpeed = 1000.0;
+#endif
+
+/// A sensor of `frames` slots at `speed`, capped at kMaxTestSpeed.
 inline SensorServerConfig sensor_config(double speed, std::uint64_t frames) {
   SensorServerConfig c;
-  c.speed = speed;
+  c.speed = std::min(speed, kMaxTestSpeed);
   c.frames = frames;
   // The simulator needs ~12 ms of CPU per frame of scene 0: at speed 4 (10 ms slots) it is the
   // bottleneck, and niced it would crawl behind other tests' normal-priority work.

@@ -18,7 +18,8 @@ constexpr double kSpeed = 4.0;  // 100 frames/s nominal; the simulator sets the 
 TEST(RuntimeIntegration, ThreeProgramsCloseTheLoopOverTcp) {
   // The sensor listens from construction but streams only once started: the client subscribes
   // before frame 0 exists.
-  SensorServer sensor(scene_source(), sensor_config(kSpeed, kFrames));
+  const SensorServerConfig sc = sensor_config(kSpeed, kFrames);  // speed capped under TSan
+  SensorServer sensor(scene_source(), sc);
   const ScanGeometry geometry = sensor.geometry();
   NodeConfig nc = node_config(sensor.port());
   nc.client_queue_frames = 256;  // holds the whole run: the node never has to drop for it
@@ -94,10 +95,10 @@ TEST(RuntimeIntegration, ThreeProgramsCloseTheLoopOverTcp) {
   EXPECT_EQ(ns.attention_ms.count, ns.plans_computed);
   EXPECT_EQ(ns.control_cycle_ms.count + 1, ns.plans_sent);  // one cycle between two plans
   // The sensor-control cycle is one uniform/zoomed pair: 80 ms of sensor time, 20 ms of wall
-  // time at this speed. The sensor never streams ahead of its clock (it can only lag), so the
+  // time at speed 4. The sensor never streams ahead of its clock (it can only lag), so the
   // mean over the run cannot be shorter, whatever the load.
   ASSERT_TRUE(ns.control_cycle_ms.mean_ms);
-  EXPECT_GE(*ns.control_cycle_ms.mean_ms, 80.0 / kSpeed * 0.9);
+  EXPECT_GE(*ns.control_cycle_ms.mean_ms, 80.0 / sc.speed * 0.9);
 
   // Client: received every frame (its queue holds the run), numbers contiguous; books balance.
   EXPECT_EQ(cs.frames, kFrames);
