@@ -65,11 +65,13 @@ void add_eval_command(CLI::App& app) {
       ->check(CLI::Range(0, 100000));
   cmd->add_option("--frames", options->frames, "sensor frames to run (0 = each source's length)");
   cmd->add_option("--json", options->json, "write the results as JSON");
-  cmd->add_option("--figures", options->figures, "folder for Figure 4 and Figure 5 PNGs");
+  auto* figures =
+      cmd->add_option("--figures", options->figures, "folder for Figure 4 and Figure 5 PNGs");
   cmd->add_option("--figure-frame", options->figure_frame,
                   "uniform frame Figure 4 shows (an odd number: the uniform frame before it; "
                   "default the middle of the sequence)")
-      ->check(CLI::Range(std::int64_t{0}, std::int64_t{10000000}));
+      ->check(CLI::Range(std::int64_t{0}, std::int64_t{10000000}))
+      ->needs(figures);  // without a folder there is no figure to choose a frame for
   cmd->callback([options] { run_eval(*options); });
 }
 
