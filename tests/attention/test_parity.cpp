@@ -206,8 +206,8 @@ class Reference {
       for (Kind& k : kind) k = k == Kind::foreground ? Kind::accepted : k;
     } else if (!scene && foreground > 0) {  // step 5
       // Slivers: the mask opened by a horizontal line of min_component_cols, then by a vertical
-      // one of min_component_rows (outside the image is background). For odd lengths that is
-      // exactly "on a run at least that long".
+      // one of min_component_rows (outside the image is background): "on a run at least that
+      // long".
       cv::Mat1b solid = mask.clone();
       if (c_.min_component_cols > 1 || c_.min_component_rows > 1) {  // size before shape
         cv::Mat1i first;
@@ -227,9 +227,13 @@ class Reference {
       const cv::Mat1b sized = solid.clone();
       const auto open = [&](cv::Size line) {
         if (line.area() <= 1) return;
+        // Erosion anchored at the line's first cell, dilation at its last: the opening for any
+        // length. (morphologyEx uses one anchor for both, off centre for an even length, and
+        // its opening comes out shifted by a pixel.)
         const cv::Mat element = cv::getStructuringElement(cv::MORPH_RECT, line);
-        cv::morphologyEx(solid, solid, cv::MORPH_OPEN, element, cv::Point(-1, -1), 1,
-                         cv::BORDER_CONSTANT, cv::Scalar(0));
+        cv::erode(solid, solid, element, cv::Point(0, 0), 1, cv::BORDER_CONSTANT, cv::Scalar(0));
+        cv::dilate(solid, solid, element, cv::Point(line.width - 1, line.height - 1), 1,
+                   cv::BORDER_CONSTANT, cv::Scalar(0));
       };
       open({c_.min_component_cols, 1});
       open({1, c_.min_component_rows});
@@ -603,8 +607,8 @@ TEST(BackgroundParity, SymmetricSmallWindowRowSliversOldNoiseRule) {
   c.odometry_search_keeps_accepted = false;
   c.odometry_search_max_cols = 1;
   c.odometry_search_max_rows = 0;
-  c.min_component_cols = 5;  // odd lengths: the reference opens the mask with OpenCV, whose
-  c.min_component_rows = 3;  // even-length line is anchored off centre (not the run test)
+  c.min_component_cols = 5;
+  c.min_component_rows = 3;
   c.slivers_attach = false;
   c.noise_teaches_variance = true;
   BackgroundFrameCounts sum;
@@ -612,6 +616,15 @@ TEST(BackgroundParity, SymmetricSmallWindowRowSliversOldNoiseRule) {
   EXPECT_GT(sum.neighbourhood, 10);
   EXPECT_GT(sum.slivers, 10);
   EXPECT_EQ(sum.slivers_attached, 0);
+}
+
+TEST(BackgroundParity, EvenSliverLengths) {
+  BackgroundModelConfig c;
+  c.min_component_cols = 4;  // the run test against an opening anchored for even lengths
+  c.min_component_rows = 2;
+  BackgroundFrameCounts sum;
+  expect_parity(c, &sum);
+  EXPECT_GT(sum.slivers, 10);
 }
 
 TEST(BackgroundParity, NoComponentFilterNoSceneMotion) {
