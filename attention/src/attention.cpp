@@ -152,6 +152,7 @@ void BackgroundModelConfig::validate() const {
   require_in_range(p + "motion_compensation_search_rows", motion_compensation_search_rows, 0.0,
                    64.0);
   require_in_range(p + "motion_compensation_min_rows", motion_compensation_min_rows, 1.0, 1e6);
+  require_in_range(p + "motion_compensation_min_cols", motion_compensation_min_cols, 1.0, 1e6);
 }
 
 void AttentionConfig::validate() const { find_algorithm(*this).validate(*this); }

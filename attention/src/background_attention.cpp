@@ -542,6 +542,7 @@ class BackgroundAttentionImpl final : public BackgroundAttention {
   ModelWarp warp_;           // motion compensation (sized by adopt_grid when it is on)
   bool warp_ready_ = false;  // the grid can be warped
   int min_rows_ = 1;         // step 5's min_component_rows on this frame
+  int min_cols_ = 3;         // step 5's min_component_cols on this frame
 };
 
 bool BackgroundAttentionImpl::well_formed(const Frame& frame) {
@@ -947,7 +948,7 @@ void BackgroundAttentionImpl::search_neighbourhood(const Frame& frame, const Ker
 // labelling (filter_components), less those of noise components (already out of the mask).
 // Returns the number of pixels cut.
 int BackgroundAttentionImpl::cut_slivers(const cv::Range& band) {
-  const int min_cols = config_.min_component_cols;
+  const int min_cols = min_cols_;
   const int min_rows = min_rows_;
   int cut = 0;
   const auto cut_run = [&](std::uint8_t* m, Label* l, int length, std::ptrdiff_t stride) {
@@ -1041,7 +1042,7 @@ void BackgroundAttentionImpl::filter_components(BackgroundFrameCounts& counts) {
               label_.begin() + static_cast<std::ptrdiff_t>(o + run.end), l);
   };
   int slivers = 0;
-  if (config_.min_component_cols > 1 || min_rows_ > 1) {
+  if (min_cols_ > 1 || min_rows_ > 1) {
     // Size before shape: a component too small is noise whatever its shape. Its pixels leave
     // the mask, then the slivers are cut from what is left.
     mark_sized(labeller_.label_runs(mask, component_stats_), band);
@@ -1198,6 +1199,7 @@ void BackgroundAttentionImpl::process_into(const Frame& frame, SaliencyMap& out)
   const bool compensating =
       motion && config_.heuristics && config_.use_odometry && config_.motion_compensation;
   min_rows_ = config_.min_component_rows;
+  min_cols_ = config_.min_component_cols;
   if (compensating && compensate(frame, *motion, counts)) {
     // The model now looks from this frame's viewpoint: step 2 with the identity motion (the
     // tolerance absorbs the odometry's error), and the neighbourhood test with the residual
@@ -1208,7 +1210,10 @@ void BackgroundAttentionImpl::process_into(const Frame& frame, SaliencyMap& out)
     const MotionParams still{0.0f, 0.0f, 1.0f, 0.0f, 0.0f, 0.0f};
     classify<true>(frame, p, still, counts);
     counts.odometry_used = true;
-    if (counts.warped) min_rows_ = std::max(min_rows_, config_.motion_compensation_min_rows);
+    if (counts.warped) {
+      min_rows_ = std::max(min_rows_, config_.motion_compensation_min_rows);
+      min_cols_ = std::max(min_cols_, config_.motion_compensation_min_cols);
+    }
     const int cols = config_.motion_compensation_search_cols;
     const int rows = config_.motion_compensation_search_rows;
     if (config_.odometry_search && (cols > 0 || rows > 0) &&

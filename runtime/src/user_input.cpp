@@ -77,6 +77,8 @@ const std::map<std::string, Setter>& setters() {
        integer(&B::motion_compensation_search_rows)},
       {"attention.background.motion_compensation_min_rows",
        integer(&B::motion_compensation_min_rows)},
+      {"attention.background.motion_compensation_min_cols",
+       integer(&B::motion_compensation_min_cols)},
       {"planner.wta.row_filter_sigma_deg", real<wta>(&planner::WtaConfig::row_filter_sigma_deg)},
       {"planner.wta.threshold", real<wta>(&planner::WtaConfig::threshold)},
       {"planner.wta.margin_deg", real<wta>(&planner::WtaConfig::margin_deg)},

@@ -167,6 +167,7 @@ TEST(BackgroundModelConfig, EveryOutOfRangeFieldIsNamed) {
       {"min_persistent_pixels", [](auto& c) { c.min_persistent_pixels = -1; }},
       {"motion_compensation_search_cols", [](auto& c) { c.motion_compensation_search_cols = -1; }},
       {"motion_compensation_search_rows", [](auto& c) { c.motion_compensation_search_rows = 65; }},
+      {"motion_compensation_min_cols", [](auto& c) { c.motion_compensation_min_cols = 0; }},
   };
   for (const BadValue& bad : cases) {
     BackgroundModelConfig c;

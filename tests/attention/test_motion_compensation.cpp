@@ -177,5 +177,37 @@ TEST_F(MotionCompensation, StillSensorGivesExactlyTheBackgroundResult) {
   EXPECT_GT(highest, 0.5);  // the moving patch was found: the maps compared are not all zero
 }
 
+// On a warped frame the sliver test asks for motion_compensation_min_cols (4) columns: a
+// candidate exactly three columns wide (drawn in image space, 3 m in front of the wall, from
+// frame 10) is cut as a sliver while the sensor moves, kept with the option at 3, and kept on a
+// still sensor, whose model is never warped (min_component_cols, 3, applies there).
+TEST_F(MotionCompensation, WarpedFramesAskForWiderComponents) {
+  const auto salient_pixels = [&](bool moving, int mc_min_cols, int* slivers) {
+    BackgroundModelConfig c;
+    c.motion_compensation = true;
+    c.motion_compensation_min_cols = mc_min_cols;
+    auto a = make_background_attention(c);
+    int salient = 0;
+    *slivers = 0;
+    for (int k = 0; k < 14; ++k) {
+      const Pose pose = moving ? translation(0.01 * k) : Pose::Identity();
+      cv::Mat1f r = wall_range(grid, 5.0, pose);
+      add_noise(r, rng, 0.012);
+      if (k >= 10) r(cv::Rect(200, 30, 3, 12)).setTo(2.0f);
+      const SaliencyMap map = a->process(make_frame(grid, static_cast<std::uint64_t>(k), r, pose));
+      if (k < 10) continue;
+      salient += cv::countNonZero(map.saliency(cv::Rect(200, 30, 3, 12)) > 0.0f);
+      *slivers += a->stats().last.slivers;
+      EXPECT_EQ(a->stats().last.warped, moving) << k;
+    }
+    return salient;
+  };
+  int slivers = 0;
+  EXPECT_EQ(salient_pixels(true, 4, &slivers), 0);
+  EXPECT_GE(slivers, 4 * 36);
+  EXPECT_GE(salient_pixels(true, 3, &slivers), 4 * 30);
+  EXPECT_GE(salient_pixels(false, 4, &slivers), 4 * 30);
+}
+
 }  // namespace
 }  // namespace fovea::attention
