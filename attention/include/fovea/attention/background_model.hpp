@@ -240,10 +240,10 @@ struct BackgroundModelConfig {
   /// larger of the two applies), columns, default 4, allowed [1, 1e6]. The same along rows: the
   /// odometry's error and the sampling leave a vertical depth edge misregistered by a fraction of
   /// a column, and the warped model holds the far surface in strips up to three columns wide
-  /// along thin structures. Measured with a 2 ms flyback: robot-approach-moving 77 -> 88% of
+  /// along thin structures. Measured with a 2 ms flyback: robot-approach-moving 77 -> 87% of
   /// potential (a 12-pixel component at the right-hand table, columns 428-434 on uniform frames
   /// 16-32, won the band from the robot 8 m away; object saliency 0.69 -> 0.68, guaranteed
-  /// increase 2.6 -> 2.2), robot-crossing-moving 93% either way. A still sensor's model is never
+  /// increase 2.6 -> 2.3), robot-crossing-moving 93% either way. A still sensor's model is never
   /// warped, so static scenes keep min_component_cols: 4 there would cut small objects (the
   /// drone of two-robots loses parts).
   int motion_compensation_min_cols = 4;
