@@ -47,6 +47,12 @@ void paint(SaliencyMap& map, int row0, int row1, int col0, int col1, float value
 double row_top_deg(int i) { return 31.25 - i * kSpacingDeg; }
 double row_bottom_deg(int i) { return 31.25 - (i + 1) * kSpacingDeg; }
 
+// The region is uniform rows top_row..bottom_row grown by example_config()'s 1.5 deg margin.
+void expect_rows_with_margin(const ElevationInterval& region, int top_row, int bottom_row) {
+  EXPECT_NEAR(rad_to_deg(region.top_rad), row_top_deg(top_row) + 1.5, 1e-9);
+  EXPECT_NEAR(rad_to_deg(region.bottom_rad), row_bottom_deg(bottom_row) - 1.5, 1e-9);
+}
+
 double min_gap(const std::vector<double>& el) {
   double gap = std::numeric_limits<double>::infinity();
   for (std::size_t i = 1; i < el.size(); ++i) gap = std::min(gap, el[i - 1] - el[i]);
@@ -199,9 +205,7 @@ TEST(WtaPlanner, LargestTotalWinsNotLargestPeak) {
   auto r1 = runs(big_wins.row_score);
   ASSERT_EQ(r1.size(), 2u);
   EXPECT_GT(r1[0].second, r1[1].second);
-  EXPECT_NEAR(rad_to_deg(big_wins.regions[0].top_rad), row_top_deg(r1[0].first.first) + 1.5, 1e-9);
-  EXPECT_NEAR(rad_to_deg(big_wins.regions[0].bottom_rad), row_bottom_deg(r1[0].first.second) - 1.5,
-              1e-9);
+  expect_rows_with_margin(big_wins.regions[0], r1[0].first.first, r1[0].first.second);
   EXPECT_GT(r1[0].second, 8.0);  // hand estimate 8.7
   EXPECT_LT(r1[1].second, 6.0);
 
@@ -220,8 +224,7 @@ TEST(WtaPlanner, LargestTotalWinsNotLargestPeak) {
   // the band is trimmed back to the blob's own rows 55..59 (step 4).
   EXPECT_EQ(r2[1].first.first, 54);
   EXPECT_EQ(r2[1].first.second, 60);
-  EXPECT_NEAR(rad_to_deg(small_wins.regions[0].top_rad), row_top_deg(55) + 1.5, 1e-9);
-  EXPECT_NEAR(rad_to_deg(small_wins.regions[0].bottom_rad), row_bottom_deg(59) - 1.5, 1e-9);
+  expect_rows_with_margin(small_wins.regions[0], 55, 59);
 }
 
 TEST(WtaPlanner, WinnerByMassPrefersTheWiderObjectToATallerSliver) {
@@ -242,8 +245,7 @@ TEST(WtaPlanner, WinnerByMassPrefersTheWiderObjectToATallerSliver) {
   const PlanResult by_mass = wta(c)->plan(map, g, 2);
   expect_valid(by_mass, g);
   ASSERT_EQ(by_mass.regions.size(), 1u);
-  EXPECT_NEAR(rad_to_deg(by_mass.regions[0].top_rad), row_top_deg(20) + 1.5, 1e-9);
-  EXPECT_NEAR(rad_to_deg(by_mass.regions[0].bottom_rad), row_bottom_deg(25) - 1.5, 1e-9);
+  expect_rows_with_margin(by_mass.regions[0], 20, 25);
   // With the object as tall as the sliver and one column wide too, the topmost wins the tie.
   map.saliency.setTo(0.0f);
   paint(map, 50, 57, 60, 60, 1.0f);
