@@ -49,13 +49,14 @@ inline std::unique_ptr<sensor::SampleSource> scene_source() {
 /// plans on time where Release gets them all). At 0.5 (80 ms slots) the sensor idles between
 /// scans and the budget is 160 ms of wall time, as long as the lagging run took anyway.
 #if defined(__SANITIZE_THREAD__)
-inline constexpr double kMaxTestSpeed = 0.5;
+#define FOVEA_TEST_UNDER_TSAN 1
 #elif defined(__has_feature)
 #if __has_feature(thread_sanitizer)
-inline constexpr double kMaxTestSpeed = 0.5;
-#else
-inline constexpr double kMaxTestSpeed = 1000.0;
+#define FOVEA_TEST_UNDER_TSAN 1
 #endif
+#endif
+#if defined(FOVEA_TEST_UNDER_TSAN)
+inline constexpr double kMaxTestSpeed = 0.5;
 #else
 inline constexpr double kMaxTestSpeed = 1000.0;
 #endif
