@@ -141,6 +141,16 @@ void add_improvement_options(CLI::App* command, loop::LoopConfig& config,
                              ImprovementOptions& options) {
   command->add_flag("--predict", options.predict,
                     "track the regions and plan for where they will be (fovea)");
+  command->add_flag("--refine", config.refine.enabled,
+                    "zoom refinement: band ends where the last zoomed frame saw the edges (fovea)");
+  command
+      ->add_option("--refine-margin-deg", config.refine.margin_deg,
+                   "zoom refinement: band grown by this beyond the first line off the object")
+      ->capture_default_str();
+  command
+      ->add_option("--refine-tolerance-m", config.refine.range_tolerance_m,
+                   "zoom refinement: a zoomed sample this close to the object's range sees it")
+      ->capture_default_str();
   command->add_option("--steering", options.steering,
                       "pipelined (the paper's) or immediate (when the plan fits the flyback)")
       ->capture_default_str();
@@ -192,6 +202,7 @@ std::vector<AblationVariant> ablation_variants(const loop::LoopConfig& base) {
   paper.planner.predict.enabled = false;
   paper.pipeline_depth = 1;
   paper.steering = loop::Steering::pipelined;
+  paper.refine.enabled = false;
 
   std::vector<AblationVariant> v;
   v.push_back({"paper", "background model + winner-takes-all, pipelined (depth 1)", paper});
@@ -219,6 +230,11 @@ std::vector<AblationVariant> ablation_variants(const loop::LoopConfig& base) {
     v.push_back(a);
   }
   {
+    AblationVariant a{"+refine", "band ends where the last zoomed frame saw the edges", paper};
+    a.config.refine.enabled = true;
+    v.push_back(a);
+  }
+  {
     AblationVariant a{"+multi", "multi-region planner", paper};
     a.config.planner.algorithm = "multi";
     v.push_back(a);
@@ -231,10 +247,11 @@ std::vector<AblationVariant> ablation_variants(const loop::LoopConfig& base) {
   {
     AblationVariant a{"all", "", paper};
     a.description = std::string(mc ? "background-mc, " : "") +
-                    "prediction, immediate steering, multi-region";
+                    "prediction, immediate steering, zoom refinement, multi-region";
     if (mc) a.config.attention.algorithm = "background-mc";
     a.config.planner.predict.enabled = true;
     a.config.steering = loop::Steering::immediate;
+    a.config.refine.enabled = true;
     a.config.planner.algorithm = "multi";
     v.push_back(a);
   }
@@ -352,6 +369,7 @@ nlohmann::json ablation_json(const std::vector<AblationCell>& cells,
                   {"attention", v.config.attention.algorithm},
                   {"planner", v.config.planner.algorithm},
                   {"prediction", v.config.planner.predict.enabled},
+                  {"refine", v.config.refine.enabled},
                   {"steering", loop::to_string(v.config.steering)},
                   {"pipeline_depth", v.config.pipeline_depth},
                   {"transport_latency_ms", v.config.transport_latency_ms}});

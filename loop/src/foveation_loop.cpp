@@ -31,15 +31,17 @@ void LoopConfig::validate() const {
   receiver.validate();
   attention.validate();
   planner.validate();
+  refine.validate();
 }
 
-FoveationLoop::FoveationLoop(std::unique_ptr<sensor::SampleSource> source,
-                             const LoopConfig& config)
+FoveationLoop::FoveationLoop(std::unique_ptr<sensor::SampleSource> source, const LoopConfig& config)
     : source_(std::move(source)),
       config_((config.validate(), config)),
       assembler_(source_->geometry(), config_.receiver),
       attention_(attention::make_attention(config_.attention)),
-      planner_(planner::make_planner(config_.planner)) {}
+      planner_(planner::make_planner(config_.planner)) {
+  if (config_.refine.enabled) refiner_.emplace(config_.refine, config_.planner.wta.threshold);
+}
 
 StepResult FoveationLoop::step() {
   const std::uint64_t frame = next_frame_++;
@@ -63,6 +65,7 @@ StepResult FoveationLoop::step() {
   assembler_.add(scanned.samples);
   result.frame = assembler_.finish(std::move(spare_));
   result.times.receiver_ms = elapsed_ms(t0);
+  if (refiner_ && result.frame.kind == FrameKind::zoomed) refiner_->observe_zoomed(result.frame);
 
   if (result.frame.kind == FrameKind::uniform) {
     // Attention (Section 4) and the saliency-to-plan conversion (Section 4.1).
@@ -72,6 +75,7 @@ StepResult FoveationLoop::step() {
     const ScanGeometry& g = geometry();
     planner::PlanContext context;
     context.map_time_s = planner::frame_mid_time_s(g, frame);
+    if (refiner_) context.edge_hints = refiner_->hints();
     const std::uint64_t pipelined = plan_target_frame(frame, config_.pipeline_depth);
     if (config_.steering == Steering::immediate) {
       const std::uint64_t next = plan_target_frame(frame, 0);
@@ -107,6 +111,7 @@ StepResult FoveationLoop::step() {
       result.plan_target = pipelined;
       scheduled_[pipelined] = result.plan->plan;
     }
+    if (refiner_) refiner_->observe_uniform(result.frame, *result.saliency);
   }
   return result;
 }
@@ -126,12 +131,14 @@ void FoveationLoop::reconfigure(const attention::AttentionConfig& attention,
   planner_ = std::move(new_planner);
   config_.attention = attention;
   config_.planner = planner;
+  if (refiner_) refiner_.emplace(config_.refine, planner.wta.threshold);
 }
 
 void FoveationLoop::reconfigure_planner(const planner::PlannerConfig& planner) {
   planner.validate();
   planner_ = planner::make_planner(planner);
   config_.planner = planner;
+  if (refiner_) refiner_.emplace(config_.refine, planner.wta.threshold);
 }
 
 }  // namespace fovea::loop

@@ -253,7 +253,10 @@ PlanResult PredictPlanner::plan(const SaliencyMap& map, const ScanGeometry& geom
     }
     warped.saliency(i, 0) = static_cast<float>(value);
   }
-  PlanResult result = base_->plan(warped, geometry, sequence);
+  // Edge hints apply where a predicted band ends at the row a hint was measured at (a track
+  // that has not moved the band); the measurement above goes without them, as its regions are
+  // shrunk by the margin.
+  PlanResult result = base_->plan(warped, geometry, sequence, context);
   return finish(std::move(result));
 }
 

@@ -62,9 +62,40 @@ PlanResult WtaPlanner::plan(const SaliencyMap& map, const ScanGeometry& geometry
   return result;
 }
 
+PlanResult WtaPlanner::plan(const SaliencyMap& map, const ScanGeometry& geometry,
+                            std::uint64_t sequence, const PlanContext& context) {
+  PlanResult result;
+  plan_into(map, geometry, sequence, context, result);
+  return result;
+}
+
+// Step 4's band of a (trimmed) run: each end at its row's cell boundary grown by the margin,
+// unless an edge hint locates that end more finely (PlanContext::edge_hints).
+ElevationInterval WtaPlanner::band_of(const Run& run, const std::vector<double>& el, double margin,
+                                      double half, const std::vector<EdgeHint>& hints) const {
+  const auto first = static_cast<std::size_t>(run.first);
+  const auto last = static_cast<std::size_t>(run.last);
+  ElevationInterval band{bound_rad_[first] + margin, bound_rad_[last + 1] - margin};
+  // Rows come from the same geometry as the hints' rows; the tolerance only absorbs rounding.
+  constexpr double kSameRow = 1e-9;
+  const auto same = [](double a, double b) { return std::abs(a - b) <= kSameRow; };
+  for (const EdgeHint& h : hints) {
+    if (!std::isfinite(h.bound_rad)) continue;
+    if (first > 0 && same(h.inner_row_rad, el[first]) && same(h.outer_row_rad, el[first - 1])) {
+      band.top_rad = std::max(h.bound_rad, el[first]);
+    }
+    if (last + 1 < el.size() && same(h.inner_row_rad, el[last]) &&
+        same(h.outer_row_rad, el[last + 1])) {
+      band.bottom_rad = std::min(h.bound_rad, el[last]);
+    }
+  }
+  band.top_rad = std::clamp(band.top_rad, -half, half);
+  band.bottom_rad = std::clamp(band.bottom_rad, -half, half);
+  return band;
+}
+
 void WtaPlanner::plan_into(const SaliencyMap& map, const ScanGeometry& geometry,
-                           std::uint64_t sequence, const PlanContext& /*context*/,
-                           PlanResult& result) {
+                           std::uint64_t sequence, const PlanContext& context, PlanResult& result) {
   const auto start = std::chrono::steady_clock::now();
   // Every field is overwritten below; the vectors and the error string keep their capacity.
   result.salient = false;
@@ -125,10 +156,7 @@ void WtaPlanner::plan_into(const SaliencyMap& map, const ScanGeometry& geometry,
       weights_.clear();
       for (Run& run : runs_) {
         if (config_.trim_to_raw) trim_to_raw(run);
-        bands_.push_back(ElevationInterval{
-            std::clamp(bound_rad_[static_cast<std::size_t>(run.first)] + margin, -half, half),
-            std::clamp(bound_rad_[static_cast<std::size_t>(run.last) + 1] - margin, -half,
-                       half)});
+        bands_.push_back(band_of(run, el, margin, half, context.edge_hints));
         weights_.push_back(run.total);
       }
       lay_out_multi(bands_, weights_, geometry, result);
@@ -138,12 +166,7 @@ void WtaPlanner::plan_into(const SaliencyMap& map, const ScanGeometry& geometry,
     if (config_.trim_to_raw) trim_to_raw(*run);
     const double half = 0.5 * geometry.fov_v_rad();
     const double margin = deg_to_rad(config_.margin_deg);
-    ElevationInterval band;
-    band.top_rad =
-        std::clamp(bound_rad_[static_cast<std::size_t>(run->first)] + margin, -half, half);
-    band.bottom_rad =
-        std::clamp(bound_rad_[static_cast<std::size_t>(run->last) + 1] - margin, -half, half);
-    lay_out_lines(band, geometry, result);
+    lay_out_lines(band_of(*run, el, margin, half, context.edge_hints), geometry, result);
   } else {
     use_uniform_plan(geometry, result);
   }

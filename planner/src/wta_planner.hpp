@@ -22,6 +22,8 @@ class WtaPlanner final : public Planner {
   using Planner::plan;
   PlanResult plan(const SaliencyMap& map, const ScanGeometry& geometry,
                   std::uint64_t sequence) override;
+  PlanResult plan(const SaliencyMap& map, const ScanGeometry& geometry, std::uint64_t sequence,
+                  const PlanContext& context) override;
   void plan_into(const SaliencyMap& map, const ScanGeometry& geometry, std::uint64_t sequence,
                  const PlanContext& context, PlanResult& out) override;
 
@@ -41,6 +43,8 @@ class WtaPlanner final : public Planner {
                      const std::vector<double>& weights, const ScanGeometry& geometry,
                      PlanResult& result);
   void trim_to_raw(Run& run) const;
+  ElevationInterval band_of(const Run& run, const std::vector<double>& el, double margin,
+                            double half, const std::vector<EdgeHint>& hints) const;
   void lay_out_lines(ElevationInterval band, const ScanGeometry& geometry, PlanResult& result);
   void line_density(PlanResult& result) const;
 

@@ -3,6 +3,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cstdio>
+
 #include "fovea/eval/evaluation.hpp"
 #include "fovea/loop/evaluation.hpp"
 
@@ -60,6 +62,24 @@ TEST(Improvements, ImmediateSteeringRaisesTheGuaranteedIncreaseOnTheApproachingR
   ASSERT_TRUE(base.guaranteed_increase.mean && better.guaranteed_increase.mean);
   EXPECT_GT(*better.guaranteed_increase.mean, *base.guaranteed_increase.mean + 0.3);
   EXPECT_GE(*better.share_of_potential.mean, *base.share_of_potential.mean - 0.01);
+}
+
+// The crossing robot's top edge stands against the far wall: each zoomed frame sees where it
+// is, 0.1 deg apart, and the next band ends there instead of half a uniform row plus 0.4 deg
+// beyond the last salient row; fewer lines go off the robot and none of it goes unscanned.
+TEST(Improvements, ZoomRefinementPutsMoreLinesOnTheCrossingRobot) {
+  SourceSpec spec = resolve_source("robot-crossing");
+  spec.scanner.flyback_s = 0.002;  // the ablation's scanner: 76 lines
+  LoopConfig refine;
+  refine.refine.enabled = true;
+  const eval::RunSummary base = run(spec, LoopConfig{}, 50);
+  const eval::RunSummary better = run(spec, refine, 50);
+  ASSERT_TRUE(base.share_of_potential.mean && better.share_of_potential.mean);
+  std::printf("share %.4f -> %.4f, guaranteed %.3f -> %.3f\n", *base.share_of_potential.mean,
+              *better.share_of_potential.mean, *base.guaranteed_increase.mean,
+              *better.guaranteed_increase.mean);
+  EXPECT_GT(*better.share_of_potential.mean, *base.share_of_potential.mean + 0.005);
+  EXPECT_GE(*better.guaranteed_increase.mean, *base.guaranteed_increase.mean - 0.1);
 }
 
 }  // namespace

@@ -18,6 +18,7 @@
 
 #include "fovea/attention/attention.hpp"
 #include "fovea/core/frame.hpp"
+#include "fovea/planner/edge_refiner.hpp"
 #include "fovea/planner/planner.hpp"
 #include "fovea/receiver/receiver.hpp"
 #include "fovea/sensor/scanner.hpp"
@@ -48,6 +49,9 @@ struct LoopConfig {
   receiver::ReceiverConfig receiver;
   attention::AttentionConfig attention;
   planner::PlannerConfig planner;
+  /// Zoom refinement (planner/edge_refiner.hpp): each zoomed frame measures the edges of the
+  /// band it was planned for, and the next plans end their bands there.
+  planner::RefineConfig refine;
   void validate() const;  ///< throws ConfigError naming the field
 };
 
@@ -112,6 +116,7 @@ class FoveationLoop {
   receiver::FrameAssembler assembler_;
   std::unique_ptr<attention::Attention> attention_;
   std::unique_ptr<planner::Planner> planner_;
+  std::optional<planner::EdgeRefiner> refiner_;    ///< config.refine.enabled
   std::map<std::uint64_t, MirrorPlan> scheduled_;  ///< zoomed frame -> plan to scan it with
   std::uint64_t next_frame_ = 0;
   std::uint64_t plan_sequence_ = 1;

@@ -140,11 +140,27 @@ struct PlannerConfig {
   void validate() const;
 };
 
+/// An object edge located more finely than the map's rows (fovea's zoom refinement,
+/// fovea/planner/edge_refiner.hpp): the edge lies between the map rows at inner_row_rad (the
+/// last salient row) and outer_row_rad (its neighbour beyond the edge), and the band should end
+/// at bound_rad, which covers it. A top edge has outer_row_rad > inner_row_rad, a bottom edge
+/// outer_row_rad < inner_row_rad.
+struct EdgeHint {
+  double inner_row_rad = 0.0;
+  double outer_row_rad = 0.0;
+  double bound_rad = 0.0;
+};
+
 /// When the plan will be used (the loop knows both). Times on the sensor's clock, seconds
 /// (ScanGeometry's frame timing). Empty fields: derived as PredictConfig says.
 struct PlanContext {
   std::optional<double> map_time_s;     ///< when the uniform frame of the map was scanned (mid)
   std::optional<double> target_time_s;  ///< when the target zoomed frame will be scanned (mid)
+  /// "wta" and "multi" (also behind the predictor): a band whose end row is a hint's inner row,
+  /// with the hint's outer row as the next map row beyond it, ends at the hint's bound_rad
+  /// (clipped to the field, and never inside the inner row's own elevation) instead of the row's
+  /// cell boundary plus wta.margin_deg. Other hints are ignored.
+  std::vector<EdgeHint> edge_hints;
 };
 
 /// Mid-time of sensor frame `frame` (its lines' middle): frame start + flyback + N lines / 2.

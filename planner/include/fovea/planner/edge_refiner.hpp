@@ -1,0 +1,99 @@
+#pragma once
+// Zoom refinement (fovea's addition beyond the paper): the zoomed frame sees the object's
+// vertical edges at its own, several times finer, line spacing; the next plan uses that.
+//
+// A uniform frame only says that an edge lies somewhere between the last salient row and the
+// next row (0.8 deg apart with 76 lines), so the planner's band ends at that cell's boundary
+// plus a margin of about half a row: on average half a row of the band at each end lies off the
+// object. The zoomed frame planned from that uniform frame scans the margin too, densely.
+//
+// For each end of a run of salient rows (a row is salient when its maximum saliency reaches
+// the planner's threshold), EdgeRefiner remembers the object's range there (the median over the
+// end row's salient columns) and a window of columns (those columns widened by search_deg at
+// each side: the object may move sideways by the zoomed frame). A line "sees the object" when
+// at least min_column_share times as many samples as the end row had salient columns lie in the
+// window within range_tolerance_m of that range. An end is kept only when the next row beyond
+// it, in the same uniform frame, does not see the object by that test (a depth step at the
+// edge: the floor under a robot's wheels makes none, so a bottom edge standing on the floor
+// keeps the planner's margin). In the zoomed frame planned from that uniform frame
+// (plan.source_uniform_frame), the walk starts at the line nearest the end row, which must
+// see the object, and goes outwards line by line while the lines see it; the first line that
+// does not, plus margin_deg, is the bound. The next plan whose band ends at the same row pair
+// (the edge has not crossed a row of the uniform grid) ends there instead of at the cell
+// boundary plus wta.margin_deg (PlanContext::edge_hints).
+//
+// No hint is made when the zoomed frame cannot tell: it was scanned uniform (a fallback), its
+// source map is not among the last four remembered, its image is not the map's width, the line
+// nearest the end row is more than a quarter row away or does not see the object (it moved),
+// the walk runs out of lines, meets a step of more than half a row (the lines there are too
+// sparse to locate the edge better than the uniform rows), or goes more than half a row beyond
+// the next row. Not thread-safe (keeps the last frames' references); observe_uniform allocates
+// (it is called once per uniform frame, after the plan is sent).
+
+#include <cstdint>
+#include <deque>
+#include <vector>
+
+#include "fovea/core/frame.hpp"
+#include "fovea/core/saliency.hpp"
+#include "fovea/planner/planner.hpp"
+
+namespace fovea::planner {
+
+struct RefineConfig {
+  bool enabled = false;  ///< the loop refines the planner's band ends
+  /// A zoomed sample within this of the object's range (the median over the end row's salient
+  /// columns) sees the object, (0, 10].
+  double range_tolerance_m = 0.25;
+  /// The end row's salient columns widened by this at each side, degrees of azimuth: where the
+  /// object can have moved to by the zoomed frame, [0, 20].
+  double search_deg = 3.0;
+  /// A line sees the object when this share of the end row's salient-column count is found in
+  /// the window, (0, 1].
+  double min_column_share = 0.5;
+  double margin_deg = 0.05;  ///< added beyond the first line off the object, [0, 5]
+  void validate() const;     ///< throws ConfigError("loop.refine.<field>", ...)
+};
+
+class EdgeRefiner {
+ public:
+  /// `threshold`: the planner's per-row threshold (wta.threshold): a row is salient when its
+  /// maximum saliency reaches it. Throws ConfigError on a bad config.
+  EdgeRefiner(const RefineConfig& config, double threshold);
+
+  /// Remembers the run ends of a uniform frame's map (keyed by map.frame) and their object
+  /// ranges from `uniform`. A map that does not match the frame's size is not remembered.
+  void observe_uniform(const Frame& uniform, const SaliencyMap& map);
+  /// Measures the edges in a zoomed frame scanned with a plan made from a remembered map
+  /// (plan.source_uniform_frame) and makes them the hints; otherwise the hints are cleared.
+  void observe_zoomed(const Frame& zoomed);
+  /// The hints from the last zoomed frame observed.
+  const std::vector<EdgeHint>& hints() const noexcept { return hints_; }
+
+ private:
+  struct End {
+    double inner_row_rad = 0.0, outer_row_rad = 0.0;
+    bool top = true;
+    int first_col = 0, last_col = 0;  ///< the search window
+    float range_m = 0.0f;             ///< the object's range at the end row (median)
+    int need = 1;                     ///< samples a line needs to see the object
+  };
+  struct Reference {
+    std::uint64_t frame = 0;
+    int width = 0;
+    double row_spacing_rad = 0.0;  ///< mean spacing of the map's rows
+    std::vector<End> ends;
+  };
+  /// Samples of `row` in the end's window within range_tolerance_m of its range.
+  int count_object(const Frame& frame, int row, const End& end) const;
+
+  RefineConfig config_;
+  double threshold_;
+  std::deque<Reference> references_;  ///< the last few uniform frames, oldest first
+  void publish();                     ///< hints_ from measured_ and previous_
+
+  std::vector<EdgeHint> measured_, previous_;  ///< bounds from the last two zoomed frames
+  std::vector<EdgeHint> hints_;
+};
+
+}  // namespace fovea::planner

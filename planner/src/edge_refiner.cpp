@@ -1,0 +1,179 @@
+#include "fovea/planner/edge_refiner.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "fovea/core/errors.hpp"
+#include "fovea/core/units.hpp"
+
+namespace fovea::planner {
+namespace {
+
+constexpr std::size_t kReferencesKept = 4;  // pipeline depth up to 1 needs 2; a margin
+
+}  // namespace
+
+void RefineConfig::validate() const {
+  require_in_half_open("loop.refine.range_tolerance_m", range_tolerance_m, 0.0, 10.0);
+  require_in_half_open("loop.refine.min_column_share", min_column_share, 0.0, 1.0);
+  require_in_range("loop.refine.margin_deg", margin_deg, 0.0, 5.0);
+  require_in_range("loop.refine.search_deg", search_deg, 0.0, 20.0);
+}
+
+EdgeRefiner::EdgeRefiner(const RefineConfig& config, double threshold)
+    : config_((config.validate(), config)), threshold_(threshold) {
+  require_in_half_open("planner.wta.threshold", threshold, 0.0, 1.0);
+}
+
+void EdgeRefiner::observe_uniform(const Frame& uniform, const SaliencyMap& map) {
+  const int rows = map.saliency.rows, cols = map.saliency.cols;
+  if (rows < 2 || cols < 1 || uniform.height() != rows || uniform.width() != cols ||
+      map.row_elevation_rad.size() != static_cast<std::size_t>(rows) ||
+      uniform.valid.size() != uniform.range_m.size()) {
+    return;
+  }
+  const std::vector<double>& el = map.row_elevation_rad;
+  Reference ref;
+  ref.frame = map.frame;
+  ref.width = cols;
+  ref.row_spacing_rad = (el.front() - el.back()) / (rows - 1);
+  if (!(ref.row_spacing_rad > 0.0)) return;
+
+  std::vector<char> salient(static_cast<std::size_t>(rows));
+  for (int r = 0; r < rows; ++r) {
+    const float* s = map.saliency[r];
+    bool any = false;
+    for (int c = 0; c < cols && !any; ++c) any = s[c] >= threshold_;
+    salient[static_cast<std::size_t>(r)] = any;
+  }
+  const double col_spacing =
+      cols > 1 && uniform.col_azimuth_rad.size() == static_cast<std::size_t>(cols)
+          ? std::abs(uniform.col_azimuth_rad.front() - uniform.col_azimuth_rad.back()) / (cols - 1)
+          : 0.0;
+  const int reach = col_spacing > 0.0
+                        ? static_cast<int>(std::ceil(deg_to_rad(config_.search_deg) / col_spacing))
+                        : 0;
+  std::vector<float> ranges;
+  const auto add_end = [&](int inner, int outer, bool top) {
+    End end;
+    end.inner_row_rad = el[static_cast<std::size_t>(inner)];
+    end.outer_row_rad = el[static_cast<std::size_t>(outer)];
+    end.top = top;
+    const float* s = map.saliency[inner];
+    const float* range = uniform.range_m[inner];
+    const std::uint8_t* valid = uniform.valid[inner];
+    ranges.clear();
+    int first = cols, last = -1;
+    for (int c = 0; c < cols; ++c) {
+      if (s[c] >= threshold_ && valid[c] && range[c] > 0.0f && std::isfinite(range[c])) {
+        ranges.push_back(range[c]);
+        first = std::min(first, c);
+        last = c;
+      }
+    }
+    if (ranges.empty()) return;
+    const auto mid = ranges.begin() + static_cast<std::ptrdiff_t>(ranges.size() / 2);
+    std::nth_element(ranges.begin(), mid, ranges.end());
+    end.range_m = *mid;
+    end.need = std::max(1, static_cast<int>(std::ceil(config_.min_column_share * ranges.size())));
+    end.first_col = std::max(0, first - reach);
+    end.last_col = std::min(cols - 1, last + reach);
+    // The edge can be told only where the outer row, by the same test, does not see the
+    // object (a depth step; the floor under a robot's wheels does not make one).
+    if (count_object(uniform, outer, end) >= end.need) return;
+    ref.ends.push_back(end);
+  };
+  for (int r = 0; r < rows;) {
+    if (!salient[static_cast<std::size_t>(r)]) {
+      ++r;
+      continue;
+    }
+    int last = r;
+    while (last + 1 < rows && salient[static_cast<std::size_t>(last + 1)]) ++last;
+    if (r > 0) add_end(r, r - 1, true);
+    if (last + 1 < rows) add_end(last, last + 1, false);
+    r = last + 1;
+  }
+  std::erase_if(references_, [&](const Reference& old) { return old.frame == ref.frame; });
+  references_.push_back(std::move(ref));
+  while (references_.size() > kReferencesKept) references_.pop_front();
+}
+
+int EdgeRefiner::count_object(const Frame& frame, int row, const End& end) const {
+  const float* range = frame.range_m[row];
+  const std::uint8_t* valid = frame.valid[row];
+  int count = 0;
+  for (int c = end.first_col; c <= end.last_col; ++c) {
+    if (valid[c] && std::abs(range[c] - end.range_m) <= config_.range_tolerance_m) ++count;
+  }
+  return count;
+}
+
+void EdgeRefiner::observe_zoomed(const Frame& zoomed) {
+  previous_.swap(measured_);
+  measured_.clear();
+  publish();
+  if (zoomed.kind != FrameKind::zoomed || zoomed.plan_fallback ||
+      zoomed.plan.source_uniform_frame < 0) {
+    return;
+  }
+  const auto source = static_cast<std::uint64_t>(zoomed.plan.source_uniform_frame);
+  const auto ref = std::find_if(references_.begin(), references_.end(),
+                                [&](const Reference& r) { return r.frame == source; });
+  const std::vector<double>& el = zoomed.row_elevation_rad;
+  const int lines = zoomed.height();
+  if (ref == references_.end() || zoomed.width() != ref->width || lines < 2 ||
+      el.size() != static_cast<std::size_t>(lines) ||
+      zoomed.valid.size() != zoomed.range_m.size()) {
+    return;
+  }
+  const double spacing = ref->row_spacing_rad;
+  const double margin = deg_to_rad(config_.margin_deg);
+  for (const End& end : ref->ends) {
+    // The line nearest the end row must still see the object.
+    int j = 0;
+    for (int i = 1; i < lines; ++i) {
+      if (std::abs(el[static_cast<std::size_t>(i)] - end.inner_row_rad) <
+          std::abs(el[static_cast<std::size_t>(j)] - end.inner_row_rad)) {
+        j = i;
+      }
+    }
+    if (std::abs(el[static_cast<std::size_t>(j)] - end.inner_row_rad) > 0.25 * spacing ||
+        count_object(zoomed, j, end) < end.need) {
+      continue;
+    }
+    // Outwards (up the image for a top edge) while the lines see the object, no further than
+    // half a row beyond the outer row, each step at most half a row.
+    const int step = end.top ? -1 : 1;
+    const double limit = end.outer_row_rad + (end.top ? 0.5 : -0.5) * spacing;
+    for (int next = j + step; next >= 0 && next < lines; next += step) {
+      const double e_next = el[static_cast<std::size_t>(next)];
+      const double e_here = el[static_cast<std::size_t>(next - step)];
+      if (std::abs(e_next - e_here) > 0.5 * spacing) break;  // too sparse to tell
+      if (end.top ? e_next > limit : e_next < limit) break;  // beyond the next row
+      if (count_object(zoomed, next, end) >= end.need) continue;
+      measured_.push_back(EdgeHint{end.inner_row_rad, end.outer_row_rad,
+                                   end.top ? e_next + margin : e_next - margin});
+      break;
+    }
+  }
+  publish();
+}
+
+// Each measured bound is a hint, moved outwards by twice its change since the zoomed frame
+// before, when that one measured the same row pair (the plan it steers is scanned about two
+// zoomed frames later, and an edge that moves keeps moving).
+void EdgeRefiner::publish() {
+  hints_.clear();
+  for (EdgeHint m : measured_) {
+    for (const EdgeHint& p : previous_) {
+      if (p.inner_row_rad != m.inner_row_rad || p.outer_row_rad != m.outer_row_rad) continue;
+      const double drift = 2.0 * std::abs(m.bound_rad - p.bound_rad);
+      m.bound_rad += m.outer_row_rad > m.inner_row_rad ? drift : -drift;
+      break;
+    }
+    hints_.push_back(m);
+  }
+}
+
+}  // namespace fovea::planner

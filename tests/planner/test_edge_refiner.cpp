@@ -1,0 +1,273 @@
+// Zoom refinement (issue 6): edge hints in the planner, and the EdgeRefiner that measures them
+// in a zoomed frame. Synthetic frames on the default scanner's uniform grid (80 rows, 0.78125
+// deg apart): a wall at 10 m, an object at 5 m on rows 30..39, columns 20..50.
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+
+#include "fovea/core/errors.hpp"
+#include "fovea/core/frame.hpp"
+#include "fovea/core/saliency.hpp"
+#include "fovea/core/scan_geometry.hpp"
+#include "fovea/core/units.hpp"
+#include "fovea/planner/edge_refiner.hpp"
+#include "fovea/planner/planner.hpp"
+
+namespace fovea::planner {
+namespace {
+
+constexpr int kRows = 80, kCols = 90;
+constexpr float kWall = 10.0f, kObject = 5.0f;
+
+std::vector<double> uniform_rows(const ScanGeometry& g) {
+  std::vector<double> el;
+  for (int i = 0; i < kRows; ++i) el.push_back(g.uniform_elevation_rad(i, kRows));
+  return el;
+}
+
+SaliencyMap object_map(const ScanGeometry& g, std::uint64_t frame = 6) {
+  SaliencyMap map;
+  map.frame = frame;
+  map.saliency = cv::Mat1f(kRows, kCols, 0.0f);
+  map.saliency(cv::Range(30, 40), cv::Range(20, 51)).setTo(1.0f);
+  map.row_elevation_rad = uniform_rows(g);
+  return map;
+}
+
+// A frame with rows at `el`: the object (range kObject) where bottom <= elevation <= top and
+// col0 <= column <= col1, the wall elsewhere; `below` (if > 0) is the range under the object.
+Frame scene_frame(const std::vector<double>& el, double top, double bottom, int col0, int col1,
+                  float below = 0.0f) {
+  Frame f;
+  f.row_elevation_rad = el;
+  const int rows = static_cast<int>(el.size());
+  for (int c = 0; c < kCols; ++c) f.col_azimuth_rad.push_back(deg_to_rad(45.0 - c * 1.0));
+  f.range_m = cv::Mat1f(rows, kCols, kWall);
+  f.valid = cv::Mat1b(rows, kCols, std::uint8_t{255});
+  f.intensity = cv::Mat1f(rows, kCols, 0.5f);
+  for (int r = 0; r < rows; ++r) {
+    const double e = el[static_cast<std::size_t>(r)];
+    for (int c = col0; c <= col1; ++c) {
+      if (e <= top && e >= bottom) f.range_m(r, c) = kObject;
+      if (below > 0.0f && e < bottom) f.range_m(r, c) = below;
+    }
+  }
+  return f;
+}
+
+// The uniform frame of object_map: the object's true edges `top` and `bottom` lie between row
+// 29 and 30 and between rows 39 and 40.
+Frame uniform_frame(const ScanGeometry& g, double top, double bottom, float below = 0.0f) {
+  Frame f = scene_frame(uniform_rows(g), top, bottom, 20, 50, below);
+  f.number = 6;
+  f.kind = FrameKind::uniform;
+  return f;
+}
+
+// A zoomed frame planned from uniform frame 6: 80 lines evenly from `from` to `to` (radians).
+Frame zoomed_frame(double from, double to, double top, double bottom, int shift,
+                   float below = 0.0f) {
+  std::vector<double> el;
+  for (int i = 0; i < kRows; ++i) el.push_back(from + (to - from) * i / (kRows - 1));
+  Frame f = scene_frame(el, top, bottom, 20 + shift, 50 + shift, below);
+  f.number = 9;
+  f.kind = FrameKind::zoomed;
+  f.plan.kind = FrameKind::zoomed;
+  f.plan.elevation_rad = el;
+  f.plan.source_uniform_frame = 6;
+  return f;
+}
+
+// The edges of the test object: 0.3 deg above row 30, 0.5 deg below row 39.
+struct Edges {
+  double top, bottom, from, to;
+};
+Edges edges(const ScanGeometry& g) {
+  const std::vector<double> el = uniform_rows(g);
+  return {el[30] + deg_to_rad(0.3), el[39] - deg_to_rad(0.5), el[28], el[41]};
+}
+
+const EdgeHint* find_hint(const std::vector<EdgeHint>& hints, double inner, double outer) {
+  for (const EdgeHint& h : hints) {
+    if (std::abs(h.inner_row_rad - inner) < 1e-12 && std::abs(h.outer_row_rad - outer) < 1e-12) {
+      return &h;
+    }
+  }
+  return nullptr;
+}
+
+TEST(EdgeRefiner, ZoomedLinesLocateBothEdgesOfAnObjectThatMovedSideways) {
+  const ScanGeometry g;
+  const std::vector<double> el = uniform_rows(g);
+  const Edges e = edges(g);
+  RefineConfig config;
+  EdgeRefiner refiner(config, 0.3);
+  refiner.observe_uniform(uniform_frame(g, e.top, e.bottom), object_map(g));
+  const Frame z = zoomed_frame(e.from, e.to, e.top, e.bottom, 2);  // 2 columns to the side
+  refiner.observe_zoomed(z);
+  const double line_step = (e.from - e.to) / (kRows - 1);
+  const double margin = deg_to_rad(config.margin_deg);
+
+  const EdgeHint* top = find_hint(refiner.hints(), el[30], el[29]);
+  ASSERT_NE(top, nullptr);
+  EXPECT_GE(top->bound_rad, e.top + margin);  // covers the edge
+  EXPECT_LE(top->bound_rad, e.top + line_step + margin + 1e-12);
+  const EdgeHint* bottom = find_hint(refiner.hints(), el[39], el[40]);
+  ASSERT_NE(bottom, nullptr);
+  EXPECT_LE(bottom->bound_rad, e.bottom - margin);
+  EXPECT_GE(bottom->bound_rad, e.bottom - line_step - margin - 1e-12);
+  // Both bounds are tighter than the planner's default: the cell boundary plus 0.4 deg.
+  EXPECT_LT(top->bound_rad, 0.5 * (el[29] + el[30]) + deg_to_rad(0.4));
+  EXPECT_GT(bottom->bound_rad, 0.5 * (el[39] + el[40]) - deg_to_rad(0.4));
+}
+
+TEST(EdgeRefiner, AnEdgeThatMovesIsGivenTwiceItsDriftMore) {
+  const ScanGeometry g;
+  const std::vector<double> el = uniform_rows(g);
+  const Edges e = edges(g);
+  EdgeRefiner refiner(RefineConfig{}, 0.3);
+  refiner.observe_uniform(uniform_frame(g, e.top, e.bottom), object_map(g));
+  refiner.observe_zoomed(zoomed_frame(e.from, e.to, e.top, e.bottom, 0));
+  const EdgeHint* first = find_hint(refiner.hints(), el[30], el[29]);
+  ASSERT_NE(first, nullptr);
+  const double first_bound = first->bound_rad;
+  // The next zoomed frame (same source map, for simplicity) sees the top edge 0.25 deg higher.
+  const double risen = e.top + deg_to_rad(0.25);
+  refiner.observe_zoomed(zoomed_frame(e.from, e.to, risen, e.bottom, 0));
+  const double line_step = (e.from - e.to) / (kRows - 1);
+  const double margin = deg_to_rad(RefineConfig{}.margin_deg);
+  const EdgeHint* second = find_hint(refiner.hints(), el[30], el[29]);
+  ASSERT_NE(second, nullptr);
+  const double measured = second->bound_rad - 2.0 * (second->bound_rad - first_bound) / 3.0;
+  EXPECT_GE(measured, risen + margin - 1e-12);  // the second frame's own bound covers its edge
+  EXPECT_LE(measured, risen + line_step + margin + 1e-12);
+  EXPECT_GT(second->bound_rad, measured + deg_to_rad(0.3));  // and twice the drift beyond it
+  // An unchanged edge: no drift, the bound is the measurement.
+  refiner.observe_zoomed(zoomed_frame(e.from, e.to, risen, e.bottom, 0));
+  ASSERT_NE(find_hint(refiner.hints(), el[30], el[29]), nullptr);
+  EXPECT_NEAR(find_hint(refiner.hints(), el[30], el[29])->bound_rad, measured, 1e-12);
+}
+
+TEST(EdgeRefiner, AnEdgeWithoutADepthStepKeepsTheMargin) {
+  // Under the object a floor at the object's own range (as under a robot's wheels): the row
+  // below sees "the object" too, so the bottom edge cannot be told; the top edge still is.
+  const ScanGeometry g;
+  const std::vector<double> el = uniform_rows(g);
+  const Edges e = edges(g);
+  EdgeRefiner refiner(RefineConfig{}, 0.3);
+  refiner.observe_uniform(uniform_frame(g, e.top, e.bottom, kObject + 0.05f), object_map(g));
+  refiner.observe_zoomed(zoomed_frame(e.from, e.to, e.top, e.bottom, 0, kObject + 0.05f));
+  EXPECT_NE(find_hint(refiner.hints(), el[30], el[29]), nullptr);
+  EXPECT_EQ(find_hint(refiner.hints(), el[39], el[40]), nullptr);
+}
+
+TEST(EdgeRefiner, NoHintsWhenTheZoomedFrameCannotTell) {
+  const ScanGeometry g;
+  const Edges e = edges(g);
+  EdgeRefiner refiner(RefineConfig{}, 0.3);
+  refiner.observe_uniform(uniform_frame(g, e.top, e.bottom), object_map(g));
+  const Frame good = zoomed_frame(e.from, e.to, e.top, e.bottom, 0);
+  refiner.observe_zoomed(good);
+  ASSERT_EQ(refiner.hints().size(), 2u);
+
+  Frame moved = zoomed_frame(e.from, e.to, e.top, e.bottom, 30);  // beyond the search window
+  refiner.observe_zoomed(moved);
+  EXPECT_TRUE(refiner.hints().empty()) << "the object left the window";
+
+  Frame fallback = good;
+  fallback.plan_fallback = true;
+  refiner.observe_zoomed(good);
+  refiner.observe_zoomed(fallback);
+  EXPECT_TRUE(refiner.hints().empty()) << "scanned uniform";
+
+  Frame unknown = good;
+  unknown.plan.source_uniform_frame = 4;  // never observed
+  refiner.observe_zoomed(unknown);
+  EXPECT_TRUE(refiner.hints().empty()) << "unknown source map";
+
+  Frame narrow = zoomed_frame(e.from, e.to, e.top, e.bottom, 0);
+  narrow.range_m = narrow.range_m.colRange(0, 60).clone();
+  narrow.valid = narrow.valid.colRange(0, 60).clone();
+  refiner.observe_zoomed(narrow);
+  EXPECT_TRUE(refiner.hints().empty()) << "wrong width";
+
+  // Lines as sparse as the uniform rows: no better than the map.
+  const std::vector<double> el = uniform_rows(g);
+  Frame sparse = scene_frame(el, e.top, e.bottom, 20, 50);
+  sparse.kind = FrameKind::zoomed;
+  sparse.plan.source_uniform_frame = 6;
+  refiner.observe_zoomed(sparse);
+  EXPECT_TRUE(refiner.hints().empty()) << "lines too sparse";
+
+  // The walk runs out of lines: the zoomed frame does not reach beyond the top edge.
+  refiner.observe_zoomed(zoomed_frame(el[30] + deg_to_rad(0.2), e.to, e.top, e.bottom, 0));
+  EXPECT_EQ(refiner.hints().size(), 1u) << "only the bottom edge was seen past";
+}
+
+TEST(EdgeRefiner, AMapOfAnotherSizeIsNotRemembered) {
+  const ScanGeometry g;
+  const Edges e = edges(g);
+  EdgeRefiner refiner(RefineConfig{}, 0.3);
+  SaliencyMap map = object_map(g);
+  map.saliency = map.saliency.colRange(0, 60).clone();
+  refiner.observe_uniform(uniform_frame(g, e.top, e.bottom), map);
+  refiner.observe_zoomed(zoomed_frame(e.from, e.to, e.top, e.bottom, 0));
+  EXPECT_TRUE(refiner.hints().empty());
+}
+
+TEST(EdgeRefiner, ValidateNamesTheField) {
+  RefineConfig c;
+  c.range_tolerance_m = 0.0;
+  try {
+    EdgeRefiner refiner(c, 0.3);
+    FAIL() << "accepted range_tolerance_m = 0";
+  } catch (const ConfigError& e) {
+    EXPECT_EQ(e.field(), "loop.refine.range_tolerance_m");
+  }
+  c = RefineConfig{};
+  c.search_deg = -1.0;
+  EXPECT_THROW(c.validate(), ConfigError);
+  c = RefineConfig{};
+  c.min_column_share = 1.5;
+  EXPECT_THROW(c.validate(), ConfigError);
+  EXPECT_THROW(EdgeRefiner(RefineConfig{}, 0.0), ConfigError);
+}
+
+// The planner side: a hint whose rows match the band's end replaces that end.
+TEST(EdgeHints, AMatchingHintEndsTheBandThereAndOthersAreIgnored) {
+  const ScanGeometry g;
+  const std::vector<double> el = uniform_rows(g);
+  const SaliencyMap map = object_map(g);
+  for (const char* algorithm : {"wta", "multi"}) {
+    SCOPED_TRACE(algorithm);
+    PlannerConfig config;
+    config.algorithm = algorithm;
+    config.multi.min_outside_share = 0.0;
+    const auto planner = make_planner(config);
+    const PlanResult plain = planner->plan(map, g, 1, PlanContext{});
+    ASSERT_EQ(plain.regions.size(), 1u);
+    const double margin = deg_to_rad(config.wta.margin_deg);
+    EXPECT_NEAR(plain.regions[0].top_rad, 0.5 * (el[29] + el[30]) + margin, 1e-9);
+
+    PlanContext context;
+    const double top = el[30] + deg_to_rad(0.15), bottom = el[39] - deg_to_rad(0.2);
+    context.edge_hints = {EdgeHint{el[30], el[29], top}, EdgeHint{el[39], el[40], bottom},
+                          EdgeHint{el[31], el[30], el[30]}};  // another row pair: ignored
+    const PlanResult hinted = planner->plan(map, g, 2, context);
+    ASSERT_EQ(hinted.regions.size(), 1u);
+    EXPECT_NEAR(hinted.regions[0].top_rad, top, 1e-9);
+    EXPECT_NEAR(hinted.regions[0].bottom_rad, bottom, 1e-9);
+    EXPECT_FALSE(check_plan(hinted.plan, g).has_value());
+
+    // A bound inside the end row's own elevation is not believed past the row itself.
+    context.edge_hints = {EdgeHint{el[30], el[29], el[31]}};
+    const PlanResult inside = planner->plan(map, g, 3, context);
+    ASSERT_EQ(inside.regions.size(), 1u);
+    EXPECT_NEAR(inside.regions[0].top_rad, el[30], 1e-9);
+  }
+}
+
+}  // namespace
+}  // namespace fovea::planner
