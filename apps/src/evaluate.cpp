@@ -141,16 +141,6 @@ void add_improvement_options(CLI::App* command, loop::LoopConfig& config,
                              ImprovementOptions& options) {
   command->add_flag("--predict", options.predict,
                     "track the regions and plan for where they will be (fovea)");
-  command->add_flag("--refine", config.refine.enabled,
-                    "zoom refinement: band ends where the last zoomed frame saw the edges (fovea)");
-  command
-      ->add_option("--refine-margin-deg", config.refine.margin_deg,
-                   "zoom refinement: band grown by this beyond the first line off the object")
-      ->capture_default_str();
-  command
-      ->add_option("--refine-tolerance-m", config.refine.range_tolerance_m,
-                   "zoom refinement: a zoomed sample this close to the object's range sees it")
-      ->capture_default_str();
   command->add_option("--steering", options.steering,
                       "pipelined (the paper's) or immediate (when the plan fits the flyback)")
       ->capture_default_str();

@@ -28,6 +28,16 @@ void add_loop_options(CLI::App* command, LoopOptions& options) {
   command->add_option("--threshold", c.planner.wta.threshold,
                       "per-row saliency threshold of the winner-takes-all planner")
       ->capture_default_str();
+  command->add_flag("--refine", c.refine.enabled,
+                    "zoom refinement: band ends where the last zoomed frame saw the edges (fovea)");
+  command
+      ->add_option("--refine-margin-deg", c.refine.margin_deg,
+                   "zoom refinement: band grown by this beyond the first line off the object")
+      ->capture_default_str();
+  command
+      ->add_option("--refine-tolerance-m", c.refine.range_tolerance_m,
+                   "zoom refinement: a zoomed sample this close to the object's range sees it")
+      ->capture_default_str();
   command
       ->add_option("--set", options.set,
                    "NAME=VALUE: any steering parameter (docs/protocol.md, user_input), "

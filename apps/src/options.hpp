@@ -1,5 +1,6 @@
 #pragma once
-// Command-line options shared by `run`, `eval` and `demo`, turned into a validated LoopConfig.
+// Command-line options shared by `run`, `eval`, `demo` and `node`, turned into a validated
+// LoopConfig.
 
 #include <fstream>
 #include <stdexcept>
@@ -19,7 +20,8 @@ struct LoopOptions {
 };
 
 /// Registers --attention, --planner, --no-heuristics, --pipeline-depth, --outside-share,
-/// --margin-deg, --threshold and --set NAME=VALUE (any steering parameter, e.g.
+/// --margin-deg, --threshold, --refine (zoom refinement; --refine-margin-deg,
+/// --refine-tolerance-m) and --set NAME=VALUE (any steering parameter, e.g.
 /// attention.background.min_component_rows=2; repeatable) on `command`, writing into `options`.
 void add_loop_options(CLI::App* command, LoopOptions& options);
 

@@ -72,7 +72,8 @@ PlanResult WtaPlanner::plan(const SaliencyMap& map, const ScanGeometry& geometry
 // Step 4's band of a (trimmed) run: each end at its row's cell boundary grown by the margin,
 // unless an edge hint locates that end more finely (PlanContext::edge_hints).
 ElevationInterval WtaPlanner::band_of(const Run& run, const std::vector<double>& el, double margin,
-                                      double half, const std::vector<EdgeHint>& hints) const {
+                                      double half, const std::vector<EdgeHint>& hints,
+                                      int& refined) const {
   const auto first = static_cast<std::size_t>(run.first);
   const auto last = static_cast<std::size_t>(run.last);
   ElevationInterval band{bound_rad_[first] + margin, bound_rad_[last + 1] - margin};
@@ -83,10 +84,12 @@ ElevationInterval WtaPlanner::band_of(const Run& run, const std::vector<double>&
     if (!std::isfinite(h.bound_rad)) continue;
     if (first > 0 && same(h.inner_row_rad, el[first]) && same(h.outer_row_rad, el[first - 1])) {
       band.top_rad = std::max(h.bound_rad, el[first]);
+      ++refined;
     }
     if (last + 1 < el.size() && same(h.inner_row_rad, el[last]) &&
         same(h.outer_row_rad, el[last + 1])) {
       band.bottom_rad = std::min(h.bound_rad, el[last]);
+      ++refined;
     }
   }
   band.top_rad = std::clamp(band.top_rad, -half, half);
@@ -104,6 +107,7 @@ void WtaPlanner::plan_into(const SaliencyMap& map, const ScanGeometry& geometry,
   result.density_per_deg.clear();
   result.error.clear();
   result.compute_ms = 0.0;
+  result.refined_ends = 0;
   result.plan.sequence = sequence;
   result.plan.source_uniform_frame = static_cast<std::int64_t>(map.frame);
   const auto finish = [&] {
@@ -156,7 +160,7 @@ void WtaPlanner::plan_into(const SaliencyMap& map, const ScanGeometry& geometry,
       weights_.clear();
       for (Run& run : runs_) {
         if (config_.trim_to_raw) trim_to_raw(run);
-        bands_.push_back(band_of(run, el, margin, half, context.edge_hints));
+        bands_.push_back(band_of(run, el, margin, half, context.edge_hints, result.refined_ends));
         weights_.push_back(run.total);
       }
       lay_out_multi(bands_, weights_, geometry, result);
@@ -166,7 +170,8 @@ void WtaPlanner::plan_into(const SaliencyMap& map, const ScanGeometry& geometry,
     if (config_.trim_to_raw) trim_to_raw(*run);
     const double half = 0.5 * geometry.fov_v_rad();
     const double margin = deg_to_rad(config_.margin_deg);
-    lay_out_lines(band_of(*run, el, margin, half, context.edge_hints), geometry, result);
+    lay_out_lines(band_of(*run, el, margin, half, context.edge_hints, result.refined_ends),
+                  geometry, result);
   } else {
     use_uniform_plan(geometry, result);
   }
@@ -178,6 +183,7 @@ void WtaPlanner::plan_into(const SaliencyMap& map, const ScanGeometry& geometry,
   if (auto why = check_plan(result.plan, geometry)) {
     result.error = "planner made an invalid plan (" + *why + "); uniform plan used instead";
     use_uniform_plan(geometry, result);
+    result.refined_ends = 0;
     line_density(result);
   }
   finish();

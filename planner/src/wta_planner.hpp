@@ -43,8 +43,9 @@ class WtaPlanner final : public Planner {
                      const std::vector<double>& weights, const ScanGeometry& geometry,
                      PlanResult& result);
   void trim_to_raw(Run& run) const;
+  /// Step 4's band of a run; `refined` counts the ends an edge hint placed.
   ElevationInterval band_of(const Run& run, const std::vector<double>& el, double margin,
-                            double half, const std::vector<EdgeHint>& hints) const;
+                            double half, const std::vector<EdgeHint>& hints, int& refined) const;
   void lay_out_lines(ElevationInterval band, const ScanGeometry& geometry, PlanResult& result);
   void line_density(PlanResult& result) const;
 

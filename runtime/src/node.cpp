@@ -46,6 +46,8 @@ struct AttentionJob {
   ScanGeometry geometry;
   std::uint64_t session = 0;
   Clock::time_point last_sample_received{};
+  /// Zoom refinement (loop.refine.enabled): the zoomed frame received last before this one.
+  std::optional<Frame> zoomed;
 };
 
 /// A frame on its way to the clients.
@@ -111,6 +113,7 @@ struct FoveationNode::Impl {
   Clock::time_point last_plan_sent{};
   double backoff_s;
   std::uint64_t link_session = 0;  ///< incremented per connection
+  std::optional<Frame> last_zoomed;  ///< zoom refinement: goes with the next uniform frame's job
   bool session_streaming = false;  ///< a frame_start arrived in this session
   /// The newest frame started, over every session (gaps across a reconnection count as lost).
   std::optional<std::uint64_t> last_frame_started;
@@ -411,7 +414,11 @@ struct FoveationNode::Impl {
     // thread after attention).
     std::optional<AttentionJob> job;
     if (frame.kind == FrameKind::uniform) {
-      job.emplace(AttentionJob{frame, *geometry, link_session, last_sample_received});
+      job.emplace(AttentionJob{frame, *geometry, link_session, last_sample_received,
+                               std::move(last_zoomed)});
+      last_zoomed.reset();
+    } else if (config.loop.refine.enabled) {
+      last_zoomed = frame;  // shares the pixels; the assembler gives every frame new buffers
     }
     if (config.observer && frame.kind != FrameKind::uniform) {
       NodeObservation seen;
@@ -521,6 +528,16 @@ struct FoveationNode::Impl {
     } catch (const std::exception&) {
       return;  // validated at construction; cannot happen
     }
+    // Zoom refinement: each job's zoomed frame is measured before its plan is made, and the
+    // job's uniform frame remembered after (as loop::FoveationLoop does).
+    std::optional<planner::EdgeRefiner> refiner;
+    std::uint64_t refiner_session = 0;
+    const auto restart_refiner = [&] {
+      if (config.loop.refine.enabled) {
+        refiner.emplace(config.loop.refine, settings.planner.wta.threshold);
+      }
+    };
+    restart_refiner();
     std::uint64_t sequence = 1;
     for (;;) {
       AttentionJob job;
@@ -547,6 +564,7 @@ struct FoveationNode::Impl {
           attention = std::move(a);
           planner = std::move(p);
           settings = next;
+          restart_refiner();
           std::lock_guard lock(mutex);
           in_use = settings;
           in_force = input_state_of(settings, change->second, frame_number);
@@ -586,7 +604,17 @@ struct FoveationNode::Impl {
           in_force.roi_frames_left = settings.roi_frames;
         }
       } else {
-        planner::PlanResult result = planner->plan(map, job.geometry, sequence);
+        planner::PlanContext context;
+        if (refiner) {
+          if (job.session != refiner_session) {  // a new sensor session numbers frames anew
+            restart_refiner();
+            refiner_session = job.session;
+          }
+          if (job.zoomed) refiner->observe_zoomed(*job.zoomed);
+          context.edge_hints = refiner->hints();
+        }
+        planner::PlanResult result = planner->plan(map, job.geometry, sequence, context);
+        if (result.refined_ends > 0) locked([&] { ++counters.plans_refined; });
         plan = std::move(result.plan);
         roi->source = protocol::RoiSource::attention;
         roi->salient = result.salient;
@@ -594,6 +622,7 @@ struct FoveationNode::Impl {
       }
       const double plan_ms = detail::ms_between(t, Clock::now());
       planner_ms.record(plan_ms);
+      if (refiner && job.session == refiner_session) refiner->observe_uniform(job.frame, map);
       if (config.observer) {
         planner::PlanResult seen_plan;
         seen_plan.plan = plan;
@@ -940,6 +969,7 @@ std::string to_json(const NodeStats& s) {
   j["plans"] = {{"computed", s.plans_computed},
                 {"sent", s.plans_sent},
                 {"not_sent_unlinked", s.plans_not_sent_unlinked},
+                {"refined", s.plans_refined},
                 {"acked", s.plans_acked},
                 {"rejected", s.plans_rejected}};
   j["deadline_misses"] = {{"total", s.deadline_misses},

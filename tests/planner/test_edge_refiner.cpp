@@ -250,6 +250,7 @@ TEST(EdgeHints, AMatchingHintEndsTheBandThereAndOthersAreIgnored) {
     ASSERT_EQ(plain.regions.size(), 1u);
     const double margin = deg_to_rad(config.wta.margin_deg);
     EXPECT_NEAR(plain.regions[0].top_rad, 0.5 * (el[29] + el[30]) + margin, 1e-9);
+    EXPECT_EQ(plain.refined_ends, 0);
 
     PlanContext context;
     const double top = el[30] + deg_to_rad(0.15), bottom = el[39] - deg_to_rad(0.2);
@@ -259,6 +260,7 @@ TEST(EdgeHints, AMatchingHintEndsTheBandThereAndOthersAreIgnored) {
     ASSERT_EQ(hinted.regions.size(), 1u);
     EXPECT_NEAR(hinted.regions[0].top_rad, top, 1e-9);
     EXPECT_NEAR(hinted.regions[0].bottom_rad, bottom, 1e-9);
+    EXPECT_EQ(hinted.refined_ends, 2);
     EXPECT_FALSE(check_plan(hinted.plan, g).has_value());
 
     // A bound inside the end row's own elevation is not believed past the row itself.
@@ -266,6 +268,7 @@ TEST(EdgeHints, AMatchingHintEndsTheBandThereAndOthersAreIgnored) {
     const PlanResult inside = planner->plan(map, g, 3, context);
     ASSERT_EQ(inside.regions.size(), 1u);
     EXPECT_NEAR(inside.regions[0].top_rad, el[30], 1e-9);
+    EXPECT_EQ(inside.refined_ends, 1);
   }
 }
 

@@ -21,6 +21,7 @@
 #include <map>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <thread>
 #include <vector>
 
@@ -180,6 +181,11 @@ inline std::uint64_t audit_plans(const std::vector<protocol::RangeFrame>& log,
 
   auto attention = attention::make_attention(nc.loop.attention);
   auto planner = planner::make_planner(nc.loop.planner);
+  // Zoom refinement, replayed as the node does it: each planned uniform frame's zoomed
+  // predecessor measured before its plan, the uniform frame remembered after.
+  std::optional<planner::EdgeRefiner> refiner;
+  if (nc.loop.refine.enabled) refiner.emplace(nc.loop.refine, nc.loop.planner.wta.threshold);
+  std::uint64_t replayed_refined = 0;
   std::map<std::uint64_t, MirrorPlan> expected;  // zoomed frame -> the replayed plan
   std::uint64_t dropped_before_attention = 0, missed_beyond_end = 0, missed_in_run = 0;
   std::uint64_t with_plan = 0, sent_but_fallback = 0, fallback_frames = 0;
@@ -200,7 +206,12 @@ inline std::uint64_t audit_plans(const std::vector<protocol::RangeFrame>& log,
       }
       const SaliencyMap map = attention->process(f);
       const protocol::RegionOfInterest& roi = by_target.at(r->second);
-      const planner::PlanResult replayed = planner->plan(map, geometry, roi.plan_sequence);
+      planner::PlanContext context;
+      if (refiner && n > 0) refiner->observe_zoomed(log[n - 1].frame);
+      if (refiner) context.edge_hints = refiner->hints();
+      const planner::PlanResult replayed = planner->plan(map, geometry, roi.plan_sequence, context);
+      if (refiner) refiner->observe_uniform(f, map);
+      if (replayed.refined_ends > 0) ++replayed_refined;
       EXPECT_EQ(roi.salient, replayed.salient) << "uniform frame " << n;
       EXPECT_EQ(roi.regions.size(), replayed.regions.size()) << "uniform frame " << n;
       expected[r->second] = replayed.plan;
@@ -238,6 +249,7 @@ inline std::uint64_t audit_plans(const std::vector<protocol::RangeFrame>& log,
       EXPECT_NEAR(f.row_elevation_rad[l], e->second.elevation_rad[l], 1e-6);
     }
   }
+  EXPECT_EQ(ns.plans_refined, replayed_refined);
   // Node: misses by cause, for the slots of this run and beyond it.
   EXPECT_EQ(ns.attention_drops, dropped_before_attention);
   EXPECT_EQ(ns.plans_rejected_late, sent_but_fallback);

@@ -132,5 +132,45 @@ TEST(RuntimeIntegration, ThreeProgramsCloseTheLoopOverTcp) {
   RecordProperty("sensor_max_lag_ms", static_cast<int>(ss.max_lag_ms));
 }
 
+// Zoom refinement in the node: each uniform frame's job carries the zoomed frame before it, the
+// plans end their bands where those zoomed frames saw the robot's edges, and every plan is
+// still exactly what the loop's refiner makes when replayed on the frames the client received.
+TEST(RuntimeIntegration, ZoomRefinementInTheNodeReplaysExactly) {
+  constexpr std::uint64_t kShort = 60;
+  const SensorServerConfig sc = sensor_config(kSpeed, kShort);
+  SensorServer sensor(scene_source(), sc);
+  const ScanGeometry geometry = sensor.geometry();
+  NodeConfig nc = node_config(sensor.port());
+  nc.client_queue_frames = 128;
+  nc.loop.refine.enabled = true;
+  FoveationNode node(nc);
+  FrameLog log;
+  RegionLog regions;
+  RobotClient client(logging_client_config(node.port(), log, regions));
+  node.start();
+  client.start();
+  ASSERT_TRUE(eventually([&] { return node.stats().clients_subscribed == 1; }));
+  sensor.start();
+  ASSERT_TRUE(node.wait_connected(20s)) << node.sensor_status().last_error;
+  ASSERT_TRUE(sensor.wait_finished(120s));
+  const bool settled = eventually([&] {
+    const NodeStats s = node.stats();
+    return node_settled(s, kShort) && client.stats().frames == s.frames_delivered &&
+           client.stats().regions == s.plans_computed;
+  });
+  client.stop();
+  node.stop();
+  sensor.stop();
+  const NodeStats ns = node.stats();
+  SCOPED_TRACE(format_stats(ns));
+  ASSERT_TRUE(settled);
+  const std::uint64_t with_plan =
+      audit_plans(log.snapshot(), regions.snapshot(), ns, sensor.stats(), nc, geometry, kShort);
+  EXPECT_GE(with_plan, (kShort / 2 - 1) / 2);
+  // The robot of scene 0 is in view from the start and its top edge stands against the wall.
+  EXPECT_GT(ns.plans_refined, 0u);
+  RecordProperty("plans_refined", static_cast<int>(ns.plans_refined));
+}
+
 }  // namespace
 }  // namespace fovea::runtime::test

@@ -174,6 +174,7 @@ struct PlanResult {
   /// Line density: lines per degree at each map row's elevation (what Figure 4 draws in yellow).
   std::vector<float> density_per_deg;
   double compute_ms = 0.0;  ///< wall time of plan(), steady_clock, milliseconds
+  int refined_ends = 0;     ///< band ends placed by an edge hint (PlanContext::edge_hints)
   /// Empty when the map was usable. Otherwise why it was not (row count differing from
   /// row_elevation_rad, elevations not finite or not strictly decreasing); the plan is then the
   /// uniform one, salient false, row_score and density_per_deg empty. plan() never throws.

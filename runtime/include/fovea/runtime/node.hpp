@@ -104,6 +104,8 @@ struct NodeStats {
   // plans and deadlines
   std::uint64_t plans_computed = 0;  ///< = sent + not_sent_late + not_sent_unlinked
   std::uint64_t plans_sent = 0;
+  /// Plans with at least one band end placed by zoom refinement (loop.refine.enabled).
+  std::uint64_t plans_refined = 0;
   /// Computed for a sensor session that had ended before the plan could go out (the sensor
   /// went away): not sent, not a deadline miss (no slot of a live sensor awaited it).
   std::uint64_t plans_not_sent_unlinked = 0;
