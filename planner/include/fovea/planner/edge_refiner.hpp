@@ -18,9 +18,10 @@
 // keeps the planner's margin). In the zoomed frame planned from that uniform frame
 // (plan.source_uniform_frame), the walk starts at the line nearest the end row, which must
 // see the object, and goes outwards line by line while the lines see it; the first line that
-// does not, plus margin_deg, is the bound. The next plan whose band ends at the same row pair
-// (the edge has not crossed a row of the uniform grid) ends there instead of at the cell
-// boundary plus wta.margin_deg (PlanContext::edge_hints).
+// does not, plus margin_deg, is the bound (moved outwards by twice its drift, see hints()).
+// The next plan whose band ends at the same row pair (the edge has not crossed a row of the
+// uniform grid) ends there instead of at the cell boundary plus wta.margin_deg
+// (PlanContext::edge_hints).
 //
 // No hint is made when the zoomed frame cannot tell: it was scanned uniform (a fallback), its
 // source map is not among the last four remembered, its image is not the map's width, the line
@@ -67,7 +68,9 @@ class EdgeRefiner {
   /// Measures the edges in a zoomed frame scanned with a plan made from a remembered map
   /// (plan.source_uniform_frame) and makes them the hints; otherwise the hints are cleared.
   void observe_zoomed(const Frame& zoomed);
-  /// The hints from the last zoomed frame observed.
+  /// The hints from the last zoomed frame observed: each measured bound, moved outwards by
+  /// twice its change since the zoomed frame before when that one measured the same row pair
+  /// (the plan a hint shapes is scanned about two zoomed frames later).
   const std::vector<EdgeHint>& hints() const noexcept { return hints_; }
 
  private:
@@ -86,11 +89,11 @@ class EdgeRefiner {
   };
   /// Samples of `row` in the end's window within range_tolerance_m of its range.
   int count_object(const Frame& frame, int row, const End& end) const;
+  void publish();  ///< hints_ from measured_ and previous_
 
   RefineConfig config_;
   double threshold_;
   std::deque<Reference> references_;  ///< the last few uniform frames, oldest first
-  void publish();                     ///< hints_ from measured_ and previous_
 
   std::vector<EdgeHint> measured_, previous_;  ///< bounds from the last two zoomed frames
   std::vector<EdgeHint> hints_;
