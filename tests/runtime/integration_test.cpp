@@ -15,9 +15,25 @@ namespace {
 constexpr std::uint64_t kFrames = 200;
 constexpr double kSpeed = 4.0;  // 100 frames/s nominal; the simulator sets the pace (harness.hpp)
 
+// Starts the node and the client (subscribed before frame 0 exists: the sensor listens from
+// construction but streams only once started), streams the sensor's whole session, waits until
+// `settled(node stats, client stats)` holds (held: whether it did), and stops all three.
+template <class Settled>
+void close_the_loop(SensorServer& sensor, FoveationNode& node, RobotClient& client, Settled settled,
+                    bool& held) {
+  node.start();
+  client.start();
+  ASSERT_TRUE(eventually([&] { return node.stats().clients_subscribed == 1; }));
+  sensor.start();
+  ASSERT_TRUE(node.wait_connected(20s)) << node.sensor_status().last_error;
+  ASSERT_TRUE(sensor.wait_finished(120s));
+  held = eventually([&] { return settled(node.stats(), client.stats()); });
+  client.stop();
+  node.stop();
+  sensor.stop();
+}
+
 TEST(RuntimeIntegration, ThreeProgramsCloseTheLoopOverTcp) {
-  // The sensor listens from construction but streams only once started: the client subscribes
-  // before frame 0 exists.
   const SensorServerConfig sc = sensor_config(kSpeed, kFrames);  // speed capped under TSan
   SensorServer sensor(scene_source(), sc);
   const ScanGeometry geometry = sensor.geometry();
@@ -42,23 +58,17 @@ TEST(RuntimeIntegration, ThreeProgramsCloseTheLoopOverTcp) {
   FrameLog log;
   RegionLog regions;
   RobotClient client(logging_client_config(node.port(), log, regions));
-  node.start();
-  client.start();
-  ASSERT_TRUE(eventually([&] { return node.stats().clients_subscribed == 1; }));
-  sensor.start();
-  ASSERT_TRUE(node.wait_connected(20s)) << node.sensor_status().last_error;
-  ASSERT_TRUE(sensor.wait_finished(120s));
   // Everything the sensor sent reaches the node and the client; every plan is answered.
-  const bool settled = eventually([&] {
-    const NodeStats s = node.stats();
-    const ClientStats c = client.stats();
-    return node_settled(s, kFrames) && s.frames_offered == kFrames &&
-           s.frames_delivered + s.frames_dropped == kFrames && c.frames == s.frames_delivered &&
-           c.regions == s.plans_computed && c.saliency_maps == s.plans_computed;
-  });
-  client.stop();
-  node.stop();
-  sensor.stop();
+  bool settled = false;
+  close_the_loop(
+      sensor, node, client,
+      [](const NodeStats& s, const ClientStats& c) {
+        return node_settled(s, kFrames) && s.frames_offered == kFrames &&
+               s.frames_delivered + s.frames_dropped == kFrames && c.frames == s.frames_delivered &&
+               c.regions == s.plans_computed && c.saliency_maps == s.plans_computed;
+      },
+      settled);
+  if (HasFatalFailure()) return;
 
   const SensorServerStats ss = sensor.stats();
   const NodeStats ns = node.stats();
@@ -147,20 +157,15 @@ TEST(RuntimeIntegration, ZoomRefinementInTheNodeReplaysExactly) {
   FrameLog log;
   RegionLog regions;
   RobotClient client(logging_client_config(node.port(), log, regions));
-  node.start();
-  client.start();
-  ASSERT_TRUE(eventually([&] { return node.stats().clients_subscribed == 1; }));
-  sensor.start();
-  ASSERT_TRUE(node.wait_connected(20s)) << node.sensor_status().last_error;
-  ASSERT_TRUE(sensor.wait_finished(120s));
-  const bool settled = eventually([&] {
-    const NodeStats s = node.stats();
-    return node_settled(s, kShort) && client.stats().frames == s.frames_delivered &&
-           client.stats().regions == s.plans_computed;
-  });
-  client.stop();
-  node.stop();
-  sensor.stop();
+  bool settled = false;
+  close_the_loop(
+      sensor, node, client,
+      [](const NodeStats& s, const ClientStats& c) {
+        return node_settled(s, kShort) && c.frames == s.frames_delivered &&
+               c.regions == s.plans_computed;
+      },
+      settled);
+  if (HasFatalFailure()) return;
   const NodeStats ns = node.stats();
   SCOPED_TRACE(format_stats(ns));
   ASSERT_TRUE(settled);
