@@ -15,19 +15,26 @@ namespace {
 constexpr std::uint64_t kFrames = 200;
 constexpr double kSpeed = 4.0;  // 100 frames/s nominal; the simulator sets the pace (harness.hpp)
 
+// Everything a sensor of `frames` slots sent has reached the node and the client (none dropped
+// on the way: the tests size the client queue for the run), and every plan is answered.
+bool everything_arrived(const NodeStats& s, const ClientStats& c, std::uint64_t frames) {
+  return node_settled(s, frames) && s.frames_offered == frames &&
+         s.frames_delivered + s.frames_dropped == frames && c.frames == s.frames_delivered &&
+         c.regions == s.plans_computed && c.saliency_maps == s.plans_computed;
+}
+
 // Starts the node and the client (subscribed before frame 0 exists: the sensor listens from
-// construction but streams only once started), streams the sensor's whole session, waits until
-// `settled(node stats, client stats)` holds (held: whether it did), and stops all three.
-template <class Settled>
-void close_the_loop(SensorServer& sensor, FoveationNode& node, RobotClient& client, Settled settled,
-                    bool& held) {
+// construction but streams only once started), streams the sensor's whole session of `frames`
+// slots, waits until everything arrived (held: whether it did), and stops all three.
+void close_the_loop(SensorServer& sensor, FoveationNode& node, RobotClient& client,
+                    std::uint64_t frames, bool& held) {
   node.start();
   client.start();
   ASSERT_TRUE(eventually([&] { return node.stats().clients_subscribed == 1; }));
   sensor.start();
   ASSERT_TRUE(node.wait_connected(20s)) << node.sensor_status().last_error;
   ASSERT_TRUE(sensor.wait_finished(120s));
-  held = eventually([&] { return settled(node.stats(), client.stats()); });
+  held = eventually([&] { return everything_arrived(node.stats(), client.stats(), frames); });
   client.stop();
   node.stop();
   sensor.stop();
@@ -60,14 +67,7 @@ TEST(RuntimeIntegration, ThreeProgramsCloseTheLoopOverTcp) {
   RobotClient client(logging_client_config(node.port(), log, regions));
   // Everything the sensor sent reaches the node and the client; every plan is answered.
   bool settled = false;
-  close_the_loop(
-      sensor, node, client,
-      [](const NodeStats& s, const ClientStats& c) {
-        return node_settled(s, kFrames) && s.frames_offered == kFrames &&
-               s.frames_delivered + s.frames_dropped == kFrames && c.frames == s.frames_delivered &&
-               c.regions == s.plans_computed && c.saliency_maps == s.plans_computed;
-      },
-      settled);
+  close_the_loop(sensor, node, client, kFrames, settled);
   if (HasFatalFailure()) return;
 
   const SensorServerStats ss = sensor.stats();
@@ -158,13 +158,7 @@ TEST(RuntimeIntegration, ZoomRefinementInTheNodeReplaysExactly) {
   RegionLog regions;
   RobotClient client(logging_client_config(node.port(), log, regions));
   bool settled = false;
-  close_the_loop(
-      sensor, node, client,
-      [](const NodeStats& s, const ClientStats& c) {
-        return node_settled(s, kShort) && c.frames == s.frames_delivered &&
-               c.regions == s.plans_computed;
-      },
-      settled);
+  close_the_loop(sensor, node, client, kShort, settled);
   if (HasFatalFailure()) return;
   const NodeStats ns = node.stats();
   SCOPED_TRACE(format_stats(ns));
