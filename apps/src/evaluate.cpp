@@ -220,7 +220,10 @@ std::vector<AblationVariant> ablation_variants(const loop::LoopConfig& base) {
     v.push_back(a);
   }
   {
-    AblationVariant a{"+refine", "band ends where the last zoomed frame saw the edges", paper};
+    AblationVariant a{"+refine",
+                      "band ends where the last zoomed frame saw the edges; a short band widened "
+                      "along the object",
+                      paper};
     a.config.refine.enabled = true;
     v.push_back(a);
   }

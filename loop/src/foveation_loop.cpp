@@ -75,14 +75,24 @@ StepResult FoveationLoop::step() {
     const ScanGeometry& g = geometry();
     planner::PlanContext context;
     context.map_time_s = planner::frame_mid_time_s(g, frame);
-    if (refiner_) context.edge_hints = refiner_->hints();
+    // Zoom refinement: the edges the last zoomed frame measured, and this frame's reaches
+    // (which is why the refiner sees the uniform frame before the plan); its time counts as
+    // the planner's.
+    double refine_ms = 0.0;
+    if (refiner_) {
+      t0 = Clock::now();
+      refiner_->observe_uniform(result.frame, *result.saliency);
+      context.edge_hints = refiner_->hints();
+      context.reach_hints = refiner_->reaches();
+      refine_ms = elapsed_ms(t0);
+    }
     const std::uint64_t pipelined = plan_target_frame(frame, config_.pipeline_depth);
     if (config_.steering == Steering::immediate) {
       const std::uint64_t next = plan_target_frame(frame, 0);
       context.target_time_s = planner::frame_mid_time_s(g, next);
       t0 = Clock::now();
       result.plan = planner_->plan(*result.saliency, g, plan_sequence_++, context);
-      result.times.planner_ms = elapsed_ms(t0);
+      result.times.planner_ms = refine_ms + elapsed_ms(t0);
       result.plan_latency_ms =
           result.times.attention_ms + result.times.planner_ms + config_.transport_latency_ms;
       result.steering_window_ms = 1e3 * steering_window_s();
@@ -107,11 +117,10 @@ StepResult FoveationLoop::step() {
       context.target_time_s = planner::frame_mid_time_s(g, pipelined);
       t0 = Clock::now();
       result.plan = planner_->plan(*result.saliency, g, plan_sequence_++, context);
-      result.times.planner_ms = elapsed_ms(t0);
+      result.times.planner_ms = refine_ms + elapsed_ms(t0);
       result.plan_target = pipelined;
       scheduled_[pipelined] = result.plan->plan;
     }
-    if (refiner_) refiner_->observe_uniform(result.frame, *result.saliency);
   }
   return result;
 }

@@ -26,6 +26,7 @@ EdgeRefiner::EdgeRefiner(const RefineConfig& config, double threshold)
 }
 
 void EdgeRefiner::observe_uniform(const Frame& uniform, const SaliencyMap& map) {
+  reaches_.clear();
   const int rows = map.saliency.rows, cols = map.saliency.cols;
   if (rows < 2 || cols < 1 || uniform.height() != rows || uniform.width() != cols ||
       map.row_elevation_rad.size() != static_cast<std::size_t>(rows) ||
@@ -79,8 +80,21 @@ void EdgeRefiner::observe_uniform(const Frame& uniform, const SaliencyMap& map) 
     end.first_col = std::max(0, first - reach);
     end.last_col = std::min(cols - 1, last + reach);
     // The edge can be told only where the outer row, by the same test, does not see the
-    // object (a depth step; the floor under a robot's wheels does not make one).
-    if (count_object(uniform, outer, end) >= end.need) return;
+    // object (a depth step; the floor under a robot's wheels does not make one). Where it does,
+    // the object goes on there unsalient: how far, row by row, is the end's reach.
+    if (count_object(uniform, outer, end) >= end.need) {
+      if (!config_.widen_along_object) return;
+      const int step = top ? -1 : 1;
+      int seen = outer;
+      while (seen + step >= 0 && seen + step < rows &&
+             count_object(uniform, seen + step, end) >= end.need) {
+        seen += step;
+      }
+      const double cell = top ? 0.5 * ref.row_spacing_rad : -0.5 * ref.row_spacing_rad;
+      reaches_.push_back(EdgeHint{end.inner_row_rad, end.outer_row_rad,
+                                  el[static_cast<std::size_t>(seen)] + cell});
+      return;
+    }
     ref.ends.push_back(end);
   };
   for (int r = 0; r < rows;) {

@@ -77,6 +77,17 @@ void fit_segments(std::vector<Segment>& segments, double min_spacing_rad, double
   }
 }
 
+void grow_towards(double& top_rad, double& bottom_rad, double shortfall, double top_limit,
+                  double bottom_limit) {
+  if (!(shortfall > 0.0)) return;
+  const double up = std::max(0.0, top_limit - top_rad);
+  const double down = std::max(0.0, bottom_rad - bottom_limit);
+  const double grow_down = std::min(down, 0.5 * shortfall);
+  const double grow_up = std::min(up, shortfall - grow_down);
+  top_rad += grow_up;
+  bottom_rad -= std::min(down, shortfall - grow_up);
+}
+
 void place_lines(const std::vector<Segment>& segments, std::vector<double>& elevation_rad) {
   for (const Segment& s : segments) {
     if (s.lines <= 0) continue;

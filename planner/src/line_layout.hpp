@@ -24,6 +24,12 @@ struct Segment {
 /// overlapping. Output: disjoint (possibly touching) segments, top first.
 void fit_segments(std::vector<Segment>& segments, double min_spacing_rad, double half_fov_rad);
 
+/// Grows [bottom_rad, top_rad] by up to `shortfall` (<= 0: nothing) towards top_limit (>= top)
+/// and bottom_limit (<= bottom): half of it at each end, what one end cannot take going to the
+/// other. Where the limits leave too little room, it grows by what they allow.
+void grow_towards(double& top_rad, double& bottom_rad, double shortfall, double top_limit,
+                  double bottom_limit);
+
 /// Appends each segment's lines at the centres of `lines` equal cells, top first. With
 /// fit_segments applied first, neighbouring lines are at least min_spacing apart: within a
 /// segment the step is its cell size, across two touching segments half of each cell size.

@@ -12,6 +12,9 @@
 namespace fovea::planner::detail {
 namespace {
 
+// Hint rows come from the same geometry as the map's rows; the tolerance only absorbs rounding.
+bool same_row(double a, double b) { return std::abs(a - b) <= 1e-9; }
+
 // Why a map cannot be planned from, or nullopt. Only called for a non-empty map.
 std::optional<std::string> map_problem(const SaliencyMap& map) {
   const auto rows = static_cast<std::size_t>(map.saliency.rows);
@@ -77,17 +80,15 @@ ElevationInterval WtaPlanner::band_of(const Run& run, const std::vector<double>&
   const auto first = static_cast<std::size_t>(run.first);
   const auto last = static_cast<std::size_t>(run.last);
   ElevationInterval band{bound_rad_[first] + margin, bound_rad_[last + 1] - margin};
-  // Rows come from the same geometry as the hints' rows; the tolerance only absorbs rounding.
-  constexpr double kSameRow = 1e-9;
-  const auto same = [](double a, double b) { return std::abs(a - b) <= kSameRow; };
   for (const EdgeHint& h : hints) {
     if (!std::isfinite(h.bound_rad)) continue;
-    if (first > 0 && same(h.inner_row_rad, el[first]) && same(h.outer_row_rad, el[first - 1])) {
+    if (first > 0 && same_row(h.inner_row_rad, el[first]) &&
+        same_row(h.outer_row_rad, el[first - 1])) {
       band.top_rad = std::max(h.bound_rad, el[first]);
       ++refined;
     }
-    if (last + 1 < el.size() && same(h.inner_row_rad, el[last]) &&
-        same(h.outer_row_rad, el[last + 1])) {
+    if (last + 1 < el.size() && same_row(h.inner_row_rad, el[last]) &&
+        same_row(h.outer_row_rad, el[last + 1])) {
       band.bottom_rad = std::min(h.bound_rad, el[last]);
       ++refined;
     }
@@ -95,6 +96,26 @@ ElevationInterval WtaPlanner::band_of(const Run& run, const std::vector<double>&
   band.top_rad = std::clamp(band.top_rad, -half, half);
   band.bottom_rad = std::clamp(band.bottom_rad, -half, half);
   return band;
+}
+
+ElevationInterval WtaPlanner::reach_of(const Run& run, const std::vector<double>& el,
+                                       const ElevationInterval& band,
+                                       const std::vector<EdgeHint>& reaches) const {
+  const auto first = static_cast<std::size_t>(run.first);
+  const auto last = static_cast<std::size_t>(run.last);
+  ElevationInterval reach = band;
+  for (const EdgeHint& h : reaches) {
+    if (!std::isfinite(h.bound_rad)) continue;
+    if (first > 0 && same_row(h.inner_row_rad, el[first]) &&
+        same_row(h.outer_row_rad, el[first - 1])) {
+      reach.top_rad = std::max(reach.top_rad, h.bound_rad);
+    }
+    if (last + 1 < el.size() && same_row(h.inner_row_rad, el[last]) &&
+        same_row(h.outer_row_rad, el[last + 1])) {
+      reach.bottom_rad = std::min(reach.bottom_rad, h.bound_rad);
+    }
+  }
+  return reach;
 }
 
 void WtaPlanner::plan_into(const SaliencyMap& map, const ScanGeometry& geometry,
@@ -157,21 +178,24 @@ void WtaPlanner::plan_into(const SaliencyMap& map, const ScanGeometry& geometry,
       const double half = 0.5 * geometry.fov_v_rad();
       const double margin = deg_to_rad(config_.margin_deg);
       bands_.clear();
+      band_reach_.clear();
       weights_.clear();
       for (Run& run : runs_) {
         if (config_.trim_to_raw) trim_to_raw(run);
         bands_.push_back(band_of(run, el, margin, half, context.edge_hints, result.refined_ends));
+        band_reach_.push_back(reach_of(run, el, bands_.back(), context.reach_hints));
         weights_.push_back(run.total);
       }
-      lay_out_multi(bands_, weights_, geometry, result);
+      lay_out_multi(bands_, band_reach_, weights_, geometry, result);
     }
   } else if (std::optional<Run> run = winning_run()) {
     // Steps 3-5: the winning run, its band, the lines.
     if (config_.trim_to_raw) trim_to_raw(*run);
     const double half = 0.5 * geometry.fov_v_rad();
     const double margin = deg_to_rad(config_.margin_deg);
-    lay_out_lines(band_of(*run, el, margin, half, context.edge_hints, result.refined_ends),
-                  geometry, result);
+    const ElevationInterval band =
+        band_of(*run, el, margin, half, context.edge_hints, result.refined_ends);
+    lay_out_lines(band, reach_of(*run, el, band, context.reach_hints), geometry, result);
   } else {
     use_uniform_plan(geometry, result);
   }
@@ -289,6 +313,7 @@ void WtaPlanner::all_runs(std::vector<Run>& runs) const {
 // MultiConfig's steps 6-7. `bands_in` (top first) may overlap: two runs separated by one
 // non-salient row overlap once grown by the margin; they are merged first.
 void WtaPlanner::lay_out_multi(const std::vector<ElevationInterval>& bands_in,
+                               const std::vector<ElevationInterval>& reaches_in,
                                const std::vector<double>& weights_in, const ScanGeometry& geometry,
                                PlanResult& result) {
   const int n_lines = geometry.lines_per_frame();
@@ -302,14 +327,18 @@ void WtaPlanner::lay_out_multi(const std::vector<ElevationInterval>& bands_in,
   // Scratch members (capacity reused: no allocation per plan in steady state).
   std::vector<ElevationInterval>& bands = merged_bands_;
   bands.clear();
+  std::vector<ElevationInterval>& reaches = merged_reaches_;
+  reaches.clear();
   std::vector<double>& weights = merged_weights_;
   weights.clear();
   for (std::size_t i = 0; i < bands_in.size(); ++i) {
     if (!bands.empty() && bands_in[i].top_rad >= bands.back().bottom_rad) {
       bands.back().bottom_rad = std::min(bands.back().bottom_rad, bands_in[i].bottom_rad);
+      reaches.back().bottom_rad = std::min(reaches.back().bottom_rad, reaches_in[i].bottom_rad);
       weights.back() += weights_in[i];
     } else {
       bands.push_back(bands_in[i]);
+      reaches.push_back(reaches_in[i]);
       weights.push_back(weights_in[i]);
     }
   }
@@ -359,6 +388,22 @@ void WtaPlanner::lay_out_multi(const std::vector<ElevationInterval>& bands_in,
           bands[i].extent_rad() / band_lines[i] > step) {
         fallback = true;
       }
+    }
+  }
+
+  // Widening along the object (PlanContext::reach_hints), as for one band: a band too short
+  // for its lines grows first where its object goes on, but not into its neighbours nor into
+  // the room the gaps beside it need for their own lines.
+  if (!fallback) {
+    for (std::size_t i = 0; i < bands.size(); ++i) {
+      const double top_limit =
+          (i == 0 ? half : bands[i - 1].bottom_rad) - gap_lines[i] * min_spacing;
+      const double bottom_limit =
+          (i + 1 == bands.size() ? -half : bands[i + 1].top_rad) + gap_lines[i + 1] * min_spacing;
+      grow_towards(bands[i].top_rad, bands[i].bottom_rad,
+                   std::min(band_lines[i] * min_spacing, fov) - bands[i].extent_rad(),
+                   std::min(reaches[i].top_rad, top_limit),
+                   std::max(reaches[i].bottom_rad, bottom_limit));
     }
   }
 
@@ -424,8 +469,8 @@ void WtaPlanner::trim_to_raw(Run& run) const {
 // with a large band and s near V / N), the outside lines are dropped: N lines over any band fit
 // the limit whenever the uniform plan does. A group without lines at either end of the field
 // is not crossed, so it needs none.
-void WtaPlanner::lay_out_lines(ElevationInterval band, const ScanGeometry& geometry,
-                               PlanResult& result) {
+void WtaPlanner::lay_out_lines(ElevationInterval band, const ElevationInterval& reach,
+                               const ScanGeometry& geometry, PlanResult& result) {
   const int n_lines = geometry.lines_per_frame();
   const double fov = geometry.fov_v_rad();
   const double half = 0.5 * fov;
@@ -443,6 +488,13 @@ void WtaPlanner::lay_out_lines(ElevationInterval band, const ScanGeometry& geome
 
   int inside = std::clamp(static_cast<int>(std::lround((1.0 - config_.outside_share) * n_lines)), 1,
                           n_lines);
+  // Widening along the object (PlanContext::reach_hints): a band too short for its lines at
+  // the optical resolution grows first where the object goes on, at most as far as it reaches
+  // (half the shortfall at each end, what one end cannot take going to the other);
+  // fit_segments widens what is still missing about the centre.
+  grow_towards(band.top_rad, band.bottom_rad,
+               std::min(inside * min_spacing, fov) - band.extent_rad(),
+               std::min(reach.top_rad, half), std::max(reach.bottom_rad, -half));
   segments_.assign(1, Segment{band.top_rad, band.bottom_rad, inside, true});
   fit_segments(segments_, min_spacing, half);
   const double top = segments_.front().top_rad;

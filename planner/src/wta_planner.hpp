@@ -40,22 +40,30 @@ class WtaPlanner final : public Planner {
   std::optional<Run> winning_run();  ///< fills runs_ (scratch)
   void all_runs(std::vector<Run>& runs) const;
   void lay_out_multi(const std::vector<ElevationInterval>& bands,
+                     const std::vector<ElevationInterval>& reaches,
                      const std::vector<double>& weights, const ScanGeometry& geometry,
                      PlanResult& result);
   void trim_to_raw(Run& run) const;
   /// Step 4's band of a run; `refined` counts the ends an edge hint placed.
   ElevationInterval band_of(const Run& run, const std::vector<double>& el, double margin,
                             double half, const std::vector<EdgeHint>& hints, int& refined) const;
-  void lay_out_lines(ElevationInterval band, const ScanGeometry& geometry, PlanResult& result);
+  /// How far a run's ends may grow along the object when the band is widened
+  /// (PlanContext::reach_hints): each end's hint bound, or the band's own end without one.
+  ElevationInterval reach_of(const Run& run, const std::vector<double>& el,
+                             const ElevationInterval& band,
+                             const std::vector<EdgeHint>& reaches) const;
+  void lay_out_lines(ElevationInterval band, const ElevationInterval& reach,
+                     const ScanGeometry& geometry, PlanResult& result);
   void line_density(PlanResult& result) const;
 
   WtaConfig config_;
   std::optional<MultiConfig> multi_;
   std::vector<Run> runs_;
   std::vector<ElevationInterval> bands_;  ///< multi: the kept runs' bands (scratch)
+  std::vector<ElevationInterval> band_reach_;  ///< multi: their reaches (scratch)
   std::vector<double> weights_;           ///< multi: their totals (scratch)
   // lay_out_multi's scratch: merged bands and weights, gap lengths, lines per gap and band.
-  std::vector<ElevationInterval> merged_bands_;
+  std::vector<ElevationInterval> merged_bands_, merged_reaches_;
   std::vector<double> merged_weights_, gap_length_;
   std::vector<int> gap_lines_, band_lines_;
   // Scratch, one entry per map row unless noted.

@@ -611,7 +611,9 @@ struct FoveationNode::Impl {
             refiner_session = job.session;
           }
           if (job.zoomed) refiner->observe_zoomed(*job.zoomed);
+          refiner->observe_uniform(job.frame, map);  // before the plan: its reaches are for it
           context.edge_hints = refiner->hints();
+          context.reach_hints = refiner->reaches();
         }
         planner::PlanResult result = planner->plan(map, job.geometry, sequence, context);
         if (result.refined_ends > 0) locked([&] { ++counters.plans_refined; });
@@ -622,7 +624,6 @@ struct FoveationNode::Impl {
       }
       const double plan_ms = detail::ms_between(t, Clock::now());
       planner_ms.record(plan_ms);
-      if (refiner && job.session == refiner_session) refiner->observe_uniform(job.frame, map);
       if (config.observer) {
         planner::PlanResult seen_plan;
         seen_plan.plan = plan;

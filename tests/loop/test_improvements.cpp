@@ -82,5 +82,26 @@ TEST(Improvements, ZoomRefinementPutsMoreLinesOnTheCrossingRobot) {
   EXPECT_GE(*better.guaranteed_increase.mean, *base.guaranteed_increase.mean - 0.1);
 }
 
+// The manipulator's moving arm (2-3 deg) is too short for 76 lines at the optical resolution;
+// its turret below, at the same range, is part of the object but does not move in range. With
+// reaches the band grows down the turret instead of half of it into the wall above the arm.
+TEST(Improvements, WideningAlongTheObjectPutsTheManipulatorsLinesOnItsTurret) {
+  SourceSpec spec = resolve_source("manipulator");
+  spec.scanner.flyback_s = 0.002;
+  LoopConfig centred;
+  centred.refine.enabled = true;
+  centred.refine.widen_along_object = false;
+  LoopConfig along = centred;
+  along.refine.widen_along_object = true;
+  const eval::RunSummary base = run(spec, centred, 45);
+  const eval::RunSummary better = run(spec, along, 45);
+  ASSERT_TRUE(base.share_of_potential.mean && better.share_of_potential.mean);
+  std::printf("share %.4f -> %.4f, guaranteed %.3f -> %.3f\n", *base.share_of_potential.mean,
+              *better.share_of_potential.mean, *base.guaranteed_increase.mean,
+              *better.guaranteed_increase.mean);
+  EXPECT_GT(*better.share_of_potential.mean, *base.share_of_potential.mean + 0.02);
+  EXPECT_GE(*better.guaranteed_increase.mean, *base.guaranteed_increase.mean - 0.05);
+}
+
 }  // namespace
 }  // namespace fovea::loop

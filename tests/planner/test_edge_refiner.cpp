@@ -1,6 +1,7 @@
 // Zoom refinement (issue 6): edge hints in the planner, and the EdgeRefiner that measures them
-// in a zoomed frame. Synthetic frames on the default scanner's uniform grid (80 rows, 0.78125
-// deg apart): a wall at 10 m, an object at 5 m on rows 30..39, columns 20..50.
+// in a zoomed frame; reaches (widening along the object) on both sides. Synthetic frames on the
+// default scanner's uniform grid (80 rows, 0.78125 deg apart): a wall at 10 m, an object at 5 m on
+// rows 30..39, columns 20..50.
 
 #include <gtest/gtest.h>
 
@@ -235,6 +236,111 @@ TEST(EdgeRefiner, ValidateNamesTheField) {
   EXPECT_THROW(EdgeRefiner(RefineConfig{}, 0.0), ConfigError);
 }
 
+// "wta" or "multi", the multi planner keeping no lines outside its regions (one band either way).
+PlannerConfig config_for(const char* algorithm) {
+  PlannerConfig config;
+  config.algorithm = algorithm;
+  config.multi.min_outside_share = 0.0;
+  return config;
+}
+
+// A short salient run (rows 30..33, 3.1 deg: too short for 80 lines at the optical
+// resolution) on an unsalient rest of the same object (rows 34..39 at the same range), as a
+// manipulator's moving arm on its turret.
+SaliencyMap arm_map(const ScanGeometry& g) {
+  SaliencyMap map = object_map(g);
+  map.saliency.setTo(0.0f);
+  map.saliency(cv::Range(30, 34), cv::Range(20, 51)).setTo(1.0f);
+  return map;
+}
+
+TEST(EdgeRefiner, AReachFollowsTheUnsalientRestOfTheObject) {
+  const ScanGeometry g;
+  const std::vector<double> el = uniform_rows(g);
+  const Edges e = edges(g);  // the object spans rows 30..39
+  const double half_row = 0.5 * (el[0] - el[1]);
+  const SaliencyMap map = arm_map(g);
+  EdgeRefiner refiner(RefineConfig{}, 0.3);
+  refiner.observe_uniform(uniform_frame(g, e.top, e.bottom), map);
+  // The bottom end goes on down to row 39; the top end has a depth step (no reach, an end to
+  // refine instead).
+  ASSERT_EQ(refiner.reaches().size(), 1u);
+  const EdgeHint& reach = refiner.reaches().front();
+  EXPECT_NEAR(reach.inner_row_rad, el[33], 1e-12);
+  EXPECT_NEAR(reach.outer_row_rad, el[34], 1e-12);
+  EXPECT_NEAR(reach.bound_rad, el[39] - half_row, 1e-9);
+
+  // A floor under the object at its range minus 1 m: the reach stops at the object's end.
+  refiner.observe_uniform(uniform_frame(g, e.top, e.bottom, kObject - 1.0f), map);
+  ASSERT_EQ(refiner.reaches().size(), 1u);
+  EXPECT_NEAR(refiner.reaches().front().bound_rad, el[39] - half_row, 1e-9);
+
+  // Each uniform frame replaces the reaches: the whole object salient leaves none.
+  refiner.observe_uniform(uniform_frame(g, e.top, e.bottom), object_map(g));
+  EXPECT_TRUE(refiner.reaches().empty());
+
+  RefineConfig off;
+  off.widen_along_object = false;
+  EdgeRefiner plain(off, 0.3);
+  plain.observe_uniform(uniform_frame(g, e.top, e.bottom), map);
+  EXPECT_TRUE(plain.reaches().empty());
+}
+
+// The planner side of the reach: a band too short for its lines grows into it first.
+TEST(EdgeHints, ABandTooShortForItsLinesGrowsAlongItsReachFirst) {
+  const ScanGeometry g;
+  const std::vector<double> el = uniform_rows(g);
+  const double half_row = 0.5 * (el[0] - el[1]);
+  const double needed = g.lines_per_frame() * deg_to_rad(g.config().optical_resolution_deg);
+  for (const char* algorithm : {"wta", "multi"}) {
+    SCOPED_TRACE(algorithm);
+    const PlannerConfig config = config_for(algorithm);
+    const auto planner = make_planner(config);
+    const double margin = deg_to_rad(config.wta.margin_deg);
+    const double top = 0.5 * (el[29] + el[30]) + margin;
+    const double bottom = 0.5 * (el[33] + el[34]) - margin;
+    ASSERT_LT(top - bottom, needed) << "the test needs a band the optical resolution widens";
+
+    // Without a reach: widened about its centre, half of it above the arm.
+    const PlanResult plain = planner->plan(arm_map(g), g, 1, PlanContext{});
+    ASSERT_EQ(plain.regions.size(), 1u);
+    EXPECT_NEAR(plain.regions[0].top_rad, 0.5 * (top + bottom) + 0.5 * needed, 1e-9);
+
+    // Reaching down to row 39: the top stays, the band grows down.
+    PlanContext context;
+    context.reach_hints = {EdgeHint{el[33], el[34], el[39] - half_row},
+                           EdgeHint{el[31], el[32], el[0]}};  // another row pair: ignored
+    const PlanResult grown = planner->plan(arm_map(g), g, 2, context);
+    ASSERT_EQ(grown.regions.size(), 1u);
+    EXPECT_NEAR(grown.regions[0].top_rad, top, 1e-9);
+    EXPECT_NEAR(grown.regions[0].bottom_rad, top - needed, 1e-9);
+    EXPECT_FALSE(check_plan(grown.plan, g).has_value());
+    for (double line : grown.plan.elevation_rad) {
+      EXPECT_LE(line, top + 1e-9);
+      EXPECT_GE(line, top - needed - 1e-9);
+    }
+
+    // A reach shorter than the shortfall is taken whole, and the rest is widened about the
+    // centre.
+    const double short_reach = deg_to_rad(1.0);
+    const double rest = needed - (top - bottom) - short_reach;
+    context.reach_hints = {EdgeHint{el[33], el[34], bottom - short_reach}};
+    const PlanResult part = planner->plan(arm_map(g), g, 3, context);
+    ASSERT_EQ(part.regions.size(), 1u);
+    EXPECT_NEAR(part.regions[0].bottom_rad, bottom - short_reach - 0.5 * rest, 1e-9);
+    EXPECT_NEAR(part.regions[0].top_rad, top + 0.5 * rest, 1e-9);
+
+    // A band long enough for its lines is not moved by a reach.
+    const SaliencyMap whole = object_map(g);
+    context.reach_hints = {EdgeHint{el[39], el[40], el[60]}};
+    const PlanResult long_band = planner->plan(whole, g, 4, context);
+    const PlanResult long_plain = planner->plan(whole, g, 5, PlanContext{});
+    ASSERT_EQ(long_band.regions.size(), 1u);
+    EXPECT_NEAR(long_band.regions[0].bottom_rad, long_plain.regions[0].bottom_rad, 1e-12);
+    EXPECT_NEAR(long_band.regions[0].top_rad, long_plain.regions[0].top_rad, 1e-12);
+  }
+}
+
 // The planner side: a hint whose rows match the band's end replaces that end.
 TEST(EdgeHints, AMatchingHintEndsTheBandThereAndOthersAreIgnored) {
   const ScanGeometry g;
@@ -242,9 +348,7 @@ TEST(EdgeHints, AMatchingHintEndsTheBandThereAndOthersAreIgnored) {
   const SaliencyMap map = object_map(g);
   for (const char* algorithm : {"wta", "multi"}) {
     SCOPED_TRACE(algorithm);
-    PlannerConfig config;
-    config.algorithm = algorithm;
-    config.multi.min_outside_share = 0.0;
+    const PlannerConfig config = config_for(algorithm);
     const auto planner = make_planner(config);
     const PlanResult plain = planner->plan(map, g, 1, PlanContext{});
     ASSERT_EQ(plain.regions.size(), 1u);

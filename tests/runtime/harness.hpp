@@ -182,7 +182,7 @@ inline std::uint64_t audit_plans(const std::vector<protocol::RangeFrame>& log,
   auto attention = attention::make_attention(nc.loop.attention);
   auto planner = planner::make_planner(nc.loop.planner);
   // Zoom refinement, replayed as the node does it: each planned uniform frame's zoomed
-  // predecessor measured before its plan, the uniform frame remembered after.
+  // predecessor measured, then the uniform frame itself, before its plan.
   std::optional<planner::EdgeRefiner> refiner;
   if (nc.loop.refine.enabled) refiner.emplace(nc.loop.refine, nc.loop.planner.wta.threshold);
   std::uint64_t replayed_refined = 0;
@@ -208,9 +208,12 @@ inline std::uint64_t audit_plans(const std::vector<protocol::RangeFrame>& log,
       const protocol::RegionOfInterest& roi = by_target.at(r->second);
       planner::PlanContext context;
       if (refiner && n > 0) refiner->observe_zoomed(log[n - 1].frame);
-      if (refiner) context.edge_hints = refiner->hints();
+      if (refiner) {
+        refiner->observe_uniform(f, map);
+        context.edge_hints = refiner->hints();
+        context.reach_hints = refiner->reaches();
+      }
       const planner::PlanResult replayed = planner->plan(map, geometry, roi.plan_sequence, context);
-      if (refiner) refiner->observe_uniform(f, map);
       if (replayed.refined_ends > 0) ++replayed_refined;
       EXPECT_EQ(roi.salient, replayed.salient) << "uniform frame " << n;
       EXPECT_EQ(roi.regions.size(), replayed.regions.size()) << "uniform frame " << n;

@@ -28,8 +28,16 @@
 // nearest the end row is more than a quarter row away or does not see the object (it moved),
 // the walk runs out of lines, meets a step of more than half a row (the lines there are too
 // sparse to locate the edge better than the uniform rows), or goes more than half a row beyond
-// the next row. Not thread-safe (keeps the last frames' references); observe_uniform allocates
-// (it is called once per uniform frame, after the plan is sent).
+// the next row.
+//
+// Widening along the object: an end whose next row beyond does see the object (no depth step:
+// the object goes on there, unsalient, as a manipulator's turret does under its moving arm)
+// is not refined; instead the rows on from it that see the object are its reach
+// (reaches(), PlanContext::reach_hints). When the band is too short for its lines at the
+// optical resolution, it grows into the reach first rather than about its centre.
+//
+// Not thread-safe (keeps the last frames' references); observe_uniform allocates (it is called
+// once per uniform frame, before the plan made from it, which uses its reaches).
 
 #include <cstdint>
 #include <deque>
@@ -53,6 +61,10 @@ struct RefineConfig {
   /// the window, (0, 1].
   double min_column_share = 0.5;
   double margin_deg = 0.05;  ///< added beyond the first line off the object, [0, 5]
+  /// Widening along the object: where the row beyond a run end still sees the object (no
+  /// depth step), the rows on from there that see it are the end's reach (reaches()), which a
+  /// band too short for the optical resolution grows into first. false: no reaches.
+  bool widen_along_object = true;
   void validate() const;     ///< throws ConfigError("loop.refine.<field>", ...)
 };
 
@@ -72,6 +84,11 @@ class EdgeRefiner {
   /// twice its change since the zoomed frame before when that one measured the same row pair
   /// (the plan a hint shapes is scanned about two zoomed frames later).
   const std::vector<EdgeHint>& hints() const noexcept { return hints_; }
+  /// The reaches of the last uniform frame observed (PlanContext::reach_hints): for each run
+  /// end whose next row beyond still sees the object, the outer cell boundary of the last row
+  /// on from there that sees it (same test as the zoomed lines, on the uniform rows). They are
+  /// for the plan made from that same frame, so observe_uniform comes before that plan.
+  const std::vector<EdgeHint>& reaches() const noexcept { return reaches_; }
 
  private:
   struct End {
@@ -97,6 +114,7 @@ class EdgeRefiner {
 
   std::vector<EdgeHint> measured_, previous_;  ///< bounds from the last two zoomed frames
   std::vector<EdgeHint> hints_;
+  std::vector<EdgeHint> reaches_;  ///< of the last uniform frame
 };
 
 }  // namespace fovea::planner
