@@ -34,9 +34,10 @@ void add_loop_options(CLI::App* command, LoopOptions& options) {
       ->add_option("--refine-margin-deg", c.refine.margin_deg,
                    "zoom refinement: band grown by this beyond the first line off the object")
       ->capture_default_str();
-  command->add_flag("--refine-centred{false}", c.refine.widen_along_object,
-                    "zoom refinement: widen a band too short for the optical resolution about "
-                    "its centre only, not first along the object's unsalient rest");
+  command->add_flag_callback(
+      "--refine-centred", [&c] { c.refine.widen_along_object = false; },
+      "zoom refinement: widen a band too short for the optical resolution about "
+      "its centre only, not first along the object's unsalient rest");
   command
       ->add_option("--refine-tolerance-m", c.refine.range_tolerance_m,
                    "zoom refinement: a zoomed sample this close to the object's range sees it")
