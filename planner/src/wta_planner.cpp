@@ -15,6 +15,23 @@ namespace {
 // Hint rows come from the same geometry as the map's rows; the tolerance only absorbs rounding.
 bool same_row(double a, double b) { return std::abs(a - b) <= 1e-9; }
 
+// Which end of the run of map rows [first, last] a hint (an edge hint or a reach) is for: the
+// end whose row is the hint's inner row, with the hint's outer row the next map row beyond it.
+enum class HintEnd { none, top, bottom };
+HintEnd hint_end(const EdgeHint& h, std::size_t first, std::size_t last,
+                 const std::vector<double>& el) {
+  if (!std::isfinite(h.bound_rad)) return HintEnd::none;
+  if (first > 0 && same_row(h.inner_row_rad, el[first]) &&
+      same_row(h.outer_row_rad, el[first - 1])) {
+    return HintEnd::top;
+  }
+  if (last + 1 < el.size() && same_row(h.inner_row_rad, el[last]) &&
+      same_row(h.outer_row_rad, el[last + 1])) {
+    return HintEnd::bottom;
+  }
+  return HintEnd::none;
+}
+
 // Why a map cannot be planned from, or nullopt. Only called for a non-empty map.
 std::optional<std::string> map_problem(const SaliencyMap& map) {
   const auto rows = static_cast<std::size_t>(map.saliency.rows);
@@ -81,16 +98,17 @@ ElevationInterval WtaPlanner::band_of(const Run& run, const std::vector<double>&
   const auto last = static_cast<std::size_t>(run.last);
   ElevationInterval band{bound_rad_[first] + margin, bound_rad_[last + 1] - margin};
   for (const EdgeHint& h : hints) {
-    if (!std::isfinite(h.bound_rad)) continue;
-    if (first > 0 && same_row(h.inner_row_rad, el[first]) &&
-        same_row(h.outer_row_rad, el[first - 1])) {
-      band.top_rad = std::max(h.bound_rad, el[first]);
-      ++refined;
-    }
-    if (last + 1 < el.size() && same_row(h.inner_row_rad, el[last]) &&
-        same_row(h.outer_row_rad, el[last + 1])) {
-      band.bottom_rad = std::min(h.bound_rad, el[last]);
-      ++refined;
+    switch (hint_end(h, first, last, el)) {
+      case HintEnd::top:
+        band.top_rad = std::max(h.bound_rad, el[first]);
+        ++refined;
+        break;
+      case HintEnd::bottom:
+        band.bottom_rad = std::min(h.bound_rad, el[last]);
+        ++refined;
+        break;
+      case HintEnd::none:
+        break;
     }
   }
   band.top_rad = std::clamp(band.top_rad, -half, half);
@@ -105,14 +123,15 @@ ElevationInterval WtaPlanner::reach_of(const Run& run, const std::vector<double>
   const auto last = static_cast<std::size_t>(run.last);
   ElevationInterval reach = band;
   for (const EdgeHint& h : reaches) {
-    if (!std::isfinite(h.bound_rad)) continue;
-    if (first > 0 && same_row(h.inner_row_rad, el[first]) &&
-        same_row(h.outer_row_rad, el[first - 1])) {
-      reach.top_rad = std::max(reach.top_rad, h.bound_rad);
-    }
-    if (last + 1 < el.size() && same_row(h.inner_row_rad, el[last]) &&
-        same_row(h.outer_row_rad, el[last + 1])) {
-      reach.bottom_rad = std::min(reach.bottom_rad, h.bound_rad);
+    switch (hint_end(h, first, last, el)) {
+      case HintEnd::top:
+        reach.top_rad = std::max(reach.top_rad, h.bound_rad);
+        break;
+      case HintEnd::bottom:
+        reach.bottom_rad = std::min(reach.bottom_rad, h.bound_rad);
+        break;
+      case HintEnd::none:
+        break;
     }
   }
   return reach;

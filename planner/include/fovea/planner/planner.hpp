@@ -161,12 +161,12 @@ struct PlanContext {
   /// (clipped to the field, and never inside the inner row's own elevation) instead of the row's
   /// cell boundary plus wta.margin_deg. Other hints are ignored.
   std::vector<EdgeHint> edge_hints;
-  /// "wta" (also behind the predictor): where the object goes on beyond a band end without
-  /// being salient (EdgeRefiner::reaches(): the map rows beyond the end row that still see the
-  /// object's range, e.g. a manipulator's turret under its moving arm), matched to the band's
-  /// ends as edge_hints are; bound_rad is as far as the object reaches. A band too short for its
-  /// lines at the optical resolution grows towards these first, at most to bound_rad, and only
-  /// the rest about its centre. They never move an end of a band that is long enough.
+  /// "wta" and "multi" (also behind the predictor): where the object goes on beyond a band end
+  /// without being salient (EdgeRefiner::reaches(): the map rows beyond the end row that still
+  /// see the object's range, e.g. a manipulator's turret under its moving arm), matched to the
+  /// band's ends as edge_hints are; bound_rad is as far as the object reaches. A band too short
+  /// for its lines at the optical resolution grows towards these first, at most to bound_rad,
+  /// and only the rest about its centre. They never move an end of a band that is long enough.
   std::vector<EdgeHint> reach_hints;
 };
 
