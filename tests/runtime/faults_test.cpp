@@ -448,7 +448,7 @@ TEST(RuntimeFaults, ClientDisconnectsMidMessageAndSendsGarbage) {
 }
 
 TEST(RuntimeSteering, UserBandIsAppliedReportedAndWithdrawn) {
-  SensorServer sensor(scene_source(), sensor_config(2.0, 1000));
+  SensorServer sensor(scene_source(), sensor_config(std::min(2.0, kMaxTestSpeed / 2), 1000));
   NodeConfig nc = node_config(sensor.port());
   nc.client_queue_frames = 256;  // far more than the test runs: no frame is dropped for it
   FoveationNode node(nc);
@@ -550,7 +550,9 @@ TEST(RuntimeSteering, UserBandIsAppliedReportedAndWithdrawn) {
     ++banded;
   }
   EXPECT_EQ(banded + missed, 5u);  // every band plan's slot was received
-  EXPECT_GE(banded, 3u);           // ample slack at speed 2: nearly every plan arrives in time
+  // Ample slack (speed 2; under TSan 0.25, twice kMaxTestSpeed's slots: at 0.5 CI once saw 3
+  // of 5 late, and a 3x oversubscribed host 1-2 in 12 runs): nearly every plan arrives in time.
+  EXPECT_GE(banded, 3u) << missed << " of 5 band plans missed their zoomed frame";
   EXPECT_EQ(node.stats().inputs_accepted, 1u);
   EXPECT_EQ(node.stats().inputs_refused, 2u);
 }
