@@ -19,21 +19,24 @@ asan_dir=${FOVEA_ASAN_DIR:-$root/build-asan}
 tsan_dir=${FOVEA_TSAN_DIR:-$root/build-tsan}
 t0=$SECONDS
 
-configure() {  # dir flags simulator-flags
-  local dir=$1 flags=$2 sim=$3
-  # -O2 -g1 without NDEBUG: assertions stay on. The simulator's ray casting (sensor/src/scene.cpp)
+configure() {  # dir flags simulator-flags optimisation
+  local dir=$1 flags=$2 sim=$3 opt=$4
+  # `opt` -g1 without NDEBUG: assertions stay on. The simulator's ray casting (sensor/src/scene.cpp)
   # gets `sim`: fully instrumented it made the suite ~60x slower than Release (docs/reliability.md).
   cmake -S "$root" -B "$dir" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
     -DCMAKE_CXX_COMPILER="$cxx" "${launcher[@]}" -DFOVEA_BUILD_BENCHMARKS=OFF \
-    -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O2 -g1" \
+    -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="$opt -g1" \
     -DCMAKE_CXX_FLAGS="$flags" -DCMAKE_EXE_LINKER_FLAGS="$flags" \
     -DCMAKE_SHARED_LINKER_FLAGS="$flags" -DFOVEA_SIMULATOR_COMPILE_OPTIONS="$sim" >/dev/null
 }
 
 if [[ $what == all || $what == asan ]]; then
   echo "== sanitize: ASan+UBSan build of the whole suite ($cxx) in $asan_dir"
+  # -O1 (ASan's own advice): GCC compiles this tree about 30% faster than at -O2 (runtime's
+  # node.cpp 30 s against 42 s), and the build was most of the pass (CI: 21 of 40 minutes). The
+  # simulator keeps -O2: the runtime tests need it to scan in pace.
   configure "$asan_dir" "-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer" \
-    "-fno-sanitize-address-use-after-scope;-fno-sanitize=undefined"
+    "-fno-sanitize-address-use-after-scope;-fno-sanitize=undefined;-O2" -O1
   cmake --build "$asan_dir" -j "$jobs"
   # detect_leaks: LeakSanitizer needs ptrace-like access; it works in Debian containers
   # by default. A leak fails the run like any other report.
@@ -48,7 +51,8 @@ fi
 if [[ $what == all || $what == tsan ]]; then
   echo "== sanitize: TSan build of the runtime and protocol tests ($cxx) in $tsan_dir"
   # -Wno-tsan: Asio's atomic_thread_fence, which TSan does not model (tests/runtime/tsan.supp).
-  configure "$tsan_dir" "-fsanitize=thread -fno-omit-frame-pointer -Wno-tsan" "-fno-sanitize=thread"
+  # -O2 here: the runtime tests' threads must keep pace with the simulator (harness.hpp).
+  configure "$tsan_dir" "-fsanitize=thread -fno-omit-frame-pointer -Wno-tsan" "-fno-sanitize=thread" -O2
   cmake --build "$tsan_dir" -j "$jobs" --target test_runtime test_protocol
   export TSAN_OPTIONS="halt_on_error=1:second_deadlock_stack=1:suppressions=$root/tests/runtime/tsan.supp"
   # Each binary runs on its own (TSan slows threads ~5-15x; the runtime tests' waits are
