@@ -7,8 +7,8 @@
 #      validation, after replaying every kept crash input (FOVEA_FUZZ_SECONDS per target, 60);
 #   4. the sanitizer passes (scripts/sanitize.sh): ASan + UBSan over the whole suite, TSan over
 #      the runtime and protocol tests (FOVEA_SANITIZE=0 skips them, for a quick local run).
-# Any failure stops the run with a non-zero exit. From scratch on 2 cores: 34 minutes (Release
-# build and CTest 8, fuzzers 3.5, ASan + UBSan build and suite 18, TSan 4).
+# Any failure stops the run with a non-zero exit. From scratch on 2 cores: 31 minutes (Release
+# build and CTest 9, fuzzers 3.5, ASan + UBSan build and suite 14, TSan 4).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 t0=$SECONDS

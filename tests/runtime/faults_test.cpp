@@ -551,7 +551,8 @@ TEST(RuntimeSteering, UserBandIsAppliedReportedAndWithdrawn) {
   }
   EXPECT_EQ(banded + missed, 5u);  // every band plan's slot was received
   // Ample slack (speed 2; under TSan 0.25, twice kMaxTestSpeed's slots: at 0.5 CI once saw 3
-  // of 5 late, and a 3x oversubscribed host 1-2 in 12 runs): nearly every plan arrives in time.
+  // of 5 late, and on a 3x oversubscribed host 3 of 12 runs had 1-2 late): nearly every plan
+  // arrives in time.
   EXPECT_GE(banded, 3u) << missed << " of 5 band plans missed their zoomed frame";
   EXPECT_EQ(node.stats().inputs_accepted, 1u);
   EXPECT_EQ(node.stats().inputs_refused, 2u);
