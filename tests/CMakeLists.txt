@@ -25,6 +25,8 @@ if(TARGET fovea)
   set_tests_properties(cli.end_to_end PROPERTIES TIMEOUT 300 LABELS cli)
   add_test(NAME cli.bench_quick COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/bench_test.sh $<TARGET_FILE:fovea>)
   set_tests_properties(cli.bench_quick PROPERTIES TIMEOUT 300 LABELS cli)
+  add_test(NAME cli.demo_quick COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/demo_test.sh $<TARGET_FILE:fovea>)
+  set_tests_properties(cli.demo_quick PROPERTIES TIMEOUT 900 LABELS cli)
 endif()
 
 # tests/apps/ drive the built fovea command as child processes.

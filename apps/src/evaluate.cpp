@@ -248,6 +248,19 @@ std::vector<AblationVariant> ablation_variants(const loop::LoopConfig& base) {
     a.config.planner.algorithm = "multi";
     v.push_back(a);
   }
+  {
+    // The improvements that each raise the share of potential for the motion task, together:
+    // prediction trades share for guaranteed increase (it widens the band), multi keeps lines
+    // outside the region, and fusion's edge and normal maps are for other tasks.
+    AblationVariant a{"motion", "", paper};
+    a.description = std::string(mc ? "background-mc, " : "") +
+                    "immediate steering, zoom refinement: all but prediction, multi-region and "
+                    "fusion (for avoiding moving obstacles)";
+    if (mc) a.config.attention.algorithm = "background-mc";
+    a.config.steering = loop::Steering::immediate;
+    a.config.refine.enabled = true;
+    v.push_back(a);
+  }
   for (auto& variant : v) variant.config.validate();
   return v;
 }

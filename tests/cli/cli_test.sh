@@ -8,7 +8,8 @@ fovea=$1
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 failures=0
-pass() { echo "ok: $1"; }
+passes=0
+pass() { echo "ok: $1"; passes=$((passes + 1)); }
 fail() { echo "FAILED: $1"; failures=$((failures + 1)); }
 
 # expect_ok NAME CMD...: exit 0
@@ -54,5 +55,5 @@ expect_ok "--set before the sources, twice" "$fovea" eval --set attention.backgr
 expect_error "--set unknown name" 105 "unknown parameter \"no.such\"" "$fovea" eval 0 --frames 12 --set no.such=1
 expect_error "--set out of range" 2 "min_component_rows" "$fovea" run 0 --set attention.background.min_component_rows=0
 
-echo "$((24 - failures)) passed, $failures failed"
+echo "$passes passed, $failures failed"
 [[ $failures -eq 0 ]]
