@@ -10,6 +10,9 @@ namespace fovea::planner {
 namespace {
 
 constexpr std::size_t kReferencesKept = 4;  // pipeline depth up to 1 needs 2; a margin
+// A zoomed line nearer an end row than this samples what the row did (the planner puts lines
+// at band cells, not at rows, so a line can fall on a row by chance).
+constexpr double kAtRowDeg = 0.01;
 
 }  // namespace
 
@@ -152,13 +155,27 @@ void EdgeRefiner::observe_zoomed(const Frame& zoomed) {
         j = i;
       }
     }
-    if (std::abs(el[static_cast<std::size_t>(j)] - end.inner_row_rad) > 0.25 * spacing ||
-        count_object(zoomed, j, end) < end.need) {
-      continue;
+    const double near = 0.25 * spacing;
+    if (std::abs(el[static_cast<std::size_t>(j)] - end.inner_row_rad) > near) continue;
+    // The end row's beam can graze the edge and the nearest line pass just beyond it, off the
+    // object: then the walk starts at the nearest line inwards that sees it, as near to the row.
+    // Not when that line is at the row: it then saw what the row did, and does not see the
+    // object (it moved, or the row's evidence was a stray sample).
+    const int step = end.top ? -1 : 1;
+    const double beyond_row = end.top ? el[static_cast<std::size_t>(j)] - end.inner_row_rad
+                                      : end.inner_row_rad - el[static_cast<std::size_t>(j)];
+    if (config_.start_inwards && beyond_row > deg_to_rad(kAtRowDeg)) {
+      for (int k = j - step; count_object(zoomed, j, end) < end.need; k -= step) {
+        if (k < 0 || k >= lines ||
+            std::abs(el[static_cast<std::size_t>(k)] - end.inner_row_rad) > near) {
+          break;
+        }
+        j = k;
+      }
     }
+    if (count_object(zoomed, j, end) < end.need) continue;
     // Outwards (up the image for a top edge) while the lines see the object, no further than
     // half a row beyond the outer row, each step at most half a row.
-    const int step = end.top ? -1 : 1;
     const double limit = end.outer_row_rad + (end.top ? 0.5 : -0.5) * spacing;
     for (int next = j + step; next >= 0 && next < lines; next += step) {
       const double e_next = el[static_cast<std::size_t>(next)];
@@ -166,6 +183,9 @@ void EdgeRefiner::observe_zoomed(const Frame& zoomed) {
       if (std::abs(e_next - e_here) > 0.5 * spacing) break;  // too sparse to tell
       if (end.top ? e_next > limit : e_next < limit) break;  // beyond the next row
       if (count_object(zoomed, next, end) >= end.need) continue;
+      // The uniform frame saw the object at the end row: a first line off it there or inside
+      // (the walk started inwards) says the row's evidence does not hold, not where the edge is.
+      if (end.top ? e_next <= end.inner_row_rad : e_next >= end.inner_row_rad) break;
       measured_.push_back(EdgeHint{end.inner_row_rad, end.outer_row_rad,
                                    end.top ? e_next + margin : e_next - margin});
       break;

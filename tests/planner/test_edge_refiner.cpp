@@ -207,6 +207,56 @@ TEST(EdgeRefiner, NoHintsWhenTheZoomedFrameCannotTell) {
   EXPECT_EQ(refiner.hints().size(), 1u) << "only the bottom edge was seen past";
 }
 
+// Zoomed lines `spacing_deg` apart, the line nearest row 30 lying `above` degrees above it.
+Frame zoomed_about_row_30(const ScanGeometry& g, double above, double top, double bottom,
+                          double spacing_deg = 0.128) {
+  const double spacing = deg_to_rad(spacing_deg);
+  const double from = uniform_rows(g)[30] + deg_to_rad(above) + 10 * spacing;
+  return zoomed_frame(from, from - (kRows - 1) * spacing, top, bottom, 0);
+}
+
+TEST(EdgeRefiner, AGrazedEndRowStartsTheWalkAtTheLineInwards) {
+  const ScanGeometry g;
+  const std::vector<double> el = uniform_rows(g);
+  const Edges e = edges(g);
+  // The object's top 0.005 deg above row 30: the row sees it, the line 0.04 deg above the row
+  // (the nearest) does not, the next one down (0.088 deg below the row) does.
+  const double top = el[30] + deg_to_rad(0.005);
+  RefineConfig config;
+  EdgeRefiner refiner(config, 0.3);
+  refiner.observe_uniform(uniform_frame(g, top, e.bottom), object_map(g));
+  refiner.observe_zoomed(zoomed_about_row_30(g, 0.04, top, e.bottom));
+  const EdgeHint* hint = find_hint(refiner.hints(), el[30], el[29]);
+  ASSERT_NE(hint, nullptr) << "the walk started at the line inwards";
+  EXPECT_NEAR(hint->bound_rad, el[30] + deg_to_rad(0.04 + config.margin_deg), 1e-9)
+      << "the first line off the object, plus the margin";
+
+  RefineConfig off;
+  off.start_inwards = false;
+  EdgeRefiner without(off, 0.3);
+  without.observe_uniform(uniform_frame(g, top, e.bottom), object_map(g));
+  without.observe_zoomed(zoomed_about_row_30(g, 0.04, top, e.bottom));
+  EXPECT_EQ(find_hint(without.hints(), el[30], el[29]), nullptr) << "the option off";
+
+  // A nearest line at the row (0.008 deg above it) that does not see the object says the
+  // row's evidence does not hold there: no hint.
+  const double grazing = el[30] + deg_to_rad(0.002);
+  EdgeRefiner at_row(config, 0.3);
+  at_row.observe_uniform(uniform_frame(g, grazing, e.bottom), object_map(g));
+  at_row.observe_zoomed(zoomed_about_row_30(g, 0.008, grazing, e.bottom));
+  EXPECT_EQ(find_hint(at_row.hints(), el[30], el[29]), nullptr);
+  EXPECT_NE(find_hint(at_row.hints(), el[39], el[40]), nullptr) << "the bottom edge still";
+
+  // The object moved down to 0.05 deg below row 30 by the zoomed frame: lines 0.06 deg apart at
+  // +0.025 (the nearest), -0.035 and -0.095 deg about the row; the walk starts at -0.095 (sees
+  // it) and its first line off, -0.035, is inside the row the uniform frame saw the object on:
+  // no hint rather than a wrong one.
+  EdgeRefiner moved(config, 0.3);
+  moved.observe_uniform(uniform_frame(g, top, e.bottom), object_map(g));
+  moved.observe_zoomed(zoomed_about_row_30(g, 0.025, el[30] - deg_to_rad(0.05), e.bottom, 0.06));
+  EXPECT_EQ(find_hint(moved.hints(), el[30], el[29]), nullptr);
+}
+
 TEST(EdgeRefiner, AMapOfAnotherSizeIsNotRemembered) {
   const ScanGeometry g;
   const Edges e = edges(g);

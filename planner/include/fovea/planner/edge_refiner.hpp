@@ -17,7 +17,9 @@
 // edge: the floor under a robot's wheels makes none, so a bottom edge standing on the floor
 // keeps the planner's margin). In the zoomed frame planned from that uniform frame
 // (plan.source_uniform_frame), the walk starts at the line nearest the end row, which must
-// see the object, and goes outwards line by line while the lines see it; the first line that
+// see the object (or, when that line lies beyond the row and does not, as where the row's beam
+// grazed the edge, at the nearest line inwards that does, within a quarter row), and goes
+// outwards line by line while the lines see it; the first line that
 // does not, plus margin_deg, is the bound (moved outwards by twice its drift, see hints()).
 // The next plan whose band ends at the same row pair (the edge has not crossed a row of the
 // uniform grid) ends there instead of at the cell boundary plus wta.margin_deg
@@ -25,10 +27,10 @@
 //
 // No hint is made when the zoomed frame cannot tell: it was scanned uniform (a fallback), its
 // source map is not among the last four remembered, its image is not the map's width, the line
-// nearest the end row is more than a quarter row away or does not see the object (it moved),
-// the walk runs out of lines, meets a step of more than half a row (the lines there are too
-// sparse to locate the edge better than the uniform rows), or goes more than half a row beyond
-// the next row.
+// nearest the end row is more than a quarter row away or does not see the object (it moved)
+// and no line inwards within a quarter row does (or that line is at the row), the walk runs out of
+// lines, meets a step of more than half a row (the lines there are too sparse to locate the edge
+// better than the uniform rows), or goes more than half a row beyond the next row.
 //
 // Widening along the object: an end whose next row beyond does see the object (no depth step:
 // the object goes on there, unsalient, as a manipulator's turret does under its moving arm)
@@ -65,6 +67,10 @@ struct RefineConfig {
   /// depth step), the rows on from there that see it are the end's reach (reaches()), which a
   /// band too short for the optical resolution grows into first. false: no reaches.
   bool widen_along_object = true;
+  /// When the line nearest an end row lies beyond the row (by more than 0.01 deg) and does not
+  /// see the object (the row's beam grazed the edge), the walk starts at the nearest line
+  /// inwards that does, within a quarter row of the end row. false: no hint then.
+  bool start_inwards = true;
   void validate() const;     ///< throws ConfigError("loop.refine.<field>", ...)
 };
 
