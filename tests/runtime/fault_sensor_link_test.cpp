@@ -82,7 +82,9 @@ TEST(FaultSensorLink, TruncatedDuplicatedAndReorderedBatches) {
   ASSERT_TRUE(rig.run());
   ASSERT_TRUE(eventually([&] {
     const NodeStats s = rig.node.stats();
-    return node_settled(s, kFrames) && rig.client.stats().frames == kFrames;
+    // The last plan's region of interest reaches the client after its frames may have.
+    return node_settled(s, kFrames) && rig.client.stats().frames == kFrames &&
+           rig.regions.size() == s.plans_computed;
   })) << format_stats(rig.node.stats());
   const NodeStats ns = rig.node.stats();
   SCOPED_TRACE(format_stats(ns));
@@ -133,7 +135,9 @@ TEST(FaultSensorLink, DelayedAndStalledStreamCostsDeadlinesNotFrames) {
   ASSERT_TRUE(rig.run());
   ASSERT_TRUE(eventually([&] {
     const NodeStats s = rig.node.stats();
-    return node_settled(s, kFrames) && rig.client.stats().frames == kFrames;
+    // The last plan's region of interest reaches the client after its frames may have.
+    return node_settled(s, kFrames) && rig.client.stats().frames == kFrames &&
+           rig.regions.size() == s.plans_computed;
   })) << format_stats(rig.node.stats());
   const NodeStats ns = rig.node.stats();
   const SensorServerStats ss = rig.sensor.stats();
@@ -264,7 +268,9 @@ TEST(FaultSensorLink, TimestampsThatGoBackwardsOrJumpDoNotStopTheLoop) {
   ASSERT_TRUE(rig.run());
   ASSERT_TRUE(eventually([&] {
     const NodeStats s = rig.node.stats();
-    return node_settled(s, kFrames) && rig.client.stats().frames == kFrames;
+    // The last plan's region of interest reaches the client after its frames may have.
+    return node_settled(s, kFrames) && rig.client.stats().frames == kFrames &&
+           rig.regions.size() == s.plans_computed;
   })) << format_stats(rig.node.stats());
   const NodeStats ns = rig.node.stats();
   const SensorServerStats ss = rig.sensor.stats();
