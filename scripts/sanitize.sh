@@ -32,9 +32,10 @@ configure() {  # dir flags simulator-flags optimisation
 
 if [[ $what == all || $what == asan ]]; then
   echo "== sanitize: ASan+UBSan build of the whole suite ($cxx) in $asan_dir"
-  # -O1 (ASan's own advice): GCC compiles this tree about 30% faster than at -O2 (runtime's
-  # node.cpp 30 s against 42 s), and the build was most of the pass (CI: 21 of 40 minutes). The
-  # simulator keeps -O2: the runtime tests need it to scan in pace.
+  # -O1 (ASan asks for -O1 or more): GCC compiles this tree about 30% faster than at -O2
+  # (runtime's node.cpp 30 s against 42 s), and at -O2 the build was 17 of the pass's 21
+  # minutes (a fresh-clone run here, 742b853). The simulator keeps -O2: the runtime tests need
+  # it to scan in pace.
   configure "$asan_dir" "-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer" \
     "-fno-sanitize-address-use-after-scope;-fno-sanitize=undefined;-O2" -O1
   cmake --build "$asan_dir" -j "$jobs"

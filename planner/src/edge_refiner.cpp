@@ -164,16 +164,19 @@ void EdgeRefiner::observe_zoomed(const Frame& zoomed) {
     const int step = end.top ? -1 : 1;
     const double beyond_row = end.top ? el[static_cast<std::size_t>(j)] - end.inner_row_rad
                                       : end.inner_row_rad - el[static_cast<std::size_t>(j)];
-    if (config_.start_inwards && beyond_row > deg_to_rad(kAtRowDeg)) {
-      for (int k = j - step; count_object(zoomed, j, end) < end.need; k -= step) {
-        if (k < 0 || k >= lines ||
-            std::abs(el[static_cast<std::size_t>(k)] - end.inner_row_rad) > near) {
+    bool sees = count_object(zoomed, j, end) >= end.need;
+    if (!sees && config_.start_inwards && beyond_row > deg_to_rad(kAtRowDeg)) {
+      for (int k = j - step; k >= 0 && k < lines &&
+                             std::abs(el[static_cast<std::size_t>(k)] - end.inner_row_rad) <= near;
+           k -= step) {
+        if (count_object(zoomed, k, end) >= end.need) {
+          j = k;
+          sees = true;
           break;
         }
-        j = k;
       }
     }
-    if (count_object(zoomed, j, end) < end.need) continue;
+    if (!sees) continue;
     // Outwards (up the image for a top edge) while the lines see the object, no further than
     // half a row beyond the outer row, each step at most half a row.
     const double limit = end.outer_row_rad + (end.top ? 0.5 : -0.5) * spacing;

@@ -5,26 +5,7 @@
 #   cli_test.sh /path/to/fovea
 set -u
 fovea=$1
-work=$(mktemp -d)
-trap 'rm -rf "$work"' EXIT
-failures=0
-passes=0
-pass() { echo "ok: $1"; passes=$((passes + 1)); }
-fail() { echo "FAILED: $1"; failures=$((failures + 1)); }
-
-# expect_ok NAME CMD...: exit 0
-expect_ok() {
-  local name=$1; shift
-  if "$@" >"$work/out" 2>&1; then pass "$name"; else fail "$name (exit $?)"; cat "$work/out"; fi
-}
-# expect_error NAME CODE PATTERN CMD...: exit CODE and stderr/stdout contain PATTERN
-expect_error() {
-  local name=$1 code=$2 pattern=$3; shift 3
-  "$@" >"$work/out" 2>&1
-  local rc=$?
-  if [[ $rc -eq $code ]] && grep -q -- "$pattern" "$work/out"; then pass "$name"
-  else fail "$name (exit $rc, wanted $code and '$pattern')"; cat "$work/out"; fi
-}
+source "$(dirname "$0")/common.sh"
 
 expect_ok "scenes lists the paper's five" bash -c "'$fovea' scenes | grep -c 'robot-\|manipulator' | grep -q '^5$'"
 expect_ok "export" "$fovea" export robot-crossing "$work/seq" --frames 24 --width 183 --height 127

@@ -5,16 +5,7 @@
 #   demo_test.sh /path/to/fovea
 set -u
 fovea=$1
-work=$(mktemp -d)
-trap 'rm -rf "$work"' EXIT
-failures=0
-passes=0
-pass() { echo "ok: $1"; passes=$((passes + 1)); }
-fail() { echo "FAILED: $1"; failures=$((failures + 1)); }
-expect_ok() {
-  local name=$1; shift
-  if "$@" >"$work/out" 2>&1; then pass "$name"; else fail "$name (exit $?)"; cat "$work/out"; fi
-}
+source "$(dirname "$0")/common.sh"
 
 expect_ok "demo, 12 frames a scene" "$fovea" demo --out "$work/demo" --frames 12 --warmup 2
 expect_ok "demo report has Table 2 and the ablation" bash -c "grep -q '^## Table 2, fovea' '$work/demo/README.md' && grep -q '^## Ablation' '$work/demo/README.md'"

@@ -45,6 +45,13 @@ struct Rig {
     sensor.start();
     return sensor.wait_finished(120s);
   }
+  /// The node's books closed on `frames` slots and the client holds every frame and every
+  /// plan's region of interest (the last one reaches it after its frames may have).
+  bool settled(std::uint64_t frames) {
+    const NodeStats s = node.stats();
+    return node_settled(s, frames) && client.stats().frames == frames &&
+           regions.size() == s.plans_computed;
+  }
   SensorServer sensor;
   FaultProxy proxy;
   NodeConfig nc;
@@ -80,12 +87,7 @@ TEST(FaultSensorLink, TruncatedDuplicatedAndReorderedBatches) {
     return a;
   });
   ASSERT_TRUE(rig.run());
-  ASSERT_TRUE(eventually([&] {
-    const NodeStats s = rig.node.stats();
-    // The last plan's region of interest reaches the client after its frames may have.
-    return node_settled(s, kFrames) && rig.client.stats().frames == kFrames &&
-           rig.regions.size() == s.plans_computed;
-  })) << format_stats(rig.node.stats());
+  ASSERT_TRUE(eventually([&] { return rig.settled(kFrames); })) << format_stats(rig.node.stats());
   const NodeStats ns = rig.node.stats();
   SCOPED_TRACE(format_stats(ns));
   ASSERT_GT(truncated, 10u);
@@ -133,12 +135,7 @@ TEST(FaultSensorLink, DelayedAndStalledStreamCostsDeadlinesNotFrames) {
     return a;
   });
   ASSERT_TRUE(rig.run());
-  ASSERT_TRUE(eventually([&] {
-    const NodeStats s = rig.node.stats();
-    // The last plan's region of interest reaches the client after its frames may have.
-    return node_settled(s, kFrames) && rig.client.stats().frames == kFrames &&
-           rig.regions.size() == s.plans_computed;
-  })) << format_stats(rig.node.stats());
+  ASSERT_TRUE(eventually([&] { return rig.settled(kFrames); })) << format_stats(rig.node.stats());
   const NodeStats ns = rig.node.stats();
   const SensorServerStats ss = rig.sensor.stats();
   SCOPED_TRACE(format_stats(ns) + "\n" + format_stats(ss));
@@ -266,12 +263,7 @@ TEST(FaultSensorLink, TimestampsThatGoBackwardsOrJumpDoNotStopTheLoop) {
     return rewrite(protocol::Message{bad});
   });
   ASSERT_TRUE(rig.run());
-  ASSERT_TRUE(eventually([&] {
-    const NodeStats s = rig.node.stats();
-    // The last plan's region of interest reaches the client after its frames may have.
-    return node_settled(s, kFrames) && rig.client.stats().frames == kFrames &&
-           rig.regions.size() == s.plans_computed;
-  })) << format_stats(rig.node.stats());
+  ASSERT_TRUE(eventually([&] { return rig.settled(kFrames); })) << format_stats(rig.node.stats());
   const NodeStats ns = rig.node.stats();
   const SensorServerStats ss = rig.sensor.stats();
   SCOPED_TRACE(format_stats(ns) + "\n" + format_stats(ss));
