@@ -188,6 +188,7 @@ std::vector<AblationVariant> ablation_variants(const loop::LoopConfig& base) {
   loop::LoopConfig paper = base;
   paper.attention.algorithm = "background";
   paper.attention.background.heuristics = true;
+  paper.attention.completion.enabled = false;
   paper.planner.algorithm = "wta";
   paper.planner.predict.enabled = false;
   paper.pipeline_depth = 1;
@@ -238,10 +239,19 @@ std::vector<AblationVariant> ablation_variants(const loop::LoopConfig& base) {
     v.push_back(a);
   }
   {
+    AblationVariant a{"+completion",
+                      "salient regions grown over the smooth surface they are on (the parts of "
+                      "a moving object whose range did not change)",
+                      paper};
+    a.config.attention.completion.enabled = true;
+    v.push_back(a);
+  }
+  {
     AblationVariant a{"all", "", paper};
     a.description = std::string(mc ? "background-mc, " : "") +
-                    "prediction, immediate steering, zoom refinement, multi-region";
+                    "completion, prediction, immediate steering, zoom refinement, multi-region";
     if (mc) a.config.attention.algorithm = "background-mc";
+    a.config.attention.completion.enabled = true;
     a.config.planner.predict.enabled = true;
     a.config.steering = loop::Steering::immediate;
     a.config.refine.enabled = true;
@@ -260,6 +270,12 @@ std::vector<AblationVariant> ablation_variants(const loop::LoopConfig& base) {
     a.config.steering = loop::Steering::immediate;
     a.config.refine.enabled = true;
     v.push_back(a);
+    // The same with completion: the whole object in the band, not only its moving part
+    // (guaranteed increase and object saliency up, share of potential down: the band now
+    // reaches the object's ends, and its margins lie outside it).
+    AblationVariant c{"motion+completion", a.description + ", with completion", a.config};
+    c.config.attention.completion.enabled = true;
+    v.push_back(c);
   }
   for (auto& variant : v) variant.config.validate();
   return v;

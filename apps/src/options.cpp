@@ -28,6 +28,9 @@ void add_loop_options(CLI::App* command, LoopOptions& options) {
   command->add_option("--threshold", c.planner.wta.threshold,
                       "per-row saliency threshold of the winner-takes-all planner")
       ->capture_default_str();
+  command->add_flag("--complete", c.attention.completion.enabled,
+                    "surface completion: grow salient regions over the smooth surface they are "
+                    "on (fovea; attention.completion.* with --set)");
   command->add_flag("--refine", c.refine.enabled,
                     "zoom refinement: band ends where the last zoomed frame saw the edges (fovea)");
   command

@@ -2,6 +2,8 @@
 
 #include "fovea/attention/attention.hpp"
 
+#include <chrono>
+
 #include "fovea/attention/background_attention.hpp"
 #include "fovea/core/errors.hpp"
 
@@ -77,6 +79,31 @@ void validate_fusion(const AttentionConfig& config) {
     algorithm_named(term.algorithm)->validate(config);
   }
 }
+
+// An algorithm followed by surface completion of its map.
+class CompletedAttention final : public Attention {
+ public:
+  CompletedAttention(std::unique_ptr<Attention> inner, const CompletionConfig& config)
+      : inner_(std::move(inner)), completion_(config) {}
+  std::string_view name() const override { return inner_->name(); }
+  SaliencyMap process(const Frame& frame) override {
+    SaliencyMap out;
+    process_into(frame, out);
+    return out;
+  }
+  void process_into(const Frame& frame, SaliencyMap& out) override {
+    inner_->process_into(frame, out);
+    const auto start = std::chrono::steady_clock::now();
+    completion_.apply(frame, out.saliency);
+    out.compute_ms +=
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+  }
+  void reset() override { inner_->reset(); }
+
+ private:
+  std::unique_ptr<Attention> inner_;
+  SurfaceCompletion completion_;
+};
 
 }  // namespace
 
@@ -155,7 +182,10 @@ void BackgroundModelConfig::validate() const {
   require_in_range(p + "motion_compensation_min_cols", motion_compensation_min_cols, 1.0, 1e6);
 }
 
-void AttentionConfig::validate() const { find_algorithm(*this).validate(*this); }
+void AttentionConfig::validate() const {
+  find_algorithm(*this).validate(*this);
+  if (completion.enabled) completion.validate();
+}
 
 std::vector<AttentionAlgorithmInfo> attention_algorithms() {
   std::vector<AttentionAlgorithmInfo> out;
@@ -166,7 +196,10 @@ std::vector<AttentionAlgorithmInfo> attention_algorithms() {
 std::unique_ptr<Attention> make_attention(const AttentionConfig& config) {
   const Algorithm& algorithm = find_algorithm(config);
   algorithm.validate(config);
-  return algorithm.make(config);
+  if (config.completion.enabled) config.completion.validate();
+  std::unique_ptr<Attention> made = algorithm.make(config);
+  if (!config.completion.enabled) return made;
+  return std::make_unique<CompletedAttention>(std::move(made), config.completion);
 }
 
 }  // namespace fovea::attention

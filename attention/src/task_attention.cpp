@@ -10,11 +10,10 @@
 #include <vector>
 
 #include "fovea/attention/attention.hpp"
+#include "frame_checks.hpp"
 
 namespace fovea::attention {
 namespace {
-
-constexpr float kMaxRange = 3.0e38f;
 
 // Times a process_into body and fills the map's bookkeeping.
 class Stopwatch {
@@ -29,14 +28,6 @@ class Stopwatch {
   std::chrono::steady_clock::time_point start_;
 };
 
-bool well_formed(const Frame& frame) {
-  const cv::Size size = frame.range_m.size();
-  if (frame.range_m.empty() || frame.valid.size() != size) return false;
-  if (!frame.missing.empty() && frame.missing.size() != size) return false;
-  return frame.row_elevation_rad.size() == static_cast<std::size_t>(size.height) &&
-         frame.col_azimuth_rad.size() == static_cast<std::size_t>(size.width);
-}
-
 // Starts a map on the frame's grid (saliency zero). Returns whether the frame is well formed.
 bool begin_map(const Frame& frame, SaliencyMap& out) {
   out.frame = frame.number;
@@ -49,15 +40,12 @@ bool begin_map(const Frame& frame, SaliencyMap& out) {
 // log range where the pixel is valid (valid, not missing, finite range > 0), NaN elsewhere.
 void log_range(const Frame& frame, cv::Mat1f& out) {
   out.create(frame.range_m.size());
-  const bool has_missing = !frame.missing.empty();
   for (int y = 0; y < frame.range_m.rows; ++y) {
     const float* r = frame.range_m.ptr<float>(y);
-    const std::uint8_t* v = frame.valid.ptr<std::uint8_t>(y);
-    const std::uint8_t* m = has_missing ? frame.missing.ptr<std::uint8_t>(y) : nullptr;
+    const UsableRow usable(frame, y);
     float* o = out.ptr<float>(y);
     for (int x = 0; x < frame.range_m.cols; ++x) {
-      const bool ok = v[x] != 0 && (m == nullptr || m[x] == 0) && r[x] > 0.0f && r[x] <= kMaxRange;
-      o[x] = ok ? std::log(r[x]) : std::numeric_limits<float>::quiet_NaN();
+      o[x] = usable(x) ? std::log(r[x]) : std::numeric_limits<float>::quiet_NaN();
     }
   }
 }
@@ -169,16 +157,11 @@ class NormalsAttention final : public FrameMapAttention {
     }
     const int w = frame.width(), h = frame.height();
     const float jump = static_cast<float>(config_.max_relative_jump);
-    const bool has_missing = !frame.missing.empty();
     // Edge-aware smoothing of range along rows (5 columns), then 3D points; NaN: no point.
     points_.create(h, w);
     for (int y = 0; y < h; ++y) {
       const float* r = frame.range_m.ptr<float>(y);
-      const std::uint8_t* v = frame.valid.ptr<std::uint8_t>(y);
-      const std::uint8_t* m = has_missing ? frame.missing.ptr<std::uint8_t>(y) : nullptr;
-      const auto ok = [&](int x) {
-        return v[x] != 0 && (m == nullptr || m[x] == 0) && r[x] > 0.0f && r[x] <= kMaxRange;
-      };
+      const UsableRow ok(frame, y);
       cv::Vec3f* p = points_.ptr<cv::Vec3f>(y);
       const cv::Vec3f* ray = rays_.ptr<cv::Vec3f>(y);
       for (int x = 0; x < w; ++x) {
@@ -290,6 +273,7 @@ class FusionAttention final : public Attention {
     for (const FusionTerm& term : config.fusion.terms) {
       AttentionConfig member = config;
       member.algorithm = term.algorithm;
+      member.completion.enabled = false;  // completes the fused map, not each member's
       members_.push_back({make_attention(member), static_cast<float>(term.weight), {}});
     }
   }

@@ -15,6 +15,7 @@ using Setter = std::function<std::string(SteeringSettings&, double)>;
 
 // The settings' sections a parameter lives in.
 attention::BackgroundModelConfig& background(SteeringSettings& s) { return s.attention.background; }
+attention::CompletionConfig& completion(SteeringSettings& s) { return s.attention.completion; }
 planner::WtaConfig& wta(SteeringSettings& s) { return s.planner.wta; }
 planner::MultiConfig& multi(SteeringSettings& s) { return s.planner.multi; }
 planner::PredictConfig& predict(SteeringSettings& s) { return s.planner.predict; }
@@ -34,10 +35,11 @@ Setter flag(bool Config::*field) {
     return std::string();
   };
 }
-Setter integer(int attention::BackgroundModelConfig::*field) {
+template <auto Section = background, typename Config>
+Setter integer(int Config::*field) {
   return [field](SteeringSettings& s, double v) {
     if (v != std::floor(v) || std::abs(v) > 1e9) return std::string("must be an integer");
-    s.attention.background.*field = static_cast<int>(v);
+    Section(s).*field = static_cast<int>(v);
     return std::string();
   };
 }
@@ -79,6 +81,20 @@ const std::map<std::string, Setter>& setters() {
        integer(&B::motion_compensation_min_rows)},
       {"attention.background.motion_compensation_min_cols",
        integer(&B::motion_compensation_min_cols)},
+      {"attention.completion.enabled", flag<completion>(&attention::CompletionConfig::enabled)},
+      {"attention.completion.min_seed_saliency",
+       real<completion>(&attention::CompletionConfig::min_seed_saliency)},
+      {"attention.completion.max_slope", real<completion>(&attention::CompletionConfig::max_slope)},
+      {"attention.completion.step_noise_m",
+       real<completion>(&attention::CompletionConfig::step_noise_m)},
+      {"attention.completion.max_range_spread_m",
+       real<completion>(&attention::CompletionConfig::max_range_spread_m)},
+      {"attention.completion.max_growth",
+       real<completion>(&attention::CompletionConfig::max_growth)},
+      {"attention.completion.min_seed_rows",
+       integer<completion>(&attention::CompletionConfig::min_seed_rows)},
+      {"attention.completion.column_pad",
+       integer<completion>(&attention::CompletionConfig::column_pad)},
       {"planner.wta.row_filter_sigma_deg", real<wta>(&planner::WtaConfig::row_filter_sigma_deg)},
       {"planner.wta.threshold", real<wta>(&planner::WtaConfig::threshold)},
       {"planner.wta.margin_deg", real<wta>(&planner::WtaConfig::margin_deg)},

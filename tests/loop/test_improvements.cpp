@@ -103,5 +103,28 @@ TEST(Improvements, WideningAlongTheObjectPutsTheManipulatorsLinesOnItsTurret) {
   EXPECT_GE(*better.guaranteed_increase.mean, *base.guaranteed_increase.mean - 0.05);
 }
 
+// A third of the manipulator's ground-truth pixels are its turret, which turns about its own
+// axis and never changes range: motion attention does not mark it, and the band covers the
+// moving links only (guaranteed increase well below 1: the turret keeps the uniform spacing).
+// Completion grows the links' saliency down the turret's face, so the band covers the arm.
+TEST(Improvements, CompletionPutsTheManipulatorsTurretInTheBand) {
+  SourceSpec spec = resolve_source("manipulator");
+  spec.scanner.flyback_s = 0.002;
+  LoopConfig complete;
+  complete.attention.completion.enabled = true;
+  const eval::RunSummary base = run(spec, LoopConfig{}, 45);
+  const eval::RunSummary better = run(spec, complete, 45);
+  ASSERT_TRUE(base.object_saliency.mean && better.object_saliency.mean);
+  ASSERT_TRUE(base.guaranteed_increase.mean && better.guaranteed_increase.mean);
+  std::printf("object saliency %.3f -> %.3f, guaranteed %.3f -> %.3f, share %.4f -> %.4f\n",
+              *base.object_saliency.mean, *better.object_saliency.mean,
+              *base.guaranteed_increase.mean, *better.guaranteed_increase.mean,
+              *base.share_of_potential.mean, *better.share_of_potential.mean);
+  EXPECT_GT(*better.object_saliency.mean, *base.object_saliency.mean + 0.2);
+  EXPECT_GT(*better.guaranteed_increase.mean, *base.guaranteed_increase.mean + 2.0);
+  ASSERT_TRUE(base.background_saliency.mean && better.background_saliency.mean);
+  EXPECT_LT(*better.background_saliency.mean, 0.01);
+}
+
 }  // namespace
 }  // namespace fovea::loop

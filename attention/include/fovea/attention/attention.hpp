@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "fovea/attention/background_model.hpp"
+#include "fovea/attention/completion.hpp"
 #include "fovea/attention/task_attention.hpp"
 #include "fovea/core/frame.hpp"
 #include "fovea/core/saliency.hpp"
@@ -42,10 +43,13 @@ struct AttentionConfig {
   DepthEdgeConfig depth_edges;           ///< for "depth-edges"
   NormalsConfig normals;                 ///< for "normals"
   FusionConfig fusion;                   ///< for "fusion" (its members use the sections above)
+  /// Surface completion after the algorithm (completion.hpp), any algorithm; off by default.
+  CompletionConfig completion;
   /// Throws ConfigError("attention.algorithm", ...) for an unknown name, and the selected
   /// algorithm's own ConfigError ("attention.background.<field>", "attention.depth_edges.
   /// <field>", "attention.normals.<field>", "attention.fusion.<field>", and for fusion every
-  /// member's) for a bad parameter.
+  /// member's), and ConfigError("attention.completion.<field>") when completion is on, for a
+  /// bad parameter.
   void validate() const;
 };
 
@@ -56,8 +60,10 @@ struct AttentionAlgorithmInfo {
 };
 std::vector<AttentionAlgorithmInfo> attention_algorithms();
 
-/// Validates `config` and creates the named algorithm. Throws ConfigError("attention.algorithm",
-/// ...) listing the valid names when unknown, or the algorithm's ConfigError.
+/// Validates `config` and creates the named algorithm, followed by surface completion when
+/// config.completion.enabled (name() is still the algorithm's; compute_ms includes it). Throws
+/// ConfigError("attention.algorithm", ...) listing the valid names when unknown, or the
+/// algorithm's ConfigError.
 std::unique_ptr<Attention> make_attention(const AttentionConfig& config);
 
 /// The task-driven algorithms (task_attention.hpp), as make_attention creates them; each
