@@ -79,7 +79,7 @@ int SurfaceCompletion::apply(const Frame& frame, cv::Mat1f& saliency) {
   float* sal = saliency.ptr<float>(0);
   const float* range = frame.range_m.ptr<float>(0);
   std::uint8_t* usable = usable_.ptr<std::uint8_t>(0);
-  const std::uint8_t* usable_valid_ = valid_.ptr<std::uint8_t>(0);
+  const std::uint8_t* valid = valid_.ptr<std::uint8_t>(0);
   float* seed_range = seed_range_.ptr<float>(0);
   int* labels = labels_.ptr<int>(0);
   // The angle between neighbouring rays along each axis (rows top first, columns left first).
@@ -91,37 +91,37 @@ int SurfaceCompletion::apply(const Frame& frame, cv::Mat1f& saliency) {
     return static_cast<float>(std::fabs(frame.col_azimuth_rad[static_cast<std::size_t>(x0)] -
                                         frame.col_azimuth_rad[static_cast<std::size_t>(x1)]));
   };
+  // A pixel q on a surface that faces the sensor. Vertically, the range changes across q
+  // (between its neighbours above and below on q's surface: a neighbour across a depth edge
+  // does not count) as a facing surface's does: the floor row under a wheel fails, even
+  // where it touches the wheel's range. Horizontally, towards at least one neighbour (an
+  // object's side column has the floor or the wall beside it).
+  const auto on_surface = [&](int q, int n) {
+    return valid[n] != 0 && std::fabs(range[n] - range[q]) <= kDepthEdge * range[q];
+  };
+  const auto faces = [&](int q, int qy, int qx) {
+    const float rq = range[q];
+    const bool up = qy > 0 && on_surface(q, q - w), down = qy + 1 < h && on_surface(q, q + w);
+    if (up && down) {
+      if (std::fabs(range[q - w] - range[q + w]) >
+          slope * rq * row_step(qy - 1, qy + 1) + 2.0f * noise) {
+        return false;
+      }
+    } else if (up || down) {
+      const int n = up ? q - w : q + w;
+      if (std::fabs(range[n] - rq) > slope * rq * row_step(qy, n / w) + noise) return false;
+    }
+    const auto level = [&](int n) {
+      return std::fabs(range[n] - rq) <= slope * rq * col_step(qx, n % w) + noise;
+    };
+    const bool left = qx > 0 && valid[q - 1] != 0;
+    const bool right = qx + 1 < w && valid[q + 1] != 0;
+    return (!left && !right) || (left && level(q - 1)) || (right && level(q + 1));
+  };
   for (std::size_t head = 0; head < queue_.size() && queue_.size() - seeds < budget; ++head) {
     const int p = queue_[head];
     const int y = p / w, x = p % w;
     const float rp = range[p];
-    // A pixel q on a surface that faces the sensor. Vertically, the range changes across q
-    // (between its neighbours above and below on q's surface: a neighbour across a depth edge
-    // does not count) as a facing surface's does: the floor row under a wheel fails, even
-    // where it touches the wheel's range. Horizontally, towards at least one neighbour (an
-    // object's side column has the floor or the wall beside it).
-    const auto on_surface = [&](int q, int n) {
-      return usable_valid_[n] != 0 && std::fabs(range[n] - range[q]) <= kDepthEdge * range[q];
-    };
-    const auto faces = [&](int q, int qy, int qx) {
-      const float rq = range[q];
-      const bool up = qy > 0 && on_surface(q, q - w), down = qy + 1 < h && on_surface(q, q + w);
-      if (up && down) {
-        if (std::fabs(range[q - w] - range[q + w]) >
-            slope * rq * row_step(qy - 1, qy + 1) + 2.0f * noise) {
-          return false;
-        }
-      } else if (up || down) {
-        const int n = up ? q - w : q + w;
-        if (std::fabs(range[n] - rq) > slope * rq * row_step(qy, n / w) + noise) return false;
-      }
-      const auto level = [&](int n) {
-        return std::fabs(range[n] - rq) <= slope * rq * col_step(qx, n % w) + noise;
-      };
-      const bool left = qx > 0 && usable_valid_[q - 1] != 0;
-      const bool right = qx + 1 < w && usable_valid_[q + 1] != 0;
-      return (!left && !right) || (left && level(q - 1)) || (right && level(q + 1));
-    };
     const auto visit = [&](int q, float dtheta) {
       if (usable[q] == 0 || queue_.size() - seeds >= budget) return;
       const float rq = range[q];

@@ -12,8 +12,11 @@
 // into their 4-neighbours on the same smooth surface. A neighbour q of a pixel p is taken when
 //   - the step is a surface's: |r_q - r_p| <= max_slope * r_p * dtheta + step_noise_m (r the
 //     ranges, dtheta the angle between the two rays along that axis);
-//   - q itself lies on a surface that faces the sensor: along each axis the range changes
-//     between q's usable neighbours by no more than the same bound per step;
+//   - q itself lies on a surface that faces the sensor: vertically, the range changes across
+//     q (between its neighbours above and below, those within 25% of q's range: a neighbour
+//     across a depth edge does not count) by no more than the same bound per step;
+//     horizontally, towards at least one usable neighbour (an object's side column has the
+//     wall or the floor beside it);
 //   - its range is within max_range_spread_m of the seed pixel the growth started from;
 //   - its column is within the seed component's columns, widened by column_pad each side.
 // A surface that faces the sensor changes range slowly from row to row (a vertical one at
