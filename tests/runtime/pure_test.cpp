@@ -95,6 +95,26 @@ TEST(RuntimeSteering, AttentionParametersAreValidated) {
   EXPECT_EQ(decide_steering(startup, startup, in, g).reason,
             "attention.background.min_component_pixels must be an integer");
 
+  // Surface completion from the network: turned on with its parameters, or refused naming the
+  // field when one is out of range (only checked when it is on).
+  in.parameters = {{"attention.completion.enabled", 1.0},
+                   {"attention.completion.max_slope", 0.5},
+                   {"attention.completion.min_seed_rows", 3.0}};
+  d = decide_steering(startup, startup, in, g);
+  ASSERT_TRUE(d.accepted) << d.reason;
+  EXPECT_TRUE(d.settings.attention.completion.enabled);
+  EXPECT_EQ(d.settings.attention.completion.max_slope, 0.5);
+  EXPECT_EQ(d.settings.attention.completion.min_seed_rows, 3);
+  in.parameters = {{"attention.completion.enabled", 1.0},
+                   {"attention.completion.max_range_spread_m", 0.0}};
+  d = decide_steering(startup, startup, in, g);
+  EXPECT_FALSE(d.accepted);
+  EXPECT_NE(d.reason.find("attention.completion.max_range_spread_m"), std::string::npos)
+      << d.reason;
+  in.parameters = {{"attention.completion.column_pad", 1.5}};
+  EXPECT_EQ(decide_steering(startup, startup, in, g).reason,
+            "attention.completion.column_pad must be an integer");
+
   in.parameters = {};
   in.algorithm = "telepathy";
   d = decide_steering(startup, startup, in, g);
