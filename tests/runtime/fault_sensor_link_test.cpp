@@ -6,6 +6,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <set>
@@ -159,11 +160,20 @@ TEST(FaultSensorLink, CutMidMessageTheNodeReconnectsAndCarriesOn) {
   // A sensor that outlasts the test (at the paper's real-time pace): the test stops it once the
   // node is back and has assembled 10 more frames, however long the reconnection took.
   constexpr std::uint64_t kEndless = 5000;
-  std::atomic<std::uint64_t> batches{0};
+  constexpr std::uint64_t kNotYet = std::numeric_limits<std::uint64_t>::max();
+  // The cut: in the batch of line 40 of frame 4, or of the first frame after it that streams
+  // (a slot that begins before the node's link is up passes unscanned, so the frames streamed
+  // need not start at 0: counting batches from the first one cut a frame other than frame 4).
+  std::atomic<std::uint64_t> cut_frame{kNotYet};
   Rig rig(
       [&](std::uint64_t, const std::optional<protocol::Message>& m, auto) {
         FaultAction a;
-        if (as_batch(m) && batches++ == 4 * 80 + 40) a.kind = FaultAction::Kind::cut;  // frame 4
+        const protocol::SampleBatch* b = as_batch(m);
+        if (b && !b->samples.empty() && b->frame >= 4 && b->samples.front().line == 40 &&
+            cut_frame.load() == kNotYet) {
+          cut_frame = b->frame;
+          a.kind = FaultAction::Kind::cut;
+        }
         return a;
       },
       kEndless, 1.0);
@@ -195,13 +205,18 @@ TEST(FaultSensorLink, CutMidMessageTheNodeReconnectsAndCarriesOn) {
   const auto frames = rig.log.snapshot();
   ASSERT_GT(frames.size(), 5u);
   // The frame cut short was kept and flagged: lines 0-39 arrived, 40-79 are missing.
-  EXPECT_EQ(frames[4].frame.number, 4u);
-  EXPECT_FALSE(frames[4].frame.complete);
-  EXPECT_EQ(frames[4].frame.missing_samples, 40u * kCellsPerLine);
+  ASSERT_NE(cut_frame.load(), kNotYet);
+  const auto cut = std::find_if(frames.begin(), frames.end(),
+                                [&](const auto& f) { return f.frame.number == cut_frame.load(); });
+  ASSERT_NE(cut, frames.end()) << "frame " << cut_frame.load() << " (cut) not at the client";
+  EXPECT_FALSE(cut->frame.complete);
+  EXPECT_EQ(cut->frame.missing_samples, 40u * kCellsPerLine);
   EXPECT_GE(ns.incomplete_frames, 1u);
   EXPECT_LE(ns.incomplete_frames, 2u);  // and the one the final stop may have cut short
-  // Every slot up to the newest is accounted for: assembled, or lost while the node was away.
-  EXPECT_EQ(ns.frames + ns.frames_lost, frames.back().frame.number + 1);
+  // Every slot from the first assembled to the newest is accounted for: assembled, or lost
+  // while the node was away.
+  EXPECT_EQ(ns.frames + ns.frames_lost,
+            frames.back().frame.number - frames.front().frame.number + 1);
   EXPECT_EQ(frames.size(), ns.frames);
   EXPECT_GE(ns.frames, at_reconnect + 10);
 }
