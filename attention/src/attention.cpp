@@ -2,10 +2,9 @@
 
 #include "fovea/attention/attention.hpp"
 
-#include <chrono>
-
 #include "fovea/attention/background_attention.hpp"
 #include "fovea/core/errors.hpp"
+#include "stage_support.hpp"
 
 namespace fovea::attention {
 namespace {
@@ -93,10 +92,9 @@ class CompletedAttention final : public Attention {
   }
   void process_into(const Frame& frame, SaliencyMap& out) override {
     inner_->process_into(frame, out);
-    const auto start = std::chrono::steady_clock::now();
+    const Stopwatch watch;
     completion_.apply(frame, out.saliency);
-    out.compute_ms +=
-        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+    out.compute_ms += watch.ms();
   }
   void reset() override { inner_->reset(); }
 
@@ -194,10 +192,8 @@ std::vector<AttentionAlgorithmInfo> attention_algorithms() {
 }
 
 std::unique_ptr<Attention> make_attention(const AttentionConfig& config) {
-  const Algorithm& algorithm = find_algorithm(config);
-  algorithm.validate(config);
-  if (config.completion.enabled) config.completion.validate();
-  std::unique_ptr<Attention> made = algorithm.make(config);
+  config.validate();
+  std::unique_ptr<Attention> made = find_algorithm(config).make(config);
   if (!config.completion.enabled) return made;
   return std::make_unique<CompletedAttention>(std::move(made), config.completion);
 }

@@ -6,7 +6,7 @@
 #include <cstddef>
 
 #include "fovea/core/errors.hpp"
-#include "frame_checks.hpp"
+#include "stage_support.hpp"
 
 namespace fovea::attention {
 namespace {

@@ -2,7 +2,6 @@
 // fovea/attention/task_attention.hpp).
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <cstdint>
 #include <memory>
@@ -10,23 +9,10 @@
 #include <vector>
 
 #include "fovea/attention/attention.hpp"
-#include "frame_checks.hpp"
+#include "stage_support.hpp"
 
 namespace fovea::attention {
 namespace {
-
-// Times a process_into body and fills the map's bookkeeping.
-class Stopwatch {
- public:
-  Stopwatch() : start_(std::chrono::steady_clock::now()) {}
-  double ms() const {
-    return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start_)
-        .count();
-  }
-
- private:
-  std::chrono::steady_clock::time_point start_;
-};
 
 // Starts a map on the frame's grid (saliency zero). Returns whether the frame is well formed.
 bool begin_map(const Frame& frame, SaliencyMap& out) {

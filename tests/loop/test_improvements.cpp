@@ -103,7 +103,7 @@ TEST(Improvements, WideningAlongTheObjectPutsTheManipulatorsLinesOnItsTurret) {
   EXPECT_GE(*better.guaranteed_increase.mean, *base.guaranteed_increase.mean - 0.05);
 }
 
-// A third of the manipulator's ground-truth pixels are its turret, which turns about its own
+// About 39% of the manipulator's ground-truth pixels are its turret, which turns about its own
 // axis and never changes range: motion attention does not mark it, and the band covers the
 // moving links only (guaranteed increase well below 1: the turret keeps the uniform spacing).
 // Completion grows the links' saliency down the turret's face, so the band covers the arm.

@@ -1,6 +1,8 @@
 #pragma once
-// Checks the stateless attention stages share (task_attention.cpp, completion.cpp).
+// What the attention stages share (attention.cpp, task_attention.cpp, completion.cpp): frame
+// checks and a stopwatch for SaliencyMap::compute_ms.
 
+#include <chrono>
 #include <cstdint>
 #include <limits>
 
@@ -9,6 +11,19 @@
 #include "fovea/core/frame.hpp"
 
 namespace fovea::attention {
+
+/// Milliseconds since construction (steady clock): a stage's compute time.
+class Stopwatch {
+ public:
+  Stopwatch() : start_(std::chrono::steady_clock::now()) {}
+  double ms() const {
+    return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start_)
+        .count();
+  }
+
+ private:
+  std::chrono::steady_clock::time_point start_;
+};
 
 /// valid, missing (when present) and the angle vectors match range_m's size, which is not empty.
 inline bool well_formed(const Frame& frame) {
