@@ -146,6 +146,7 @@ void EdgeRefiner::observe_zoomed(const Frame& zoomed) {
   }
   const double spacing = ref->row_spacing_rad;
   const double margin = deg_to_rad(config_.margin_deg);
+  const double measured_at = 0.5 * (zoomed.start_time_s + zoomed.end_time_s);
   for (const End& end : ref->ends) {
     // The line nearest the end row must still see the object.
     int j = 0;
@@ -190,24 +191,35 @@ void EdgeRefiner::observe_zoomed(const Frame& zoomed) {
       // (the walk started inwards) says the row's evidence does not hold, not where the edge is.
       if (end.top ? e_next <= end.inner_row_rad : e_next >= end.inner_row_rad) break;
       measured_.push_back(EdgeHint{end.inner_row_rad, end.outer_row_rad,
-                                   end.top ? e_next + margin : e_next - margin});
+                                   end.top ? e_next + margin : e_next - margin, measured_at, 0.0});
       break;
     }
   }
   publish();
 }
 
-// Each measured bound is a hint, moved outwards by twice its change since the zoomed frame
-// before, when that one measured the same row pair (the plan it steers is scanned about two
-// zoomed frames later, and an edge that moves keeps moving).
+// Each measured bound is a hint. Its rate is how fast it moved outwards since the zoomed frame
+// before measured the same edge: the bound there of the same side (top or bottom) nearest to
+// it, within one map row (on the same rows or, where the edge crossed a row, on others); 0 when
+// it moved inwards or none was measured. The planner moves the bound on by that rate to the
+// time its plan is scanned (an edge that moves keeps moving).
 void EdgeRefiner::publish() {
   hints_.clear();
   for (EdgeHint m : measured_) {
+    const bool top = m.outer_row_rad > m.inner_row_rad;
+    const double row = std::abs(m.outer_row_rad - m.inner_row_rad);
+    const EdgeHint* before = nullptr;
     for (const EdgeHint& p : previous_) {
-      if (p.inner_row_rad != m.inner_row_rad || p.outer_row_rad != m.outer_row_rad) continue;
-      const double drift = 2.0 * std::abs(m.bound_rad - p.bound_rad);
-      m.bound_rad += m.outer_row_rad > m.inner_row_rad ? drift : -drift;
-      break;
+      if ((p.outer_row_rad > p.inner_row_rad) != top || !(p.time_s < m.time_s)) continue;
+      const double apart = std::abs(p.bound_rad - m.bound_rad);
+      if (apart <= row && (!before || apart < std::abs(before->bound_rad - m.bound_rad))) {
+        before = &p;
+      }
+    }
+    if (before) {
+      const double outwards =
+          top ? m.bound_rad - before->bound_rad : before->bound_rad - m.bound_rad;
+      m.rate_rad_s = std::max(0.0, outwards) / (m.time_s - before->time_s);
     }
     hints_.push_back(m);
   }

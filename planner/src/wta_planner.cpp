@@ -32,6 +32,17 @@ HintEnd hint_end(const EdgeHint& h, std::size_t first, std::size_t last,
   return HintEnd::none;
 }
 
+// A hint's bound at the plan's target time: moved outwards at its rate over the time since it
+// was measured (not when either time is unknown, nor backwards in time).
+double bound_at(const EdgeHint& h, std::optional<double> target_time_s) {
+  if (!target_time_s || !std::isfinite(*target_time_s) || !std::isfinite(h.time_s) ||
+      !(h.rate_rad_s > 0.0) || !std::isfinite(h.rate_rad_s)) {
+    return h.bound_rad;
+  }
+  const double outwards = h.rate_rad_s * std::max(0.0, *target_time_s - h.time_s);
+  return h.outer_row_rad > h.inner_row_rad ? h.bound_rad + outwards : h.bound_rad - outwards;
+}
+
 // Why a map cannot be planned from, or nullopt. Only called for a non-empty map.
 std::optional<std::string> map_problem(const SaliencyMap& map) {
   const auto rows = static_cast<std::size_t>(map.saliency.rows);
@@ -90,27 +101,55 @@ PlanResult WtaPlanner::plan(const SaliencyMap& map, const ScanGeometry& geometry
 }
 
 // Step 4's band of a (trimmed) run: each end at its row's cell boundary grown by the margin,
-// unless an edge hint locates that end more finely (PlanContext::edge_hints).
+// unless an edge hint locates that end more finely (PlanContext::edge_hints): one for the same
+// rows, else one for the same side whose bound the map agrees with (beyond the end row, inside
+// the default end).
 ElevationInterval WtaPlanner::band_of(const Run& run, const std::vector<double>& el, double margin,
                                       double half, const std::vector<EdgeHint>& hints,
-                                      int& refined) const {
+                                      std::optional<double> target_time_s, int& refined,
+                                      HintedEnds& hinted) const {
   const auto first = static_cast<std::size_t>(run.first);
   const auto last = static_cast<std::size_t>(run.last);
-  ElevationInterval band{bound_rad_[first] + margin, bound_rad_[last + 1] - margin};
+  const ElevationInterval fallback{bound_rad_[first] + margin, bound_rad_[last + 1] - margin};
+  ElevationInterval band = fallback;
+  hinted = HintedEnds{};
   for (const EdgeHint& h : hints) {
     switch (hint_end(h, first, last, el)) {
       case HintEnd::top:
-        band.top_rad = std::max(h.bound_rad, el[first]);
-        ++refined;
+        band.top_rad = std::clamp(bound_at(h, target_time_s), el[first], fallback.top_rad);
+        hinted.top = true;
         break;
       case HintEnd::bottom:
-        band.bottom_rad = std::min(h.bound_rad, el[last]);
-        ++refined;
+        band.bottom_rad = std::clamp(bound_at(h, target_time_s), fallback.bottom_rad, el[last]);
+        hinted.bottom = true;
         break;
       case HintEnd::none:
         break;
     }
   }
+  // No hint for these rows: one measured on other rows (the edge crossed a row since) that
+  // this map agrees with.
+  std::optional<double> other_top, other_bottom;
+  for (const EdgeHint& h : hints) {
+    if (!std::isfinite(h.bound_rad)) continue;
+    const double bound = bound_at(h, target_time_s);
+    if (h.outer_row_rad > h.inner_row_rad) {
+      if (first > 0 && bound >= el[first] && bound < fallback.top_rad) {
+        other_top = std::max(other_top.value_or(bound), bound);
+      }
+    } else if (last + 1 < el.size() && bound <= el[last] && bound > fallback.bottom_rad) {
+      other_bottom = std::min(other_bottom.value_or(bound), bound);
+    }
+  }
+  if (!hinted.top && other_top) {
+    band.top_rad = *other_top;
+    hinted.top = true;
+  }
+  if (!hinted.bottom && other_bottom) {
+    band.bottom_rad = *other_bottom;
+    hinted.bottom = true;
+  }
+  refined += static_cast<int>(hinted.top) + static_cast<int>(hinted.bottom);
   band.top_rad = std::clamp(band.top_rad, -half, half);
   band.bottom_rad = std::clamp(band.bottom_rad, -half, half);
   return band;
@@ -201,7 +240,9 @@ void WtaPlanner::plan_into(const SaliencyMap& map, const ScanGeometry& geometry,
       weights_.clear();
       for (Run& run : runs_) {
         if (config_.trim_to_raw) trim_to_raw(run);
-        bands_.push_back(band_of(run, el, margin, half, context.edge_hints, result.refined_ends));
+        HintedEnds hinted;
+        bands_.push_back(band_of(run, el, margin, half, context.edge_hints, context.target_time_s,
+                                 result.refined_ends, hinted));
         band_reach_.push_back(reach_of(run, el, bands_.back(), context.reach_hints));
         weights_.push_back(run.total);
       }
@@ -212,9 +253,10 @@ void WtaPlanner::plan_into(const SaliencyMap& map, const ScanGeometry& geometry,
     if (config_.trim_to_raw) trim_to_raw(*run);
     const double half = 0.5 * geometry.fov_v_rad();
     const double margin = deg_to_rad(config_.margin_deg);
-    const ElevationInterval band =
-        band_of(*run, el, margin, half, context.edge_hints, result.refined_ends);
-    lay_out_lines(band, reach_of(*run, el, band, context.reach_hints), geometry, result);
+    HintedEnds hinted;
+    const ElevationInterval band = band_of(*run, el, margin, half, context.edge_hints,
+                                           context.target_time_s, result.refined_ends, hinted);
+    lay_out_lines(band, reach_of(*run, el, band, context.reach_hints), hinted, geometry, result);
   } else {
     use_uniform_plan(geometry, result);
   }
@@ -489,7 +531,8 @@ void WtaPlanner::trim_to_raw(Run& run) const {
 // the limit whenever the uniform plan does. A group without lines at either end of the field
 // is not crossed, so it needs none.
 void WtaPlanner::lay_out_lines(ElevationInterval band, const ElevationInterval& reach,
-                               const ScanGeometry& geometry, PlanResult& result) {
+                               HintedEnds hinted, const ScanGeometry& geometry,
+                               PlanResult& result) {
   const int n_lines = geometry.lines_per_frame();
   const double fov = geometry.fov_v_rad();
   const double half = 0.5 * fov;
@@ -511,9 +554,15 @@ void WtaPlanner::lay_out_lines(ElevationInterval band, const ElevationInterval& 
   // the optical resolution grows first where the object goes on, at most as far as it reaches
   // (half the shortfall at each end, what one end cannot take going to the other);
   // fit_segments widens what is still missing about the centre.
-  grow_towards(band.top_rad, band.bottom_rad,
-               std::min(inside * min_spacing, fov) - band.extent_rad(),
+  const double needed = std::min(inside * min_spacing, fov);
+  grow_towards(band.top_rad, band.bottom_rad, needed - band.extent_rad(),
                std::min(reach.top_rad, half), std::max(reach.bottom_rad, -half));
+  // An end an edge hint placed is where the object ends: what is still missing goes to the
+  // other end, up to the field's edge (both ends or neither placed: about the centre, below).
+  if (hinted.top != hinted.bottom) {
+    grow_towards(band.top_rad, band.bottom_rad, needed - band.extent_rad(),
+                 hinted.top ? band.top_rad : half, hinted.bottom ? band.bottom_rad : -half);
+  }
   segments_.assign(1, Segment{band.top_rad, band.bottom_rad, inside, true});
   fit_segments(segments_, min_spacing, half);
   const double top = segments_.front().top_rad;

@@ -44,15 +44,23 @@ class WtaPlanner final : public Planner {
                      const std::vector<double>& weights, const ScanGeometry& geometry,
                      PlanResult& result);
   void trim_to_raw(Run& run) const;
-  /// Step 4's band of a run; `refined` counts the ends an edge hint placed.
+  /// Which ends of a band an edge hint placed.
+  struct HintedEnds {
+    bool top = false, bottom = false;
+  };
+  /// Step 4's band of a run, its ends placed by the edge hints (PlanContext::edge_hints, moved
+  /// on to target_time_s) where they match; `refined` counts the ends a hint placed, `hinted`
+  /// says which.
   ElevationInterval band_of(const Run& run, const std::vector<double>& el, double margin,
-                            double half, const std::vector<EdgeHint>& hints, int& refined) const;
+                            double half, const std::vector<EdgeHint>& hints,
+                            std::optional<double> target_time_s, int& refined,
+                            HintedEnds& hinted) const;
   /// How far a run's ends may grow along the object when the band is widened
   /// (PlanContext::reach_hints): each end's hint bound, or the band's own end without one.
   ElevationInterval reach_of(const Run& run, const std::vector<double>& el,
                              const ElevationInterval& band,
                              const std::vector<EdgeHint>& reaches) const;
-  void lay_out_lines(ElevationInterval band, const ElevationInterval& reach,
+  void lay_out_lines(ElevationInterval band, const ElevationInterval& reach, HintedEnds hinted,
                      const ScanGeometry& geometry, PlanResult& result);
   void line_density(PlanResult& result) const;
 

@@ -605,6 +605,10 @@ struct FoveationNode::Impl {
         }
       } else {
         planner::PlanContext context;
+        // When the plan is scanned and when its map was: the predictor's times, and the time
+        // refinement's edge hints are led to (as in the loop's pipelined steering).
+        context.map_time_s = planner::frame_mid_time_s(job.geometry, frame_number);
+        context.target_time_s = planner::frame_mid_time_s(job.geometry, roi->target_frame);
         if (refiner) {
           if (job.session != refiner_session) {  // a new sensor session numbers frames anew
             restart_refiner();

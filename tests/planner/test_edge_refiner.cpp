@@ -124,31 +124,77 @@ TEST(EdgeRefiner, ZoomedLinesLocateBothEdgesOfAnObjectThatMovedSideways) {
   EXPECT_GT(bottom->bound_rad, 0.5 * (el[39] + el[40]) - deg_to_rad(0.4));
 }
 
-TEST(EdgeRefiner, AnEdgeThatMovesIsGivenTwiceItsDriftMore) {
+// `f` scanned from `start_s`, 40 ms long (mid-time start_s + 0.02).
+Frame at_time(Frame f, double start_s) {
+  f.start_time_s = start_s;
+  f.end_time_s = start_s + 0.04;
+  return f;
+}
+
+TEST(EdgeRefiner, AnEdgeThatMovesOutwardsGetsItsRate) {
   const ScanGeometry g;
   const std::vector<double> el = uniform_rows(g);
   const Edges e = edges(g);
   EdgeRefiner refiner(RefineConfig{}, 0.3);
   refiner.observe_uniform(uniform_frame(g, e.top, e.bottom), object_map(g));
-  refiner.observe_zoomed(zoomed_frame(e.from, e.to, e.top, e.bottom, 0));
+  refiner.observe_zoomed(at_time(zoomed_frame(e.from, e.to, e.top, e.bottom, 0), 1.0));
   const EdgeHint* first = find_hint(refiner.hints(), el[30], el[29]);
   ASSERT_NE(first, nullptr);
+  EXPECT_DOUBLE_EQ(first->time_s, 1.02) << "the zoomed frame's mid-time";
+  EXPECT_EQ(first->rate_rad_s, 0.0) << "nothing measured before";
   const double first_bound = first->bound_rad;
-  // The next zoomed frame (same source map, for simplicity) sees the top edge 0.25 deg higher.
+
+  // The next zoomed frame, 80 ms later (same source map, for simplicity), sees the top edge
+  // 0.25 deg higher and the bottom edge 0.25 deg higher too (moved inwards).
   const double risen = e.top + deg_to_rad(0.25);
-  refiner.observe_zoomed(zoomed_frame(e.from, e.to, risen, e.bottom, 0));
+  const double bottom_risen = e.bottom + deg_to_rad(0.25);
+  refiner.observe_zoomed(at_time(zoomed_frame(e.from, e.to, risen, bottom_risen, 0), 1.08));
   const double line_step = (e.from - e.to) / (kRows - 1);
   const double margin = deg_to_rad(RefineConfig{}.margin_deg);
   const EdgeHint* second = find_hint(refiner.hints(), el[30], el[29]);
   ASSERT_NE(second, nullptr);
-  const double measured = second->bound_rad - 2.0 * (second->bound_rad - first_bound) / 3.0;
-  EXPECT_GE(measured, risen + margin - 1e-12);  // the second frame's own bound covers its edge
-  EXPECT_LE(measured, risen + line_step + margin + 1e-12);
-  EXPECT_GT(second->bound_rad, measured + deg_to_rad(0.3));  // and twice the drift beyond it
-  // An unchanged edge: no drift, the bound is the measurement.
-  refiner.observe_zoomed(zoomed_frame(e.from, e.to, risen, e.bottom, 0));
+  EXPECT_GE(second->bound_rad, risen + margin - 1e-12) << "the bound is the measurement";
+  EXPECT_LE(second->bound_rad, risen + line_step + margin + 1e-12);
+  EXPECT_NEAR(second->rate_rad_s, (second->bound_rad - first_bound) / 0.08, 1e-9);
+  EXPECT_NEAR(second->rate_rad_s, deg_to_rad(0.25) / 0.08, line_step / 0.08 + 1e-9);
+  const EdgeHint* bottom = find_hint(refiner.hints(), el[39], el[40]);
+  ASSERT_NE(bottom, nullptr);
+  EXPECT_EQ(bottom->rate_rad_s, 0.0) << "an edge moving inwards is not led";
+
+  // An unchanged edge: no rate.
+  refiner.observe_zoomed(at_time(zoomed_frame(e.from, e.to, risen, bottom_risen, 0), 1.16));
   ASSERT_NE(find_hint(refiner.hints(), el[30], el[29]), nullptr);
-  EXPECT_NEAR(find_hint(refiner.hints(), el[30], el[29])->bound_rad, measured, 1e-12);
+  EXPECT_EQ(find_hint(refiner.hints(), el[30], el[29])->rate_rad_s, 0.0);
+}
+
+TEST(EdgeRefiner, TheRateFollowsAnEdgeAcrossARow) {
+  // The top edge 0.3 deg above row 30 in the first zoomed frame; by the next uniform frame it
+  // has crossed row 29 (run rows 29..39), and the zoomed frame from that one finds it 0.1 deg
+  // above row 29: measured on other rows, within one row of the first bound.
+  const ScanGeometry g;
+  const std::vector<double> el = uniform_rows(g);
+  const Edges e = edges(g);
+  EdgeRefiner refiner(RefineConfig{}, 0.3);
+  refiner.observe_uniform(uniform_frame(g, e.top, e.bottom), object_map(g));
+  refiner.observe_zoomed(at_time(zoomed_frame(e.from, e.to, e.top, e.bottom, 0), 1.0));
+  const EdgeHint* first = find_hint(refiner.hints(), el[30], el[29]);
+  ASSERT_NE(first, nullptr);
+  const double first_bound = first->bound_rad;
+
+  const double crossed = el[29] + deg_to_rad(0.1);
+  SaliencyMap map = object_map(g, 8);
+  map.saliency.row(29).colRange(20, 51).setTo(1.0f);
+  Frame uniform = uniform_frame(g, crossed, e.bottom);
+  uniform.number = 8;
+  refiner.observe_uniform(uniform, map);
+  Frame zoomed = zoomed_frame(el[27], e.to, crossed, e.bottom, 0);
+  zoomed.plan.source_uniform_frame = 8;
+  refiner.observe_zoomed(at_time(zoomed, 1.08));
+  const EdgeHint* second = find_hint(refiner.hints(), el[29], el[28]);
+  ASSERT_NE(second, nullptr);
+  ASSERT_LE(second->bound_rad - first_bound, el[28] - el[29]) << "the test needs them a row apart";
+  EXPECT_NEAR(second->rate_rad_s, (second->bound_rad - first_bound) / 0.08, 1e-9);
+  EXPECT_GT(second->rate_rad_s, 0.0);
 }
 
 TEST(EdgeRefiner, AnEdgeWithoutADepthStepKeepsTheMargin) {
@@ -424,6 +470,90 @@ TEST(EdgeHints, AMatchingHintEndsTheBandThereAndOthersAreIgnored) {
     EXPECT_NEAR(inside.regions[0].top_rad, el[30], 1e-9);
     EXPECT_EQ(inside.refined_ends, 1);
   }
+}
+
+// A hint measured on other rows (the edge crossed a row since) is taken where the map agrees
+// with it, and a hint's rate carries its bound on to the plan's target time.
+TEST(EdgeHints, AHintFromOtherRowsIsTakenWhereTheMapAgreesAndMovedOnByItsRate) {
+  const ScanGeometry g;
+  const std::vector<double> el = uniform_rows(g);
+  const SaliencyMap map = object_map(g);  // rows 30..39
+  for (const char* algorithm : {"wta", "multi"}) {
+    SCOPED_TRACE(algorithm);
+    const PlannerConfig config = config_for(algorithm);
+    const auto planner = make_planner(config);
+    const double margin = deg_to_rad(config.wta.margin_deg);
+    const double fallback_top = 0.5 * (el[29] + el[30]) + margin;
+    const double fallback_bottom = 0.5 * (el[39] + el[40]) - margin;
+
+    // Measured on rows 31 / 30 (and 38 / 39), their bounds now beyond the end rows 30 and 39 and
+    // inside the default ends: taken.
+    PlanContext context;
+    const double top = el[30] + deg_to_rad(0.2), bottom = el[39] - deg_to_rad(0.1);
+    context.edge_hints = {EdgeHint{el[31], el[30], top}, EdgeHint{el[38], el[39], bottom}};
+    const PlanResult taken = planner->plan(map, g, 1, context);
+    ASSERT_EQ(taken.regions.size(), 1u);
+    EXPECT_NEAR(taken.regions[0].top_rad, top, 1e-9);
+    EXPECT_NEAR(taken.regions[0].bottom_rad, bottom, 1e-9);
+    EXPECT_EQ(taken.refined_ends, 2);
+
+    // Bounds the map disagrees with: inside the end row (the edge cannot be there, row 30 is
+    // salient) or beyond the default end (no tighter than it): ignored.
+    context.edge_hints = {EdgeHint{el[31], el[30], el[30] - deg_to_rad(0.1)},
+                          EdgeHint{el[38], el[39], fallback_bottom - deg_to_rad(0.1)}};
+    const PlanResult ignored = planner->plan(map, g, 2, context);
+    ASSERT_EQ(ignored.regions.size(), 1u);
+    EXPECT_NEAR(ignored.regions[0].top_rad, fallback_top, 1e-9);
+    EXPECT_NEAR(ignored.regions[0].bottom_rad, fallback_bottom, 1e-9);
+    EXPECT_EQ(ignored.refined_ends, 0);
+
+    // A rate moves the bound outwards by rate x (target - measured); without a target time it
+    // stays; never beyond the default end.
+    const double rate = deg_to_rad(1.0);  // 1 deg/s
+    context.edge_hints = {EdgeHint{el[30], el[29], top, 2.0, rate}};
+    context.target_time_s = 2.1;
+    const PlanResult led = planner->plan(map, g, 3, context);
+    ASSERT_EQ(led.regions.size(), 1u);
+    EXPECT_NEAR(led.regions[0].top_rad, top + 0.1 * rate, 1e-9);
+    context.target_time_s.reset();
+    const PlanResult unled = planner->plan(map, g, 4, context);
+    EXPECT_NEAR(unled.regions[0].top_rad, top, 1e-9);
+    context.target_time_s = 4.0;  // 2 s on: 2 deg, past the default end
+    const PlanResult capped = planner->plan(map, g, 5, context);
+    EXPECT_NEAR(capped.regions[0].top_rad, fallback_top, 1e-9);
+    // Led by its rate into the map's agreement: a hint from other rows just inside row 30.
+    context.edge_hints = {EdgeHint{el[31], el[30], el[30] - deg_to_rad(0.05), 2.0, rate}};
+    context.target_time_s = 2.1;
+    const PlanResult carried = planner->plan(map, g, 6, context);
+    EXPECT_NEAR(carried.regions[0].top_rad, el[30] + deg_to_rad(0.05), 1e-9);
+  }
+}
+
+// "wta": a band too short for its lines whose top an edge hint placed keeps that top and grows
+// down; "multi" widens about the centre as without hints.
+TEST(EdgeHints, AHintedEndStaysWhenTheBandIsWidenedForTheOpticalResolution) {
+  const ScanGeometry g;
+  const std::vector<double> el = uniform_rows(g);
+  const double needed = g.lines_per_frame() * deg_to_rad(g.config().optical_resolution_deg);
+  const double top = el[30] + deg_to_rad(0.1);
+  const double margin = deg_to_rad(WtaConfig{}.margin_deg);
+  const double bottom = 0.5 * (el[33] + el[34]) - margin;
+  ASSERT_LT(top - bottom, needed);
+  PlanContext context;
+  context.edge_hints = {EdgeHint{el[30], el[29], top}};
+
+  const auto wta = make_planner(config_for("wta"));
+  const PlanResult kept = wta->plan(arm_map(g), g, 1, context);
+  ASSERT_EQ(kept.regions.size(), 1u);
+  EXPECT_NEAR(kept.regions[0].top_rad, top, 1e-9);
+  EXPECT_NEAR(kept.regions[0].bottom_rad, top - needed, 1e-9);
+  EXPECT_FALSE(check_plan(kept.plan, g).has_value());
+  for (double line : kept.plan.elevation_rad) EXPECT_LE(line, top + 1e-9);
+
+  const auto multi = make_planner(config_for("multi"));
+  const PlanResult centred = multi->plan(arm_map(g), g, 2, context);
+  ASSERT_EQ(centred.regions.size(), 1u);
+  EXPECT_NEAR(centred.regions[0].top_rad, 0.5 * (top + bottom) + 0.5 * needed, 1e-9);
 }
 
 }  // namespace

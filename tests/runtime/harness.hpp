@@ -207,6 +207,8 @@ inline std::uint64_t audit_plans(const std::vector<protocol::RangeFrame>& log,
       const SaliencyMap map = attention->process(f);
       const protocol::RegionOfInterest& roi = by_target.at(r->second);
       planner::PlanContext context;
+      context.map_time_s = planner::frame_mid_time_s(geometry, n);
+      context.target_time_s = planner::frame_mid_time_s(geometry, r->second);
       if (refiner && n > 0) refiner->observe_zoomed(log[n - 1].frame);
       if (refiner) {
         refiner->observe_uniform(f, map);

@@ -20,10 +20,13 @@
 // see the object (or, when that line lies beyond the row and does not, as where the row's beam
 // grazed the edge, at the nearest line inwards that does, within a quarter row), and goes
 // outwards line by line while the lines see it; the first line that
-// does not, plus margin_deg, is the bound (moved outwards by twice its drift, see hints()).
-// The next plan whose band ends at the same row pair (the edge has not crossed a row of the
-// uniform grid) ends there instead of at the cell boundary plus wta.margin_deg
-// (PlanContext::edge_hints).
+// does not, plus margin_deg, is the bound, measured at the zoomed frame's mid-time. Its rate is
+// how fast it moved outwards since the zoomed frame before (see hints()); the planner moves it
+// on by that rate to the time its plan is scanned. The next plan whose band ends at the same
+// row pair ends there instead of at the cell boundary plus wta.margin_deg; where the edge has
+// crossed a row since, a plan whose end row it is now beyond still takes it (PlanContext::
+// edge_hints says exactly when), and a band too short for the optical resolution keeps a
+// hinted end and grows at the other.
 //
 // No hint is made when the zoomed frame cannot tell: it was scanned uniform (a fallback), its
 // source map is not among the last four remembered, its image is not the map's width, the line
@@ -86,9 +89,11 @@ class EdgeRefiner {
   /// Measures the edges in a zoomed frame scanned with a plan made from a remembered map
   /// (plan.source_uniform_frame) and makes them the hints; otherwise the hints are cleared.
   void observe_zoomed(const Frame& zoomed);
-  /// The hints from the last zoomed frame observed: each measured bound, moved outwards by
-  /// twice its change since the zoomed frame before when that one measured the same row pair
-  /// (the plan a hint shapes is scanned about two zoomed frames later).
+  /// The hints from the last zoomed frame observed: each measured bound with its time
+  /// (EdgeHint::time_s, the zoomed frame's mid-time) and rate: its outward change since the
+  /// zoomed frame before, over the time between them, when that one measured a bound on the
+  /// same side (top or bottom) within one map row of it (the nearest; on the same rows or, where
+  /// the edge crossed a row, on others); 0 when it moved inwards or nothing was measured.
   const std::vector<EdgeHint>& hints() const noexcept { return hints_; }
   /// The reaches of the last uniform frame observed (PlanContext::reach_hints): for each run
   /// end whose next row beyond still sees the object, the outer cell boundary of the last row

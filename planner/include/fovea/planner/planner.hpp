@@ -141,7 +141,7 @@ struct PlannerConfig {
 };
 
 /// An object edge located more finely than the map's rows (fovea's zoom refinement,
-/// fovea/planner/edge_refiner.hpp): the edge lies between the map rows at inner_row_rad (the
+/// fovea/planner/edge_refiner.hpp): the edge lay between the map rows at inner_row_rad (the
 /// last salient row) and outer_row_rad (its neighbour beyond the edge), and the band should end
 /// at bound_rad, which covers it. A top edge has outer_row_rad > inner_row_rad, a bottom edge
 /// outer_row_rad < inner_row_rad.
@@ -149,6 +149,12 @@ struct EdgeHint {
   double inner_row_rad = 0.0;
   double outer_row_rad = 0.0;
   double bound_rad = 0.0;
+  /// When bound_rad was measured (sensor clock, seconds: the zoomed frame's mid-time) and how
+  /// fast the edge moves outwards (radians per second, >= 0; 0 when it does not or nobody
+  /// knows). A plan for a later time (PlanContext::target_time_s) takes the bound
+  /// rate_rad_s x (target - time_s) further out. Reaches (PlanContext::reach_hints) ignore both.
+  double time_s = 0.0;
+  double rate_rad_s = 0.0;
 };
 
 /// When the plan will be used (the loop knows both). Times on the sensor's clock, seconds
@@ -156,10 +162,17 @@ struct EdgeHint {
 struct PlanContext {
   std::optional<double> map_time_s;     ///< when the uniform frame of the map was scanned (mid)
   std::optional<double> target_time_s;  ///< when the target zoomed frame will be scanned (mid)
-  /// "wta" and "multi" (also behind the predictor): a band whose end row is a hint's inner row,
-  /// with the hint's outer row as the next map row beyond it, ends at the hint's bound_rad
-  /// (clipped to the field, and never inside the inner row's own elevation) instead of the row's
-  /// cell boundary plus wta.margin_deg. Other hints are ignored.
+  /// "wta" and "multi" (also behind the predictor): a band end takes a hint's bound, moved on
+  /// to target_time_s by its rate (EdgeHint), instead of the end row's cell boundary plus
+  /// wta.margin_deg (the default end), never beyond that default end:
+  ///  - a hint for the same rows (its inner row the end row, its outer row the next map row
+  ///    beyond it) ends the band at its bound, never inside the end row's own elevation;
+  ///  - otherwise, a hint for the same side (top or bottom) measured on other rows, as when the
+  ///    edge has since crossed a row, whose bound lies between the end row and the default end
+  ///    (the map agrees: the edge is beyond the end row); the outermost such bound.
+  /// Other hints are ignored. "wta": when the band is too short for its lines at the optical
+  /// resolution and one end was placed by a hint, that end stays and the other end takes the
+  /// widening (after any reach); "multi" widens as without hints.
   std::vector<EdgeHint> edge_hints;
   /// "wta" and "multi" (also behind the predictor): where the object goes on beyond a band end
   /// without being salient (EdgeRefiner::reaches(): the map rows beyond the end row that still
