@@ -131,14 +131,22 @@ Frame at_time(Frame f, double start_s) {
   return f;
 }
 
+// The test object's uniform frame, then its zoomed frame scanned from 1.0 s: the top edge's
+// hint (rows 30 / 29), or nullptr.
+const EdgeHint* first_top_hint(EdgeRefiner& refiner, const ScanGeometry& g) {
+  const Edges e = edges(g);
+  const std::vector<double> el = uniform_rows(g);
+  refiner.observe_uniform(uniform_frame(g, e.top, e.bottom), object_map(g));
+  refiner.observe_zoomed(at_time(zoomed_frame(e.from, e.to, e.top, e.bottom, 0), 1.0));
+  return find_hint(refiner.hints(), el[30], el[29]);
+}
+
 TEST(EdgeRefiner, AnEdgeThatMovesOutwardsGetsItsRate) {
   const ScanGeometry g;
   const std::vector<double> el = uniform_rows(g);
   const Edges e = edges(g);
   EdgeRefiner refiner(RefineConfig{}, 0.3);
-  refiner.observe_uniform(uniform_frame(g, e.top, e.bottom), object_map(g));
-  refiner.observe_zoomed(at_time(zoomed_frame(e.from, e.to, e.top, e.bottom, 0), 1.0));
-  const EdgeHint* first = find_hint(refiner.hints(), el[30], el[29]);
+  const EdgeHint* first = first_top_hint(refiner, g);
   ASSERT_NE(first, nullptr);
   EXPECT_DOUBLE_EQ(first->time_s, 1.02) << "the zoomed frame's mid-time";
   EXPECT_EQ(first->rate_rad_s, 0.0) << "nothing measured before";
@@ -175,9 +183,7 @@ TEST(EdgeRefiner, TheRateFollowsAnEdgeAcrossARow) {
   const std::vector<double> el = uniform_rows(g);
   const Edges e = edges(g);
   EdgeRefiner refiner(RefineConfig{}, 0.3);
-  refiner.observe_uniform(uniform_frame(g, e.top, e.bottom), object_map(g));
-  refiner.observe_zoomed(at_time(zoomed_frame(e.from, e.to, e.top, e.bottom, 0), 1.0));
-  const EdgeHint* first = find_hint(refiner.hints(), el[30], el[29]);
+  const EdgeHint* first = first_top_hint(refiner, g);
   ASSERT_NE(first, nullptr);
   const double first_bound = first->bound_rad;
 
