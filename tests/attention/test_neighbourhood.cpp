@@ -232,9 +232,9 @@ TEST_F(Neighbourhood, TallOneColumnSliverIsCutAndAFiveByFiveObjectKept) {
 }
 
 // A one-row component (a flickering horizontal edge) is accepted, but slivers hang on it only
-// with min_attach_rows 1: by default (2) the leg under it is cut like any table leg.
+// with min_attach_rows 1: by default (3) the leg under it is cut like any table leg.
 TEST_F(Neighbourhood, SliversDoNotHangOnAOneRowComponent) {
-  for (int min_attach_rows : {1, 2}) {
+  for (int min_attach_rows : {1, 3}) {
     BackgroundModelConfig c;
     c.min_attach_rows = min_attach_rows;
     auto a = make_background_attention(c);
@@ -255,6 +255,36 @@ TEST_F(Neighbourhood, SliversDoNotHangOnAOneRowComponent) {
       EXPECT_EQ(last.slivers_attached, 0);
       EXPECT_EQ(last.slivers, 20);
       EXPECT_EQ(last.accepted, 30);
+      EXPECT_EQ(mean_in(s.saliency, rect_mask(size(), leg)), 0.0);
+    }
+  }
+}
+
+// The flickering edge with a run three columns wide under it (leg tops side by side, not a
+// sliver) is two rows tall: the leg below hangs on it with min_attach_rows 2, not by default.
+TEST_F(Neighbourhood, SliversDoNotHangOnAnEdgeTwoRowsTallAtItsLegs) {
+  for (int min_attach_rows : {2, 3}) {
+    SCOPED_TRACE(min_attach_rows);
+    BackgroundModelConfig c;
+    c.min_attach_rows = min_attach_rows;
+    auto a = make_background_attention(c);
+    for (int k = 0; k < 30; ++k) process(*a, scene(Pose::Identity(), {}), Pose::Identity());
+    cv::Mat1f r = scene(Pose::Identity(), {});
+    const cv::Rect edge(200, 40, 30, 1), tops(213, 41, 3, 1), leg(214, 42, 2, 10);
+    r(edge).setTo(3.0f);
+    r(tops).setTo(3.0f);
+    r(leg).setTo(3.0f);
+    const SaliencyMap s = process(*a, r, Pose::Identity());
+    const BackgroundFrameCounts& last = a->stats().last;
+    EXPECT_GT(mean_in(s.saliency, rect_mask(size(), edge)), 0.99);
+    EXPECT_GT(mean_in(s.saliency, rect_mask(size(), tops)), 0.99);
+    EXPECT_EQ(last.accepted_components, 1);
+    if (min_attach_rows == 2) {
+      EXPECT_EQ(last.slivers_attached, 20);
+      EXPECT_GT(mean_in(s.saliency, rect_mask(size(), leg)), 0.99);
+    } else {
+      EXPECT_EQ(last.slivers_attached, 0);
+      EXPECT_EQ(last.slivers, 20);
       EXPECT_EQ(mean_in(s.saliency, rect_mask(size(), leg)), 0.0);
     }
   }

@@ -178,14 +178,16 @@ struct BackgroundModelConfig {
   /// moving-sensor scenes. false: every sliver is misclassified.
   bool slivers_attach = true;
   /// Step 5: slivers attach only to accepted components at least this many rows tall. Rows,
-  /// default 2, allowed [1, 1e6]; 1: to any. A horizontal depth edge flickering between two
+  /// default 3, allowed [1, 1e6]; 1: to any. A horizontal depth edge flickering between two
   /// surfaces (the manipulator's table front edge, sampled by one row of 76) is a one-row
   /// component that passes the size test; with 1, the table legs hang on it and the band goes
-  /// to the table on about half the zoomed frames. Measured with 2 ms flyback: manipulator 47
-  /// -> 86% of potential, the other four scenes and two-robots unchanged; without flyback
-  /// (Table 2) only robot-approach-moving changes (91 -> 93%, IoU 0.51 -> 0.54, guaranteed
-  /// increase 2.1 -> 1.3).
-  int min_attach_rows = 2;
+  /// to the table on about half the zoomed frames. Measured with 2 ms flyback: 1 -> 2 took the
+  /// manipulator 47 -> 86% of potential, the other four scenes and two-robots unchanged;
+  /// without flyback (Table 2) only robot-approach-moving changed (91 -> 93%, IoU 0.51 -> 0.54,
+  /// guaranteed increase 2.1 -> 1.3). Where three leg tops side by side sit under the edge
+  /// (a run three columns wide, not a sliver), the edge is two rows tall: 2 -> 3 (README,
+  /// "Ablation") takes those frames back too.
+  int min_attach_rows = 3;
   /// Step 5: learning rate of misclassified regions. Per frame, default 0.5, allowed (0, 1].
   double fast_relearn_rate = 0.5;
   /// Step 6, default false: pixels of noise components (step 5, too small) learn their mean at
