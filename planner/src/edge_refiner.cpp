@@ -206,11 +206,11 @@ void EdgeRefiner::observe_zoomed(const Frame& zoomed) {
 void EdgeRefiner::publish() {
   hints_.clear();
   for (EdgeHint m : measured_) {
-    const bool top = m.outer_row_rad > m.inner_row_rad;
+    const bool top = m.top();
     const double row = std::abs(m.outer_row_rad - m.inner_row_rad);
     const EdgeHint* before = nullptr;
     for (const EdgeHint& p : previous_) {
-      if ((p.outer_row_rad > p.inner_row_rad) != top || !(p.time_s < m.time_s)) continue;
+      if (p.top() != top || !(p.time_s < m.time_s)) continue;
       const double apart = std::abs(p.bound_rad - m.bound_rad);
       if (apart <= row && (!before || apart < std::abs(before->bound_rad - m.bound_rad))) {
         before = &p;

@@ -40,7 +40,7 @@ double bound_at(const EdgeHint& h, std::optional<double> target_time_s) {
     return h.bound_rad;
   }
   const double outwards = h.rate_rad_s * std::max(0.0, *target_time_s - h.time_s);
-  return h.outer_row_rad > h.inner_row_rad ? h.bound_rad + outwards : h.bound_rad - outwards;
+  return h.top() ? h.bound_rad + outwards : h.bound_rad - outwards;
 }
 
 // Why a map cannot be planned from, or nullopt. Only called for a non-empty map.
@@ -131,9 +131,10 @@ ElevationInterval WtaPlanner::band_of(const Run& run, const std::vector<double>&
   // this map agrees with.
   std::optional<double> other_top, other_bottom;
   for (const EdgeHint& h : hints) {
+    if (hinted.top && hinted.bottom) break;
     if (!std::isfinite(h.bound_rad)) continue;
     const double bound = bound_at(h, target_time_s);
-    if (h.outer_row_rad > h.inner_row_rad) {
+    if (h.top()) {
       if (first > 0 && bound >= el[first] && bound < fallback.top_rad) {
         other_top = std::max(other_top.value_or(bound), bound);
       }

@@ -155,6 +155,8 @@ struct EdgeHint {
   /// rate_rad_s x (target - time_s) further out. Reaches (PlanContext::reach_hints) ignore both.
   double time_s = 0.0;
   double rate_rad_s = 0.0;
+  /// A top edge (outer_row_rad > inner_row_rad), else a bottom edge.
+  bool top() const noexcept { return outer_row_rad > inner_row_rad; }
 };
 
 /// When the plan will be used (the loop knows both). Times on the sensor's clock, seconds
