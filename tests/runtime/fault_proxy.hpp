@@ -11,6 +11,11 @@
 // Each accepted connection opens its own connection to the server (so a peer that reconnects
 // after a cut gets a fresh upstream session) and is served by two threads with blocking
 // sockets; the threads are unblocked by shutting the sockets down. Every wait is bounded.
+// A direction that ends (its source closed, or a cut) only half-closes: its receiver gets a FIN
+// after everything forwarded, and whatever still arrives is read and discarded. Shutting a
+// socket for reading instead would make the kernel answer the peer's next write with a reset,
+// which throws away what the proxy had sent but the peer had not yet read (a slow reader lost
+// the frame before a cut).
 // The rule is called on the server-to-peer thread of each connection, in message order, with
 // the message's index over the proxy's whole life; counters are atomics, readable any time.
 // Thread safety: construct, port(), the counters and stop() from the test thread.
@@ -115,6 +120,7 @@ class FaultProxy {
     explicit Session(asio::io_context& io) : peer(io), server(io) {}
     asio::ip::tcp::socket peer, server;
     std::thread down, up;
+    std::atomic<bool> cut{false};  ///< a cut: neither direction forwards any more
     void shutdown() {
       ::shutdown(peer.native_handle(), SHUT_RDWR);
       ::shutdown(server.native_handle(), SHUT_RDWR);
@@ -146,22 +152,23 @@ class FaultProxy {
       if (upstream_rule_) {
         s.up = std::thread([this, &s] { pump(s, s.peer, s.server, upstream_rule_); });
       } else {
-        s.up = std::thread([&s] { relay(s.peer, s.server); });
+        s.up = std::thread([&s] { relay(s, s.peer, s.server); });
       }
     }
   }
 
-  static void relay(asio::ip::tcp::socket& from, asio::ip::tcp::socket& to) {
+  static void relay(Session& s, asio::ip::tcp::socket& from, asio::ip::tcp::socket& to) {
     std::vector<std::uint8_t> buffer(1 << 16);
     std::error_code ec;
+    bool forwarding = true;
     for (;;) {
       const std::size_t n = from.read_some(asio::buffer(buffer), ec);
       if (ec) break;
+      if (!forwarding || s.cut) continue;  // read and discarded: see the header
       asio::write(to, asio::buffer(buffer.data(), n), ec);
-      if (ec) break;
+      if (ec) forwarding = false;
     }
-    ::shutdown(from.native_handle(), SHUT_RDWR);
-    ::shutdown(to.native_handle(), SHUT_RDWR);
+    ::shutdown(to.native_handle(), SHUT_WR);
   }
 
   // Splits one direction's stream into framed messages (the sender is conforming: its headers
@@ -171,14 +178,17 @@ class FaultProxy {
     std::vector<std::uint8_t> pending, chunk(1 << 16);
     std::optional<std::vector<std::uint8_t>> held;  // a message swapped behind the next one
     std::error_code ec;
-    bool open = true;
+    bool open = true;  // still forwarding (not cut, and `to` takes what is written)
     auto send = [&](std::span<const std::uint8_t> bytes) {
-      if (open) asio::write(to, asio::buffer(bytes.data(), bytes.size()), ec);
-      if (ec) open = false;
+      std::error_code write_ec;
+      if (open) asio::write(to, asio::buffer(bytes.data(), bytes.size()), write_ec);
+      if (write_ec) open = false;
     };
-    while (open && !stopping_) {
+    while (!stopping_) {
       const std::size_t n = from.read_some(asio::buffer(chunk), ec);
       if (ec) break;
+      if (s.cut) open = false;  // cut in the other direction
+      if (!open) continue;      // read and discarded: see the header
       pending.insert(pending.end(), chunk.begin(), chunk.begin() + static_cast<std::ptrdiff_t>(n));
       std::size_t at = 0;
       while (open && pending.size() - at >= protocol::kHeaderBytes) {
@@ -234,6 +244,10 @@ class FaultProxy {
             out.resize(out.size() / 2);
             send(out);
             open = false;
+            s.cut = true;
+            // Both ends get a FIN after what was forwarded: the receiver here, and this
+            // direction's source (the other direction's receiver) at once.
+            ::shutdown(from.native_handle(), SHUT_WR);
             break;
         }
         if (!open) break;
@@ -249,7 +263,7 @@ class FaultProxy {
       }
       pending.erase(pending.begin(), pending.begin() + static_cast<std::ptrdiff_t>(at));
     }
-    s.shutdown();
+    ::shutdown(to.native_handle(), SHUT_WR);
   }
 
   std::uint16_t server_port_;
