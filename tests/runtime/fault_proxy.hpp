@@ -245,8 +245,9 @@ class FaultProxy {
             send(out);
             open = false;
             s.cut = true;
-            // Both ends get a FIN after what was forwarded: the receiver here, and this
-            // direction's source (the other direction's receiver) at once.
+            // Both ends get a FIN after what was forwarded, at once: the receiver here, and
+            // this direction's source (the other direction's receiver).
+            ::shutdown(to.native_handle(), SHUT_WR);
             ::shutdown(from.native_handle(), SHUT_WR);
             break;
         }
