@@ -2,19 +2,20 @@
 // the node holds only if the proxy does exactly the fault asked for and nothing more.
 
 #include <poll.h>
-#include <sys/socket.h>
 
 #include <gtest/gtest.h>
 
 #include <asio.hpp>
 
-#include <atomic>
 #include <chrono>
 #include <cstdint>
+#include <exception>
+#include <string>
 #include <thread>
 #include <vector>
 
 #include "fault_proxy.hpp"
+#include "harness.hpp"
 
 namespace fovea::runtime::test {
 namespace {
@@ -49,27 +50,27 @@ TEST(FaultProxy, ACutDeliversWhatWasForwardedToASlowPeerThatWritesAfterIt) {
   std::size_t expected = messages[kBefore].size() / 2;
   for (int i = 0; i < kBefore; ++i) expected += messages[static_cast<std::size_t>(i)].size();
 
-  asio::io_context io;
-  asio::ip::tcp::acceptor acceptor(io, {asio::ip::make_address("127.0.0.1"), 0});
-  std::thread server([&] {
-    asio::ip::tcp::socket s(io);
-    std::error_code ec;
-    acceptor.accept(s, ec);
-    if (ec) return;
-    for (const auto& m : messages) {
-      asio::write(s, asio::buffer(m), ec);
-      if (ec) break;
+  // The server: everything it sends is read by the proxy (after the cut, read and discarded),
+  // then it waits for the proxy to close its side.
+  RawListener server;
+  std::string server_error;
+  std::thread serving([&] {
+    if (!server.accept()) return;
+    try {
+      for (const auto& m : messages) server.peer.send(m);
+    } catch (const std::exception& e) {
+      server_error = e.what();
     }
-    std::vector<std::uint8_t> sink(4096);
-    while (!ec) s.read_some(asio::buffer(sink), ec);  // until the proxy closes its side
+    server.peer.read_until_closed();
   });
 
-  FaultProxy proxy(acceptor.local_endpoint().port(),
+  FaultProxy proxy(server.port(),
                    [](std::uint64_t index, const std::optional<protocol::Message>&, auto) {
                      FaultAction a;
                      if (index == kBefore) a.kind = FaultAction::Kind::cut;
                      return a;
                    });
+  asio::io_context io;
   asio::ip::tcp::socket peer(io);
   peer.open(asio::ip::tcp::v4());
   peer.set_option(asio::socket_base::receive_buffer_size(8192));  // a reader that lags
@@ -78,12 +79,12 @@ TEST(FaultProxy, ACutDeliversWhatWasForwardedToASlowPeerThatWritesAfterIt) {
   std::size_t received = 0;
   bool wrote_after_cut = false;
   std::vector<std::uint8_t> chunk(2048);
-  std::error_code ec;
+  std::error_code ec, write_ec;
   const auto deadline = std::chrono::steady_clock::now() + 20s;
   while (std::chrono::steady_clock::now() < deadline) {
     if (!wrote_after_cut && proxy.cuts == 1) {
       const std::uint8_t plan[16] = {};  // what the node would send back (not framed: ignored)
-      asio::write(peer, asio::buffer(plan), ec);
+      asio::write(peer, asio::buffer(plan), write_ec);
       wrote_after_cut = true;
     }
     pollfd p{peer.native_handle(), POLLIN, 0};
@@ -95,9 +96,11 @@ TEST(FaultProxy, ACutDeliversWhatWasForwardedToASlowPeerThatWritesAfterIt) {
   }
   proxy.stop();
   peer.close();
-  server.join();
+  serving.join();
 
+  EXPECT_EQ(server_error, "");
   EXPECT_TRUE(wrote_after_cut);
+  EXPECT_FALSE(write_ec) << write_ec.message();
   EXPECT_EQ(ec, asio::error::eof) << ec.message();
   EXPECT_EQ(received, expected) << "bytes the peer got before the end of the stream";
 }
