@@ -21,6 +21,8 @@ void RefineConfig::validate() const {
   require_in_half_open("loop.refine.min_column_share", min_column_share, 0.0, 1.0);
   require_in_range("loop.refine.margin_deg", margin_deg, 0.0, 5.0);
   require_in_range("loop.refine.search_deg", search_deg, 0.0, 20.0);
+  require_in_range("loop.refine.inward_min_rows", inward_min_rows, 0.0, 10.0);
+  require_in_range("loop.refine.probe_lines", probe_lines, 0.0, 20.0);
 }
 
 EdgeRefiner::EdgeRefiner(const RefineConfig& config, double threshold)
@@ -82,6 +84,8 @@ void EdgeRefiner::observe_uniform(const Frame& uniform, const SaliencyMap& map) 
     end.need = std::max(1, static_cast<int>(std::ceil(config_.min_column_share * ranges.size())));
     end.first_col = std::max(0, first - reach);
     end.last_col = std::min(cols - 1, last + reach);
+    end.seen_row_rad = end.inner_row_rad;
+    end.limit_rad = end.outer_row_rad + (top ? 0.5 : -0.5) * ref.row_spacing_rad;
     // The edge can be told only where the outer row, by the same test, does not see the
     // object (a depth step; the floor under a robot's wheels does not make one). Where it does,
     // the object goes on there unsalient: how far, row by row, is the end's reach.
@@ -96,7 +100,10 @@ void EdgeRefiner::observe_uniform(const Frame& uniform, const SaliencyMap& map) 
       const double cell = top ? 0.5 * ref.row_spacing_rad : -0.5 * ref.row_spacing_rad;
       reaches_.push_back(EdgeHint{end.inner_row_rad, end.outer_row_rad,
                                   el[static_cast<std::size_t>(seen)] + cell});
-      return;
+      // A top reach is walked on to its depth step (RefineConfig::walk_top_reaches).
+      if (!top || !config_.walk_top_reaches) return;
+      end.seen_row_rad = el[static_cast<std::size_t>(seen)];
+      end.limit_rad = el[static_cast<std::size_t>(seen)] + cell;
     }
     ref.ends.push_back(end);
   };
@@ -179,20 +186,36 @@ void EdgeRefiner::observe_zoomed(const Frame& zoomed) {
     }
     if (!sees) continue;
     // Outwards (up the image for a top edge) while the lines see the object, no further than
-    // half a row beyond the outer row, each step at most half a row.
-    const double limit = end.outer_row_rad + (end.top ? 0.5 : -0.5) * spacing;
-    for (int next = j + step; next >= 0 && next < lines; next += step) {
+    // half a row beyond the outer row (or the walked reach's last row), each step at most half
+    // a row.
+    int next = j + step;
+    for (; next >= 0 && next < lines; next += step) {
       const double e_next = el[static_cast<std::size_t>(next)];
       const double e_here = el[static_cast<std::size_t>(next - step)];
-      if (std::abs(e_next - e_here) > 0.5 * spacing) break;  // too sparse to tell
-      if (end.top ? e_next > limit : e_next < limit) break;  // beyond the next row
+      if (std::abs(e_next - e_here) > 0.5 * spacing) break;                  // too sparse to tell
+      if (end.top ? e_next > end.limit_rad : e_next < end.limit_rad) break;  // beyond the next row
       if (count_object(zoomed, next, end) >= end.need) continue;
-      // The uniform frame saw the object at the end row: a first line off it there or inside
-      // (the walk started inwards) says the row's evidence does not hold, not where the edge is.
-      if (end.top ? e_next <= end.inner_row_rad : e_next >= end.inner_row_rad) break;
+      // The uniform frame saw the object up to seen_row_rad: a first line off it there or
+      // inside (the walk started inwards) says the row's evidence does not hold, not where the
+      // edge is.
+      if (end.top ? e_next <= end.seen_row_rad : e_next >= end.seen_row_rad) break;
       measured_.push_back(EdgeHint{end.inner_row_rad, end.outer_row_rad,
                                    end.top ? e_next + margin : e_next - margin, measured_at, 0.0});
       break;
+    }
+    // Out of lines with the object still seen beyond the end row: its edge lies further out.
+    // A probe a little beyond the last line lets the next band's walk find it.
+    const int last_line = next - step;
+    if ((next < 0 || next >= lines) && config_.probe_out_of_lines) {
+      const double e_last = el[static_cast<std::size_t>(last_line)];
+      const double beyond = end.top ? e_last - end.inner_row_rad : end.inner_row_rad - e_last;
+      if (beyond > 0.0 && last_line - step >= 0 && last_line - step < lines) {
+        const double line_spacing =
+            std::abs(e_last - el[static_cast<std::size_t>(last_line - step)]);
+        const double out = config_.probe_lines * line_spacing + margin;
+        measured_.push_back(EdgeHint{end.inner_row_rad, end.outer_row_rad,
+                                     end.top ? e_last + out : e_last - out, measured_at, 0.0});
+      }
     }
   }
   publish();
@@ -200,8 +223,9 @@ void EdgeRefiner::observe_zoomed(const Frame& zoomed) {
 
 // Each measured bound is a hint. Its rate is how fast it moved outwards since the zoomed frame
 // before measured the same edge: the bound there of the same side (top or bottom) nearest to
-// it, within one map row (on the same rows or, where the edge crossed a row, on others); 0 when
-// it moved inwards or none was measured. The planner moves the bound on by that rate to the
+// it, within one map row (on the same rows or, where the edge crossed a row, on others);
+// negative where it moved inwards by at least inward_min_rows (when leading inwards), else 0
+// for an inward move; 0 when none was measured. The planner moves the bound on by that rate to the
 // time its plan is scanned (an edge that moves keeps moving).
 void EdgeRefiner::publish() {
   hints_.clear();
@@ -217,9 +241,12 @@ void EdgeRefiner::publish() {
       }
     }
     if (before) {
-      const double outwards =
-          top ? m.bound_rad - before->bound_rad : before->bound_rad - m.bound_rad;
-      m.rate_rad_s = std::max(0.0, outwards) / (m.time_s - before->time_s);
+      double outwards = top ? m.bound_rad - before->bound_rad : before->bound_rad - m.bound_rad;
+      // Inwards only by more than the lines' jitter, and only when leading inwards.
+      if (outwards < 0.0 && (!config_.lead_inwards || -outwards < config_.inward_min_rows * row)) {
+        outwards = 0.0;
+      }
+      m.rate_rad_s = outwards / (m.time_s - before->time_s);
     }
     hints_.push_back(m);
   }

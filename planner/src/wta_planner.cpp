@@ -32,11 +32,12 @@ HintEnd hint_end(const EdgeHint& h, std::size_t first, std::size_t last,
   return HintEnd::none;
 }
 
-// A hint's bound at the plan's target time: moved outwards at its rate over the time since it
-// was measured (not when either time is unknown, nor backwards in time).
+// A hint's bound at the plan's target time: moved at its rate (outwards, or inwards for a
+// negative rate) over the time since it was measured (not when either time is unknown, nor
+// backwards in time). The band's clamps keep an inward move from ending it inside its end row.
 double bound_at(const EdgeHint& h, std::optional<double> target_time_s) {
   if (!target_time_s || !std::isfinite(*target_time_s) || !std::isfinite(h.time_s) ||
-      !(h.rate_rad_s > 0.0) || !std::isfinite(h.rate_rad_s)) {
+      h.rate_rad_s == 0.0 || !std::isfinite(h.rate_rad_s)) {
     return h.bound_rad;
   }
   const double outwards = h.rate_rad_s * std::max(0.0, *target_time_s - h.time_s);

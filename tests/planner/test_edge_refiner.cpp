@@ -153,9 +153,10 @@ TEST(EdgeRefiner, AnEdgeThatMovesOutwardsGetsItsRate) {
   const double first_bound = first->bound_rad;
 
   // The next zoomed frame, 80 ms later (same source map, for simplicity), sees the top edge
-  // 0.25 deg higher and the bottom edge 0.25 deg higher too (moved inwards).
+  // 0.25 deg higher and the bottom edge 0.1 deg higher (moved inwards, by less than
+  // inward_min_rows: 0.3 rows are 0.23 deg).
   const double risen = e.top + deg_to_rad(0.25);
-  const double bottom_risen = e.bottom + deg_to_rad(0.25);
+  const double bottom_risen = e.bottom + deg_to_rad(0.1);
   refiner.observe_zoomed(at_time(zoomed_frame(e.from, e.to, risen, bottom_risen, 0), 1.08));
   const double line_step = (e.from - e.to) / (kRows - 1);
   const double margin = deg_to_rad(RefineConfig{}.margin_deg);
@@ -167,7 +168,7 @@ TEST(EdgeRefiner, AnEdgeThatMovesOutwardsGetsItsRate) {
   EXPECT_NEAR(second->rate_rad_s, deg_to_rad(0.25) / 0.08, line_step / 0.08 + 1e-9);
   const EdgeHint* bottom = find_hint(refiner.hints(), el[39], el[40]);
   ASSERT_NE(bottom, nullptr);
-  EXPECT_EQ(bottom->rate_rad_s, 0.0) << "an edge moving inwards is not led";
+  EXPECT_EQ(bottom->rate_rad_s, 0.0) << "an inward move within the lines' jitter is not led";
 
   // An unchanged edge: no rate.
   refiner.observe_zoomed(at_time(zoomed_frame(e.from, e.to, risen, bottom_risen, 0), 1.16));
@@ -225,7 +226,7 @@ TEST(EdgeRefiner, NoHintsWhenTheZoomedFrameCannotTell) {
   refiner.observe_zoomed(good);
   ASSERT_EQ(refiner.hints().size(), 2u);
 
-  Frame moved = zoomed_frame(e.from, e.to, e.top, e.bottom, 30);  // beyond the search window
+  Frame moved = zoomed_frame(e.from, e.to, e.top, e.bottom, 36);  // beyond the search window
   refiner.observe_zoomed(moved);
   EXPECT_TRUE(refiner.hints().empty()) << "the object left the window";
 
@@ -254,9 +255,108 @@ TEST(EdgeRefiner, NoHintsWhenTheZoomedFrameCannotTell) {
   refiner.observe_zoomed(sparse);
   EXPECT_TRUE(refiner.hints().empty()) << "lines too sparse";
 
-  // The walk runs out of lines: the zoomed frame does not reach beyond the top edge.
-  refiner.observe_zoomed(zoomed_frame(el[30] + deg_to_rad(0.2), e.to, e.top, e.bottom, 0));
-  EXPECT_EQ(refiner.hints().size(), 1u) << "only the bottom edge was seen past";
+  // The walk runs out of lines (the zoomed frame does not reach beyond the top edge) and
+  // probing is off: only the bottom edge.
+  RefineConfig no_probe;
+  no_probe.probe_out_of_lines = false;
+  EdgeRefiner plain(no_probe, 0.3);
+  plain.observe_uniform(uniform_frame(g, e.top, e.bottom), object_map(g));
+  plain.observe_zoomed(zoomed_frame(el[30] + deg_to_rad(0.2), e.to, e.top, e.bottom, 0));
+  ASSERT_EQ(plain.hints().size(), 1u) << "only the bottom edge was seen past";
+  EXPECT_NE(find_hint(plain.hints(), el[39], el[40]), nullptr);
+}
+
+TEST(EdgeRefiner, AWalkThatRunsOutOfLinesProbesBeyondTheLastLine) {
+  // The zoomed frame's top line 0.2 deg above row 30, under the object's top (0.3 deg above):
+  // the object is seen up to the last line, so its edge lies beyond; the hint is that line plus
+  // probe_lines line spacings plus the margin.
+  const ScanGeometry g;
+  const std::vector<double> el = uniform_rows(g);
+  const Edges e = edges(g);
+  RefineConfig config;
+  EdgeRefiner refiner(config, 0.3);
+  refiner.observe_uniform(uniform_frame(g, e.top, e.bottom), object_map(g));
+  const double from = el[30] + deg_to_rad(0.2);
+  const Frame z = zoomed_frame(from, e.to, e.top, e.bottom, 0);
+  refiner.observe_zoomed(z);
+  const double line_step = (from - e.to) / (kRows - 1);
+  const EdgeHint* probe = find_hint(refiner.hints(), el[30], el[29]);
+  ASSERT_NE(probe, nullptr);
+  EXPECT_NEAR(probe->bound_rad,
+              from + config.probe_lines * line_step + deg_to_rad(config.margin_deg), 1e-9);
+  EXPECT_NE(find_hint(refiner.hints(), el[39], el[40]), nullptr) << "the bottom edge measured";
+
+  // Two line spacings: the probe goes further.
+  config.probe_lines = 2.0;
+  EdgeRefiner further(config, 0.3);
+  further.observe_uniform(uniform_frame(g, e.top, e.bottom), object_map(g));
+  further.observe_zoomed(z);
+  ASSERT_NE(find_hint(further.hints(), el[30], el[29]), nullptr);
+  EXPECT_NEAR(find_hint(further.hints(), el[30], el[29])->bound_rad, probe->bound_rad + line_step,
+              1e-9);
+
+  // Out of lines at or inside the end row: nothing says where the edge is, no probe.
+  EdgeRefiner inside(RefineConfig{}, 0.3);
+  inside.observe_uniform(uniform_frame(g, e.top, e.bottom), object_map(g));
+  inside.observe_zoomed(zoomed_frame(el[30] - deg_to_rad(0.05), e.to, e.top, e.bottom, 0));
+  EXPECT_EQ(find_hint(inside.hints(), el[30], el[29]), nullptr);
+}
+
+TEST(EdgeRefiner, AnEdgeThatMovesInwardsFarEnoughIsLedInwards) {
+  // The bottom edge 0.5 deg higher (inwards) 80 ms later: more than 0.3 rows, a negative rate.
+  const ScanGeometry g;
+  const std::vector<double> el = uniform_rows(g);
+  const Edges e = edges(g);
+  const double risen = e.bottom + deg_to_rad(0.5);
+  for (const bool inwards : {true, false}) {
+    SCOPED_TRACE(inwards ? "leading inwards" : "not leading inwards");
+    RefineConfig config;
+    config.lead_inwards = inwards;
+    EdgeRefiner refiner(config, 0.3);
+    refiner.observe_uniform(uniform_frame(g, e.top, e.bottom), object_map(g));
+    refiner.observe_zoomed(at_time(zoomed_frame(e.from, e.to, e.top, e.bottom, 0), 1.0));
+    const EdgeHint* first = find_hint(refiner.hints(), el[39], el[40]);
+    ASSERT_NE(first, nullptr);
+    const double first_bound = first->bound_rad;
+    refiner.observe_zoomed(at_time(zoomed_frame(e.from, e.to, e.top, risen, 0), 1.08));
+    const EdgeHint* second = find_hint(refiner.hints(), el[39], el[40]);
+    ASSERT_NE(second, nullptr);
+    if (inwards) {
+      EXPECT_LT(second->rate_rad_s, 0.0);
+      // Outwards for a bottom edge is down: the bound rose, so the rate is its rise, negated.
+      EXPECT_NEAR(second->rate_rad_s, -(second->bound_rad - first_bound) / 0.08, 1e-9);
+    } else {
+      EXPECT_EQ(second->rate_rad_s, 0.0);
+    }
+  }
+}
+
+TEST(EdgeRefiner, ATopEndWhoseNextRowGrazesTheObjectIsWalkedPastIt) {
+  // The object's top 0.01 deg above row 29: row 29's beam sees it, but row 29 is not salient
+  // (the map's run is rows 30..39), so the end has a reach and no depth step at row 29. The
+  // walk goes on past row 29, to half a row beyond it, and the first line off the object above
+  // row 29 is the bound.
+  const ScanGeometry g;
+  const std::vector<double> el = uniform_rows(g);
+  const Edges e = edges(g);
+  const double top = el[29] + deg_to_rad(0.01);
+  RefineConfig config;
+  EdgeRefiner refiner(config, 0.3);
+  refiner.observe_uniform(uniform_frame(g, top, e.bottom), object_map(g));
+  ASSERT_FALSE(refiner.reaches().empty()) << "the test needs a reach at the top";
+  const Frame z = zoomed_frame(el[27], e.to, top, e.bottom, 0);
+  refiner.observe_zoomed(z);
+  const double line_step = (el[27] - e.to) / (kRows - 1);
+  const EdgeHint* hint = find_hint(refiner.hints(), el[30], el[29]);
+  ASSERT_NE(hint, nullptr);
+  EXPECT_GE(hint->bound_rad, top + deg_to_rad(config.margin_deg));
+  EXPECT_LE(hint->bound_rad, top + line_step + deg_to_rad(config.margin_deg) + 1e-12);
+
+  config.walk_top_reaches = false;
+  EdgeRefiner off(config, 0.3);
+  off.observe_uniform(uniform_frame(g, top, e.bottom), object_map(g));
+  off.observe_zoomed(z);
+  EXPECT_EQ(find_hint(off.hints(), el[30], el[29]), nullptr) << "the option off";
 }
 
 // Zoomed lines `spacing_deg` apart, the line nearest row 30 lying `above` degrees above it.
@@ -335,6 +435,17 @@ TEST(EdgeRefiner, ValidateNamesTheField) {
   c = RefineConfig{};
   c.min_column_share = 1.5;
   EXPECT_THROW(c.validate(), ConfigError);
+  c = RefineConfig{};
+  c.inward_min_rows = -0.1;
+  EXPECT_THROW(c.validate(), ConfigError);
+  c = RefineConfig{};
+  c.probe_lines = std::nan("");
+  try {
+    c.validate();
+    FAIL() << "accepted probe_lines = NaN";
+  } catch (const ConfigError& e) {
+    EXPECT_EQ(e.field(), "loop.refine.probe_lines");
+  }
   EXPECT_THROW(EdgeRefiner(RefineConfig{}, 0.0), ConfigError);
 }
 
@@ -527,6 +638,15 @@ TEST(EdgeHints, AHintFromOtherRowsIsTakenWhereTheMapAgreesAndMovedOnByItsRate) {
     context.target_time_s = 4.0;  // 2 s on: 2 deg, past the default end
     const PlanResult capped = planner->plan(map, g, 5, context);
     EXPECT_NEAR(capped.regions[0].top_rad, fallback_top, 1e-9);
+    // A negative rate (an edge moving inwards) moves the bound inwards, never inside the end
+    // row.
+    context.edge_hints = {EdgeHint{el[30], el[29], top, 2.0, -rate}};
+    context.target_time_s = 2.1;
+    const PlanResult inwards = planner->plan(map, g, 7, context);
+    EXPECT_NEAR(inwards.regions[0].top_rad, top - 0.1 * rate, 1e-9);
+    context.target_time_s = 4.0;  // 2 s on: 2 deg in, inside row 30
+    const PlanResult held = planner->plan(map, g, 8, context);
+    EXPECT_NEAR(held.regions[0].top_rad, el[30], 1e-9);
     // Led by its rate into the map's agreement: a hint from other rows just inside row 30.
     context.edge_hints = {EdgeHint{el[31], el[30], el[30] - deg_to_rad(0.05), 2.0, rate}};
     context.target_time_s = 2.1;

@@ -21,25 +21,28 @@
 // grazed the edge, at the nearest line inwards that does, within a quarter row), and goes
 // outwards line by line while the lines see it; the first line that
 // does not, plus margin_deg, is the bound, measured at the zoomed frame's mid-time. Its rate is
-// how fast it moved outwards since the zoomed frame before (see hints()); the planner moves it
-// on by that rate to the time its plan is scanned. The next plan whose band ends at the same
-// row pair ends there instead of at the cell boundary plus wta.margin_deg; where the edge has
-// crossed a row since, a plan whose end row it is now beyond still takes it (PlanContext::
-// edge_hints says exactly when), and a band too short for the optical resolution keeps a
-// hinted end and grows at the other.
+// how fast it moved since the zoomed frame before (see hints(); outwards, or inwards by at least
+// inward_min_rows); the planner moves it on by that rate to the time its plan is scanned. The next
+// plan whose band ends at the same row pair ends there instead of at the cell boundary plus
+// wta.margin_deg; where the edge has crossed a row since, a plan whose end row it is now beyond
+// still takes it (PlanContext::edge_hints says exactly when), and a band too short for the optical
+// resolution keeps a hinted end and grows at the other.
 //
 // No hint is made when the zoomed frame cannot tell: it was scanned uniform (a fallback), its
 // source map is not among the last four remembered, its image is not the map's width, the line
 // nearest the end row is more than a quarter row away or does not see the object (it moved)
-// and no line inwards within a quarter row does (or that line is at the row), the walk runs out of
-// lines, meets a step of more than half a row (the lines there are too sparse to locate the edge
-// better than the uniform rows), or goes more than half a row beyond the next row.
+// and no line inwards within a quarter row does (or that line is at the row), the walk meets a
+// step of more than half a row (the lines there are too sparse to locate the edge better than
+// the uniform rows), or goes more than half a row beyond the next row (beyond the reach's last
+// row, for a walked top reach). A walk that runs out of lines beyond the end row makes a probe
+// (RefineConfig::probe_out_of_lines).
 //
 // Widening along the object: an end whose next row beyond does see the object (no depth step:
 // the object goes on there, unsalient, as a manipulator's turret does under its moving arm)
-// is not refined; instead the rows on from it that see the object are its reach
-// (reaches(), PlanContext::reach_hints). When the band is too short for its lines at the
-// optical resolution, it grows into the reach first rather than about its centre.
+// is not refined (a top end is walked past its reach, RefineConfig::walk_top_reaches); the rows
+// on from it that see the object are its reach (reaches(), PlanContext::reach_hints). When the band
+// is too short for its lines at the optical resolution, it grows into the reach first rather than
+// about its centre.
 //
 // Not thread-safe (keeps the last frames' references); observe_uniform allocates (it is called
 // once per uniform frame, before the plan made from it, which uses its reaches).
@@ -63,8 +66,9 @@ struct RefineConfig {
   /// object can have moved to by the zoomed frame, [0, 20].
   double search_deg = 3.0;
   /// A line sees the object when this share of the end row's salient-column count is found in
-  /// the window, (0, 1].
-  double min_column_share = 0.5;
+  /// the window, (0, 1]. Low, because an end row's salient columns count the pixels an object
+  /// left as well as those it reached, and an arm narrows towards its tip.
+  double min_column_share = 0.1;
   double margin_deg = 0.05;  ///< added beyond the first line off the object, [0, 5]
   /// Widening along the object: where the row beyond a run end still sees the object (no
   /// depth step), the rows on from there that see it are the end's reach (reaches()), which a
@@ -74,6 +78,25 @@ struct RefineConfig {
   /// see the object (the row's beam grazed the edge), the walk starts at the nearest line
   /// inwards that does, within a quarter row of the end row. false: no hint then.
   bool start_inwards = true;
+  /// Leading inwards: a bound that moved inwards since the zoomed frame before by at least
+  /// inward_min_rows map rows gets a negative rate (a lowering arm's top), and the planner moves
+  /// it inwards as it moves others outwards; a smaller inward change is the lines' own jitter
+  /// (rate 0). false: rates are never negative.
+  bool lead_inwards = true;
+  double inward_min_rows = 0.3;  ///< [0, 10]
+  /// Probing: when the walk runs out of lines (the object seen up to the band's last line,
+  /// beyond the end row, so its edge lies further out), the hint is that line plus probe_lines
+  /// of the frame's line spacings plus margin_deg, so that the next band has lines beyond where
+  /// the object was last seen and its walk can find the edge. false: no hint then.
+  bool probe_out_of_lines = true;
+  double probe_lines = 1.0;  ///< [0, 20]
+  /// A top end with a reach (its next row still sees the object: a robot's top just above a
+  /// row, which the row's beam grazed) is walked too, up to half a row beyond the reach's last
+  /// row, and a first line off the object counts only beyond that row. Bottom ends with a
+  /// reach are not: below a robot the floor continues at its range, and a robot's lower body
+  /// steps in range above its wheels (measured: robot-approach's guaranteed increase 5.3 ->
+  /// 4.4). false: no top reach is walked.
+  bool walk_top_reaches = true;
   void validate() const;     ///< throws ConfigError("loop.refine.<field>", ...)
 };
 
@@ -93,7 +116,8 @@ class EdgeRefiner {
   /// (EdgeHint::time_s, the zoomed frame's mid-time) and rate: its outward change since the
   /// zoomed frame before, over the time between them, when that one measured a bound on the
   /// same side (top or bottom) within one map row of it (the nearest; on the same rows or, where
-  /// the edge crossed a row, on others); 0 when it moved inwards or nothing was measured.
+  /// the edge crossed a row, on others); negative when it moved inwards by at least
+  /// RefineConfig::inward_min_rows, else 0 for an inward move; 0 when nothing was measured.
   const std::vector<EdgeHint>& hints() const noexcept { return hints_; }
   /// The reaches of the last uniform frame observed (PlanContext::reach_hints): for each run
   /// end whose next row beyond still sees the object, the outer cell boundary of the last row
@@ -108,6 +132,10 @@ class EdgeRefiner {
     int first_col = 0, last_col = 0;  ///< the search window
     float range_m = 0.0f;             ///< the object's range at the end row (median)
     int need = 1;                     ///< samples a line needs to see the object
+    /// The uniform frame saw the object up to this row (the end row, or a walked reach's last
+    /// row): a first line off it there or inside makes no hint.
+    double seen_row_rad = 0.0;
+    double limit_rad = 0.0;  ///< the walk goes no further out than this
   };
   struct Reference {
     std::uint64_t frame = 0;

@@ -150,9 +150,10 @@ struct EdgeHint {
   double outer_row_rad = 0.0;
   double bound_rad = 0.0;
   /// When bound_rad was measured (sensor clock, seconds: the zoomed frame's mid-time) and how
-  /// fast the edge moves outwards (radians per second, >= 0; 0 when it does not or nobody
-  /// knows). A plan for a later time (PlanContext::target_time_s) takes the bound
-  /// rate_rad_s x (target - time_s) further out. Reaches (PlanContext::reach_hints) ignore both.
+  /// fast the edge moves outwards (radians per second; negative when it moves inwards, 0 when
+  /// it does not or nobody knows). A plan for a later time (PlanContext::target_time_s) takes
+  /// the bound rate_rad_s x (target - time_s) further out (further in for a negative rate).
+  /// Reaches (PlanContext::reach_hints) ignore both.
   double time_s = 0.0;
   double rate_rad_s = 0.0;
   /// A top edge (outer_row_rad > inner_row_rad), else a bottom edge.
