@@ -17,6 +17,14 @@ eval::RunSummary run(const SourceSpec& spec, const LoopConfig& config, std::uint
   return eval::summarize_run(run_and_score(spec, config, options));
 }
 
+// Prints the share of potential and the guaranteed increase of both runs (the test's figures;
+// the caller has checked that both shares are there).
+void print_share_and_guaranteed(const eval::RunSummary& base, const eval::RunSummary& better) {
+  std::printf("share %.4f -> %.4f, guaranteed %.3f -> %.3f\n", *base.share_of_potential.mean,
+              *better.share_of_potential.mean, base.guaranteed_increase.mean.value_or(0.0),
+              better.guaranteed_increase.mean.value_or(0.0));
+}
+
 // Zoom refinement as it was before probes, inward leads, walked top reaches and the lower
 // column share (what the tests of the earlier mechanisms compare on).
 LoopConfig refinement_before_probes() {
@@ -87,9 +95,7 @@ TEST(Improvements, ZoomRefinementPutsMoreLinesOnTheCrossingRobot) {
   const eval::RunSummary base = run(spec, LoopConfig{}, 50);
   const eval::RunSummary better = run(spec, refine, 50);
   ASSERT_TRUE(base.share_of_potential.mean && better.share_of_potential.mean);
-  std::printf("share %.4f -> %.4f, guaranteed %.3f -> %.3f\n", *base.share_of_potential.mean,
-              *better.share_of_potential.mean, *base.guaranteed_increase.mean,
-              *better.guaranteed_increase.mean);
+  print_share_and_guaranteed(base, better);
   EXPECT_GT(*better.share_of_potential.mean, *base.share_of_potential.mean + 0.005);
   EXPECT_GE(*better.guaranteed_increase.mean, *base.guaranteed_increase.mean - 0.1);
 }
@@ -112,9 +118,7 @@ TEST(Improvements, WideningAlongTheObjectPutsTheManipulatorsLinesOnItsTurret) {
   const eval::RunSummary base = run(spec, centred, 45);
   const eval::RunSummary better = run(spec, along, 45);
   ASSERT_TRUE(base.share_of_potential.mean && better.share_of_potential.mean);
-  std::printf("share %.4f -> %.4f, guaranteed %.3f -> %.3f\n", *base.share_of_potential.mean,
-              *better.share_of_potential.mean, *base.guaranteed_increase.mean,
-              *better.guaranteed_increase.mean);
+  print_share_and_guaranteed(base, better);
   EXPECT_GT(*better.share_of_potential.mean, *base.share_of_potential.mean + 0.01);
   EXPECT_GE(*better.guaranteed_increase.mean, *base.guaranteed_increase.mean - 0.05);
 }
@@ -133,9 +137,7 @@ TEST(Improvements, ProbesAndInwardLeadsFollowTheManipulatorsArm) {
   const eval::RunSummary base = run(spec, before, 75);
   const eval::RunSummary better = run(spec, now, 75);
   ASSERT_TRUE(base.share_of_potential.mean && better.share_of_potential.mean);
-  std::printf("share %.4f -> %.4f, guaranteed %.3f -> %.3f\n", *base.share_of_potential.mean,
-              *better.share_of_potential.mean, *base.guaranteed_increase.mean,
-              *better.guaranteed_increase.mean);
+  print_share_and_guaranteed(base, better);
   EXPECT_GT(*better.share_of_potential.mean, *base.share_of_potential.mean + 0.003);
 }
 

@@ -99,6 +99,14 @@ const EdgeHint* find_hint(const std::vector<EdgeHint>& hints, double inner, doub
   return nullptr;
 }
 
+// A refiner (threshold 0.3) that has seen `uniform` with object_map's saliency, then `zoomed`.
+EdgeRefiner observed(const RefineConfig& config, const Frame& uniform, const Frame& zoomed) {
+  EdgeRefiner refiner(config, 0.3);
+  refiner.observe_uniform(uniform, object_map(ScanGeometry{}));
+  refiner.observe_zoomed(zoomed);
+  return refiner;
+}
+
 TEST(EdgeRefiner, ZoomedLinesLocateBothEdgesOfAnObjectThatMovedSideways) {
   const ScanGeometry g;
   const std::vector<double> el = uniform_rows(g);
@@ -210,9 +218,9 @@ TEST(EdgeRefiner, AnEdgeWithoutADepthStepKeepsTheMargin) {
   const ScanGeometry g;
   const std::vector<double> el = uniform_rows(g);
   const Edges e = edges(g);
-  EdgeRefiner refiner(RefineConfig{}, 0.3);
-  refiner.observe_uniform(uniform_frame(g, e.top, e.bottom, kObject + 0.05f), object_map(g));
-  refiner.observe_zoomed(zoomed_frame(e.from, e.to, e.top, e.bottom, 0, kObject + 0.05f));
+  const EdgeRefiner refiner =
+      observed(RefineConfig{}, uniform_frame(g, e.top, e.bottom, kObject + 0.05f),
+               zoomed_frame(e.from, e.to, e.top, e.bottom, 0, kObject + 0.05f));
   EXPECT_NE(find_hint(refiner.hints(), el[30], el[29]), nullptr);
   EXPECT_EQ(find_hint(refiner.hints(), el[39], el[40]), nullptr);
 }
@@ -259,9 +267,9 @@ TEST(EdgeRefiner, NoHintsWhenTheZoomedFrameCannotTell) {
   // probing is off: only the bottom edge.
   RefineConfig no_probe;
   no_probe.probe_out_of_lines = false;
-  EdgeRefiner plain(no_probe, 0.3);
-  plain.observe_uniform(uniform_frame(g, e.top, e.bottom), object_map(g));
-  plain.observe_zoomed(zoomed_frame(el[30] + deg_to_rad(0.2), e.to, e.top, e.bottom, 0));
+  const EdgeRefiner plain =
+      observed(no_probe, uniform_frame(g, e.top, e.bottom),
+               zoomed_frame(el[30] + deg_to_rad(0.2), e.to, e.top, e.bottom, 0));
   ASSERT_EQ(plain.hints().size(), 1u) << "only the bottom edge was seen past";
   EXPECT_NE(find_hint(plain.hints(), el[39], el[40]), nullptr);
 }
@@ -288,17 +296,15 @@ TEST(EdgeRefiner, AWalkThatRunsOutOfLinesProbesBeyondTheLastLine) {
 
   // Two line spacings: the probe goes further.
   config.probe_lines = 2.0;
-  EdgeRefiner further(config, 0.3);
-  further.observe_uniform(uniform_frame(g, e.top, e.bottom), object_map(g));
-  further.observe_zoomed(z);
+  const EdgeRefiner further = observed(config, uniform_frame(g, e.top, e.bottom), z);
   ASSERT_NE(find_hint(further.hints(), el[30], el[29]), nullptr);
   EXPECT_NEAR(find_hint(further.hints(), el[30], el[29])->bound_rad, probe->bound_rad + line_step,
               1e-9);
 
   // Out of lines at or inside the end row: nothing says where the edge is, no probe.
-  EdgeRefiner inside(RefineConfig{}, 0.3);
-  inside.observe_uniform(uniform_frame(g, e.top, e.bottom), object_map(g));
-  inside.observe_zoomed(zoomed_frame(el[30] - deg_to_rad(0.05), e.to, e.top, e.bottom, 0));
+  const EdgeRefiner inside =
+      observed(RefineConfig{}, uniform_frame(g, e.top, e.bottom),
+               zoomed_frame(el[30] - deg_to_rad(0.05), e.to, e.top, e.bottom, 0));
   EXPECT_EQ(find_hint(inside.hints(), el[30], el[29]), nullptr);
 }
 
@@ -353,9 +359,7 @@ TEST(EdgeRefiner, ATopEndWhoseNextRowGrazesTheObjectIsWalkedPastIt) {
   EXPECT_LE(hint->bound_rad, top + line_step + deg_to_rad(config.margin_deg) + 1e-12);
 
   config.walk_top_reaches = false;
-  EdgeRefiner off(config, 0.3);
-  off.observe_uniform(uniform_frame(g, top, e.bottom), object_map(g));
-  off.observe_zoomed(z);
+  const EdgeRefiner off = observed(config, uniform_frame(g, top, e.bottom), z);
   EXPECT_EQ(find_hint(off.hints(), el[30], el[29]), nullptr) << "the option off";
 }
 
@@ -375,9 +379,8 @@ TEST(EdgeRefiner, AGrazedEndRowStartsTheWalkAtTheLineInwards) {
   // (the nearest) does not, the next one down (0.088 deg below the row) does.
   const double top = el[30] + deg_to_rad(0.005);
   RefineConfig config;
-  EdgeRefiner refiner(config, 0.3);
-  refiner.observe_uniform(uniform_frame(g, top, e.bottom), object_map(g));
-  refiner.observe_zoomed(zoomed_about_row_30(g, 0.04, top, e.bottom));
+  const EdgeRefiner refiner = observed(config, uniform_frame(g, top, e.bottom),
+                                       zoomed_about_row_30(g, 0.04, top, e.bottom));
   const EdgeHint* hint = find_hint(refiner.hints(), el[30], el[29]);
   ASSERT_NE(hint, nullptr) << "the walk started at the line inwards";
   EXPECT_NEAR(hint->bound_rad, el[30] + deg_to_rad(0.04 + config.margin_deg), 1e-9)
@@ -385,17 +388,15 @@ TEST(EdgeRefiner, AGrazedEndRowStartsTheWalkAtTheLineInwards) {
 
   RefineConfig off;
   off.start_inwards = false;
-  EdgeRefiner without(off, 0.3);
-  without.observe_uniform(uniform_frame(g, top, e.bottom), object_map(g));
-  without.observe_zoomed(zoomed_about_row_30(g, 0.04, top, e.bottom));
+  const EdgeRefiner without =
+      observed(off, uniform_frame(g, top, e.bottom), zoomed_about_row_30(g, 0.04, top, e.bottom));
   EXPECT_EQ(find_hint(without.hints(), el[30], el[29]), nullptr) << "the option off";
 
   // A nearest line at the row (0.008 deg above it) that does not see the object says the
   // row's evidence does not hold there: no hint.
   const double grazing = el[30] + deg_to_rad(0.002);
-  EdgeRefiner at_row(config, 0.3);
-  at_row.observe_uniform(uniform_frame(g, grazing, e.bottom), object_map(g));
-  at_row.observe_zoomed(zoomed_about_row_30(g, 0.008, grazing, e.bottom));
+  const EdgeRefiner at_row = observed(config, uniform_frame(g, grazing, e.bottom),
+                                      zoomed_about_row_30(g, 0.008, grazing, e.bottom));
   EXPECT_EQ(find_hint(at_row.hints(), el[30], el[29]), nullptr);
   EXPECT_NE(find_hint(at_row.hints(), el[39], el[40]), nullptr) << "the bottom edge still";
 
@@ -403,9 +404,9 @@ TEST(EdgeRefiner, AGrazedEndRowStartsTheWalkAtTheLineInwards) {
   // +0.025 (the nearest), -0.035 and -0.095 deg about the row; the walk starts at -0.095 (sees
   // it) and its first line off, -0.035, is inside the row the uniform frame saw the object on:
   // no hint rather than a wrong one.
-  EdgeRefiner moved(config, 0.3);
-  moved.observe_uniform(uniform_frame(g, top, e.bottom), object_map(g));
-  moved.observe_zoomed(zoomed_about_row_30(g, 0.025, el[30] - deg_to_rad(0.05), e.bottom, 0.06));
+  const EdgeRefiner moved =
+      observed(config, uniform_frame(g, top, e.bottom),
+               zoomed_about_row_30(g, 0.025, el[30] - deg_to_rad(0.05), e.bottom, 0.06));
   EXPECT_EQ(find_hint(moved.hints(), el[30], el[29]), nullptr);
 }
 

@@ -94,8 +94,8 @@ struct RefineConfig {
   /// row, which the row's beam grazed) is walked too, up to half a row beyond the reach's last
   /// row, and a first line off the object counts only beyond that row. Bottom ends with a
   /// reach are not: below a robot the floor continues at its range, and a robot's lower body
-  /// steps in range above its wheels (measured: robot-approach's guaranteed increase 5.3 ->
-  /// 4.4). false: no top reach is walked.
+  /// steps in range above its wheels (measured on a trial build: robot-approach's guaranteed
+  /// increase 5.3 -> 4.4). false: no top reach is walked.
   bool walk_top_reaches = true;
   void validate() const;     ///< throws ConfigError("loop.refine.<field>", ...)
 };
