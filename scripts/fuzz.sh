@@ -19,8 +19,7 @@ targets=("$@")
 build=${FOVEA_FUZZ_DIR:-$root/build-fuzz}
 cxx=${FOVEA_FUZZ_CXX:-$(command -v clang++-14 || command -v clang++ || true)}
 [[ -n $cxx ]] || { echo "fuzz.sh: clang++ not found (apt-get install clang libclang-rt-14-dev)" >&2; exit 1; }
-launcher=()
-if command -v ccache >/dev/null; then launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache); fi
+source "$root/scripts/ccache.sh"
 jobs=$(nproc 2>/dev/null || echo 2)
 t0=$SECONDS
 

@@ -13,8 +13,7 @@ root=$(pwd)
 what=${1:-all}
 jobs=$(nproc 2>/dev/null || echo 2)
 cxx=${CXX:-g++}
-launcher=()
-if command -v ccache >/dev/null; then launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache); fi
+source "$root/scripts/ccache.sh"
 asan_dir=${FOVEA_ASAN_DIR:-$root/build-asan}
 tsan_dir=${FOVEA_TSAN_DIR:-$root/build-tsan}
 t0=$SECONDS

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Installs the Debian packages fovea needs (only the missing ones) and configures + builds it.
-# Idempotent: quick when everything is installed and built.
+# Idempotent: quick when everything is installed and built. Compiles through ccache when installed.
 #   scripts/setup.sh [build-dir] [extra cmake args...]
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -38,7 +38,8 @@ fi
 build_dir=${1:-build}
 shift || true
 jobs=$(nproc 2>/dev/null || echo 2)
+source scripts/ccache.sh
 if [[ ! -f "$build_dir/build.ninja" ]]; then
-  cmake -S . -B "$build_dir" -G Ninja -DCMAKE_BUILD_TYPE=Release "$@" >/dev/null
+  cmake -S . -B "$build_dir" -G Ninja -DCMAKE_BUILD_TYPE=Release "${launcher[@]}" "$@" >/dev/null
 fi
 cmake --build "$build_dir" -j "$jobs"
