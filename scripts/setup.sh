@@ -10,6 +10,7 @@ packages=(
   libopencv-dev libeigen3-dev libasio-dev libcli11-dev nlohmann-json3-dev libspdlog-dev
   zlib1g-dev libgtest-dev libgmock-dev libbenchmark-dev gnuplot-nox
   libopencv-contrib-dev libboost-dev
+  liblzf-dev  # PCD binary_compressed sweeps (fovea import)
 )
 # Only for the test command (sanitizers, fuzzers, the browser test): scripts/test.sh sets it.
 if [[ ${FOVEA_TEST_TOOLS:-0} == 1 ]]; then

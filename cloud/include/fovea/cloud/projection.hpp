@@ -1,0 +1,169 @@
+#pragma once
+// Spherical projection of lidar sweeps into range-sequence frames (shared/formats/
+// range-sequence.md, projection "spherical"), and a writer that turns a stream of sweeps into
+// a sequence folder with fovea::io's writer.
+//
+// Pixel (row i, col j) covers azimuth az_center + fov_h/2 - (j + [0, 1]) * fov_h / width and,
+// with evenly spaced rows, elevation el_center + fov_v/2 - (i + [0, 1]) * fov_v / height. With
+// row elevations given (one per laser of a spinning lidar, written to lines/), a point goes to
+// the row whose elevation is nearest, as fovea::io's reader maps directions to rows. Each pixel
+// keeps its nearest return; nothing is interpolated, so pixels no point falls in stay empty.
+//
+// Usage: measure the data (DataExtent::add per sweep), derive_projection() from the extent and
+// the user's choices, then a SweepSequenceWriter writes one frame per sweep.
+// Thread safety: Projector is immutable (project() may be called concurrently); the writer is
+// not thread-safe.
+
+#include <cstddef>
+#include <cstdint>
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "fovea/cloud/sweep.hpp"
+#include "fovea/core/geometry.hpp"
+#include "fovea/io/range_sequence.hpp"
+
+namespace fovea::cloud {
+
+/// The window and the image. Angles in degrees, sensor axes (azimuth grows to the left,
+/// elevation upwards).
+struct ProjectionConfig {
+  double fov_h_deg = 90.0;     ///< (0, 360]
+  double fov_v_deg = 30.0;     ///< (0, 180]
+  double az_center_deg = 0.0;  ///< [-180, 180]
+  double el_center_deg = 0.0;  ///< the field must stay within +-90 deg of elevation
+  int width = 360;             ///< columns, 1 .. 100,000
+  int height = 64;             ///< rows, 1 .. 100,000
+  /// Empty: evenly spaced rows. Otherwise `height` row elevations (degrees, top first,
+  /// non-increasing, inside the field), written to lines/ for every frame.
+  std::vector<double> row_elevation_deg;
+  double range_unit_m = 0.001;  ///< metres per count, > 0
+  double max_range_m = 65.535;  ///< (0, 65535 * range_unit_m]; farther returns are dropped
+  /// Intensity value that maps to 1 (the source's full scale), > 0.
+  double intensity_full_scale = 1.0;
+
+  /// Throws ConfigError naming "projection.<field>" and its allowed range.
+  void validate() const;
+};
+
+/// What a sweep covers, accumulated over the sweeps of a recording (range-0 and non-finite
+/// points are left out).
+struct DataExtent {
+  std::size_t sweeps = 0;
+  std::size_t points = 0;
+  double el_min_deg = 0.0, el_max_deg = 0.0;  ///< elevation extent of the points
+  double range_max_m = 0.0;
+  double intensity_max = 0.0;
+  bool has_intensity = false;  ///< every sweep added so far had intensity
+  /// Share of the 1-degree azimuth bins that hold any point, over all sweeps: 1 for a full
+  /// revolution.
+  double azimuth_coverage() const noexcept;
+  /// Azimuth (degrees) of the middle of the largest run of occupied bins, for a window that
+  /// covers less than a full turn.
+  double azimuth_center_deg() const noexcept;
+
+  void add(const Sweep& sweep);
+
+  std::vector<std::uint64_t> azimuth_bins = std::vector<std::uint64_t>(360, 0);
+};
+
+/// The user's choices; unset fields are derived from the data.
+struct ProjectionRequest {
+  std::optional<double> fov_h_deg, fov_v_deg, az_center_deg, el_center_deg;
+  std::optional<int> width, height;
+  std::optional<double> resolution_h_deg, resolution_v_deg;  ///< instead of width / height
+  std::optional<double> range_unit_m, max_range_m;
+  std::optional<double> intensity_full_scale;
+  /// Rows: "even" (evenly spaced) or "lasers" (one row per laser found in the data, lines/).
+  std::string rows = "even";
+};
+
+/// Fills the unset choices from the data (see docs/import.md): a full revolution gets a
+/// forward 90-degree window, otherwise the window spans the data's azimuth extent; the
+/// vertical field spans the data's elevation extent; the range unit is the smallest of 1 mm,
+/// 2 mm, 5 mm, 1 cm, ... such that the data's largest range fits 65535 counts. `laser_rows`
+/// (for rows == "lasers"): the laser elevations found by find_laser_rows(). Throws ConfigError
+/// naming the option for a contradictory or out-of-range request (e.g. --width with
+/// --res-h), and the result is validated.
+ProjectionConfig derive_projection(const DataExtent& extent, const ProjectionRequest& request,
+                                   const std::vector<double>& laser_rows = {});
+
+/// Elevations (degrees, top first) of the distinct lasers of a spinning lidar, found as the
+/// peaks of the points' elevation histogram. Empty when the sweep shows no clear rings (then
+/// evenly spaced rows are the only choice).
+std::vector<double> find_laser_rows(const Sweep& sweep);
+
+/// Counts of one projected sweep.
+struct ProjectionStats {
+  std::size_t points = 0;
+  std::size_t projected = 0;    ///< points that are now a pixel (the nearest in it)
+  std::size_t occluded = 0;     ///< in a pixel that kept a nearer point
+  std::size_t outside = 0;      ///< outside the window
+  std::size_t zero_range = 0;   ///< dummy points at range 0 (dropped)
+  std::size_t non_finite = 0;   ///< NaN / inf coordinates (dropped)
+  std::size_t beyond_max = 0;   ///< farther than max_range_m (dropped)
+
+  ProjectionStats& operator+=(const ProjectionStats& other) noexcept;
+};
+
+/// A projected sweep: a frame as fovea::io writes it, and its counts.
+struct ProjectedSweep {
+  io::SequenceFrame frame;  ///< range_m, intensity (when the sweep has it), row elevations
+  ProjectionStats stats;
+};
+
+class Projector {
+ public:
+  explicit Projector(ProjectionConfig config);  // validates (throws ConfigError)
+  const ProjectionConfig& config() const noexcept { return config_; }
+
+  /// Projects one sweep (nearest return per pixel). A sweep with intensity fills
+  /// frame.intensity (value / intensity_full_scale, clamped to [0, 1]).
+  ProjectedSweep project(const Sweep& sweep) const;
+
+  /// The pixel (row, col) a point falls in, false outside the window (or at range 0).
+  bool pixel_of(const Eigen::Vector3f& point, int& row, int& col) const;
+
+  /// The sequence.json fields the projection determines (width, height, field, range unit,
+  /// max range, projection type); the rest is the caller's.
+  io::SequenceMeta meta() const;
+
+ private:
+  ProjectionConfig config_;
+  double az_left_rad_ = 0.0, col_step_rad_ = 0.0, el_top_rad_ = 0.0, row_step_rad_ = 0.0;
+  std::vector<double> row_el_rad_;  // uneven rows (top first)
+  std::vector<double> row_bound_rad_;  // uneven rows: boundaries between rows (height - 1)
+  double el_bottom_rad_ = 0.0;
+};
+
+/// What the writer needs beyond the projection.
+struct SequenceOptions {
+  std::string name;
+  std::string description;
+  double frame_rate_hz = 10.0;
+  std::string camera_motion = "moving";  ///< "static" or "moving"
+  bool overwrite = false;
+  int intensity_bits = 16;  ///< 8 or 16
+};
+
+/// Writes one frame per sweep into a range-sequence folder (fovea::io::RangeSequenceWriter).
+/// Either every sweep has a pose or none has; likewise intensity.
+class SweepSequenceWriter {
+ public:
+  /// Throws ConfigError (bad options) or FormatError (folder) as io's writer does.
+  SweepSequenceWriter(const std::filesystem::path& folder, const Projector& projector,
+                      const SequenceOptions& options);
+  /// Projects and writes the next sweep; `pose` is world_from_sensor at the sweep's time.
+  ProjectionStats write(const Sweep& sweep, const std::optional<StampedPose>& pose = {});
+  /// Writes sequence.json (and poses.txt). Throws std::logic_error without a frame.
+  void finish();
+  std::uint32_t written() const noexcept { return writer_.written(); }
+
+ private:
+  const Projector& projector_;
+  io::RangeSequenceWriter writer_;
+};
+
+}  // namespace fovea::cloud
