@@ -1,0 +1,422 @@
+#include "fovea/cloud/projection.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <stdexcept>
+
+#include "fovea/core/errors.hpp"
+#include "fovea/core/units.hpp"
+
+namespace fovea::cloud {
+namespace {
+
+constexpr double kPi = std::numbers::pi;
+constexpr double kMaxCounts = 65535.0;
+constexpr int kMaxSide = 100000;
+
+double deg(double rad) { return rad * 180.0 / kPi; }
+double rad(double deg) { return deg * kPi / 180.0; }
+
+}  // namespace
+
+void ProjectionConfig::validate() const {
+  require_in_half_open("projection.fov_h_deg", fov_h_deg, 0.0, 360.0);
+  require_in_half_open("projection.fov_v_deg", fov_v_deg, 0.0, 180.0);
+  require_in_range("projection.az_center_deg", az_center_deg, -180.0, 180.0);
+  require_in_range("projection.el_center_deg", el_center_deg, -90.0 + fov_v_deg / 2.0,
+                   90.0 - fov_v_deg / 2.0);
+  require_in_range("projection.width", width, 1, kMaxSide);
+  require_in_range("projection.height", height, 1, kMaxSide);
+  require_in_half_open("projection.range_unit_m", range_unit_m, 0.0, 1e6);
+  require_in_half_open("projection.max_range_m", max_range_m, 0.0, kMaxCounts * range_unit_m);
+  require_in_half_open("projection.intensity_full_scale", intensity_full_scale, 0.0, 1e30);
+  if (!row_elevation_deg.empty()) {
+    if (row_elevation_deg.size() != static_cast<std::size_t>(height))
+      throw ConfigError("projection.row_elevation_deg",
+                        std::to_string(row_elevation_deg.size()) + " rows for height " +
+                            std::to_string(height));
+    const double top = el_center_deg + fov_v_deg / 2.0, bottom = el_center_deg - fov_v_deg / 2.0;
+    for (std::size_t i = 0; i < row_elevation_deg.size(); ++i) {
+      const double e = row_elevation_deg[i];
+      if (!std::isfinite(e) || e > top || e < bottom)
+        throw ConfigError("projection.row_elevation_deg",
+                          "row " + std::to_string(i) + " = " + std::to_string(e) +
+                              ": must be inside the field [" + std::to_string(bottom) + ", " +
+                              std::to_string(top) + "]");
+      if (i > 0 && !(e < row_elevation_deg[i - 1]))
+        throw ConfigError("projection.row_elevation_deg",
+                          "row " + std::to_string(i) + ": elevations must decrease (top first)");
+    }
+  }
+}
+
+ProjectionStats& ProjectionStats::operator+=(const ProjectionStats& o) noexcept {
+  points += o.points;
+  projected += o.projected;
+  occluded += o.occluded;
+  outside += o.outside;
+  zero_range += o.zero_range;
+  non_finite += o.non_finite;
+  beyond_max += o.beyond_max;
+  return *this;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Data extent and the derived defaults.
+
+void DataExtent::add(const Sweep& sweep) {
+  bool first_point = points == 0;
+  for (std::size_t i = 0; i < sweep.points.size(); ++i) {
+    const Eigen::Vector3d p = sweep.points[i].cast<double>();
+    if (!p.allFinite()) continue;
+    const double r = p.norm();
+    if (r <= 0.0) continue;
+    const double el = deg(std::atan2(p.z(), std::hypot(p.x(), p.y())));
+    const double az = deg(std::atan2(p.y(), p.x()));
+    if (first_point) {
+      el_min_deg = el_max_deg = el;
+      first_point = false;
+    }
+    el_min_deg = std::min(el_min_deg, el);
+    el_max_deg = std::max(el_max_deg, el);
+    range_max_m = std::max(range_max_m, r);
+    const int bin = std::clamp(static_cast<int>(std::floor(az + 180.0)), 0, 359);
+    ++azimuth_bins[bin];
+    if (sweep.has_intensity()) intensity_max = std::max(intensity_max, double(sweep.intensity[i]));
+    ++points;
+  }
+  has_intensity = (sweeps == 0 || has_intensity) && sweep.has_intensity();
+  ++sweeps;
+}
+
+double DataExtent::azimuth_coverage() const noexcept {
+  const auto occupied = std::count_if(azimuth_bins.begin(), azimuth_bins.end(),
+                                      [](std::uint64_t c) { return c > 0; });
+  return static_cast<double>(occupied) / 360.0;
+}
+
+namespace {
+
+// The largest circular run of occupied azimuth bins: first bin and length.
+struct Run {
+  int first = 0, length = 0;
+};
+Run largest_run(const std::vector<std::uint64_t>& bins) {
+  Run best;
+  const int n = static_cast<int>(bins.size());
+  for (int start = 0; start < n; ++start) {
+    if (bins[start] == 0 || bins[(start + n - 1) % n] != 0) continue;  // runs start after a gap
+    int len = 0;
+    while (len < n && bins[(start + len) % n] != 0) ++len;
+    if (len > best.length) best = {start, len};
+  }
+  if (best.length == 0 && bins[0] != 0) best = {0, n};  // no gap at all: the full turn
+  return best;
+}
+
+}  // namespace
+
+double DataExtent::azimuth_center_deg() const noexcept {
+  const Run run = largest_run(azimuth_bins);
+  double c = run.first + run.length / 2.0 - 180.0;
+  if (c > 180.0) c -= 360.0;
+  return c;
+}
+
+std::vector<double> find_laser_rows(const Sweep& sweep) {
+  // Elevation histogram in fine bins; a laser is a peak holding many points, its neighbours on
+  // both sides within the smallest laser spacing dropping well below it.
+  constexpr double kBinDeg = 0.02;
+  constexpr double kLo = -90.0;
+  const int bins = static_cast<int>(180.0 / kBinDeg);
+  std::vector<double> h(bins, 0.0);
+  std::size_t n = 0;
+  for (const Eigen::Vector3f& pf : sweep.points) {
+    const Eigen::Vector3d p = pf.cast<double>();
+    if (!p.allFinite() || p.norm() <= 0.0) continue;
+    const double el = deg(std::atan2(p.z(), std::hypot(p.x(), p.y())));
+    h[std::clamp(static_cast<int>((el - kLo) / kBinDeg), 0, bins - 1)] += 1.0;
+    ++n;
+  }
+  if (n < 100) return {};
+  // Smooth over 3 bins, then keep local maxima within +-0.1 deg that stand out.
+  std::vector<double> s(bins, 0.0);
+  for (int i = 1; i + 1 < bins; ++i) s[i] = (h[i - 1] + h[i] + h[i + 1]) / 3.0;
+  const int half = static_cast<int>(0.1 / kBinDeg);
+  std::vector<int> peaks;
+  for (int i = half; i + half < bins; ++i) {
+    if (s[i] <= 0.0) continue;
+    bool is_max = true;
+    for (int k = -half; k <= half && is_max; ++k)
+      if (k != 0 && (s[i + k] > s[i] || (k < 0 && s[i + k] == s[i]))) is_max = false;
+    if (!is_max) continue;
+    // A ring: the valleys on both sides fall below half the peak.
+    double left = s[i], right = s[i];
+    for (int k = 1; k <= 4 * half && i - k >= 0; ++k) left = std::min(left, s[i - k]);
+    for (int k = 1; k <= 4 * half && i + k < bins; ++k) right = std::min(right, s[i + k]);
+    if (left < 0.5 * s[i] && right < 0.5 * s[i]) peaks.push_back(i);
+  }
+  // Peaks must hold most of the points (within +-2 bins of a peak) and be at least 4.
+  double held = 0.0;
+  for (int p : peaks)
+    for (int k = -2; k <= 2; ++k)
+      if (p + k >= 0 && p + k < bins) held += h[p + k];
+  if (peaks.size() < 4 || peaks.size() > 1024 || held < 0.6 * static_cast<double>(n)) return {};
+  std::vector<double> rows;
+  for (auto it = peaks.rbegin(); it != peaks.rend(); ++it) {
+    // Centroid of the peak's bins for sub-bin precision.
+    double w = 0.0, m = 0.0;
+    for (int k = -2; k <= 2; ++k) {
+      const int b = *it + k;
+      if (b < 0 || b >= bins) continue;
+      w += h[b];
+      m += h[b] * (kLo + (b + 0.5) * kBinDeg);
+    }
+    rows.push_back(m / w);
+  }
+  return rows;
+}
+
+namespace {
+
+template <typename T>
+T pick(const std::optional<T>& given, T derived) {
+  return given ? *given : derived;
+}
+
+// The smallest of 1, 2, 5 x 10^k mm such that `range_m` fits 65535 counts.
+double nice_range_unit(double range_m) {
+  for (double decade = 1e-3; decade < 1e6; decade *= 10.0)
+    for (double m : {1.0, 2.0, 5.0})
+      if (range_m <= kMaxCounts * m * decade) return m * decade;
+  return 1e6;
+}
+
+}  // namespace
+
+ProjectionConfig derive_projection(const DataExtent& extent, const ProjectionRequest& rq,
+                                   const std::vector<double>& laser_rows) {
+  if (rq.width && rq.resolution_h_deg)
+    throw ConfigError("--width", "give either --width or --res-h, not both");
+  if (rq.height && rq.resolution_v_deg)
+    throw ConfigError("--height", "give either --height or --res-v, not both");
+  if (rq.rows != "even" && rq.rows != "lasers")
+    throw ConfigError("--rows", "'" + rq.rows + "': must be even or lasers");
+  if (extent.points == 0) throw ConfigError("data", "no point with a positive finite range");
+  const bool lasers = rq.rows == "lasers";
+  if (lasers && laser_rows.empty())
+    throw ConfigError("--rows", "lasers: the data shows no distinct laser rings; use even");
+  if (lasers && (rq.height || rq.resolution_v_deg || rq.fov_v_deg || rq.el_center_deg))
+    throw ConfigError("--rows", "lasers sets the rows and the vertical field; drop --height, "
+                                "--res-v, --fov-v and --el-center");
+
+  ProjectionConfig c;
+  const bool full_turn = extent.azimuth_coverage() > 0.9;
+  if (rq.fov_h_deg) {
+    c.fov_h_deg = *rq.fov_h_deg;
+  } else {
+    const Run run = largest_run(extent.azimuth_bins);
+    c.fov_h_deg = full_turn ? 90.0 : std::min(360.0, double(run.length));
+  }
+  c.az_center_deg = pick(rq.az_center_deg, full_turn ? 0.0 : extent.azimuth_center_deg());
+
+  std::vector<double> rows_deg;
+  if (lasers) {
+    rows_deg = laser_rows;
+    // The field reaches half a spacing beyond the end rows, as the reader's rows do.
+    const double top = rows_deg.size() > 1 ? rows_deg[0] + (rows_deg[0] - rows_deg[1]) / 2 : rows_deg[0] + 0.25;
+    const std::size_t m = rows_deg.size();
+    const double bottom = m > 1 ? rows_deg[m - 1] - (rows_deg[m - 2] - rows_deg[m - 1]) / 2
+                                : rows_deg[0] - 0.25;
+    c.fov_v_deg = top - bottom;
+    c.el_center_deg = (top + bottom) / 2.0;
+    c.height = static_cast<int>(m);
+    c.row_elevation_deg = rows_deg;
+  } else {
+    // Default vertical resolution: the mean laser spacing when rings show, else 0.2 deg.
+    const double res_v = pick(rq.resolution_v_deg,
+                              laser_rows.size() > 1
+                                  ? (laser_rows.front() - laser_rows.back()) / (laser_rows.size() - 1)
+                                  : 0.2);
+    if (!(res_v > 0.0)) throw ConfigError("--res-v", "must be > 0");
+    const double span = extent.el_max_deg - extent.el_min_deg;
+    c.fov_v_deg = pick(rq.fov_v_deg, std::min(180.0, span + res_v));
+    c.el_center_deg =
+        pick(rq.el_center_deg, (extent.el_max_deg + extent.el_min_deg) / 2.0);
+    c.height = rq.height ? *rq.height
+                         : std::max(1, static_cast<int>(std::lround(c.fov_v_deg / res_v)));
+  }
+  // Default horizontal resolution: a laser's azimuth spacing when rings show (points per
+  // revolution per laser), else the vertical resolution.
+  double res_h = c.fov_v_deg / c.height;
+  if (laser_rows.size() > 1 && extent.sweeps > 0) {
+    const double per_laser = static_cast<double>(extent.points) / extent.sweeps /
+                             static_cast<double>(laser_rows.size());
+    res_h = 360.0 * extent.azimuth_coverage() / std::max(1.0, per_laser);
+  }
+  res_h = pick(rq.resolution_h_deg, res_h);
+  if (!(res_h > 0.0)) throw ConfigError("--res-h", "must be > 0");
+  c.width = rq.width ? *rq.width
+                     : std::max(1, static_cast<int>(std::lround(c.fov_h_deg / res_h)));
+
+  const double largest = extent.range_max_m;
+  c.range_unit_m = pick(rq.range_unit_m, nice_range_unit(largest));
+  c.max_range_m = pick(rq.max_range_m,
+                       std::min(kMaxCounts * c.range_unit_m, std::max(std::ceil(largest), 1.0)));
+  if (!rq.range_unit_m && rq.max_range_m && *rq.max_range_m > 0)
+    c.range_unit_m = std::max(c.range_unit_m, nice_range_unit(*rq.max_range_m));
+  // Full scale: the smallest of 1, 255, 65535 covering the data, as sensors store intensity.
+  double full = 1.0;
+  if (extent.intensity_max > 1.0) full = 255.0;
+  if (extent.intensity_max > 255.0) full = 65535.0;
+  if (extent.intensity_max > 65535.0) full = extent.intensity_max;
+  c.intensity_full_scale = pick(rq.intensity_full_scale, full);
+  c.validate();
+  return c;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Projector
+
+Projector::Projector(ProjectionConfig config) : config_(std::move(config)) {
+  config_.validate();
+  az_left_rad_ = rad(config_.az_center_deg + config_.fov_h_deg / 2.0);
+  col_step_rad_ = rad(config_.fov_h_deg) / config_.width;
+  el_top_rad_ = rad(config_.el_center_deg + config_.fov_v_deg / 2.0);
+  el_bottom_rad_ = rad(config_.el_center_deg - config_.fov_v_deg / 2.0);
+  row_step_rad_ = rad(config_.fov_v_deg) / config_.height;
+  for (double e : config_.row_elevation_deg) row_el_rad_.push_back(rad(e));
+  for (std::size_t i = 1; i < row_el_rad_.size(); ++i)
+    row_bound_rad_.push_back((row_el_rad_[i - 1] + row_el_rad_[i]) / 2.0);
+  if (row_el_rad_.size() > 1) {
+    // End rows reach half their spacing beyond their centre, within the field.
+    const std::size_t m = row_el_rad_.size();
+    el_top_rad_ = std::min(el_top_rad_, row_el_rad_[0] + (row_el_rad_[0] - row_el_rad_[1]) / 2);
+    el_bottom_rad_ = std::max(el_bottom_rad_,
+                              row_el_rad_[m - 1] - (row_el_rad_[m - 2] - row_el_rad_[m - 1]) / 2);
+  }
+}
+
+bool Projector::pixel_of(const Eigen::Vector3f& pf, int& row, int& col) const {
+  const Eigen::Vector3d p = pf.cast<double>();
+  if (!p.allFinite() || p.squaredNorm() <= 0.0) return false;
+  const double az = std::atan2(p.y(), p.x());
+  const double el = std::atan2(p.z(), std::hypot(p.x(), p.y()));
+  // Columns count from the left edge towards decreasing azimuth, wrapped into one turn.
+  double d = std::fmod(az_left_rad_ - az, 2.0 * kPi);
+  if (d < 0.0) d += 2.0 * kPi;
+  const double c = std::floor(d / col_step_rad_);
+  if (c >= config_.width) return false;
+  if (el > el_top_rad_ || el < el_bottom_rad_) return false;
+  if (row_el_rad_.empty()) {
+    const double r = std::floor((el_top_rad_ - el) / row_step_rad_);
+    if (r < 0.0 || r >= config_.height) return false;
+    row = static_cast<int>(r);
+  } else {
+    // Boundaries decrease; the row is the number of boundaries above the point.
+    const auto it = std::upper_bound(row_bound_rad_.begin(), row_bound_rad_.end(), el,
+                                     std::greater<double>());
+    row = static_cast<int>(it - row_bound_rad_.begin());
+  }
+  col = static_cast<int>(c);
+  return true;
+}
+
+ProjectedSweep Projector::project(const Sweep& sweep) const {
+  if (sweep.has_intensity() && sweep.intensity.size() != sweep.points.size())
+    throw std::invalid_argument("cloud::Projector: sweep has " +
+                                std::to_string(sweep.intensity.size()) + " intensities for " +
+                                std::to_string(sweep.points.size()) + " points");
+  ProjectedSweep out;
+  ProjectionStats& s = out.stats;
+  io::SequenceFrame& f = out.frame;
+  f.range_m = cv::Mat1f(config_.height, config_.width, 0.0f);
+  if (sweep.has_intensity()) f.intensity = cv::Mat1f(config_.height, config_.width, 0.0f);
+  f.row_elevation_rad = row_el_rad_;
+  s.points = sweep.points.size();
+  for (std::size_t i = 0; i < sweep.points.size(); ++i) {
+    const Eigen::Vector3f& p = sweep.points[i];
+    if (!p.allFinite()) {
+      ++s.non_finite;
+      continue;
+    }
+    const double r = p.cast<double>().norm();
+    if (r <= 0.0) {
+      ++s.zero_range;
+      continue;
+    }
+    if (r > config_.max_range_m) {
+      ++s.beyond_max;
+      continue;
+    }
+    int row = 0, col = 0;
+    if (!pixel_of(p, row, col)) {
+      ++s.outside;
+      continue;
+    }
+    float& px = f.range_m(row, col);
+    if (px == 0.0f) {
+      ++s.projected;
+    } else if (static_cast<float>(r) < px) {
+      ++s.occluded;  // the farther point it replaces
+    } else {
+      ++s.occluded;
+      continue;
+    }
+    px = static_cast<float>(r);
+    if (sweep.has_intensity())
+      f.intensity(row, col) = static_cast<float>(
+          std::clamp(sweep.intensity[i] / config_.intensity_full_scale, 0.0, 1.0));
+  }
+  return out;
+}
+
+io::SequenceMeta Projector::meta() const {
+  io::SequenceMeta m;
+  m.width = config_.width;
+  m.height = config_.height;
+  m.range_unit_m = config_.range_unit_m;
+  m.max_range_m = config_.max_range_m;
+  m.projection = io::Projection::spherical;
+  m.fov_h_deg = config_.fov_h_deg;
+  m.fov_v_deg = config_.fov_v_deg;
+  m.az_center_deg = config_.az_center_deg;
+  m.el_center_deg = config_.el_center_deg;
+  return m;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Writer
+
+namespace {
+
+io::SequenceMeta writer_meta(const Projector& projector, const SequenceOptions& o) {
+  io::SequenceMeta m = projector.meta();
+  m.name = o.name;
+  m.description = o.description;
+  m.frame_rate_hz = o.frame_rate_hz;
+  m.camera_motion = o.camera_motion;
+  return m;
+}
+
+}  // namespace
+
+SweepSequenceWriter::SweepSequenceWriter(const std::filesystem::path& folder,
+                                         const Projector& projector,
+                                         const SequenceOptions& options)
+    : projector_(projector),
+      writer_(folder, writer_meta(projector, options),
+              io::WriterOptions{options.overwrite, options.intensity_bits}) {}
+
+ProjectionStats SweepSequenceWriter::write(const Sweep& sweep,
+                                           const std::optional<StampedPose>& pose) {
+  ProjectedSweep p = projector_.project(sweep);
+  p.frame.pose = pose;
+  writer_.write(p.frame);
+  return p.stats;
+}
+
+void SweepSequenceWriter::finish() { writer_.finish(); }
+
+}  // namespace fovea::cloud
