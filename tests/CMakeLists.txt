@@ -16,6 +16,12 @@ foreach(m ${fovea_modules} apps)
   endif()
 endforeach()
 
+# The cloud tests write PCD binary_compressed files with liblzf's compressor.
+if(TARGET test_cloud)
+  find_package(liblzf REQUIRED)
+  target_link_libraries(test_cloud PRIVATE liblzf::liblzf)
+endif()
+
 # The viewer: its server's GoogleTest binary and the browser test (tests/viewer/).
 add_subdirectory(viewer)
 

@@ -65,8 +65,9 @@ ProjectionStats& ProjectionStats::operator+=(const ProjectionStats& o) noexcept 
 // ---------------------------------------------------------------------------------------------
 // Data extent and the derived defaults.
 
+constexpr double kElBinDeg = 0.02;
+
 void DataExtent::add(const Sweep& sweep) {
-  bool first_point = points == 0;
   for (std::size_t i = 0; i < sweep.points.size(); ++i) {
     const Eigen::Vector3d p = sweep.points[i].cast<double>();
     if (!p.allFinite()) continue;
@@ -74,20 +75,50 @@ void DataExtent::add(const Sweep& sweep) {
     if (r <= 0.0) continue;
     const double el = deg(std::atan2(p.z(), std::hypot(p.x(), p.y())));
     const double az = deg(std::atan2(p.y(), p.x()));
-    if (first_point) {
-      el_min_deg = el_max_deg = el;
-      first_point = false;
-    }
-    el_min_deg = std::min(el_min_deg, el);
-    el_max_deg = std::max(el_max_deg, el);
     range_max_m = std::max(range_max_m, r);
-    const int bin = std::clamp(static_cast<int>(std::floor(az + 180.0)), 0, 359);
-    ++azimuth_bins[bin];
+    ++azimuth_bins[std::clamp(static_cast<int>(std::floor(az + 180.0)), 0, 359)];
+    ++elevation_bins[std::clamp(static_cast<int>(std::floor((el + 90.0) / kElBinDeg)), 0,
+                                static_cast<int>(elevation_bins.size()) - 1)];
     if (sweep.has_intensity()) intensity_max = std::max(intensity_max, double(sweep.intensity[i]));
     ++points;
   }
   has_intensity = (sweeps == 0 || has_intensity) && sweep.has_intensity();
   ++sweeps;
+  // Quantiles of the elevation histogram (bin edges).
+  const double skip = 0.0005 * static_cast<double>(points);
+  double below = 0.0;
+  std::size_t lo = 0, hi = elevation_bins.size() - 1;
+  for (; lo < elevation_bins.size(); ++lo) {
+    below += static_cast<double>(elevation_bins[lo]);
+    if (below > skip) break;
+  }
+  double above = 0.0;
+  for (; hi > 0; --hi) {
+    above += static_cast<double>(elevation_bins[hi]);
+    if (above > skip) break;
+  }
+  if (points > 0) {
+    el_min_deg = -90.0 + lo * kElBinDeg;
+    el_max_deg = std::max(el_min_deg, -90.0 + (hi + 1) * kElBinDeg);
+  }
+}
+
+double DataExtent::row_spacing_deg() const noexcept {
+  const int first = static_cast<int>(std::lround((el_min_deg + 90.0) / kElBinDeg));
+  const int last = static_cast<int>(std::lround((el_max_deg + 90.0) / kElBinDeg));  // exclusive
+  for (int k = 5; k <= 100; ++k) {
+    const int rows = (last - first) / k;
+    if (rows < 1) return k * kElBinDeg;
+    std::vector<double> count(rows, 0.0);
+    double sum = 0.0;
+    for (int r = 0; r < rows; ++r) {
+      // From the top down, so a partial row (left out) is at the bottom.
+      for (int b = last - (r + 1) * k; b < last - r * k; ++b) count[r] += double(elevation_bins[b]);
+      sum += count[r];
+    }
+    if (*std::min_element(count.begin(), count.end()) >= 0.25 * sum / rows) return k * kElBinDeg;
+  }
+  return 100 * kElBinDeg;
 }
 
 double DataExtent::azimuth_coverage() const noexcept {
@@ -157,11 +188,23 @@ std::vector<double> find_laser_rows(const Sweep& sweep) {
     for (int k = 1; k <= 4 * half && i + k < bins; ++k) right = std::min(right, s[i + k]);
     if (left < 0.5 * s[i] && right < 0.5 * s[i]) peaks.push_back(i);
   }
-  // Peaks must hold most of the points (within +-2 bins of a peak) and be at least 4.
-  double held = 0.0;
-  for (int p : peaks)
+  // A ring holds a good share of the median ring's points (a stray return is no laser); the
+  // rings must hold most of the points (within +-2 bins of a peak) and be at least 4.
+  auto near_peak = [&](int p) {
+    double c = 0.0;
     for (int k = -2; k <= 2; ++k)
-      if (p + k >= 0 && p + k < bins) held += h[p + k];
+      if (p + k >= 0 && p + k < bins) c += h[p + k];
+    return c;
+  };
+  if (!peaks.empty()) {
+    std::vector<double> counts;
+    for (int p : peaks) counts.push_back(near_peak(p));
+    std::nth_element(counts.begin(), counts.begin() + counts.size() / 2, counts.end());
+    const double median = counts[counts.size() / 2];
+    std::erase_if(peaks, [&](int p) { return near_peak(p) < 0.2 * median; });
+  }
+  double held = 0.0;
+  for (int p : peaks) held += near_peak(p);
   if (peaks.size() < 4 || peaks.size() > 1024 || held < 0.6 * static_cast<double>(n)) return {};
   std::vector<double> rows;
   for (auto it = peaks.rbegin(); it != peaks.rend(); ++it) {
@@ -234,11 +277,12 @@ ProjectionConfig derive_projection(const DataExtent& extent, const ProjectionReq
     c.height = static_cast<int>(m);
     c.row_elevation_deg = rows_deg;
   } else {
-    // Default vertical resolution: the mean laser spacing when rings show, else 0.2 deg.
+    // Default vertical resolution: the mean laser spacing when rings show, else the finest
+    // spacing without empty rows.
     const double res_v = pick(rq.resolution_v_deg,
                               laser_rows.size() > 1
                                   ? (laser_rows.front() - laser_rows.back()) / (laser_rows.size() - 1)
-                                  : 0.2);
+                                  : extent.row_spacing_deg());
     if (!(res_v > 0.0)) throw ConfigError("--res-v", "must be > 0");
     const double span = extent.el_max_deg - extent.el_min_deg;
     c.fov_v_deg = pick(rq.fov_v_deg, std::min(180.0, span + res_v));
@@ -247,14 +291,15 @@ ProjectionConfig derive_projection(const DataExtent& extent, const ProjectionReq
     c.height = rq.height ? *rq.height
                          : std::max(1, static_cast<int>(std::lround(c.fov_v_deg / res_v)));
   }
-  // Default horizontal resolution: a laser's azimuth spacing when rings show (points per
-  // revolution per laser), else the vertical resolution.
-  double res_h = c.fov_v_deg / c.height;
-  if (laser_rows.size() > 1 && extent.sweeps > 0) {
-    const double per_laser = static_cast<double>(extent.points) / extent.sweeps /
-                             static_cast<double>(laser_rows.size());
-    res_h = 360.0 * extent.azimuth_coverage() / std::max(1.0, per_laser);
-  }
+  // Default horizontal resolution: a laser's azimuth spacing, points per revolution per laser
+  // (the lasers found, else as many as rows of the vertical resolution fit the extent).
+  const double lasers_seen =
+      laser_rows.size() > 1
+          ? static_cast<double>(laser_rows.size())
+          : std::max(1.0, (extent.el_max_deg - extent.el_min_deg) / (c.fov_v_deg / c.height));
+  const double per_laser = static_cast<double>(extent.points) /
+                           std::max<std::size_t>(1, extent.sweeps) / lasers_seen;
+  double res_h = 360.0 * extent.azimuth_coverage() / std::max(1.0, per_laser);
   res_h = pick(rq.resolution_h_deg, res_h);
   if (!(res_h > 0.0)) throw ConfigError("--res-h", "must be > 0");
   c.width = rq.width ? *rq.width

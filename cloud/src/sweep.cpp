@@ -29,7 +29,8 @@ bool same_layout(const SweepLayout& a, const SweepLayout& b) noexcept {
 std::string describe(const SweepLayout& layout) {
   std::string s = std::string(to_string(layout.format)) + " " + layout.encoding;
   for (const std::string& f : layout.fields) s += " " + f;
-  return s + " (" + std::to_string(layout.width) + " x " + std::to_string(layout.height) + ")";
+  if (layout.height <= 1) return s + " (unorganised)";
+  return s + " (organised " + std::to_string(layout.width) + " x " + std::to_string(layout.height) + ")";
 }
 
 SweepFile parse_kitti_bin(std::span<const std::byte> data, const std::string& name) {

@@ -53,7 +53,8 @@ struct ProjectionConfig {
 struct DataExtent {
   std::size_t sweeps = 0;
   std::size_t points = 0;
-  double el_min_deg = 0.0, el_max_deg = 0.0;  ///< elevation extent of the points
+  /// Elevation extent of the points, robust to stray returns: the 0.05% and 99.95% quantiles.
+  double el_min_deg = 0.0, el_max_deg = 0.0;
   double range_max_m = 0.0;
   double intensity_max = 0.0;
   bool has_intensity = false;  ///< every sweep added so far had intensity
@@ -64,9 +65,15 @@ struct DataExtent {
   /// covers less than a full turn.
   double azimuth_center_deg() const noexcept;
 
+  /// The finest even row spacing (degrees, 0.1 .. 2) at which every row inside the elevation
+  /// extent receives at least a quarter of the mean row's points: rows of a spinning lidar's
+  /// spacing without empty stripes between its lasers.
+  double row_spacing_deg() const noexcept;
+
   void add(const Sweep& sweep);
 
-  std::vector<std::uint64_t> azimuth_bins = std::vector<std::uint64_t>(360, 0);
+  std::vector<std::uint64_t> azimuth_bins = std::vector<std::uint64_t>(360, 0);  ///< 1 deg
+  std::vector<std::uint64_t> elevation_bins = std::vector<std::uint64_t>(9000, 0);  ///< 0.02 deg
 };
 
 /// The user's choices; unset fields are derived from the data.
