@@ -6,7 +6,9 @@ protocol: one valid message of every type (from tests/protocol/malformed/generat
           files of tests/protocol/malformed/ as raw streams;
 sequence: small valid range sequences (4 x 3 pixels) in fuzz/sequence.cpp's split format:
           with and without poses, lines/, a mask and intensity;
-plan:     the default scanner with the uniform plan, patched plans and raw plans.
+plan:     the default scanner with the uniform plan, patched plans and raw plans;
+sweep:    small PCD (ascii, binary, binary_compressed), PLY (ascii, binary) and KITTI .bin
+          files, behind fuzz/sweep.cpp's parser byte.
 Run: python3 fuzz/gen_corpus.py
 """
 import glob
@@ -115,7 +117,36 @@ def plan():
     out('plan', 'stepped', stepped + b'\x01' + struct.pack('<Hd', 10, 0.0))
 
 
+def lzf_literals(raw):
+    # LZF without back references: runs of up to 32 literals, each after a control byte L - 1.
+    return b''.join(bytes([len(raw[i:i + 32]) - 1]) + raw[i:i + 32] for i in range(0, len(raw), 32))
+
+
+def sweep():
+    pts = [(1.5, -2.0, 0.25, 0.5), (10.0, 3.0, -1.0, 0.0), (-4.0, 0.5, 2.0, 0.99)]
+    head = (b'VERSION 0.7\nFIELDS x y z intensity\nSIZE 4 4 4 4\nTYPE F F F F\nCOUNT 1 1 1 1\n'
+            b'WIDTH 3\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS 3\nDATA ')
+    rec = b''.join(struct.pack('<4f', *p) for p in pts)
+    soa = b''.join(struct.pack('<3f', *[p[f] for p in pts]) for f in range(4))
+    ascii_rows = b''.join(b'%g %g %g %g\n' % p for p in pts)
+    packed = lzf_literals(soa)
+    out('sweep', 'pcd_ascii', b'\x00' + head + b'ascii\n' + ascii_rows)
+    out('sweep', 'pcd_binary', b'\x00' + head + b'binary\n' + rec + bytes(16))
+    out('sweep', 'pcd_compressed', b'\x00' + head + b'binary_compressed\n' +
+        struct.pack('<II', len(packed), len(soa)) + packed)
+    organised = head.replace(b'WIDTH 3\nHEIGHT 1', b'WIDTH 1\nHEIGHT 3')
+    out('sweep', 'pcd_organised_nan', b'\x00' + organised + b'binary\n' + rec[:16] +
+        struct.pack('<4f', float('nan'), float('nan'), float('nan'), 0.0) + rec[32:])
+    ply = (b'ply\nformat %s 1.0\nelement vertex 3\nproperty float x\nproperty float y\n'
+           b'property float z\nproperty uchar intensity\nend_header\n')
+    out('sweep', 'ply_ascii', b'\x01' + ply % b'ascii' + b''.join(b'%g %g %g 7\n' % p[:3] for p in pts))
+    out('sweep', 'ply_binary', b'\x01' + ply % b'binary_little_endian' +
+        b''.join(struct.pack('<3fB', *p[:3], 7) for p in pts))
+    out('sweep', 'kitti', b'\x02' + rec)
+
+
 if __name__ == '__main__':
     protocol()
     sequence()
     plan()
+    sweep()

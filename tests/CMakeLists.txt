@@ -33,6 +33,8 @@ if(TARGET fovea)
   set_tests_properties(cli.bench_quick PROPERTIES TIMEOUT 300 LABELS cli)
   add_test(NAME cli.demo_quick COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/demo_test.sh $<TARGET_FILE:fovea>)
   set_tests_properties(cli.demo_quick PROPERTIES TIMEOUT 900 LABELS cli)
+  add_test(NAME cli.import COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/import_test.sh $<TARGET_FILE:fovea>)
+  set_tests_properties(cli.import PROPERTIES TIMEOUT 300 LABELS "cli;cloud")
 endif()
 
 # tests/apps/ drive the built fovea command as child processes.

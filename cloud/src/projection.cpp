@@ -292,11 +292,12 @@ ProjectionConfig derive_projection(const DataExtent& extent, const ProjectionReq
                          : std::max(1, static_cast<int>(std::lround(c.fov_v_deg / res_v)));
   }
   // Default horizontal resolution: a laser's azimuth spacing, points per revolution per laser
-  // (the lasers found, else as many as rows of the vertical resolution fit the extent).
+  // (the lasers found, else as many as rows of the data's own row spacing fit the extent; not
+  // the requested rows, so --res-v does not change the columns).
   const double lasers_seen =
       laser_rows.size() > 1
           ? static_cast<double>(laser_rows.size())
-          : std::max(1.0, (extent.el_max_deg - extent.el_min_deg) / (c.fov_v_deg / c.height));
+          : std::max(1.0, (extent.el_max_deg - extent.el_min_deg) / extent.row_spacing_deg());
   const double per_laser = static_cast<double>(extent.points) /
                            std::max<std::size_t>(1, extent.sweeps) / lasers_seen;
   double res_h = 360.0 * extent.azimuth_coverage() / std::max(1.0, per_laser);
