@@ -14,6 +14,7 @@ namespace {
 constexpr double kPi = std::numbers::pi;
 constexpr double kMaxCounts = 65535.0;
 constexpr int kMaxSide = 100000;
+constexpr double kMaxPixels = 5e7;
 
 double deg(double rad) { return rad * 180.0 / kPi; }
 double rad(double deg) { return deg * kPi / 180.0; }
@@ -28,6 +29,10 @@ void ProjectionConfig::validate() const {
                    90.0 - fov_v_deg / 2.0);
   require_in_range("projection.width", width, 1, kMaxSide);
   require_in_range("projection.height", height, 1, kMaxSide);
+  // A frame is a float image per channel: keep one within a few hundred megabytes.
+  if (static_cast<double>(width) * height > kMaxPixels)
+    throw ConfigError("projection.width", std::to_string(width) + " x " + std::to_string(height) +
+                                              " pixels: width x height must be at most 50,000,000");
   require_in_half_open("projection.range_unit_m", range_unit_m, 0.0, 1e6);
   require_in_half_open("projection.max_range_m", max_range_m, 0.0, kMaxCounts * range_unit_m);
   require_in_half_open("projection.intensity_full_scale", intensity_full_scale, 0.0, 1e30);

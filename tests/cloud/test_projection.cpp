@@ -147,6 +147,9 @@ TEST(Projection, BadConfigsNameTheirField) {
   c = degree_grid();
   c.width = 0;
   expect_field(c, "projection.width");
+  c.width = 100000;
+  c.height = 1000;
+  expect_field(c, "projection.width");  // too many pixels
   c = degree_grid();
   c.el_center_deg = 80;  // 80 + 15 > 90
   expect_field(c, "projection.el_center_deg");

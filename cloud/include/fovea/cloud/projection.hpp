@@ -35,7 +35,7 @@ struct ProjectionConfig {
   double az_center_deg = 0.0;  ///< [-180, 180]
   double el_center_deg = 0.0;  ///< the field must stay within +-90 deg of elevation
   int width = 360;             ///< columns, 1 .. 100,000
-  int height = 64;             ///< rows, 1 .. 100,000
+  int height = 64;             ///< rows, 1 .. 100,000; width x height at most 50,000,000
   /// Empty: evenly spaced rows. Otherwise `height` row elevations (degrees, top first,
   /// non-increasing, inside the field), written to lines/ for every frame.
   std::vector<double> row_elevation_deg;
