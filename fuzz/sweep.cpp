@@ -40,6 +40,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     if (s.points.empty()) fail("a parsed sweep without points");
     if (static_cast<std::uint64_t>(f.layout.width) * f.layout.height != s.points.size())
       fail("point count differs from the layout");
+    if (s.has_ring() && s.ring.size() != s.points.size()) fail("ring count differs from the point count");
     if (s.has_intensity() && s.intensity.size() != s.points.size())
       fail("intensity count differs from the point count");
     for (const auto& p : s.points) {

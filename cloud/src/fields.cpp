@@ -13,8 +13,8 @@ namespace {
 
 constexpr std::array<std::string_view, 4> kIntensityNames = {"intensity", "reflectance",
                                                              "reflectivity", "i"};
-constexpr std::array<std::string_view, 15> kIgnoredNames = {
-    "ring",      "t",        "time",     "timestamp", "label",  "rgb",   "rgba", "normal_x",
+constexpr std::array<std::string_view, 14> kIgnoredNames = {
+    "t",         "time",     "timestamp", "label",  "rgb",   "rgba", "normal_x",
     "normal_y",  "normal_z", "curvature", "ambient",  "range",  "noise", "_"};
 
 template <typename T>
@@ -43,6 +43,13 @@ Roles assign_roles(const std::vector<Field>& fields, const std::string& name) {
       continue;
     }
     bool known = false;
+    if (f.name == "ring") {
+      if (roles.ring >= 0) throw FormatError(name, "field 'ring' appears twice");
+      if (f.count != 1)
+        throw FormatError(name, "field 'ring' has count " + std::to_string(f.count) + ", must be 1");
+      roles.ring = static_cast<int>(k);
+      continue;
+    }
     for (std::string_view n : kIntensityNames) {
       if (f.name == n) {
         known = true;
@@ -58,7 +65,7 @@ Roles assign_roles(const std::vector<Field>& fields, const std::string& name) {
     if (!known)
       throw FormatError(name, "unknown field '" + f.name +
                                   "' (known: x y z, intensity/reflectance/reflectivity/i, and "
-                                  "ignored ring t time timestamp label rgb rgba normal_x normal_y "
+                                  "ring, and ignored t time timestamp label rgb rgba normal_x normal_y "
                                   "normal_z curvature ambient range noise _)");
   }
   if (roles.x < 0 || roles.y < 0 || roles.z < 0)
@@ -150,6 +157,19 @@ void store_point(Sweep& sweep, std::size_t index, double x, double y, double z, 
       throw FormatError(name, "point " + std::to_string(index) + " has a non-finite intensity");
     sweep.intensity[index] = static_cast<float>(std::clamp(intensity, -1e30, 1e30));
   }
+}
+
+void store_ring(Sweep& sweep, std::size_t index, double ring, const std::string& name) {
+  if (!(ring >= 0.0 && ring <= 65535.0 && ring == std::floor(ring)))
+    throw FormatError(name, "point " + std::to_string(index) +
+                                " has ring " + std::to_string(ring) + " (a whole number 0 .. 65535)");
+  sweep.ring[index] = static_cast<std::uint16_t>(ring);
+}
+
+void resize_sweep(Sweep& sweep, std::size_t n, const Roles& roles) {
+  sweep.points.resize(n);
+  if (roles.intensity >= 0) sweep.intensity.resize(n);
+  if (roles.ring >= 0) sweep.ring.resize(n);
 }
 
 bool all_zero(std::span<const std::byte> bytes) noexcept {

@@ -25,7 +25,7 @@ struct Field {
 
 /// Where x, y, z and intensity are among the fields (index into the field list; -1 = absent).
 struct Roles {
-  int x = -1, y = -1, z = -1, intensity = -1;
+  int x = -1, y = -1, z = -1, intensity = -1, ring = -1;
 };
 
 /// Assigns roles and checks the field list: x, y, z present once with count 1, every other
@@ -49,6 +49,12 @@ std::string field_text(const Field& field);
 /// `allow_nan_point`: an all-NaN point (an organised cloud's "no return") is kept as NaN.
 void store_point(Sweep& sweep, std::size_t index, double x, double y, double z, double intensity,
                  bool allow_nan_point, const std::string& name);
+
+/// Stores point `index`'s laser index, checking it is a whole number in 0 .. 65535.
+void store_ring(Sweep& sweep, std::size_t index, double ring, const std::string& name);
+
+/// Sizes the sweep's vectors for `n` points and the roles present.
+void resize_sweep(Sweep& sweep, std::size_t n, const Roles& roles);
 
 /// True when every byte of `bytes` is zero.
 bool all_zero(std::span<const std::byte> bytes) noexcept;

@@ -155,10 +155,7 @@ SweepFile parse_pcd(std::span<const std::byte> data, const std::string& name) {
   out.layout.height = static_cast<std::uint32_t>(h.height);
 
   const auto body = data.subspan(pos);
-  auto resize = [&] {
-    out.sweep.points.resize(n);
-    if (roles.intensity >= 0) out.sweep.intensity.resize(n);
-  };
+  auto resize = [&] { detail::resize_sweep(out.sweep, n, roles); };
   auto value = [&](const std::byte* rec, int role) {
     return role < 0 ? 0.0 : detail::read_scalar(rec + h.fields[role].offset, h.fields[role]);
   };
@@ -201,6 +198,7 @@ SweepFile parse_pcd(std::span<const std::byte> data, const std::string& name) {
       auto get = [&](int role) { return role < 0 ? 0.0 : v[role]; };
       detail::store_point(out.sweep, point, get(roles.x), get(roles.y), get(roles.z),
                           get(roles.intensity), organised, name);
+      if (roles.ring >= 0) detail::store_ring(out.sweep, point, get(roles.ring), name);
       ++point;
     }
     if (point != n)
@@ -226,6 +224,7 @@ SweepFile parse_pcd(std::span<const std::byte> data, const std::string& name) {
       const std::byte* rec = body.data() + i * record;
       detail::store_point(out.sweep, i, value(rec, roles.x), value(rec, roles.y),
                           value(rec, roles.z), value(rec, roles.intensity), organised, name);
+      if (roles.ring >= 0) detail::store_ring(out.sweep, i, value(rec, roles.ring), name);
     }
     return out;
   }
@@ -270,9 +269,11 @@ SweepFile parse_pcd(std::span<const std::byte> data, const std::string& name) {
       return detail::read_scalar(raw.data() + start[role] + i * f.size * f.count, f);
     };
     resize();
-    for (std::size_t i = 0; i < n; ++i)
+    for (std::size_t i = 0; i < n; ++i) {
       detail::store_point(out.sweep, i, get(i, roles.x), get(i, roles.y), get(i, roles.z),
                           get(i, roles.intensity), organised, name);
+      if (roles.ring >= 0) detail::store_ring(out.sweep, i, get(i, roles.ring), name);
+    }
     return out;
   }
   throw FormatError(name, "unsupported DATA '" + h.data.substr(0, 40) +

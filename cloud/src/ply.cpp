@@ -126,8 +126,7 @@ SweepFile parse_ply(std::span<const std::byte> data, const std::string& name) {
                                   " bytes after the vertices are not zero padding (header/size "
                                   "mismatch?)");
     out.padding_bytes = tail.size();
-    out.sweep.points.resize(n);
-    if (roles.intensity >= 0) out.sweep.intensity.resize(n);
+    detail::resize_sweep(out.sweep, n, roles);
     auto value = [&](const std::byte* rec, int role) {
       return role < 0 ? 0.0 : detail::read_scalar(rec + fields[role].offset, fields[role]);
     };
@@ -135,6 +134,7 @@ SweepFile parse_ply(std::span<const std::byte> data, const std::string& name) {
       const std::byte* rec = body.data() + i * record;
       detail::store_point(out.sweep, i, value(rec, roles.x), value(rec, roles.y),
                           value(rec, roles.z), value(rec, roles.intensity), false, name);
+      if (roles.ring >= 0) detail::store_ring(out.sweep, i, value(rec, roles.ring), name);
     }
     return out;
   }
@@ -143,8 +143,7 @@ SweepFile parse_ply(std::span<const std::byte> data, const std::string& name) {
     throw FormatError(name, "truncated: " + std::to_string(body.size()) +
                                 " bytes of ascii data cannot hold " + std::to_string(n) +
                                 " vertices");
-  out.sweep.points.resize(n);
-  if (roles.intensity >= 0) out.sweep.intensity.resize(n);
+  detail::resize_sweep(out.sweep, n, roles);
   std::vector<double> v(fields.size());
   std::size_t point = 0, line_no = 0;
   while (next_line(line)) {
@@ -165,6 +164,7 @@ SweepFile parse_ply(std::span<const std::byte> data, const std::string& name) {
     auto get = [&](int role) { return role < 0 ? 0.0 : v[role]; };
     detail::store_point(out.sweep, point, get(roles.x), get(roles.y), get(roles.z),
                         get(roles.intensity), false, name);
+    if (roles.ring >= 0) detail::store_ring(out.sweep, point, get(roles.ring), name);
     ++point;
   }
   if (point != n)

@@ -160,7 +160,34 @@ double DataExtent::azimuth_center_deg() const noexcept {
   return c;
 }
 
+namespace {
+
+// One row per laser index of a "ring" field: the median elevation of its points, top first.
+std::vector<double> rows_from_ring_field(const Sweep& sweep) {
+  std::vector<std::vector<double>> by_ring(65536);
+  for (std::size_t i = 0; i < sweep.points.size(); ++i) {
+    const Eigen::Vector3d p = sweep.points[i].cast<double>();
+    if (!p.allFinite() || p.norm() <= 0.0) continue;
+    by_ring[sweep.ring[i]].push_back(deg(std::atan2(p.z(), std::hypot(p.x(), p.y()))));
+  }
+  std::vector<double> rows;
+  for (std::vector<double>& e : by_ring) {
+    if (e.empty()) continue;
+    std::nth_element(e.begin(), e.begin() + e.size() / 2, e.end());
+    rows.push_back(e[e.size() / 2]);
+  }
+  std::sort(rows.begin(), rows.end(), std::greater<double>());
+  // Two rings at one elevation are one row to the projection (rows must decrease).
+  rows.erase(std::unique(rows.begin(), rows.end(),
+                         [](double a, double b) { return std::abs(a - b) < 1e-6; }),
+             rows.end());
+  return rows;
+}
+
+}  // namespace
+
 std::vector<double> find_laser_rows(const Sweep& sweep) {
+  if (sweep.has_ring()) return rows_from_ring_field(sweep);
   // Elevation histogram in fine bins; a laser is a peak holding many points, its neighbours on
   // both sides within the smallest laser spacing dropping well below it.
   constexpr double kBinDeg = 0.02;

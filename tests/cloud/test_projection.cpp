@@ -265,3 +265,51 @@ TEST(Projection, ContradictoryRequestsAreErrors) {
 
 }  // namespace
 }  // namespace fovea::test
+
+namespace fovea::test {
+namespace {
+
+TEST(Projection, ARingFieldGivesTheLaserRowsWhereElevationsOverlap) {
+  // 8 lasers 0.3 deg apart whose apparent elevation spreads over 0.6 deg (as a laser offset from
+  // the origin spreads it with range): the histogram shows no rings, the ring field does.
+  std::string data;
+  std::size_t n = 0;
+  for (int laser = 0; laser < 8; ++laser) {
+    for (int k = 0; k < 720; ++k) {
+      const double range = 3.0 + (k % 40);
+      const double el = 1.0 - 0.3 * laser + 0.6 * (k % 41) / 40.0;
+      const TestPoint p = at(-179.75 + 0.5 * k, el, range);
+      const float v[3] = {p.x, p.y, p.z};
+      data.append(reinterpret_cast<const char*>(v), 12);
+      const std::uint16_t ring = static_cast<std::uint16_t>(7 - laser);  // any numbering
+      data.append(reinterpret_cast<const char*>(&ring), 2);
+      ++n;
+    }
+  }
+  const std::string text = pcd_header(n, "binary", "x y z ring", "4 4 4 2", "F F F U", "1 1 1 1") + data;
+  const cloud::SweepFile f = cloud::parse_pcd(bytes(text), "rings.pcd");
+  ASSERT_TRUE(f.sweep.has_ring());
+  EXPECT_EQ(f.sweep.ring[0], 7);
+  const std::vector<double> rows = cloud::find_laser_rows(f.sweep);
+  ASSERT_EQ(rows.size(), 8u);
+  // Each ring's median elevation: its base plus half the spread.
+  for (int laser = 0; laser < 8; ++laser)
+    EXPECT_NEAR(rows[laser], 1.3 - 0.3 * laser, 0.02) << laser;
+  cloud::Sweep no_ring = f.sweep;
+  no_ring.ring.clear();
+  EXPECT_TRUE(cloud::find_laser_rows(no_ring).empty());
+}
+
+TEST(Projection, ARingFieldMustHoldWholeNumbers) {
+  const std::string text =
+      pcd_header(1, "ascii", "x y z ring", "4 4 4 4", "F F F F", "1 1 1 1") + "1 2 3 1.5\n";
+  try {
+    cloud::parse_pcd(bytes(text), "r.pcd");
+    ADD_FAILURE() << "no error";
+  } catch (const FormatError& e) {
+    EXPECT_NE(std::string(e.what()).find("point 0 has ring 1.5"), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace fovea::test

@@ -81,7 +81,7 @@ TEST(SweepFormats, PcdZeroPaddingIsAcceptedAndCounted) {
 }
 
 TEST(SweepFormats, OtherTypesAndIgnoredFieldsAreRead) {
-  // x as double, y as int16, z as uint8, intensity as uint8, ring (ignored) as uint16 x 2.
+  // x as double, y as int16, z as uint8, intensity as uint8, label (ignored) as uint16 x 2.
   std::string data;
   auto put = [&](const auto v) {
     data.append(reinterpret_cast<const char*>(&v), sizeof v);
@@ -93,7 +93,7 @@ TEST(SweepFormats, OtherTypesAndIgnoredFieldsAreRead) {
   put(std::uint16_t{1});
   put(std::uint16_t{2});
   const std::string text =
-      pcd_header(1, "binary", "x y z intensity ring", "8 2 1 1 2", "F I U U U", "1 1 1 1 2") + data;
+      pcd_header(1, "binary", "x y z intensity label", "8 2 1 1 2", "F I U U U", "1 1 1 1 2") + data;
   TempDir dir;
   const SweepFile f = read_text_file(dir, "t.pcd", text);
   ASSERT_EQ(f.sweep.points.size(), 1u);
@@ -101,7 +101,8 @@ TEST(SweepFormats, OtherTypesAndIgnoredFieldsAreRead) {
   EXPECT_FLOAT_EQ(f.sweep.points[0].y(), -3.0f);
   EXPECT_FLOAT_EQ(f.sweep.points[0].z(), 7.0f);
   EXPECT_FLOAT_EQ(f.sweep.intensity[0], 200.0f);
-  EXPECT_EQ(f.layout.fields.back(), "ring:U2x2");
+  EXPECT_EQ(f.layout.fields.back(), "label:U2x2");
+  EXPECT_FALSE(f.sweep.has_ring());
 }
 
 TEST(SweepFormats, WithoutIntensityTheSweepHasNone) {

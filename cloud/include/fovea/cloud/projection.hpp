@@ -97,9 +97,9 @@ struct ProjectionRequest {
 ProjectionConfig derive_projection(const DataExtent& extent, const ProjectionRequest& request,
                                    const std::vector<double>& laser_rows = {});
 
-/// Elevations (degrees, top first) of the distinct lasers of a spinning lidar, found as the
-/// peaks of the points' elevation histogram. Empty when the sweep shows no clear rings (then
-/// evenly spaced rows are the only choice).
+/// Elevations (degrees, top first) of the distinct lasers of a spinning lidar: with a ring
+/// field, each ring's median elevation; otherwise the peaks of the points' elevation histogram.
+/// Empty when the sweep shows no clear rings (then evenly spaced rows are the only choice).
 std::vector<double> find_laser_rows(const Sweep& sweep);
 
 /// Counts of one projected sweep.

@@ -5,8 +5,8 @@
 // may come from any source (files here, MCAP PointCloud2 messages elsewhere).
 //
 // Fields: x, y, z are required (any numeric type). "intensity", "reflectance", "reflectivity"
-// or "i" is the intensity (the first present). Fields known to be harmless are read past and
-// ignored: ring, t, time, timestamp, label, rgb, rgba, normal_x/y/z, curvature, ambient, range,
+// or "i" is the intensity (the first present); "ring" (whole numbers 0 .. 65535) the laser
+// index. Fields known to be harmless are read past and ignored: t, time, timestamp, label, rgb, rgba, normal_x/y/z, curvature, ambient, range,
 // noise, and PCL's padding fields "_". Any other field is an error naming it.
 // Every violation is a FormatError naming the file (or the `name` given to a parser) and what
 // is wrong: truncated data, header/size mismatch, non-finite coordinates, unknown fields,
@@ -32,10 +32,13 @@ struct Sweep {
   /// Empty, or one value per point, as stored (a source's own scale: KITTI 0..1, Velodyne
   /// 0..255, ...); the projection maps it to [0, 1].
   std::vector<float> intensity;
+  /// Empty, or one laser index per point (a "ring" field, as Velodyne and Ouster drivers write).
+  std::vector<std::uint16_t> ring;
   /// The sweep's time in seconds, when the source has one.
   std::optional<double> time_s;
 
   bool has_intensity() const noexcept { return !intensity.empty(); }
+  bool has_ring() const noexcept { return !ring.empty(); }
 };
 
 enum class SweepFormat { pcd, ply, kitti_bin };
