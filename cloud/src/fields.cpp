@@ -137,7 +137,10 @@ bool parse_token(std::string_view token, const Field& f, double& value) noexcept
 std::string field_text(const Field& f) {
   const char kind = f.kind == Scalar::float_ ? 'F' : f.kind == Scalar::int_ ? 'I' : 'U';
   std::string s = f.name + ":" + kind + std::to_string(f.size);
-  if (f.count != 1) s += "x" + std::to_string(f.count);
+  if (f.count != 1) {
+    s += 'x';
+    s += std::to_string(f.count);
+  }
   return s;
 }
 
