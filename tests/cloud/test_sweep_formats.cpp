@@ -248,3 +248,35 @@ TEST(SweepLayouts, UnorganisedSweepsMayDifferInSizeOnly) {
 
 }  // namespace
 }  // namespace fovea::test
+
+namespace fovea::test {
+namespace {
+
+std::string organised_pcd(int width, int height, const std::vector<TestPoint>& pts) {
+  std::string h = pcd_header(pts.size(), "binary");
+  h.replace(h.find("WIDTH " + std::to_string(pts.size())), 6 + std::to_string(pts.size()).size(),
+            "WIDTH " + std::to_string(width));
+  h.replace(h.find("HEIGHT 1"), 8, "HEIGHT " + std::to_string(height));
+  return h + records(pts);
+}
+
+TEST(SweepLayouts, OrganisedCloudsKeepNanNoReturnsAndMustMatchInSize) {
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  const std::vector<TestPoint> pts = {{1, 2, 3, 0.5f}, {nan, nan, nan, 0}, {4, 5, 6, 0.5f},
+                                      {7, 8, 9, 0.5f}};
+  const SweepFile a = cloud::parse_pcd(bytes(organised_pcd(2, 2, pts)), "a.pcd");
+  ASSERT_EQ(a.sweep.points.size(), 4u);
+  EXPECT_TRUE(std::isnan(a.sweep.points[1].x()));
+  EXPECT_EQ(a.layout.height, 2u);
+  const SweepFile b = cloud::parse_pcd(bytes(organised_pcd(4, 1, {pts[0], pts[2], pts[3], pts[0]})), "b.pcd");
+  const SweepFile c = cloud::parse_pcd(bytes(organised_pcd(1, 4, pts)), "c.pcd");
+  EXPECT_FALSE(cloud::same_layout(a.layout, b.layout));  // organised vs unorganised
+  EXPECT_FALSE(cloud::same_layout(a.layout, c.layout));  // 2 x 2 vs 1 x 4
+  EXPECT_TRUE(cloud::same_layout(a.layout, a.layout));
+  // A partly NaN point is an error even in an organised cloud.
+  const std::vector<TestPoint> half = {{1, 2, 3, 0}, {nan, 1, 1, 0}, {1, 1, 1, 0}, {1, 1, 1, 0}};
+  EXPECT_THROW(cloud::parse_pcd(bytes(organised_pcd(2, 2, half)), "d.pcd"), FormatError);
+}
+
+}  // namespace
+}  // namespace fovea::test
