@@ -88,10 +88,11 @@ void add_import_command(CLI::App& app) {
   cmd->add_option("--height", r.height, "rows, evenly spaced (default: fov-v / res-v)");
   cmd->add_option("--res-h", r.resolution_h_deg, "degrees per column, instead of --width");
   cmd->add_option("--res-v", r.resolution_v_deg,
-                  "degrees per row, instead of --height (default: the mean laser spacing, else 0.2)");
+                  "degrees per row, instead of --height (default: the mean laser spacing, else the "
+                  "finest spacing that leaves no row nearly empty)");
   cmd->add_option("--rows", r.rows,
-                  "even: evenly spaced rows; lasers: one row per laser ring found in the data, "
-                  "its elevation in lines/")
+                  "even: evenly spaced rows; lasers: one row per laser (from a ring field, else "
+                  "the rings of the elevation histogram), its elevation in lines/")
       ->capture_default_str();
   cmd->add_option("--range-unit", r.range_unit_m,
                   "metres per PNG count (default: 1, 2, 5 x 10^k mm fitting the largest range)");
