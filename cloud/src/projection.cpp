@@ -481,10 +481,9 @@ io::SequenceMeta writer_meta(const Projector& projector, const SequenceOptions& 
 }  // namespace
 
 SweepSequenceWriter::SweepSequenceWriter(const std::filesystem::path& folder,
-                                         const Projector& projector,
-                                         const SequenceOptions& options)
-    : projector_(projector),
-      writer_(folder, writer_meta(projector, options),
+                                         Projector projector, const SequenceOptions& options)
+    : projector_(std::move(projector)),
+      writer_(folder, writer_meta(projector_, options),
               io::WriterOptions{options.overwrite, options.intensity_bits}) {}
 
 ProjectionStats SweepSequenceWriter::write(const Sweep& sweep,

@@ -174,3 +174,41 @@ TEST(Trajectory, PosesAndTimestampErrors) {
 
 }  // namespace
 }  // namespace fovea::test
+
+namespace fovea::test {
+namespace {
+
+TEST(SweepSequenceWriter, WritesSweepsFromAnySourceWithPoses) {
+  TempDir dir;
+  cloud::ProjectionConfig c;
+  c.fov_h_deg = 90;
+  c.fov_v_deg = 30;
+  c.width = 90;
+  c.height = 30;
+  c.max_range_m = 50;
+  cloud::SequenceOptions o;
+  o.name = "from-memory";
+  o.frame_rate_hz = 20;
+  cloud::SweepSequenceWriter w(dir / "seq", cloud::Projector(c), o);
+  for (int k = 0; k < 2; ++k) {
+    cloud::Sweep s;
+    const TestPoint p = at(0.5 + k, 0.5, 10 + k);
+    s.points.emplace_back(p.x, p.y, p.z);
+    StampedPose pose;
+    pose.time_s = 0.05 * k;
+    pose.world_from_sensor.translation() = Eigen::Vector3d(k, 0, 0);
+    const cloud::ProjectionStats st = w.write(s, pose);
+    EXPECT_EQ(st.projected, 1u);
+  }
+  w.finish();
+  const io::RangeSequenceReader r(dir / "seq");
+  EXPECT_EQ(r.meta().name, "from-memory");
+  EXPECT_EQ(r.meta().frames, 2u);
+  EXPECT_FALSE(r.has_intensity());
+  ASSERT_TRUE(r.has_poses());
+  EXPECT_NEAR(r.poses()[1].world_from_sensor.translation().x(), 1.0, 1e-12);
+  EXPECT_NEAR(r.read(1).range_m(14, 43), 11.0, 1e-3);  // azimuth 1.5 deg: column 43
+}
+
+}  // namespace
+}  // namespace fovea::test

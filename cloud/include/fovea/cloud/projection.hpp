@@ -160,7 +160,7 @@ struct SequenceOptions {
 class SweepSequenceWriter {
  public:
   /// Throws ConfigError (bad options) or FormatError (folder) as io's writer does.
-  SweepSequenceWriter(const std::filesystem::path& folder, const Projector& projector,
+  SweepSequenceWriter(const std::filesystem::path& folder, Projector projector,
                       const SequenceOptions& options);
   /// Projects and writes the next sweep; `pose` is world_from_sensor at the sweep's time.
   ProjectionStats write(const Sweep& sweep, const std::optional<StampedPose>& pose = {});
@@ -169,7 +169,7 @@ class SweepSequenceWriter {
   std::uint32_t written() const noexcept { return writer_.written(); }
 
  private:
-  const Projector& projector_;
+  Projector projector_;
   io::RangeSequenceWriter writer_;
 };
 
