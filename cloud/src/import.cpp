@@ -55,11 +55,13 @@ ImportSummary import_folder(const fs::path& source, const fs::path& destination,
 
   // Pass 1: every sweep parses, all share the first one's layout; measure the data.
   std::vector<double> laser_rows;
+  std::vector<int> ring_rows;
   for (std::size_t k = 0; k < s.sweeps; ++k) {
     const SweepFile f = read_sweep(folder.files[k]);
     if (k == 0) {
       s.layout = f.layout;
       laser_rows = find_laser_rows(f.sweep);
+      ring_rows = find_ring_rows(f.sweep, laser_rows);
     } else if (!same_layout(f.layout, s.layout)) {
       throw FormatError(folder.files[k].string(),
                         "layout " + describe(f.layout) + " differs from the first sweep's (" +
@@ -76,7 +78,7 @@ ImportSummary import_folder(const fs::path& source, const fs::path& destination,
   s.laser_rows_found = laser_rows.size();
   if (s.extent.points == 0)
     throw FormatError(source.string(), "no sweep holds a point with a positive finite range");
-  s.projection = derive_projection(s.extent, o.projection, laser_rows);
+  s.projection = derive_projection(s.extent, o.projection, laser_rows, ring_rows);
 
   // Pass 2: project and write.
   const Projector projector(s.projection);

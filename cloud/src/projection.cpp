@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numbers>
 #include <stdexcept>
 
@@ -36,6 +37,13 @@ void ProjectionConfig::validate() const {
   require_in_half_open("projection.range_unit_m", range_unit_m, 0.0, 1e6);
   require_in_half_open("projection.max_range_m", max_range_m, 0.0, kMaxCounts * range_unit_m);
   require_in_half_open("projection.intensity_full_scale", intensity_full_scale, 0.0, 1e30);
+  if (!ring_row.empty() && row_elevation_deg.empty())
+    throw ConfigError("projection.ring_row", "needs row_elevation_deg (rows per laser)");
+  for (std::size_t r = 0; r < ring_row.size(); ++r)
+    if (ring_row[r] < -1 || ring_row[r] >= height)
+      throw ConfigError("projection.ring_row", "ring " + std::to_string(r) + " -> row " +
+                                                   std::to_string(ring_row[r]) +
+                                                   ": must be -1 or in [0, height)");
   if (!row_elevation_deg.empty()) {
     if (row_elevation_deg.size() != static_cast<std::size_t>(height))
       throw ConfigError("projection.row_elevation_deg",
@@ -162,20 +170,31 @@ double DataExtent::azimuth_center_deg() const noexcept {
 
 namespace {
 
-// One row per laser index of a "ring" field: the median elevation of its points, top first.
-std::vector<double> rows_from_ring_field(const Sweep& sweep) {
+// The median elevation (degrees) of each laser index of a "ring" field; NaN where absent.
+std::vector<double> ring_medians(const Sweep& sweep) {
   std::vector<std::vector<double>> by_ring(65536);
+  int top = -1;
   for (std::size_t i = 0; i < sweep.points.size(); ++i) {
     const Eigen::Vector3d p = sweep.points[i].cast<double>();
     if (!p.allFinite() || p.norm() <= 0.0) continue;
     by_ring[sweep.ring[i]].push_back(deg(std::atan2(p.z(), std::hypot(p.x(), p.y()))));
+    top = std::max(top, static_cast<int>(sweep.ring[i]));
   }
-  std::vector<double> rows;
-  for (std::vector<double>& e : by_ring) {
+  std::vector<double> medians(top + 1, std::numeric_limits<double>::quiet_NaN());
+  for (int r = 0; r <= top; ++r) {
+    std::vector<double>& e = by_ring[r];
     if (e.empty()) continue;
     std::nth_element(e.begin(), e.begin() + e.size() / 2, e.end());
-    rows.push_back(e[e.size() / 2]);
+    medians[r] = e[e.size() / 2];
   }
+  return medians;
+}
+
+// One row per laser index of a "ring" field: the median elevation of its points, top first.
+std::vector<double> rows_from_ring_field(const Sweep& sweep) {
+  std::vector<double> rows;
+  for (double m : ring_medians(sweep))
+    if (!std::isnan(m)) rows.push_back(m);
   std::sort(rows.begin(), rows.end(), std::greater<double>());
   // Two rings at one elevation are one row to the projection (rows must decrease).
   rows.erase(std::unique(rows.begin(), rows.end(),
@@ -185,6 +204,20 @@ std::vector<double> rows_from_ring_field(const Sweep& sweep) {
 }
 
 }  // namespace
+
+std::vector<int> find_ring_rows(const Sweep& sweep, const std::vector<double>& rows_deg) {
+  if (!sweep.has_ring() || rows_deg.empty()) return {};
+  const std::vector<double> medians = ring_medians(sweep);
+  std::vector<int> out(medians.size(), -1);
+  for (std::size_t r = 0; r < medians.size(); ++r) {
+    if (std::isnan(medians[r])) continue;
+    std::size_t best = 0;
+    for (std::size_t i = 1; i < rows_deg.size(); ++i)
+      if (std::abs(rows_deg[i] - medians[r]) < std::abs(rows_deg[best] - medians[r])) best = i;
+    out[r] = static_cast<int>(best);
+  }
+  return out;
+}
 
 std::vector<double> find_laser_rows(const Sweep& sweep) {
   if (sweep.has_ring()) return rows_from_ring_field(sweep);
@@ -271,7 +304,8 @@ double nice_range_unit(double range_m) {
 }  // namespace
 
 ProjectionConfig derive_projection(const DataExtent& extent, const ProjectionRequest& rq,
-                                   const std::vector<double>& laser_rows) {
+                                   const std::vector<double>& laser_rows,
+                                   const std::vector<int>& ring_rows) {
   if (rq.width && rq.resolution_h_deg)
     throw ConfigError("--width", "give either --width or --res-h, not both");
   if (rq.height && rq.resolution_v_deg)
@@ -308,6 +342,7 @@ ProjectionConfig derive_projection(const DataExtent& extent, const ProjectionReq
     c.el_center_deg = (top + bottom) / 2.0;
     c.height = static_cast<int>(m);
     c.row_elevation_deg = rows_deg;
+    c.ring_row = ring_rows;
   } else {
     // Default vertical resolution: the mean laser spacing when rings show, else the finest
     // spacing without empty rows.
@@ -433,6 +468,10 @@ ProjectedSweep Projector::project(const Sweep& sweep) const {
       ++s.outside;
       continue;
     }
+    // A listed laser's point goes to its laser's row (the column is as pixel_of found it).
+    if (sweep.has_ring() && sweep.ring[i] < config_.ring_row.size() &&
+        config_.ring_row[sweep.ring[i]] >= 0)
+      row = config_.ring_row[sweep.ring[i]];
     float& px = f.range_m(row, col);
     if (px == 0.0f) {
       ++s.projected;

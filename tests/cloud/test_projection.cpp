@@ -164,6 +164,9 @@ TEST(Projection, BadConfigsNameTheirField) {
   c.row_elevation_deg = {20.0, 2.0};
   expect_field(c, "projection.row_elevation_deg");  // outside the field
   c = degree_grid();
+  c.ring_row = {0, 1};
+  expect_field(c, "projection.ring_row");  // without rows per laser
+  c = degree_grid();
   c.intensity_full_scale = 0;
   expect_field(c, "projection.intensity_full_scale");
   EXPECT_THROW(cloud::Projector{c}, ConfigError);
@@ -298,6 +301,28 @@ TEST(Projection, ARingFieldGivesTheLaserRowsWhereElevationsOverlap) {
   cloud::Sweep no_ring = f.sweep;
   no_ring.ring.clear();
   EXPECT_TRUE(cloud::find_laser_rows(no_ring).empty());
+
+  // With rows per laser, a point goes to its ring's row, not to the row nearest its elevation.
+  const std::vector<int> ring_rows = cloud::find_ring_rows(f.sweep, rows);
+  ASSERT_EQ(ring_rows.size(), 8u);
+  EXPECT_EQ(ring_rows[7], 0);  // laser 0 (the top) is ring 7
+  EXPECT_EQ(ring_rows[4], 3);
+  cloud::DataExtent e;
+  e.add(f.sweep);
+  cloud::ProjectionRequest rq;
+  rq.rows = "lasers";
+  const cloud::Projector p(cloud::derive_projection(e, rq, rows, ring_rows));
+  cloud::Sweep one;
+  const TestPoint q = at(0.25, 1.0, 10.0);  // nearest row by elevation: 1 (1.0 deg)
+  one.points.emplace_back(q.x, q.y, q.z);
+  one.ring = {4};
+  cv::Point at_ring, at_elevation;
+  cv::minMaxLoc(p.project(one).frame.range_m, nullptr, nullptr, nullptr, &at_ring);
+  EXPECT_EQ(at_ring.y, 3);
+  one.ring.clear();
+  cv::minMaxLoc(p.project(one).frame.range_m, nullptr, nullptr, nullptr, &at_elevation);
+  EXPECT_EQ(at_elevation.y, 1);
+  EXPECT_EQ(at_elevation.x, at_ring.x);
 }
 
 TEST(Projection, ARingFieldMustHoldWholeNumbers) {

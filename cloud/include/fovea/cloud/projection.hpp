@@ -39,6 +39,10 @@ struct ProjectionConfig {
   /// Empty: evenly spaced rows. Otherwise `height` row elevations (degrees, top first,
   /// non-increasing, inside the field), written to lines/ for every frame.
   std::vector<double> row_elevation_deg;
+  /// With row_elevation_deg: the row of each laser index of a sweep's ring field (-1: none), so
+  /// a point goes to its laser's row even where an offset laser's near returns look nearer to
+  /// another row's elevation. Empty, or a point without a listed ring: the nearest row.
+  std::vector<int> ring_row;
   double range_unit_m = 0.001;  ///< metres per count, > 0
   double max_range_m = 65.535;  ///< (0, 65535 * range_unit_m]; farther returns are dropped
   /// Intensity value that maps to 1 (the source's full scale), > 0.
@@ -94,13 +98,20 @@ struct ProjectionRequest {
 /// (for rows == "lasers"): the laser elevations found by find_laser_rows(). Throws ConfigError
 /// naming the option for a contradictory or out-of-range request (e.g. --width with
 /// --res-h), and the result is validated.
+/// `ring_rows` (from find_ring_rows()) goes to ProjectionConfig::ring_row with rows == "lasers".
 ProjectionConfig derive_projection(const DataExtent& extent, const ProjectionRequest& request,
-                                   const std::vector<double>& laser_rows = {});
+                                   const std::vector<double>& laser_rows = {},
+                                   const std::vector<int>& ring_rows = {});
 
 /// Elevations (degrees, top first) of the distinct lasers of a spinning lidar: with a ring
 /// field, each ring's median elevation; otherwise the peaks of the points' elevation histogram.
 /// Empty when the sweep shows no clear rings (then evenly spaced rows are the only choice).
 std::vector<double> find_laser_rows(const Sweep& sweep);
+
+/// For a sweep with a ring field and rows from find_laser_rows() of it: the row of each ring
+/// index (its median elevation's nearest row; -1 for indices absent from the sweep). Empty
+/// without a ring field.
+std::vector<int> find_ring_rows(const Sweep& sweep, const std::vector<double>& rows_deg);
 
 /// Counts of one projected sweep.
 struct ProjectionStats {
