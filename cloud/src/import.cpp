@@ -9,6 +9,10 @@ namespace fs = std::filesystem;
 
 ImportSummary import_folder(const fs::path& source, const fs::path& destination,
                             const ImportOptions& o) {
+  if (o.camera_motion != "static" && o.camera_motion != "moving")
+    throw ConfigError("--camera-motion", "'" + o.camera_motion + "': must be static or moving");
+  if (o.intensity_bits != 8 && o.intensity_bits != 16)
+    throw ConfigError("--intensity-bits", std::to_string(o.intensity_bits) + ": must be 8 or 16");
   ImportSummary s;
   const SweepFolder folder = list_sweeps(source);
   s.sweeps = folder.files.size();
@@ -94,8 +98,6 @@ ImportSummary import_folder(const fs::path& source, const fs::path& destination,
   so.camera_motion = o.camera_motion;
   so.overwrite = o.overwrite;
   so.intensity_bits = o.intensity_bits;
-  if (so.camera_motion != "static" && so.camera_motion != "moving")
-    throw ConfigError("--camera-motion", "'" + so.camera_motion + "': must be static or moving");
   SweepSequenceWriter writer(destination, projector, so);
   for (std::size_t k = 0; k < s.sweeps; ++k) {
     const SweepFile f = read_sweep(folder.files[k]);
