@@ -1,7 +1,7 @@
 # One GoogleTest binary per module folder: tests/<module>/*.cpp -> test_<module>.
 # Tests link every fovea library that exists (they use public headers only) and may use the
 # fixture helpers in tests/support/.
-set(fovea_modules core io sensor replay receiver viz attention planner eval loop protocol runtime peers)
+set(fovea_modules core io cloud sensor replay receiver viz attention planner eval loop protocol runtime peers)
 set(fovea_libs "")
 foreach(m ${fovea_modules})
   if(TARGET fovea_${m})
@@ -16,6 +16,12 @@ foreach(m ${fovea_modules} apps)
   endif()
 endforeach()
 
+# The cloud tests write PCD binary_compressed files with liblzf's compressor.
+if(TARGET test_cloud)
+  find_package(liblzf REQUIRED)
+  target_link_libraries(test_cloud PRIVATE liblzf::liblzf)
+endif()
+
 # The viewer: its server's GoogleTest binary and the browser test (tests/viewer/).
 add_subdirectory(viewer)
 
@@ -27,6 +33,8 @@ if(TARGET fovea)
   set_tests_properties(cli.bench_quick PROPERTIES TIMEOUT 300 LABELS cli)
   add_test(NAME cli.demo_quick COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/demo_test.sh $<TARGET_FILE:fovea>)
   set_tests_properties(cli.demo_quick PROPERTIES TIMEOUT 900 LABELS cli)
+  add_test(NAME cli.import COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/import_test.sh $<TARGET_FILE:fovea>)
+  set_tests_properties(cli.import PROPERTIES TIMEOUT 300 LABELS "cli;cloud")
 endif()
 
 # tests/apps/ drive the built fovea command as child processes.
