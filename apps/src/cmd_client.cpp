@@ -7,6 +7,7 @@
 
 #include "commands.hpp"
 #include "options.hpp"
+#include "recording.hpp"
 #include "stats_output.hpp"
 #include "fovea/core/units.hpp"
 #include "fovea/runtime/client.hpp"
@@ -33,6 +34,7 @@ struct ClientOptions {
   bool stats = false;
   double stats_every_s = 5.0;
   std::string stats_json;
+  RecordOptions record;
 };
 
 double parse_number(const std::string& text, const std::string& option) {
@@ -108,6 +110,21 @@ void run_client(const ClientOptions& o) {
   config.save_ply = o.ply;
   config.overwrite = o.overwrite;
   config.inputs = inputs_of(o);
+  const std::unique_ptr<Recording> recording = open_recording(o.record);
+  if (recording) {
+    // Hello and frames arrive on the client's thread: the geometry needs no lock.
+    auto geometry = std::make_shared<std::optional<ScanGeometry>>();
+    config.on_hello = [geometry](const protocol::NodeHello& hello) {
+      try {
+        geometry->emplace(hello.scanner);
+      } catch (const std::exception& e) {
+        std::fprintf(stderr, "fovea client: not recording, node's scanner: %s\n", e.what());
+      }
+    };
+    config.on_frame = [geometry, r = recording.get()](const protocol::RangeFrame& m) {
+      if (*geometry) r->observe({&m.frame, &**geometry, nullptr, nullptr, 0});
+    };
+  }
   runtime::RobotClient client(config);
   client.start();
   std::printf("fovea client: connected to %s\n", runtime::to_string(config.node).c_str());
@@ -133,6 +150,7 @@ void run_client(const ClientOptions& o) {
       },
       [&] { print_stats(client.stats()); });
   client.stop();
+  if (recording) recording->close();
   show_replies();
   const auto stats = client.stats();
   report_stopped("client",
@@ -166,6 +184,7 @@ void add_client_command(CLI::App& app) {
       ->capture_default_str()
       ->check(CLI::Range(0.1, 3600.0));
   cmd->add_option("--stats-json", o->stats_json, "write the statistics as JSON at exit");
+  add_record_options(cmd, o->record);
   cmd->callback([o] { run_client(*o); });
 }
 

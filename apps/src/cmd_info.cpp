@@ -3,11 +3,13 @@
 
 #include "commands.hpp"
 #include "fovea/io/range_sequence.hpp"
+#include "recording.hpp"
 
 namespace fovea::app {
 namespace {
 
 void run_info(const std::string& folder) {
+  if (is_mcap_path(folder)) return print_mcap_info(folder);
   const io::RangeSequenceReader reader(folder);
   // summarize() reads every frame, so a sequence that passes here is valid as a whole.
   const io::SequenceSummary s = io::summarize(reader);
@@ -40,8 +42,8 @@ void run_info(const std::string& folder) {
 
 void add_info_command(CLI::App& app) {
   auto folder = std::make_shared<std::string>();
-  auto* cmd = app.add_subcommand("info", "validate a range sequence (every file) and summarise it");
-  cmd->add_option("folder", *folder, "range-sequence folder")->required();
+  auto* cmd = app.add_subcommand("info", "validate a range sequence (every file) or an MCAP recording and summarise it");
+  cmd->add_option("folder", *folder, "range-sequence folder or FILE.mcap")->required();
   cmd->callback([folder] { run_info(*folder); });
 }
 

@@ -14,6 +14,7 @@
 #include "fovea/viewer/server.hpp"
 #include "fovea/runtime/run_control.hpp"
 #include "options.hpp"
+#include "recording.hpp"
 #include "stats_output.hpp"
 
 namespace fovea::app {
@@ -34,6 +35,7 @@ struct NodeOptions {
   std::string stats_json;
   int rt_priority = 0;
   std::string http;
+  RecordOptions record;
 };
 
 /// The live viewer of `fovea node --http`: what the node's threads observe, folded into
@@ -86,6 +88,14 @@ void run_node(const NodeOptions& o) {
     std::printf("fovea node: viewer on http://%s:%u/\n",
                 viewer::parse_listen(o.http).address.c_str(), static_cast<unsigned>(live->port()));
   }
+  const std::unique_ptr<Recording> recording = open_recording(o.record);
+  if (recording) {
+    config.observer = [viewer = std::move(config.observer),
+                       r = recording.get()](const runtime::NodeObservation& seen) {
+      if (viewer) viewer(seen);
+      r->observe({seen.frame, seen.geometry, seen.saliency, seen.plan, seen.plan_target});
+    };
+  }
   runtime::FoveationNode node(config);
   node.start();
   std::printf("fovea node: listening for clients on %s:%u, sensor %s\n", config.listen.host.c_str(),
@@ -115,6 +125,7 @@ void run_node(const NodeOptions& o) {
       },
       [&] { print_stats(node.stats()); });
   node.stop();
+  if (recording) recording->close();
   report_stopped("node", runtime::to_string(reason), node.stats(), o.stats_json);
 }
 
@@ -148,6 +159,7 @@ void add_node_command(CLI::App& app) {
                   "below; 0: ordinary scheduling; needs root or CAP_SYS_NICE)")
       ->check(CLI::Range(0, runtime::kMaxRealtimePriority));
   cmd->add_option("--http", o->http, "serve the live viewer on HOST:PORT (port 0: any free port)");
+  add_record_options(cmd, o->record);
   cmd->callback([o] { run_node(*o); });
 }
 

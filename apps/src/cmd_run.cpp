@@ -10,7 +10,9 @@
 #include "fovea/loop/evaluation.hpp"
 #include "fovea/viewer/loop_view.hpp"
 #include "fovea/viewer/server.hpp"
+#include "fovea/runtime/run_control.hpp"
 #include "options.hpp"
+#include "recording.hpp"
 #include "render.hpp"
 
 namespace fovea::app {
@@ -26,6 +28,7 @@ struct RunOptions {
   double hold_s = 0.0;    ///< keep the viewer up this long after the last frame
   bool realtime = false;  ///< pace the loop at the sensor's frame rate
   bool paused = false;    ///< with --http: start paused (the page's resume or step runs it)
+  RecordOptions record;   ///< --record FILE.mcap
 };
 
 using Clock = std::chrono::steady_clock;
@@ -83,6 +86,8 @@ void run_loop(const RunOptions& o) {
                 live->server.port());
     std::fflush(stdout);
   }
+  const std::unique_ptr<Recording> recording = open_recording(o.record);
+  if (recording) runtime::install_stop_handlers();  // Ctrl-C ends the loop; the file is closed
   const auto run_start = Clock::now();
   auto frame_time = [&](std::uint64_t f) {  // --realtime: frame f's start after the origin
     return std::chrono::duration_cast<Clock::duration>(
@@ -99,6 +104,7 @@ void run_loop(const RunOptions& o) {
       config.attention.background.heuristics ? "" : " (no heuristics)",
       config.planner.algorithm.c_str(), config.pipeline_depth);
   for (std::uint64_t f = 0; f < frames; ++f) {
+    if (recording && runtime::stop_requested()) break;
     if (live) {
       live->poll(fl);
       if (!live->controls.may_step()) {  // paused: the server keeps serving on its own thread
@@ -164,6 +170,10 @@ void run_loop(const RunOptions& o) {
                   to_string(frame.kind), line.c_str(), frame.complete ? "" : " [incomplete]");
     }
     if (!o.png.empty()) write_step_png(o.png, spec, step, g);
+    if (recording) {
+      recording->observe({&step.frame, &g, step.saliency ? &*step.saliency : nullptr,
+                          step.plan ? &*step.plan : nullptr, step.plan_target.value_or(0)});
+    }
     if (live) {
       const auto t0 = Clock::now();
       live->builder.add(step, increase);
@@ -173,6 +183,7 @@ void run_loop(const RunOptions& o) {
     fl.recycle(std::move(step.frame));
   }
   const double loop_s = ms_since(run_start) / 1000.0;
+  if (recording) recording->close();
   const auto r = eval::summarize_times(receiver_ms);
   const auto a = eval::summarize_times(attention_ms);
   const auto p = eval::summarize_times(planner_ms);
@@ -225,6 +236,7 @@ void add_run_command(CLI::App& app) {
   cmd->add_flag("--realtime", options->realtime, "pace the loop at the sensor's frame rate");
   cmd->add_flag("--paused", options->paused,
                 "with --http: start paused; the page's resume or step runs the loop");
+  add_record_options(cmd, options->record);
   cmd->callback([options] { run_loop(*options); });
 }
 

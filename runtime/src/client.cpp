@@ -92,6 +92,7 @@ struct RobotClient::Impl {
           using T = std::decay_t<decltype(m)>;
           if constexpr (std::is_same_v<T, protocol::NodeHello>) {
             scanner = m.scanner;
+            if (config.on_hello) config.on_hello(m);
           } else if constexpr (std::is_same_v<T, protocol::RangeFrame>) {
             on_frame(m);
           } else if constexpr (std::is_same_v<T, protocol::SaliencyMessage>) {

@@ -37,6 +37,8 @@ const char* to_string(StopReason reason) noexcept {
 
 bool stop_requested() noexcept { return g_stop.load(); }
 
+void install_stop_handlers() { install_handlers(); }
+
 StopReason run_until(const RunLimits& limits, const std::function<bool()>& done,
                      const std::function<void()>& report) {
   install_handlers();

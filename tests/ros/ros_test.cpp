@@ -9,6 +9,10 @@
 
 #include "fovea/core/errors.hpp"
 #include "fovea/core/units.hpp"
+#include <condition_variable>
+#include <mutex>
+
+#include "fovea/ros/async_publisher.hpp"
 #include "fovea/ros/cdr.hpp"
 #include "fovea/ros/frame_publisher.hpp"
 #include "fovea/ros/messages.hpp"
@@ -430,6 +434,54 @@ TEST(PublisherConfig, ValidateNamesTheField) {
   c.frame_id = "fovea";
   c.range_unit_m = 0;
   EXPECT_THROW(c.validate(), ConfigError);
+}
+
+}  // namespace
+}  // namespace fovea::ros
+
+namespace fovea::ros {
+namespace {
+
+/// A sink whose first publish waits until released (a slow disk).
+struct GatedSink : ChannelSink {
+  std::mutex m;
+  std::condition_variable cv;
+  bool entered = false, released = false;
+  std::size_t messages = 0;
+  ChannelId advertise(const Channel&) override { return 0; }
+  void publish(ChannelId, std::uint64_t, std::uint64_t, std::span<const std::uint8_t>) override {
+    std::unique_lock lock(m);
+    entered = true;
+    cv.notify_all();
+    cv.wait(lock, [&] { return released; });
+    ++messages;
+  }
+};
+
+TEST(AsyncFramePublisher, CopiesQueuesAndDropsWhenFull) {
+  GatedSink sink;
+  AsyncFramePublisher pub(sink, {}, 1);
+  const ScanGeometry g;
+  Frame f = test_frame(g, 1);
+  pub.publish(FrameEvent{&f, &g, nullptr, nullptr, 0}, 1);  // the worker takes it and waits
+  {
+    std::unique_lock lock(sink.m);
+    ASSERT_TRUE(sink.cv.wait_for(lock, std::chrono::seconds(30), [&] { return sink.entered; }));
+  }
+  f.range_m.setTo(0);  // the queued copy must not see this
+  pub.publish(FrameEvent{&f, &g, nullptr, nullptr, 0}, 2);  // queued
+  pub.publish(FrameEvent{&f, &g, nullptr, nullptr, 0}, 3);  // dropped: the queue holds one
+  {
+    std::lock_guard lock(sink.m);
+    sink.released = true;
+  }
+  sink.cv.notify_all();
+  pub.stop();
+  const auto s = pub.stats();
+  EXPECT_EQ(s.events, 2u);
+  EXPECT_EQ(s.dropped, 1u);
+  EXPECT_EQ(s.messages, 8u);  // points, range, intensity, stats per frame
+  EXPECT_EQ(sink.messages, 8u);
 }
 
 }  // namespace

@@ -38,6 +38,8 @@ struct ClientConfig {
   std::size_t stall_after_bytes = 0;
   /// Called on the client's thread for every frame received (may be empty). Must not block.
   std::function<void(const protocol::RangeFrame&)> on_frame;
+  /// Called on the client's thread with the node's hello (before its frames; may be empty).
+  std::function<void(const protocol::NodeHello&)> on_hello;
   /// Called on the client's thread for every region of interest received (may be empty): which
   /// plan the node made from which uniform frame, for which zoomed frame, and whether it was
   /// sent. Must not block.

@@ -23,7 +23,12 @@ const char* to_string(StopReason reason) noexcept;
 StopReason run_until(const RunLimits& limits, const std::function<bool()>& done,
                      const std::function<void()>& report);
 
-/// True once SIGINT or SIGTERM has been received (after run_until installed the handlers).
+/// True once SIGINT or SIGTERM has been received (after run_until or install_stop_handlers
+/// installed the handlers).
 bool stop_requested() noexcept;
+
+/// Installs run_until's SIGINT/SIGTERM handlers without polling, for a loop that checks
+/// stop_requested() itself (`fovea run --record`).
+void install_stop_handlers();
 
 }  // namespace fovea::runtime
