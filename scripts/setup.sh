@@ -11,6 +11,7 @@ packages=(
   zlib1g-dev libgtest-dev libgmock-dev libbenchmark-dev gnuplot-nox
   libopencv-contrib-dev libboost-dev
   liblzf-dev  # PCD binary_compressed sweeps (fovea import)
+  libzstd-dev liblz4-dev  # MCAP chunk compression (--record, fovea import FILE.mcap)
 )
 # Only for the test command (sanitizers, fuzzers, the browser test): scripts/test.sh sets it.
 if [[ ${FOVEA_TEST_TOOLS:-0} == 1 ]]; then
