@@ -9,6 +9,7 @@ namespace fovea::app {
 void add_scenes_command(CLI::App& app);
 void add_export_command(CLI::App& app);
 void add_info_command(CLI::App& app);
+void add_import_command(CLI::App& app);
 void add_preview_command(CLI::App& app);
 void add_run_command(CLI::App& app);
 void add_eval_command(CLI::App& app);

@@ -19,6 +19,7 @@ int main(int argc, char** argv) {
   fovea::app::add_scenes_command(app);
   fovea::app::add_export_command(app);
   fovea::app::add_info_command(app);
+  fovea::app::add_import_command(app);
   fovea::app::add_preview_command(app);
   fovea::app::add_run_command(app);
   fovea::app::add_eval_command(app);

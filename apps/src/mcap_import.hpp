@@ -1,0 +1,44 @@
+#pragma once
+// `fovea import FILE.mcap DIR --topic T`: the sensor_msgs/msg/PointCloud2 messages of one topic
+// of an MCAP file (rosbag2, Foxglove, fovea) into a range sequence, with the projection and
+// options of the folder import (fovea::cloud). One sweep per message, in file order.
+
+#include <filesystem>
+#include <string>
+
+#include <optional>
+
+#include "fovea/cloud/projection.hpp"
+#include "fovea/cloud/trajectory.hpp"
+
+namespace fovea::app {
+
+/// The folder import's options that apply to a recording (poses and timestamps do not: the
+/// messages carry their stamps).
+struct McapImportOptions {
+  cloud::ProjectionRequest projection;
+  std::optional<double> frame_rate_hz;  ///< else from the messages' header stamps
+  std::string name;                     ///< default: the file's stem
+  std::string camera_motion = "moving";
+  bool overwrite = false;
+  int intensity_bits = 16;
+};
+
+struct McapImportSummary {
+  std::size_t sweeps = 0;
+  std::size_t non_finite = 0;  ///< NaN points of organised clouds, left out by the decoder
+  std::string frame_id;        ///< of the first message
+  cloud::ProjectionConfig projection;
+  double frame_rate_hz = 0.0;
+  std::string frame_rate_source;
+  cloud::ProjectionStats stats;
+  cloud::DataExtent extent;
+};
+
+/// Throws FormatError naming the file (bad MCAP, no such topic, a topic that is not
+/// PointCloud2 in cdr, a message that does not decode) and ConfigError naming the option.
+McapImportSummary import_mcap(const std::filesystem::path& file,
+                              const std::filesystem::path& destination, const std::string& topic,
+                              const McapImportOptions& options);
+
+}  // namespace fovea::app
