@@ -4,6 +4,7 @@
 //     message; per-channel counts equal what fovea reports; every CDR message decodes with
 //     @foxglove/rosmsg2-serialization over the parsed ros2msg schema, JSON ones parse;
 //     PointCloud2 width * height * point_step equals the data length, stamps increase.
+//  1b. Ctrl-C: SIGINT to `fovea run --realtime --record` mid-run leaves a complete, indexed file.
 //  2. An MCAP written here by @mcap/core's McapWriter (an organised PointCloud2 in an odd field
 //     order, NaN no-returns) imports with `fovea import`; the range image is checked pixel by
 //     pixel.
@@ -11,7 +12,7 @@
 //     the scanner's own grid) import into range images equal, pixel for pixel, to the range
 //     images of the run's uniform frames (the recording's /fovea/range of those frames).
 // usage: node mcap_interop.mjs FOVEA WORK
-import { spawnSync } from "node:child_process";
+import { spawn, spawnSync } from "node:child_process";
 import fs from "node:fs";
 import path from "node:path";
 import zlib from "node:zlib";
@@ -134,6 +135,37 @@ for (const compression of ["zstd", "lz4", "none"]) {
   check(footer && dataEnd, `${compression}: footer and data section CRC`);
   check(streamed === written, `${compression}: stream reader read ${streamed}, fovea wrote ${written}`);
   if (failures === 0) console.log(`${compression}: ${bytes.length} bytes, ${written} messages read by both readers`);
+}
+
+// ------------------------------------------------------------------------- 1b. Ctrl-C
+{
+  const file = path.join(work, "interrupted.mcap");
+  fs.rmSync(file, { force: true });
+  const child = spawn(fovea, ["run", "0", "--quiet", "--realtime", "--record", file], { stdio: ["ignore", "pipe", "pipe"] });
+  let stdout = "";
+  child.stdout.on("data", (d) => (stdout += d));
+  const exited = new Promise((resolve) => child.on("exit", (code, signal) => resolve({ code, signal })));
+  // Interrupt once the first chunks are on disk (bounded wait), well before the 80 frames end.
+  for (let i = 0; i < 100 && !(fs.existsSync(file) && fs.statSync(file).size > 2e6); i++) {
+    await new Promise((r) => setTimeout(r, 20));
+  }
+  child.kill("SIGINT");
+  const { code } = await exited;
+  check(code === 0, `Ctrl-C: fovea run exited ${code}`);
+  const m = stdout.match(/record: .*: (\d+) frames, (\d+) messages/);
+  check(m !== null && Number(m[1]) < 80, `Ctrl-C: stopped early and closed the recording (${m && m[0]})`);
+  const bytes = fs.readFileSync(file);
+  const stream = new McapStreamReader({ decompressHandlers, validateCrcs: true });
+  stream.append(bytes);
+  let n = 0;
+  for (let rec; (rec = stream.nextRecord()); ) if (rec.type === "Message") n++;
+  check(stream.done() && m && n === Number(m[2]), `Ctrl-C: ${n} messages read, fovea wrote ${m && m[2]}`);
+  const indexed = await McapIndexedReader.Initialize({
+    readable: { size: async () => BigInt(bytes.length), read: async (o, l) => bytes.subarray(Number(o), Number(o + l)) },
+    decompressHandlers,
+  });
+  check(m && Number(indexed.statistics.messageCount) === Number(m[2]), "Ctrl-C: indexed, statistics complete");
+  if (failures === 0) console.log(`Ctrl-C: interrupted recording complete (${n} messages)`);
 }
 
 // ------------------------------------------------------------ PNG (16-bit grey) for checks
