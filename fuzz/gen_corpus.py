@@ -6,12 +6,16 @@ protocol: one valid message of every type (from tests/protocol/malformed/generat
           files of tests/protocol/malformed/ as raw streams;
 sequence: small valid range sequences (4 x 3 pixels) in fuzz/sequence.cpp's split format:
           with and without poses, lines/, a mask and intensity;
-plan:     the default scanner with the uniform plan, patched plans and raw plans.
+plan:     the default scanner with the uniform plan, patched plans and raw plans;
+mcap:     small MCAP files (a PointCloud2 channel, chunks uncompressed, zstd and lz4 via the
+          zstd and lz4 command-line tools, with and without a summary);
+point_cloud: PointCloud2 messages in CDR (unorganised, organised with padding, odd fields).
 Run: python3 fuzz/gen_corpus.py
 """
 import glob
 import os
 import struct
+import subprocess
 import sys
 import zlib
 
@@ -115,7 +119,84 @@ def plan():
     out('plan', 'stepped', stepped + b'\x01' + struct.pack('<Hd', 10, 0.0))
 
 
+def cdr_str(text, at):
+    """A CDR string at payload offset `at` (4-aligned): length with the NUL, bytes, NUL."""
+    pad = b'\0' * ((4 - at % 4) % 4)
+    return pad + struct.pack('<I', len(text) + 1) + text.encode() + b'\0'
+
+
+def point_cloud2(fields, width, height, point_step, data):
+    """sensor_msgs/msg/PointCloud2 in CDR: fields as (name, offset, datatype)."""
+    body = bytearray(struct.pack('<iI', 7, 8))
+    body += cdr_str('lidar', len(body))
+    body += struct.pack('<III', height, width, len(fields))
+    for name, offset, datatype in fields:
+        body += cdr_str(name, len(body))
+        body += struct.pack('<I', offset) + bytes([datatype])
+        body += b'\0' * ((4 - len(body) % 4) % 4) + struct.pack('<I', 1)
+    body += bytes([0])  # is_bigendian
+    body += b'\0' * ((4 - len(body) % 4) % 4)
+    body += struct.pack('<III', point_step, point_step * width, len(data)) + data + bytes([1])
+    return b'\0\x01\0\0' + bytes(body)
+
+
+def xyz_cloud(n):
+    return point_cloud2([('x', 0, 7), ('y', 4, 7), ('z', 8, 7), ('intensity', 12, 7)], n, 1, 16,
+                        b''.join(struct.pack('<4f', 1.0 + i, 0.5 * i, -0.25 * i, 0.1 * i) for i in range(n)))
+
+
+def point_cloud():
+    out('point_cloud', 'xyzi', xyz_cloud(3))
+    organised = b''.join(struct.pack('<HxxdffI', r, 0.5, float(c), 3.0, 0) for r in range(2) for c in range(2))
+    out('point_cloud', 'organised', point_cloud2([('ring', 0, 4), ('z', 4, 8), ('y', 12, 7), ('x', 16, 7)],
+                                                 2, 2, 24, organised))
+
+
+def record(opcode, body):
+    return bytes([opcode]) + struct.pack('<Q', len(body)) + body
+
+
+def mstr(text):
+    return struct.pack('<I', len(text)) + text.encode()
+
+
+MAGIC = b'\x89MCAP0\r\n'
+
+
+def mcap_file(compression, summary):
+    schema = record(3, struct.pack('<H', 1) + mstr('sensor_msgs/msg/PointCloud2') + mstr('ros2msg') + mstr('uint32 height'))
+    channel = record(4, struct.pack('<HH', 0, 1) + mstr('/points') + mstr('cdr') + struct.pack('<I', 0))
+    messages = b''.join(record(5, struct.pack('<HIQQ', 0, i, 100 + i, 100 + i) + xyz_cloud(2)) for i in range(3))
+    plain = schema + channel + messages
+    if compression:
+        tool = ['zstd', '-q', '-c'] if compression == 'zstd' else ['lz4', '-q', '-c', '--content-size']
+        packed = subprocess.run(tool, input=plain, capture_output=True, check=True).stdout
+    else:
+        packed = plain
+    chunk = record(6, struct.pack('<QQQI', 100, 102, len(plain), zlib.crc32(plain)) + mstr(compression) +
+                   struct.pack('<Q', len(packed)) + packed)
+    head = MAGIC + record(1, mstr('ros2') + mstr('gen_corpus'))
+    data = head + chunk
+    data += record(15, struct.pack('<I', zlib.crc32(data)))
+    if not summary:
+        return data + record(2, struct.pack('<QQI', 0, 0, 0)) + MAGIC
+    start = len(data)
+    stats = record(11, struct.pack('<QHIIIIQQ', 3, 1, 1, 0, 0, 1, 100, 102) + struct.pack('<I', 10) + struct.pack('<HQ', 0, 3))
+    summ = schema + channel + stats
+    footer = record(2, struct.pack('<QQ', start, 0))
+    return data + summ + footer + struct.pack('<I', zlib.crc32(summ + footer)) + MAGIC
+
+
+def mcap():
+    for compression in ['', 'zstd', 'lz4']:
+        name = compression or 'none'
+        out('mcap', name + '-summary', mcap_file(compression, True))
+        out('mcap', name, mcap_file(compression, False))
+
+
 if __name__ == '__main__':
     protocol()
     sequence()
     plan()
+    mcap()
+    point_cloud()
