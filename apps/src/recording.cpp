@@ -18,6 +18,7 @@ void add_record_options(CLI::App* cmd, RecordOptions& o) {
 }
 
 struct Recording::Impl {
+  static constexpr std::size_t kQueueFrames = 64;  // frame events waiting for the encoder
   std::string path;
   mcap::McapWriter writer;
   ros::AsyncFramePublisher publisher;
@@ -28,7 +29,7 @@ struct Recording::Impl {
     return c;
   }
   explicit Impl(const RecordOptions& o)
-      : path(o.path), writer(o.path, config(o)), publisher(writer, ros::PublisherConfig{}) {}
+      : path(o.path), writer(o.path, config(o)), publisher(writer, ros::PublisherConfig{}, kQueueFrames) {}
 };
 
 Recording::Recording(const RecordOptions& options) : impl_(std::make_unique<Impl>(options)) {}
