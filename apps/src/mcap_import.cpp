@@ -8,7 +8,9 @@ namespace fovea::app {
 
 McapImportSummary import_mcap(const std::filesystem::path& file,
                               const std::filesystem::path& destination, const std::string& topic,
-                              const McapImportOptions& o) {
+                              const cloud::ImportOptions& o) {
+  if (o.poses) throw ConfigError("--poses", "does not apply to an MCAP source");
+  if (o.timestamps) throw ConfigError("--timestamps", "does not apply to an MCAP source (the header stamps are used)");
   const std::string name = file.string();
   mcap::McapReader reader(file);
   McapImportSummary s;

@@ -6,23 +6,10 @@
 #include <filesystem>
 #include <string>
 
-#include <optional>
-
-#include "fovea/cloud/projection.hpp"
+#include "fovea/cloud/import.hpp"
 #include "fovea/cloud/trajectory.hpp"
 
 namespace fovea::app {
-
-/// The folder import's options that apply to a recording (poses and timestamps do not: the
-/// messages carry their stamps).
-struct McapImportOptions {
-  cloud::ProjectionRequest projection;
-  std::optional<double> frame_rate_hz;  ///< else from the messages' header stamps
-  std::string name;                     ///< default: the file's stem
-  std::string camera_motion = "moving";
-  bool overwrite = false;
-  int intensity_bits = 16;
-};
 
 struct McapImportSummary {
   std::size_t sweeps = 0;
@@ -36,9 +23,10 @@ struct McapImportSummary {
 };
 
 /// Throws FormatError naming the file (bad MCAP, no such topic, a topic that is not
-/// PointCloud2 in cdr, a message that does not decode) and ConfigError naming the option.
+/// PointCloud2 in cdr, a message that does not decode) and ConfigError naming the option
+/// (--poses and --timestamps do not apply: the messages carry their stamps).
 McapImportSummary import_mcap(const std::filesystem::path& file,
                               const std::filesystem::path& destination, const std::string& topic,
-                              const McapImportOptions& options);
+                              const cloud::ImportOptions& options);
 
 }  // namespace fovea::app

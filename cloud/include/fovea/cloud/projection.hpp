@@ -35,7 +35,7 @@ struct ProjectionConfig {
   double az_center_deg = 0.0;  ///< [-180, 180]
   double el_center_deg = 0.0;  ///< the field must stay within +-90 deg of elevation
   int width = 360;             ///< columns, 1 .. 100,000
-  int height = 64;             ///< rows, 1 .. 100,000
+  int height = 64;             ///< rows, 1 .. 100,000; width x height at most 50,000,000
   /// Empty: evenly spaced rows. Otherwise `height` row elevations (degrees, top first,
   /// non-increasing, inside the field), written to lines/ for every frame.
   std::vector<double> row_elevation_deg;
@@ -53,7 +53,8 @@ struct ProjectionConfig {
 struct DataExtent {
   std::size_t sweeps = 0;
   std::size_t points = 0;
-  double el_min_deg = 0.0, el_max_deg = 0.0;  ///< elevation extent of the points
+  /// Elevation extent of the points, robust to stray returns: the 0.05% and 99.95% quantiles.
+  double el_min_deg = 0.0, el_max_deg = 0.0;
   double range_max_m = 0.0;
   double intensity_max = 0.0;
   bool has_intensity = false;  ///< every sweep added so far had intensity
@@ -64,9 +65,15 @@ struct DataExtent {
   /// covers less than a full turn.
   double azimuth_center_deg() const noexcept;
 
+  /// The finest even row spacing (degrees, 0.1 .. 2) at which every row inside the elevation
+  /// extent receives at least a quarter of the mean row's points: rows of a spinning lidar's
+  /// spacing without empty stripes between its lasers.
+  double row_spacing_deg() const noexcept;
+
   void add(const Sweep& sweep);
 
-  std::vector<std::uint64_t> azimuth_bins = std::vector<std::uint64_t>(360, 0);
+  std::vector<std::uint64_t> azimuth_bins = std::vector<std::uint64_t>(360, 0);  ///< 1 deg
+  std::vector<std::uint64_t> elevation_bins = std::vector<std::uint64_t>(9000, 0);  ///< 0.02 deg
 };
 
 /// The user's choices; unset fields are derived from the data.
@@ -90,9 +97,9 @@ struct ProjectionRequest {
 ProjectionConfig derive_projection(const DataExtent& extent, const ProjectionRequest& request,
                                    const std::vector<double>& laser_rows = {});
 
-/// Elevations (degrees, top first) of the distinct lasers of a spinning lidar, found as the
-/// peaks of the points' elevation histogram. Empty when the sweep shows no clear rings (then
-/// evenly spaced rows are the only choice).
+/// Elevations (degrees, top first) of the distinct lasers of a spinning lidar: with a ring
+/// field, each ring's median elevation; otherwise the peaks of the points' elevation histogram.
+/// Empty when the sweep shows no clear rings (then evenly spaced rows are the only choice).
 std::vector<double> find_laser_rows(const Sweep& sweep);
 
 /// Counts of one projected sweep.
