@@ -5,6 +5,8 @@
 //     @foxglove/rosmsg2-serialization over the parsed ros2msg schema, JSON ones parse;
 //     PointCloud2 width * height * point_step equals the data length, stamps increase.
 //  1b. Ctrl-C: SIGINT to `fovea run --realtime --record` mid-run leaves a complete, indexed file.
+//  1c. `fovea sensor` -> `fovea node --record` -> `fovea client --record`: both recordings are
+//     complete; the node's has the uniform frames' saliency and plans, the client's the frames.
 //  2. An MCAP written here by @mcap/core's McapWriter (an organised PointCloud2 in an odd field
 //     order, NaN no-returns) imports with `fovea import`; the range image is checked pixel by
 //     pixel.
@@ -166,6 +168,71 @@ for (const compression of ["zstd", "lz4", "none"]) {
   });
   check(m && Number(indexed.statistics.messageCount) === Number(m[2]), "Ctrl-C: indexed, statistics complete");
   if (failures === 0) console.log(`Ctrl-C: interrupted recording complete (${n} messages)`);
+}
+
+// ------------------------------------------------------------- 1c. node and client
+{
+  const N = 40;
+  const procs = [];
+  function start(args, name) {
+    const child = spawn(fovea, args, { stdio: ["ignore", "pipe", "pipe"] });
+    const p = { child, out: "", name };
+    child.stdout.on("data", (d) => (p.out += d));
+    child.stderr.on("data", (d) => (p.out += d));
+    p.exit = new Promise((resolve) => child.on("exit", (code) => resolve(code)));
+    procs.push(p);
+    return p;
+  }
+  async function port(p) {
+    for (let i = 0; i < 1000; i++) {  // bounded: 20 s
+      const m = p.out.match(/listening (for clients )?on 127\.0\.0\.1:([0-9]+)/);
+      if (m) return m[2];
+      await new Promise((r) => setTimeout(r, 20));
+    }
+    throw new Error(`${p.name} did not listen: ${p.out}`);
+  }
+  const timeout = (ms) => new Promise((r) => setTimeout(() => r("timeout"), ms));
+  const nodeFile = path.join(work, "node.mcap"), clientFile = path.join(work, "client.mcap");
+  try {
+    const sensor = start(["sensor", "--scene", "0", "--listen", "127.0.0.1:0", "--frames", String(N), "--duration", "60",
+                          "--scanner-nice", "0"], "sensor");
+    const sensorPort = await port(sensor);
+    const node = start(["node", "--sensor", `127.0.0.1:${sensorPort}`, "--listen", "127.0.0.1:0", "--frames", String(N),
+                        "--duration", "60", "--no-reconnect", "--client-queue", "512", "--record", nodeFile,
+                        "--record-compression", "lz4"], "node");
+    const nodePort = await port(node);
+    const client = start(["client", "--node", `127.0.0.1:${nodePort}`, "--duration", "60", "--record", clientFile], "client");
+    for (const p of [sensor, node, client]) {
+      const code = await Promise.race([p.exit, timeout(90000)]);
+      check(code === 0, `${p.name} exited ${code}: ${p.out.slice(-2000)}`);
+    }
+    for (const [p, file, topics] of [[node, nodeFile, ["/fovea/points/uniform", "/fovea/points/zoomed", "/fovea/saliency", "/fovea/plan", "/fovea/roi", "/fovea/range"]],
+                                     [client, clientFile, ["/fovea/points/uniform", "/fovea/points/zoomed", "/fovea/range", "/fovea/intensity", "/fovea/stats"]]]) {
+      const m = p.out.match(/record: .*: (\d+) frames, (\d+) messages.*dropped (\d+) frames, (\d+) messages/);
+      check(m !== null && Number(m[1]) > 0, `${p.name}: record line (${m && m[0]})`);
+      if (!m) continue;
+      const bytes = fs.readFileSync(file);
+      const stream = new McapStreamReader({ decompressHandlers, validateCrcs: true });
+      stream.append(bytes);
+      const channels = new Map(), schemas = new Map(), counts = {};
+      let n = 0;
+      for (let rec; (rec = stream.nextRecord()); ) {
+        if (rec.type === "Schema") schemas.set(rec.id, rec);
+        if (rec.type === "Channel") channels.set(rec.id, rec);
+        if (rec.type === "Message") {
+          n++;
+          const ch = channels.get(rec.channelId);
+          counts[ch.topic] = (counts[ch.topic] ?? 0) + 1;
+          if (ch.messageEncoding === "cdr") decode(schemas.get(ch.schemaId), rec.data);
+        }
+      }
+      check(stream.done() && n === Number(m[2]), `${p.name}: ${n} messages read, ${m[2]} written`);
+      for (const t of topics) check(counts[t] > 0, `${p.name}: messages on ${t}`);
+      if (failures === 0) console.log(`${p.name} --record: ${n} messages (${m[1]} frames, ${m[3]} frames dropped) read and decoded`);
+    }
+  } finally {
+    for (const p of procs) if (p.child.exitCode === null) p.child.kill("SIGKILL");
+  }
 }
 
 // ------------------------------------------------------------ PNG (16-bit grey) for checks
