@@ -131,7 +131,7 @@ void run_client(const ClientOptions& o) {
   std::fflush(stdout);
   runtime::RunLimits limits;
   if (o.duration_s > 0) limits.duration = std::chrono::duration<double>(o.duration_s);
-  if (o.stats) limits.report_every = std::chrono::duration<double>(o.stats_every_s);
+  if (o.stats || recording) limits.report_every = std::chrono::duration<double>(o.stats_every_s);
   std::size_t replies_shown = 0;
   auto show_replies = [&] {
     const auto s = client.stats();
@@ -148,9 +148,15 @@ void run_client(const ClientOptions& o) {
         const auto s = client.stats();
         return (o.frames > 0 && s.frames >= o.frames) || !s.connected;
       },
-      [&] { print_stats(client.stats()); });
+      [&] {
+        if (o.stats) print_stats(client.stats());
+        if (recording) recording->record_stats("client", to_json(client.stats()));
+      });
   client.stop();
-  if (recording) recording->close();
+  if (recording) {
+    recording->record_stats("client", to_json(client.stats()));
+    recording->close();
+  }
   show_replies();
   const auto stats = client.stats();
   report_stopped("client",

@@ -115,7 +115,7 @@ void run_node(const NodeOptions& o) {
   }
   runtime::RunLimits limits;
   if (o.duration_s > 0) limits.duration = std::chrono::duration<double>(o.duration_s);
-  if (o.stats) limits.report_every = std::chrono::duration<double>(o.stats_every_s);
+  if (o.stats || recording) limits.report_every = std::chrono::duration<double>(o.stats_every_s);
   const auto reason = runtime::run_until(
       limits,
       [&] {
@@ -123,9 +123,15 @@ void run_node(const NodeOptions& o) {
         // Without reconnection, the run ends with the sensor link.
         return !config.reconnect && !node.sensor_status().connected;
       },
-      [&] { print_stats(node.stats()); });
+      [&] {
+        if (o.stats) print_stats(node.stats());
+        if (recording) recording->record_stats("node", to_json(node.stats()));
+      });
   node.stop();
-  if (recording) recording->close();
+  if (recording) {
+    recording->record_stats("node", to_json(node.stats()));
+    recording->close();
+  }
   report_stopped("node", runtime::to_string(reason), node.stats(), o.stats_json);
 }
 

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cstdio>
 
+#include <nlohmann/json.hpp>
+
 #include "fovea/mcap/reader.hpp"
 #include "fovea/mcap/writer.hpp"
 #include "fovea/ros/async_publisher.hpp"
@@ -44,6 +46,11 @@ Recording::~Recording() {
 
 void Recording::observe(const ros::FrameEvent& event) {
   impl_->publisher.publish(event, ros::wall_time_ns());
+}
+
+void Recording::record_stats(const std::string& name, const std::string& json_text) {
+  if (impl_->closed) return;
+  impl_->publisher.publish_stats({{name, nlohmann::json::parse(json_text)}}, ros::wall_time_ns());
 }
 
 void Recording::close() {

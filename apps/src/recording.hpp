@@ -25,6 +25,8 @@ class Recording {
   explicit Recording(const RecordOptions& options);  // throws ConfigError / FormatError
   ~Recording();
   void observe(const ros::FrameEvent& event);
+  /// Records a program's statistics (a JSON object's text) on /fovea/stats as {name: stats}.
+  void record_stats(const std::string& name, const std::string& json_text);
   /// Publishes what is queued, ends the file and prints one line about it. Idempotent.
   void close();
 

@@ -1,5 +1,7 @@
 #include "fovea/ros/async_publisher.hpp"
 
+#include <nlohmann/json.hpp>
+
 #include "fovea/core/errors.hpp"
 
 namespace fovea::ros {
@@ -56,6 +58,12 @@ void AsyncFramePublisher::run() {
     lock.lock();
     stats_.messages += sent;
   }
+}
+
+void AsyncFramePublisher::publish_stats(const nlohmann::json& stats, std::uint64_t log_time_ns) {
+  publisher_.publish_stats(stats, log_time_ns, log_time_ns);
+  std::lock_guard lock(mutex_);
+  ++stats_.messages;
 }
 
 void AsyncFramePublisher::stop() {

@@ -6,7 +6,8 @@
 //     PointCloud2 width * height * point_step equals the data length, stamps increase.
 //  1b. Ctrl-C: SIGINT to `fovea run --realtime --record` mid-run leaves a complete, indexed file.
 //  1c. `fovea sensor` -> `fovea node --record` -> `fovea client --record`: both recordings are
-//     complete; the node's has the uniform frames' saliency and plans, the client's the frames.
+//     complete; the node's has the uniform frames' saliency and plans, the client's the frames,
+//     and each its program's statistics on /fovea/stats.
 //  2. An MCAP written here by @mcap/core's McapWriter (an organised PointCloud2 in an odd field
 //     order, NaN no-returns) imports with `fovea import`; the range image is checked pixel by
 //     pixel.
@@ -215,6 +216,7 @@ for (const compression of ["zstd", "lz4", "none"]) {
       const stream = new McapStreamReader({ decompressHandlers, validateCrcs: true });
       stream.append(bytes);
       const channels = new Map(), schemas = new Map(), counts = {};
+      let programStats = null;
       let n = 0;
       for (let rec; (rec = stream.nextRecord()); ) {
         if (rec.type === "Schema") schemas.set(rec.id, rec);
@@ -224,10 +226,15 @@ for (const compression of ["zstd", "lz4", "none"]) {
           const ch = channels.get(rec.channelId);
           counts[ch.topic] = (counts[ch.topic] ?? 0) + 1;
           if (ch.messageEncoding === "cdr") decode(schemas.get(ch.schemaId), rec.data);
+          else {
+            const v = JSON.parse(new TextDecoder().decode(rec.data));
+            if (v[p.name] !== undefined) programStats = v[p.name];
+          }
         }
       }
       check(stream.done() && n === Number(m[2]), `${p.name}: ${n} messages read, ${m[2]} written`);
       for (const t of topics) check(counts[t] > 0, `${p.name}: messages on ${t}`);
+      check(programStats !== null && typeof programStats === "object", `${p.name}: its statistics on /fovea/stats`);
       if (failures === 0) console.log(`${p.name} --record: ${n} messages (${m[1]} frames, ${m[3]} frames dropped) read and decoded`);
     }
   } finally {

@@ -26,6 +26,8 @@ class AsyncFramePublisher {
   /// Thread-safe, never waits for the worker: copies the event, or drops it when the queue is
   /// full. log_time_ns: wall clock when the step produced it.
   void publish(const FrameEvent& event, std::uint64_t log_time_ns);
+  /// Publishes a JSON object on /fovea/stats at once (on the caller's thread; it is small).
+  void publish_stats(const nlohmann::json& stats, std::uint64_t log_time_ns);
   /// Publishes what is queued, then joins the worker. Idempotent.
   void stop();
 
