@@ -8,8 +8,8 @@
 namespace fovea::app {
 namespace {
 
-void run_info(const std::string& folder) {
-  if (is_mcap_path(folder)) return print_mcap_info(folder);
+void run_info(const std::string& folder, bool recover) {
+  if (is_mcap_path(folder)) return print_mcap_info(folder, recover);
   const io::RangeSequenceReader reader(folder);
   // summarize() reads every frame, so a sequence that passes here is valid as a whole.
   const io::SequenceSummary s = io::summarize(reader);
@@ -42,9 +42,12 @@ void run_info(const std::string& folder) {
 
 void add_info_command(CLI::App& app) {
   auto folder = std::make_shared<std::string>();
+  auto recover = std::make_shared<bool>(false);
   auto* cmd = app.add_subcommand("info", "validate a range sequence (every file) or an MCAP recording and summarise it");
   cmd->add_option("folder", *folder, "range-sequence folder or FILE.mcap")->required();
-  cmd->callback([folder] { run_info(*folder); });
+  cmd->add_flag("--recover", *recover,
+                "MCAP: read a recording that was not closed up to its last complete record");
+  cmd->callback([folder, recover] { run_info(*folder, *recover); });
 }
 
 }  // namespace fovea::app

@@ -81,8 +81,8 @@ bool is_mcap_path(const std::filesystem::path& path) {
   return ext == ".mcap";
 }
 
-void print_mcap_info(const std::filesystem::path& path) {
-  mcap::McapReader reader(path);
+void print_mcap_info(const std::filesystem::path& path, bool recover) {
+  mcap::McapReader reader(path, mcap::ReaderOptions{recover});
   // Reading every message checks every CRC, so a file that passes here is valid as a whole.
   mcap::RecordingSummary scanned;
   std::map<std::uint16_t, std::uint64_t> counts;
@@ -95,7 +95,8 @@ void print_mcap_info(const std::filesystem::path& path) {
   const mcap::RecordingSummary s = reader.summary();
   std::string compressions;
   for (const auto& c : s.compressions) compressions += (compressions.empty() ? "" : ", ") + (c.empty() ? std::string("none") : c);
-  std::printf("%s: valid MCAP, profile '%s', library '%s'%s\n", path.c_str(),
+  std::printf("%s: %s, profile '%s', library '%s'%s\n", path.c_str(),
+              reader.truncated() ? "NOT CLOSED, complete records recovered" : "valid MCAP",
               reader.profile().c_str(), reader.library().c_str(),
               reader.has_summary() ? ", indexed (summary)" : ", no summary (read linearly)");
   std::printf("  messages      %llu in %u chunks (%s)\n",

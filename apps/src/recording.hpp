@@ -41,6 +41,7 @@ std::unique_ptr<Recording> open_recording(const RecordOptions& options);
 /// True for a path ending in ".mcap" (what `fovea info` and `fovea import` treat as MCAP).
 bool is_mcap_path(const std::filesystem::path& path);
 /// `fovea info FILE.mcap`: profile, channels with schema and message counts, time span.
-void print_mcap_info(const std::filesystem::path& path);
+/// recover: a file without its footer is read up to its last complete record.
+void print_mcap_info(const std::filesystem::path& path, bool recover = false);
 
 }  // namespace fovea::app

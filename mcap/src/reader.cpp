@@ -121,8 +121,8 @@ void McapReader::open() {
   if (!ends_with_magic || bytes_[bytes_.size() - 8 - kFooterSize] != detail::kFooter) {
     if (!options_.allow_truncated) {
       fail(ends_with_magic ? "bad footer" : "truncated: no footer and closing magic (a recording "
-                                            "that was not closed; its complete chunks can be "
-                                            "recovered)");
+                                            "that was not closed; `fovea info --recover` reads "
+                                            "its complete chunks)");
     }
     truncated_ = true;
     data_end_ = bytes_.size();
