@@ -183,7 +183,12 @@ void run_loop(const RunOptions& o) {
     fl.recycle(std::move(step.frame));
   }
   const double loop_s = ms_since(run_start) / 1000.0;
-  if (recording) recording->close();
+  if (recording) {
+    recording->close();
+    if (runtime::stop_requested()) {
+      std::printf("stopped by a signal after %zu frames\n", receiver_ms.size());
+    }
+  }
   const auto r = eval::summarize_times(receiver_ms);
   const auto a = eval::summarize_times(attention_ms);
   const auto p = eval::summarize_times(planner_ms);
@@ -194,7 +199,7 @@ void run_loop(const RunOptions& o) {
       r.median.value_or(0), a.median.value_or(0), p.median.value_or(0), s.count,
       s.mean ? (std::to_string(static_cast<int>(100 * *s.mean + 0.5)) + "%").c_str() : "-",
       static_cast<unsigned long long>(fl.source().fallbacks()));
-  std::printf("loop: %.1f frames/s over %.2f s\n", loop_s > 0 ? frames / loop_s : 0.0, loop_s);
+  std::printf("loop: %.1f frames/s over %.2f s\n", loop_s > 0 ? receiver_ms.size() / loop_s : 0.0, loop_s);
   if (live) {
     const auto pub = eval::summarize_times(live->publish_ms);
     const viewer::ViewerStats st = live->server.stats();
