@@ -155,13 +155,16 @@ void McapWriter::run() {
     }
     const bool stop = stopping_;
     lock.unlock();
-    if (!chunk_.empty() && std::chrono::steady_clock::now() - chunk_opened_ >= interval) {
-      flush_chunk();
+    try {
+      if (!chunk_.empty() && std::chrono::steady_clock::now() - chunk_opened_ >= interval) {
+        flush_chunk();
+      }
+      if (stop) finish();
+    } catch (const std::exception& e) {  // a compressor's error: the file ends incomplete
+      std::lock_guard l(mutex_);
+      if (error_.empty()) error_ = e.what();
     }
-    if (stop) {
-      finish();
-      return;
-    }
+    if (stop) return;
     lock.lock();
   }
 }
