@@ -149,8 +149,10 @@ void McapReader::open() {
   data_end_ = summary_start;
   has_summary_ = true;
   RecordingSummary stats;
+  reading_summary_ = true;
   records(std::span<const std::uint8_t>(bytes_).subspan(summary_start, footer_at - summary_start), summary_start, false,
           nullptr, &stats);
+  reading_summary_ = false;
   if (stats.from_statistics) statistics_ = stats;
 }
 
@@ -291,7 +293,7 @@ void McapReader::records(std::span<const std::uint8_t> data, std::uint64_t base,
           break;
         }
         case detail::kStatistics: {
-          if (!summary) break;
+          if (!summary || !reading_summary_) break;  // counts only from the summary section
           RecordingSummary s;
           s.from_statistics = true;
           s.messages = c.num<std::uint64_t>();
@@ -315,7 +317,7 @@ void McapReader::records(std::span<const std::uint8_t> data, std::uint64_t base,
           break;
         }
         case detail::kChunkIndex: {
-          if (!summary) break;
+          if (!summary || !reading_summary_) break;
           c.take(8 * 4);
           c.take(c.num<std::uint32_t>());
           c.num<std::uint64_t>();

@@ -164,6 +164,30 @@ TEST(McapReader, DataSectionCrcIsChecked) {
   expect_error(bytes, "data section CRC mismatch");
 }
 
+/// One record: opcode, uint64 length, content.
+void put_record(std::vector<std::uint8_t>& out, std::uint8_t opcode, const std::vector<std::uint8_t>& body) {
+  out.push_back(opcode);
+  const std::uint64_t n = body.size();
+  for (int i = 0; i < 8; ++i) out.push_back(static_cast<std::uint8_t>(n >> (8 * i)));
+  out.insert(out.end(), body.begin(), body.end());
+}
+
+TEST(McapReader, CountsOnlyTheSummarysStatistics) {
+  // A Statistics record in the data section (claiming 5 messages) of a file without summary.
+  const std::vector<std::uint8_t> magic = {0x89, 'M', 'C', 'A', 'P', '0', '\r', '\n'};
+  std::vector<std::uint8_t> f = magic;
+  put_record(f, 0x01, std::vector<std::uint8_t>(8, 0));  // header: two empty strings
+  std::vector<std::uint8_t> stats(8 + 2 + 4 * 4 + 16 + 4, 0);
+  stats[0] = 5;
+  put_record(f, 0x0B, stats);
+  put_record(f, 0x0F, std::vector<std::uint8_t>(4, 0));  // DataEnd without CRC
+  put_record(f, 0x02, std::vector<std::uint8_t>(20, 0));  // footer: no summary
+  f.insert(f.end(), magic.begin(), magic.end());
+  McapReader r(f, "rec.mcap");
+  EXPECT_FALSE(r.has_summary());
+  EXPECT_EQ(r.summary().messages, 0u);
+}
+
 TEST(McapWriter, DropsWhatTheQueueCannotHoldAndAfterClose) {
   const fs::path path = temp_file("drops.mcap");
   WriterConfig config;

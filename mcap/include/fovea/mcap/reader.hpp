@@ -84,6 +84,7 @@ class McapReader {
   ReaderOptions options_;
   std::string profile_, library_;
   bool has_summary_ = false, truncated_ = false;
+  bool reading_summary_ = false;  ///< Statistics and ChunkIndex records count only there
   std::uint64_t data_end_ = 0;  ///< where the linear scan stops (summary or footer start)
   std::map<std::uint16_t, SchemaInfo> schemas_;
   std::map<std::uint16_t, ChannelInfo> channels_;
