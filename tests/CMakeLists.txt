@@ -1,7 +1,7 @@
 # One GoogleTest binary per module folder: tests/<module>/*.cpp -> test_<module>.
 # Tests link every fovea library that exists (they use public headers only) and may use the
 # fixture helpers in tests/support/.
-set(fovea_modules core io cloud sensor replay receiver viz attention planner eval loop protocol runtime peers)
+set(fovea_modules core io cloud sensor replay receiver viz attention planner ros mcap eval loop protocol runtime peers)
 set(fovea_libs "")
 foreach(m ${fovea_modules})
   if(TARGET fovea_${m})
@@ -24,6 +24,9 @@ endif()
 
 # The viewer: its server's GoogleTest binary and the browser test (tests/viewer/).
 add_subdirectory(viewer)
+
+# MCAP: third-party readers and writers against fovea's recordings and importer (tests/mcap/).
+add_subdirectory(mcap)
 
 # The fovea command end to end, as a user runs it (tests/cli/cli_test.sh).
 if(TARGET fovea)

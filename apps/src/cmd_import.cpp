@@ -1,5 +1,7 @@
-// `fovea import SRC DIR`: a folder of lidar sweeps (PCD, PLY, KITTI .bin) into a range
-// sequence. Option parsing only; the work is fovea::cloud::import_folder.
+// `fovea import SRC DIR`: a folder of lidar sweeps (PCD, PLY, KITTI .bin), or the PointCloud2
+// messages of one topic of an MCAP file (SRC ending in .mcap, --topic), into a range sequence.
+// Option parsing only; the work is fovea::cloud::import_folder and import_mcap
+// (mcap_import.cpp).
 
 #include <chrono>
 #include <cstdio>
@@ -7,6 +9,8 @@
 
 #include "commands.hpp"
 #include "fovea/cloud/import.hpp"
+#include "mcap_import.hpp"
+#include "recording.hpp"
 
 namespace fovea::app {
 namespace {
@@ -16,12 +20,44 @@ struct ImportArgs {
   std::string folder;
   cloud::ImportOptions options;
   std::string poses, timestamps;
+  std::string topic;  ///< MCAP sources: the PointCloud2 topic
 };
+
+void print_mcap_import(const ImportArgs& a, const McapImportSummary& s, double seconds) {
+  const cloud::ProjectionConfig& p = s.projection;
+  const cloud::ProjectionStats& st = s.stats;
+  std::printf("imported %zu PointCloud2 messages of %s from %s into %s in %.2f s\n", s.sweeps,
+              a.topic.c_str(), a.source.c_str(), a.folder.c_str(), seconds);
+  std::printf("  frame         %s\n", s.frame_id.c_str());
+  std::printf("  data          elevation %.2f .. %.2f deg, azimuth coverage %.0f%%, max range %.2f m%s\n",
+              s.extent.el_min_deg, s.extent.el_max_deg, 100.0 * s.extent.azimuth_coverage(),
+              s.extent.range_max_m, s.extent.has_intensity ? ", intensity" : "");
+  std::printf("  window        %g x %g deg centred at az %g el %g deg\n", p.fov_h_deg, p.fov_v_deg,
+              p.az_center_deg, p.el_center_deg);
+  std::printf("  image         %d x %d, range unit %g m, max range %g m\n", p.width, p.height,
+              p.range_unit_m, p.max_range_m);
+  std::printf("  frame rate    %g Hz (%s)\n", s.frame_rate_hz, s.frame_rate_source.c_str());
+  const double n = st.points > 0 ? 100.0 / static_cast<double>(st.points) : 0.0;
+  std::printf("  points        %zu: %zu pixels (%.1f%%), %zu behind a nearer return (%.1f%%), "
+              "%zu outside the window (%.1f%%)\n",
+              st.points, st.projected, n * st.projected, st.occluded, n * st.occluded, st.outside,
+              n * st.outside);
+  std::printf("  dropped       %zu non-finite points (organised clouds' no-returns), %zu at range "
+              "0, %zu beyond max range\n",
+              s.non_finite, st.zero_range, st.beyond_max);
+}
 
 void run_import(ImportArgs a) {
   if (!a.poses.empty()) a.options.poses = a.poses;
   if (!a.timestamps.empty()) a.options.timestamps = a.timestamps;
   const auto t0 = std::chrono::steady_clock::now();
+  if (is_mcap_path(a.source)) {
+    if (a.topic.empty()) throw CLI::ValidationError("--topic", "an MCAP source needs --topic");
+    const McapImportSummary s = import_mcap(a.source, a.folder, a.topic, a.options);
+    print_mcap_import(a, s, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+    return;
+  }
+  if (!a.topic.empty()) throw CLI::ValidationError("--topic", "only for an MCAP source (FILE.mcap)");
   const cloud::ImportSummary s = cloud::import_folder(a.source, a.folder, a.options);
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -75,10 +111,13 @@ void add_import_command(CLI::App& app) {
   auto* cmd = app.add_subcommand(
       "import",
       "convert a folder of lidar sweeps (PCD ascii/binary/binary_compressed, PLY ascii/binary, "
-      "KITTI .bin) into a range sequence; unset options are derived from the data");
-  cmd->add_option("source", a->source, "folder of sweep files, one sweep per file, sorted by name")
+      "KITTI .bin), or the PointCloud2 messages of an MCAP file (--topic), into a range sequence; "
+      "unset options are derived from the data");
+  cmd->add_option("source", a->source, "folder of sweep files, one sweep per file, sorted by name; or FILE.mcap")
       ->required();
   cmd->add_option("folder", a->folder, "output range-sequence folder")->required();
+  cmd->add_option("--topic", a->topic,
+                  "FILE.mcap source: the sensor_msgs/msg/PointCloud2 topic to import (docs/mcap.md)");
   cmd->add_option("--fov-h", r.fov_h_deg,
                   "horizontal field, deg (default: 90 for a full revolution, else the data's)");
   cmd->add_option("--fov-v", r.fov_v_deg, "vertical field, deg (default: the data's elevation extent)");
