@@ -38,10 +38,7 @@ FoveationLoop::FoveationLoop(std::unique_ptr<sensor::SampleSource> source, const
     : source_(std::move(source)),
       config_((config.validate(), config)),
       assembler_(source_->geometry(), config_.receiver),
-      attention_(attention::make_attention(config_.attention)),
-      planner_(planner::make_planner(config_.planner)) {
-  if (config_.refine.enabled) refiner_.emplace(config_.refine, config_.planner.wta.threshold);
-}
+      foveation_(config_) {}
 
 StepResult FoveationLoop::step() {
   const std::uint64_t frame = next_frame_++;
@@ -65,89 +62,54 @@ StepResult FoveationLoop::step() {
   assembler_.add(scanned.samples);
   result.frame = assembler_.finish(std::move(spare_));
   result.times.receiver_ms = elapsed_ms(t0);
-  if (refiner_ && result.frame.kind == FrameKind::zoomed) refiner_->observe_zoomed(result.frame);
-
-  if (result.frame.kind == FrameKind::uniform) {
-    // Attention (Section 4) and the saliency-to-plan conversion (Section 4.1).
-    t0 = Clock::now();
-    result.saliency = attention_->process(result.frame);
-    result.times.attention_ms = elapsed_ms(t0);
-    const ScanGeometry& g = geometry();
-    planner::PlanContext context;
-    context.map_time_s = planner::frame_mid_time_s(g, frame);
-    // Zoom refinement: the edges the last zoomed frame measured, and this frame's reaches
-    // (which is why the refiner sees the uniform frame before the plan); its time counts as
-    // the planner's.
-    double refine_ms = 0.0;
-    if (refiner_) {
-      t0 = Clock::now();
-      refiner_->observe_uniform(result.frame, *result.saliency);
-      context.edge_hints = refiner_->hints();
-      context.reach_hints = refiner_->reaches();
-      refine_ms = elapsed_ms(t0);
-    }
-    const std::uint64_t pipelined = plan_target_frame(frame, config_.pipeline_depth);
-    if (config_.steering == Steering::immediate) {
-      const std::uint64_t next = plan_target_frame(frame, 0);
-      context.target_time_s = planner::frame_mid_time_s(g, next);
-      t0 = Clock::now();
-      result.plan = planner_->plan(*result.saliency, g, plan_sequence_++, context);
-      result.times.planner_ms = refine_ms + elapsed_ms(t0);
-      result.plan_latency_ms =
-          result.times.attention_ms + result.times.planner_ms + config_.transport_latency_ms;
-      result.steering_window_ms = 1e3 * steering_window_s();
-      const bool on_time = result.plan_latency_ms <= result.steering_window_ms;
-      result.immediate_on_time = on_time;
-      // The fallback for the pipelined target, planned for its own time (the same plan unless
-      // the planner predicts); not counted in the latency above.
-      context.target_time_s = planner::frame_mid_time_s(g, pipelined);
-      planner::PlanResult later = planner_->plan(*result.saliency, g, plan_sequence_++, context);
-      if (on_time) {
-        ++immediate_plans_;
-        scheduled_[next] = result.plan->plan;
-        result.plan_target = next;
-        scheduled_[pipelined] = later.plan;
-      } else {
-        ++late_plans_;
-        result.plan = std::move(later);
-        result.plan_target = pipelined;
-        scheduled_[pipelined] = result.plan->plan;
-      }
-    } else {
-      context.target_time_s = planner::frame_mid_time_s(g, pipelined);
-      t0 = Clock::now();
-      result.plan = planner_->plan(*result.saliency, g, plan_sequence_++, context);
-      result.times.planner_ms = refine_ms + elapsed_ms(t0);
-      result.plan_target = pipelined;
-      scheduled_[pipelined] = result.plan->plan;
-    }
+  if (result.frame.kind == FrameKind::zoomed) {
+    foveation_.observe_zoomed(result.frame);
+    return result;
   }
+
+  // Attention and planning (Section 4), then the steering policy decides which plan is used.
+  result.saliency.emplace();
+  StepPlans plans = foveation_.plan_uniform(result.frame, geometry(), *result.saliency);
+  result.times.attention_ms = plans.attention_ms;
+  result.times.planner_ms = plans.planner_ms;
+  if (plans.immediate) {
+    // Simulated time: the measured compute time plus the transport against the window.
+    result.plan_latency_ms =
+        result.times.attention_ms + result.times.planner_ms + config_.transport_latency_ms;
+    result.steering_window_ms = 1e3 * steering_window_s();
+    const bool on_time = result.plan_latency_ms <= result.steering_window_ms;
+    result.immediate_on_time = on_time;
+    scheduled_[plans.target] = plans.plan.plan;
+    if (on_time) {
+      ++immediate_plans_;
+      scheduled_[plans.immediate_target] = plans.immediate->plan;
+      result.plan = std::move(*plans.immediate);
+      result.plan_target = plans.immediate_target;
+      return result;
+    }
+    ++late_plans_;
+  } else {
+    scheduled_[plans.target] = plans.plan.plan;
+  }
+  result.plan = std::move(plans.plan);
+  result.plan_target = plans.target;
   return result;
 }
 
 double FoveationLoop::steering_window_s() const noexcept {
-  const ScanGeometry& g = geometry();
-  return std::max(0.0, g.frame_period_s() - g.lines_per_frame() * g.line_period_s());
+  return loop::steering_window_s(geometry());
 }
 
 void FoveationLoop::reconfigure(const attention::AttentionConfig& attention,
                                 const planner::PlannerConfig& planner) {
-  attention.validate();
-  planner.validate();
-  auto new_attention = attention::make_attention(attention);
-  auto new_planner = planner::make_planner(planner);
-  attention_ = std::move(new_attention);
-  planner_ = std::move(new_planner);
+  foveation_.reconfigure(attention, planner);
   config_.attention = attention;
   config_.planner = planner;
-  if (refiner_) refiner_.emplace(config_.refine, planner.wta.threshold);
 }
 
 void FoveationLoop::reconfigure_planner(const planner::PlannerConfig& planner) {
-  planner.validate();
-  planner_ = planner::make_planner(planner);
+  foveation_.reconfigure_planner(planner);
   config_.planner = planner;
-  if (refiner_) refiner_.emplace(config_.refine, planner.wta.threshold);
 }
 
 }  // namespace fovea::loop

@@ -113,20 +113,18 @@ ReplayPipeline::ReplayPipeline(const ScanGeometry& geometry, const loop::LoopCon
     : geometry_(geometry),
       reuse_(reuse_buffers),
       assembler_(geometry, (config.validate(), config.receiver)),
-      attention_(attention::make_attention(config.attention)),
-      planner_(planner::make_planner(config.planner)) {}
+      foveation_(config) {}
 
 bool ReplayPipeline::step(const ScannedFrame& scanned) {
   assembler_.begin(scanned.info);
   assembler_.add(scanned.samples);
   frame_ = assembler_.finish(reuse_ ? std::move(frame_) : Frame{});
-  if (frame_.kind != FrameKind::uniform) return false;
-  if (reuse_) {
-    attention_->process_into(frame_, map_);
-  } else {
-    map_ = attention_->process(frame_);
+  if (frame_.kind != FrameKind::uniform) {
+    foveation_.observe_zoomed(frame_);
+    return false;
   }
-  plan_ = planner_->plan(map_, geometry_, sequence_++);
+  if (!reuse_) map_ = SaliencyMap{};  // a new map each frame, as FoveationLoop::step() makes
+  plan_ = std::move(foveation_.plan_uniform(frame_, geometry_, map_).plan);
   return true;
 }
 

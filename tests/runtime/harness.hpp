@@ -27,6 +27,7 @@
 
 #include "fovea/attention/attention.hpp"
 #include "fovea/loop/evaluation.hpp"
+#include "fovea/loop/foveation_step.hpp"
 #include "fovea/planner/planner.hpp"
 #include "fovea/protocol/codec.hpp"
 #include "fovea/runtime/client.hpp"
@@ -179,12 +180,10 @@ inline std::uint64_t audit_plans(const std::vector<protocol::RangeFrame>& log,
   EXPECT_EQ(ns.plans_not_sent_unlinked, 0u) << "one session: every plan had a live link";
   EXPECT_EQ(not_sent, ns.plans_not_sent_late);
 
-  auto attention = attention::make_attention(nc.loop.attention);
-  auto planner = planner::make_planner(nc.loop.planner);
-  // Zoom refinement, replayed as the node does it: each planned uniform frame's zoomed
-  // predecessor measured, then the uniform frame itself, before its plan.
-  std::optional<planner::EdgeRefiner> refiner;
-  if (nc.loop.refine.enabled) refiner.emplace(nc.loop.refine, nc.loop.planner.wta.threshold);
+  // The node's foveation step, replayed: each planned uniform frame's zoomed predecessor
+  // measured, then the uniform frame itself planned from.
+  loop::FoveationStep step(nc.loop);
+  SaliencyMap map;
   std::uint64_t replayed_refined = 0;
   std::map<std::uint64_t, MirrorPlan> expected;  // zoomed frame -> the replayed plan
   std::uint64_t dropped_before_attention = 0, missed_beyond_end = 0, missed_in_run = 0;
@@ -204,18 +203,12 @@ inline std::uint64_t audit_plans(const std::vector<protocol::RangeFrame>& log,
         if (n + 3 >= frames) ++missed_beyond_end;
         continue;
       }
-      const SaliencyMap map = attention->process(f);
       const protocol::RegionOfInterest& roi = by_target.at(r->second);
-      planner::PlanContext context;
-      context.map_time_s = planner::frame_mid_time_s(geometry, n);
-      context.target_time_s = planner::frame_mid_time_s(geometry, r->second);
-      if (refiner && n > 0) refiner->observe_zoomed(log[n - 1].frame);
-      if (refiner) {
-        refiner->observe_uniform(f, map);
-        context.edge_hints = refiner->hints();
-        context.reach_hints = refiner->reaches();
-      }
-      const planner::PlanResult replayed = planner->plan(map, geometry, roi.plan_sequence, context);
+      if (n > 0) step.observe_zoomed(log[n - 1].frame);
+      const loop::StepPlans plans = step.plan_uniform(f, geometry, map);
+      const planner::PlanResult& replayed = plans.plan;
+      EXPECT_EQ(plans.target, r->second) << "uniform frame " << n;
+      EXPECT_EQ(replayed.plan.sequence, roi.plan_sequence) << "uniform frame " << n;
       if (replayed.refined_ends > 0) ++replayed_refined;
       EXPECT_EQ(roi.salient, replayed.salient) << "uniform frame " << n;
       EXPECT_EQ(roi.regions.size(), replayed.regions.size()) << "uniform frame " << n;

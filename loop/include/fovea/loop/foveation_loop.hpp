@@ -1,7 +1,7 @@
 #pragma once
 // One control-loop step after the paper's Figure 3, in one process and one thread:
-//   scan (sensor) -> receive (samples to images) -> on uniform frames: attention -> plan
-// and the plan applied to a later zoomed frame. With pipeline_depth d the plan computed from
+//   scan (sensor) -> receive (samples to images) -> the foveation step (foveation_step.hpp:
+//   refinement, attention, plans) -> the plan applied to a later zoomed frame. With pipeline_depth d the plan computed from
 // uniform frame 2k steers zoomed frame 2(k + d) + 1: d = 1 is the paper's pipelining (the plan
 // from "Uniform 1" steers "Zoom 2", because attention runs while the sensor scans "Zoom 1" and
 // "Uniform 2"); d = 0 steers the zoomed frame right after the uniform frame it was computed
@@ -18,6 +18,7 @@
 
 #include "fovea/attention/attention.hpp"
 #include "fovea/core/frame.hpp"
+#include "fovea/loop/foveation_step.hpp"
 #include "fovea/planner/edge_refiner.hpp"
 #include "fovea/planner/planner.hpp"
 #include "fovea/receiver/receiver.hpp"
@@ -107,6 +108,8 @@ class FoveationLoop {
   std::uint64_t late_plans() const noexcept { return late_plans_; }
   /// The window a plan must arrive in for immediate steering, seconds (see Steering).
   double steering_window_s() const noexcept;
+  /// The foveation step this loop runs (e.g. for a user band).
+  FoveationStep& foveation() noexcept { return foveation_; }
   /// Plans computed whose target frame was never scanned yet.
   std::size_t pending_plans() const noexcept { return scheduled_.size(); }
 
@@ -114,19 +117,11 @@ class FoveationLoop {
   std::unique_ptr<sensor::SampleSource> source_;
   LoopConfig config_;
   receiver::FrameAssembler assembler_;
-  std::unique_ptr<attention::Attention> attention_;
-  std::unique_ptr<planner::Planner> planner_;
-  std::optional<planner::EdgeRefiner> refiner_;    ///< config.refine.enabled
+  FoveationStep foveation_;
   std::map<std::uint64_t, MirrorPlan> scheduled_;  ///< zoomed frame -> plan to scan it with
   std::uint64_t next_frame_ = 0;
-  std::uint64_t plan_sequence_ = 1;
   std::uint64_t immediate_plans_ = 0, late_plans_ = 0;
   Frame spare_;  ///< buffers handed back to the receiver
 };
-
-/// The zoomed frame a plan from uniform frame `uniform_frame` steers (see the file comment).
-constexpr std::uint64_t plan_target_frame(std::uint64_t uniform_frame, int pipeline_depth) {
-  return uniform_frame + 2 * static_cast<std::uint64_t>(pipeline_depth) + 1;
-}
 
 }  // namespace fovea::loop

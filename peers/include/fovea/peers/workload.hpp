@@ -6,9 +6,9 @@
 //    simulator's ray casting included) over a built-in scene and keeps every scanned frame's
 //    samples and every received uniform frame (with ground truth), and the wall time of each
 //    step. Zoomed frames were steered by the plans of that run.
-//  - ReplayPipeline: one loop step on pre-rendered samples (receiver, then on uniform frames
-//    attention and planner) exactly as FoveationLoop::step does it minus the scan. Replayed
-//    samples cannot be steered: a replayed zoomed frame keeps the plan it was recorded with.
+//  - ReplayPipeline: one loop step on pre-rendered samples (receiver, then loop::FoveationStep)
+//    as FoveationLoop::step does it minus the scan. Replayed samples cannot be steered: a
+//    replayed zoomed frame keeps the plan it was recorded with.
 //  - upscale_frame(): a received frame on a finer grid (nearest neighbour for range, validity,
 //    truth and missing, so no range is blended across a depth edge; row elevations and column
 //    azimuths interpolated linearly over the same field), for the cost at 366 x 254 and ~1 Mpx.
@@ -25,6 +25,7 @@
 #include "fovea/core/sample.hpp"
 #include "fovea/core/scan_geometry.hpp"
 #include "fovea/loop/foveation_loop.hpp"
+#include "fovea/loop/foveation_step.hpp"
 #include "fovea/planner/planner.hpp"
 #include "fovea/receiver/receiver.hpp"
 
@@ -52,30 +53,28 @@ Frame upscale_frame(const Frame& frame, int width, int height);
 /// One control-loop step on pre-rendered samples. Not thread-safe.
 class ReplayPipeline {
  public:
-  /// reuse_buffers true: attention writes into one SaliencyMap (process_into) and the received
-  /// frame's images are handed back to the receiver; false: as FoveationLoop::step() today
-  /// (process() returns a new map each frame). Throws ConfigError on a bad config.
+  /// reuse_buffers true: attention writes into one SaliencyMap and the received frame's images
+  /// are handed back to the receiver; false: as FoveationLoop::step() (a new map and frame
+  /// each frame). Throws ConfigError on a bad config.
   ReplayPipeline(const ScanGeometry& geometry, const loop::LoopConfig& config,
                  bool reuse_buffers = true);
-  /// Receives `scanned`; on a uniform frame runs attention and the planner. Returns whether
-  /// the frame was uniform.
+  /// Receives `scanned` and runs the foveation step on it. Returns whether the frame was
+  /// uniform (and so planned from).
   bool step(const ScannedFrame& scanned);
   const Frame& frame() const noexcept { return frame_; }
   const SaliencyMap& saliency() const noexcept { return map_; }
   const planner::PlanResult& plan() const noexcept { return plan_; }
   /// Forgets the attention's state (a new pass over a recording).
-  void reset() { attention_->reset(); }
+  void reset() { foveation_.reset_attention(); }
 
  private:
   ScanGeometry geometry_;
   bool reuse_;
   receiver::FrameAssembler assembler_;
-  std::unique_ptr<attention::Attention> attention_;
-  std::unique_ptr<planner::Planner> planner_;
+  loop::FoveationStep foveation_;
   Frame frame_;
   SaliencyMap map_;
   planner::PlanResult plan_;
-  std::uint64_t sequence_ = 1;
 };
 
 }  // namespace fovea::peers
