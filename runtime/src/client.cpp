@@ -101,6 +101,9 @@ struct RobotClient::Impl {
             {
               std::lock_guard lock(mutex);
               ++counters.regions;
+              if (m.plan_sent && m.target_frame == m.uniform_frame + 1) {
+                ++counters.regions_immediate;
+              }
             }
             if (config.on_region) config.on_region(m);
           } else if constexpr (std::is_same_v<T, protocol::UserInputReply>) {
@@ -320,7 +323,7 @@ std::string format_stats(const ClientStats& s) {
       buf, sizeof buf,
       "client: %llu frames (%llu uniform, %llu zoomed, %llu with plan), %.2f Hz; %llu "
       "incomplete; dropped by node %llu, frame-number gaps %llu; saliency %llu, regions "
-      "%llu; rejected messages %llu; saved %llu (errors %llu); input in force #%u (%s%s)",
+      "%llu (%llu immediate); rejected messages %llu; saved %llu (errors %llu); input in force #%u (%s%s)",
       static_cast<unsigned long long>(s.frames), static_cast<unsigned long long>(s.uniform_frames),
       static_cast<unsigned long long>(s.zoomed_frames),
       static_cast<unsigned long long>(s.zoomed_with_plan), s.frame_rate_hz,
@@ -328,6 +331,7 @@ std::string format_stats(const ClientStats& s) {
       static_cast<unsigned long long>(s.dropped_by_node),
       static_cast<unsigned long long>(s.frame_number_gaps),
       static_cast<unsigned long long>(s.saliency_maps), static_cast<unsigned long long>(s.regions),
+      static_cast<unsigned long long>(s.regions_immediate),
       static_cast<unsigned long long>(s.rejected_messages),
       static_cast<unsigned long long>(s.saved_frames),
       static_cast<unsigned long long>(s.save_errors), s.input.input_id, s.input.attention.c_str(),
@@ -347,6 +351,7 @@ std::string to_json(const ClientStats& s) {
   j["frame_number_gaps"] = s.frame_number_gaps;
   j["saliency_maps"] = s.saliency_maps;
   j["regions"] = s.regions;
+  j["regions_immediate"] = s.regions_immediate;
   j["rejected_messages"] = s.rejected_messages;
   j["saved_frames"] = s.saved_frames;
   j["save_errors"] = s.save_errors;

@@ -5,11 +5,13 @@
 #include <deque>
 #include <future>
 #include <map>
+#include <set>
 #include <thread>
 
 #include <nlohmann/json.hpp>
 
 #include "fovea/core/errors.hpp"
+#include "fovea/loop/foveation_step.hpp"
 #include "fovea/receiver/receiver.hpp"
 #include "fovea/runtime/scheduling.hpp"
 #include "fovea/runtime/user_input.hpp"
@@ -48,6 +50,18 @@ struct AttentionJob {
   Clock::time_point last_sample_received{};
   /// Zoom refinement (loop.refine.enabled): the zoomed frame received last before this one.
   std::optional<Frame> zoomed;
+};
+
+/// The plans of one uniform frame on their way to the sensor.
+struct OutgoingPlans {
+  std::uint64_t session = 0;
+  Clock::time_point last_sample{};
+  std::uint64_t target = 0;  ///< the pipelined plan (the fallback with immediate steering)
+  MirrorPlan plan;
+  std::shared_ptr<protocol::RegionOfInterest> roi;
+  std::optional<MirrorPlan> immediate;  ///< immediate steering: the candidate for target u + 1
+  std::uint64_t immediate_target = 0;
+  std::shared_ptr<protocol::RegionOfInterest> immediate_roi;
 };
 
 /// A frame on its way to the clients.
@@ -114,6 +128,7 @@ struct FoveationNode::Impl {
   double backoff_s;
   std::uint64_t link_session = 0;  ///< incremented per connection
   std::optional<Frame> last_zoomed;  ///< zoom refinement: goes with the next uniform frame's job
+  std::set<std::uint64_t> immediate_sequences;  ///< immediate plans sent, not yet answered
   bool session_streaming = false;  ///< a frame_start arrived in this session
   /// The newest frame started, over every session (gaps across a reconnection count as lost).
   std::optional<std::uint64_t> last_frame_started;
@@ -262,9 +277,23 @@ struct FoveationNode::Impl {
               finish_frame();
             }
           } else if constexpr (std::is_same_v<T, protocol::PlanAck>) {
+            if (immediate_sequences.erase(m.sequence) > 0) {
+              locked([&] {
+                --counters.immediate_unanswered;
+                ++counters.immediate_on_time;
+              });
+              return;
+            }
             locked([&] { ++counters.plans_acked; });
             if (m.latency_ms >= 0) plan_latency_ms.record(m.latency_ms);
           } else if constexpr (std::is_same_v<T, protocol::PlanRejected>) {
+            if (immediate_sequences.erase(m.sequence) > 0) {
+              locked([&] {
+                --counters.immediate_unanswered;
+                ++counters.immediate_missed;
+              });
+              return;
+            }
             locked([&] {
               ++counters.plans_rejected;
               if (m.code == protocol::PlanRejectReason::late) {
@@ -451,41 +480,69 @@ struct FoveationNode::Impl {
     }
   }
 
-  /// On the receiver thread: the deadline test, then the plan goes out (or not).
-  void send_plan(std::uint64_t session, std::uint64_t target, const MirrorPlan& plan,
-                 Clock::time_point last_sample, std::shared_ptr<protocol::RegionOfInterest> roi) {
+  /// Wall time left before the first line of sensor frame `target`, estimated from the sensor
+  /// clock at the pace the sensor has kept lately (its speed unless it lags its clock).
+  double remaining_ms(std::uint64_t target, Clock::time_point now) const {
+    if (!have_sample_clock) return 1e9;
+    const double pace = sensor_pace();
+    const double sensor_now =
+        last_sample_time_s +
+        std::chrono::duration<double>(now - last_sample_received).count() * pace;
+    return (geometry->line_start_s(target, 0) - sensor_now) / pace * 1000.0;
+  }
+
+  /// On the receiver thread: the deadline test of each plan, then it goes out (or not). The
+  /// immediate candidate first (its slot comes first), then the pipelined plan.
+  void send_plans(OutgoingPlans& out) {
     const auto now = Clock::now();
-    bool sent = false;
-    if (session != link_session || !sensor_conn || !geometry) {
+    if (out.session != link_session || !sensor_conn || !geometry) {
       locked([&] { ++counters.plans_not_sent_unlinked; });
-    } else {
-      // Estimated sensor clock now, and the wall time left before the target slot begins, at
-      // the pace the sensor has kept lately (its speed unless it lags its clock).
-      double remaining_ms = 1e9;
-      if (have_sample_clock) {
-        const double pace = sensor_pace();
-        const double sensor_now =
-            last_sample_time_s +
-            std::chrono::duration<double>(now - last_sample_received).count() * pace;
-        remaining_ms = (geometry->frame_start_s(target) - sensor_now) / pace * 1000.0;
-      }
-      if (remaining_ms < config.plan_margin_ms) {
-        locked([&] {
-          ++counters.plans_not_sent_late;
-          ++counters.deadline_misses;
-        });
+      out.roi->plan_sent = false;
+      broadcast_roi(out.roi);
+      return;
+    }
+    bool immediate_sent = false;
+    if (out.immediate) {
+      if (remaining_ms(out.immediate_target, now) < config.plan_margin_ms) {
+        locked([&] { ++counters.immediate_fell_back; });
       } else {
-        sensor_conn->send(
-            detail::encode_shared(protocol::Message{protocol::MirrorPlanMessage{target, plan}}));
-        sent = true;
-        if (any_plan_sent) control_cycle_ms.record(detail::ms_between(last_plan_sent, now));
-        any_plan_sent = true;
-        last_plan_sent = now;
-        plan_turnaround_ms.record(detail::ms_between(last_sample, now));
-        locked([&] { ++counters.plans_sent; });
+        sensor_conn->send(detail::encode_shared(
+            protocol::Message{protocol::MirrorPlanMessage{out.immediate_target, *out.immediate}}));
+        immediate_sequences.insert(out.immediate->sequence);
+        while (immediate_sequences.size() > 64) immediate_sequences.erase(immediate_sequences.begin());
+        locked([&] { ++counters.immediate_unanswered; });
+        immediate_sent = true;
       }
     }
-    roi->plan_sent = sent;
+    bool sent = false;
+    if (remaining_ms(out.target, now) < config.plan_margin_ms) {
+      locked([&] {
+        ++counters.plans_not_sent_late;
+        ++counters.deadline_misses;
+      });
+    } else {
+      sensor_conn->send(
+          detail::encode_shared(protocol::Message{protocol::MirrorPlanMessage{out.target, out.plan}}));
+      sent = true;
+      locked([&] { ++counters.plans_sent; });
+    }
+    if (sent || immediate_sent) {
+      if (any_plan_sent) control_cycle_ms.record(detail::ms_between(last_plan_sent, now));
+      any_plan_sent = true;
+      last_plan_sent = now;
+      plan_turnaround_ms.record(detail::ms_between(out.last_sample, now));
+    }
+    // The clients hear of the plan that steers the nearest slot.
+    if (immediate_sent) {
+      out.immediate_roi->plan_sent = true;
+      broadcast_roi(out.immediate_roi);
+    } else {
+      out.roi->plan_sent = sent;
+      broadcast_roi(out.roi);
+    }
+  }
+
+  void broadcast_roi(const std::shared_ptr<protocol::RegionOfInterest>& roi) {
     asio::post(client_io.io(), [this, roi] {
       broadcast(protocol::kStreamRoi, detail::encode_shared(protocol::Message{*roi}), false, 0);
     });
@@ -515,30 +572,19 @@ struct FoveationNode::Impl {
   }
 
   void run_attention() {
-    std::unique_ptr<attention::Attention> attention;
-    std::unique_ptr<planner::Planner> planner;
     SteeringSettings settings;
     {
       std::lock_guard lock(mutex);
       settings = in_use;
     }
+    std::optional<loop::FoveationStep> step;
     try {
-      attention = attention::make_attention(settings.attention);
-      planner = planner::make_planner(settings.planner);
+      step.emplace(config.loop);
     } catch (const std::exception&) {
       return;  // validated at construction; cannot happen
     }
-    // Zoom refinement: each job's zoomed frame is measured before its plan is made, and the
-    // job's uniform frame remembered after (as loop::FoveationLoop does).
-    std::optional<planner::EdgeRefiner> refiner;
-    std::uint64_t refiner_session = 0;
-    const auto restart_refiner = [&] {
-      if (config.loop.refine.enabled) {
-        refiner.emplace(config.loop.refine, settings.planner.wta.threshold);
-      }
-    };
-    restart_refiner();
-    std::uint64_t sequence = 1;
+    std::uint64_t step_session = 0;
+    SaliencyMap map;
     for (;;) {
       AttentionJob job;
       {
@@ -559,12 +605,13 @@ struct FoveationNode::Impl {
       if (change) {
         const SteeringSettings& next = change->first;
         try {
-          auto a = attention::make_attention(next.attention);
-          auto p = planner::make_planner(next.planner);
-          attention = std::move(a);
-          planner = std::move(p);
+          step->reconfigure(next.attention, next.planner);
+          if (next.roi_active) {
+            step->set_user_band(next.roi, next.roi_frames);
+          } else {
+            step->clear_user_band();
+          }
           settings = next;
-          restart_refiner();
           std::lock_guard lock(mutex);
           in_use = settings;
           in_force = input_state_of(settings, change->second, frame_number);
@@ -573,83 +620,66 @@ struct FoveationNode::Impl {
           // decide_steering validated it; keep the current settings if construction fails
         }
       }
-
-      auto t = Clock::now();
-      SaliencyMap map = attention->process(job.frame);
-      const double attend_ms = detail::ms_between(t, Clock::now());
-      attention_ms.record(attend_ms);
-
-      auto roi = std::make_shared<protocol::RegionOfInterest>();
-      roi->uniform_frame = frame_number;
-      roi->target_frame = loop::plan_target_frame(frame_number, config.loop.pipeline_depth);
-      roi->plan_sequence = sequence;
-      MirrorPlan plan;
-      t = Clock::now();
-      if (settings.roi_active) {
-        plan = roi_band_plan(settings.roi, job.geometry, sequence,
-                             static_cast<std::int64_t>(frame_number));
-        roi->source = protocol::RoiSource::user;
-        roi->salient = true;
-        roi->regions = {settings.roi};
-        if (settings.roi_frames > 0 && --settings.roi_frames == 0) {
+      if (job.session != step_session) {  // a new sensor session numbers frames anew
+        step->restart_refinement();
+        step_session = job.session;
+      }
+      if (job.zoomed) step->observe_zoomed(*job.zoomed);
+      loop::StepPlans plans = step->plan_uniform(job.frame, job.geometry, map);
+      attention_ms.record(plans.attention_ms);
+      planner_ms.record(plans.planner_ms);
+      if (plans.user_band) {
+        if (plans.band_ended) {
           settings.roi_active = false;  // the band has run its course
+          settings.roi_frames = 0;
           std::lock_guard lock(mutex);
           in_use = settings;
           accepted_settings.roi_active = false;
           in_force.roi_active = false;
           in_force.roi_frames_left = 0;
           input_changed = true;
-        } else if (settings.roi_frames > 0) {
+        } else if (step->user_band() && step->user_band()->frames_left > 0) {
+          settings.roi_frames = step->user_band()->frames_left;
           std::lock_guard lock(mutex);
           in_force.roi_frames_left = settings.roi_frames;
         }
-      } else {
-        planner::PlanContext context;
-        // When the plan is scanned and when its map was: the predictor's times, and the time
-        // refinement's edge hints are led to (as in the loop's pipelined steering).
-        context.map_time_s = planner::frame_mid_time_s(job.geometry, frame_number);
-        context.target_time_s = planner::frame_mid_time_s(job.geometry, roi->target_frame);
-        if (refiner) {
-          if (job.session != refiner_session) {  // a new sensor session numbers frames anew
-            restart_refiner();
-            refiner_session = job.session;
-          }
-          if (job.zoomed) refiner->observe_zoomed(*job.zoomed);
-          refiner->observe_uniform(job.frame, map);  // before the plan: its reaches are for it
-          context.edge_hints = refiner->hints();
-          context.reach_hints = refiner->reaches();
-        }
-        planner::PlanResult result = planner->plan(map, job.geometry, sequence, context);
-        if (result.refined_ends > 0) locked([&] { ++counters.plans_refined; });
-        plan = std::move(result.plan);
-        roi->source = protocol::RoiSource::attention;
-        roi->salient = result.salient;
-        roi->regions = std::move(result.regions);
       }
-      const double plan_ms = detail::ms_between(t, Clock::now());
-      planner_ms.record(plan_ms);
+      if (plans.plan.refined_ends > 0) locked([&] { ++counters.plans_refined; });
       if (config.observer) {
-        planner::PlanResult seen_plan;
-        seen_plan.plan = plan;
-        seen_plan.salient = roi->salient;
-        seen_plan.regions = roi->regions;
         NodeObservation seen;
         seen.frame = &job.frame;
         seen.geometry = &job.geometry;
         seen.saliency = &map;
-        seen.plan = &seen_plan;
-        seen.plan_target = roi->target_frame;
-        seen.attention_ms = attend_ms;
-        seen.planner_ms = plan_ms;
+        seen.plan = &plans.plan;
+        seen.plan_target = plans.target;
+        seen.attention_ms = plans.attention_ms;
+        seen.planner_ms = plans.planner_ms;
         observe(seen);
       }
-      ++sequence;
       locked([&] { ++counters.plans_computed; });
 
-      const std::uint64_t target = roi->target_frame;
-      asio::post(sensor_io.io(), [this, session = job.session, target, plan = std::move(plan),
-                                  last = job.last_sample_received,
-                                  roi] { send_plan(session, target, plan, last, roi); });
+      const auto region_of = [&](const planner::PlanResult& p, std::uint64_t target) {
+        auto roi = std::make_shared<protocol::RegionOfInterest>();
+        roi->uniform_frame = frame_number;
+        roi->target_frame = target;
+        roi->plan_sequence = p.plan.sequence;
+        roi->source = plans.user_band ? protocol::RoiSource::user : protocol::RoiSource::attention;
+        roi->salient = p.salient;
+        roi->regions = p.regions;
+        return roi;
+      };
+      OutgoingPlans out;
+      out.session = job.session;
+      out.last_sample = job.last_sample_received;
+      out.target = plans.target;
+      out.roi = region_of(plans.plan, plans.target);
+      out.plan = std::move(plans.plan.plan);
+      if (plans.immediate) {
+        out.immediate_target = plans.immediate_target;
+        out.immediate_roi = region_of(*plans.immediate, plans.immediate_target);
+        out.immediate = std::move(plans.immediate->plan);
+      }
+      asio::post(sensor_io.io(), [this, out = std::move(out)]() mutable { send_plans(out); });
       auto saliency = std::make_shared<const detail::Bytes>();
       {
         auto bytes = detail::encode_shared(protocol::Message{protocol::SaliencyMessage{map}});
@@ -950,6 +980,15 @@ std::string format_stats(const NodeStats& s) {
     lost +=
         "; " + std::to_string(s.clock_anomalies) + " batches with timestamps outside their slot";
   }
+  if (s.immediate_on_time + s.immediate_fell_back + s.immediate_missed +
+          s.immediate_unanswered > 0) {
+    lost += "; immediate steering: " + std::to_string(s.immediate_on_time) + " on time / " +
+            std::to_string(s.immediate_fell_back) + " fell back / " +
+            std::to_string(s.immediate_missed) + " missed";
+    if (s.immediate_unanswered > 0) {
+      lost += " / " + std::to_string(s.immediate_unanswered) + " unanswered";
+    }
+  }
   if (!s.last_rejected.empty()) lost += "; last rejected: " + s.last_rejected;
   if (!s.realtime_error.empty()) lost += "; real-time scheduling refused: " + s.realtime_error;
   return std::string(buf) + lost + "\n  data receiver     " + format_summary(s.receiver_ms) +
@@ -981,6 +1020,10 @@ std::string to_json(const NodeStats& s) {
                           {"not_sent_late", s.plans_not_sent_late},
                           {"rejected_late", s.plans_rejected_late},
                           {"attention_drops", s.attention_drops}};
+  j["immediate"] = {{"on_time", s.immediate_on_time},
+                    {"fell_back", s.immediate_fell_back},
+                    {"missed", s.immediate_missed},
+                    {"unanswered", s.immediate_unanswered}};
   j["clients"] = {{"connected", s.clients_connected},
                   {"subscribed", s.clients_subscribed},
                   {"total", s.clients_total},

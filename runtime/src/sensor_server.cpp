@@ -211,7 +211,7 @@ struct SensorServer::Impl {
         reject.code = protocol::PlanRejectReason::late;
         reject.reason =
             "frame " + std::to_string(t) + " began " +
-            std::to_string(detail::ms_between(wall_of(geometry.frame_start_s(t)), now)) +
+            std::to_string(detail::ms_between(wall_of(geometry.line_start_s(t, 0)), now)) +
             " ms before the plan arrived";
         ++counters.plans_late;
       } else if (t > begun + config.plan_horizon_frames) {
@@ -239,7 +239,7 @@ struct SensorServer::Impl {
           }
         }
         ack.slack_ms =
-            clock_started ? detail::ms_between(now, wall_of(geometry.frame_start_s(t))) : 0.0;
+            clock_started ? detail::ms_between(now, wall_of(geometry.line_start_s(t, 0))) : 0.0;
       }
       if (!accepted) ++counters.plans_rejected;
     }
@@ -304,7 +304,9 @@ struct SensorServer::Impl {
     std::vector<std::uint8_t> scratch;
     protocol::SampleBatch batch;
     for (std::uint64_t f = 0; !total_frames || f < *total_frames; ++f) {
-      if (!sleep_until(wall_of(geometry.frame_start_s(f)))) return;
+      // A plan is taken until the slot's first line, after the flyback: the window of
+      // immediate steering.
+      if (!sleep_until(wall_of(geometry.line_start_s(f, 0)))) return;
       const MirrorPlan* plan = nullptr;
       MirrorPlan chosen;
       bool stream = false;

@@ -6,6 +6,7 @@
 
 #include "fovea/core/errors.hpp"
 #include "fovea/core/units.hpp"
+#include "fovea/loop/foveation_step.hpp"
 
 namespace fovea::runtime {
 namespace {
@@ -207,14 +208,7 @@ SteeringDecision decide_steering(const SteeringSettings& current, const Steering
 
 MirrorPlan roi_band_plan(const ElevationInterval& band, const ScanGeometry& geometry,
                          std::uint64_t sequence, std::int64_t source_uniform_frame) {
-  MirrorPlan plan;
-  plan.kind = FrameKind::zoomed;
-  plan.sequence = sequence;
-  plan.source_uniform_frame = source_uniform_frame;
-  plan.elevation_rad = planner::spread_lines({band}, geometry.lines_per_frame(),
-                                             deg_to_rad(geometry.config().optical_resolution_deg),
-                                             0.5 * geometry.fov_v_rad());
-  return plan;
+  return loop::band_plan(band, geometry, sequence, source_uniform_frame);
 }
 
 }  // namespace fovea::runtime

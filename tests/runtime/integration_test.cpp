@@ -171,5 +171,46 @@ TEST(RuntimeIntegration, ZoomRefinementInTheNodeReplaysExactly) {
   RecordProperty("plans_refined", static_cast<int>(ns.plans_refined));
 }
 
+
+// Immediate steering in the node: each uniform frame's candidate for the very next zoomed frame
+// is sent when the flyback window leaves time for it, else the pipelined plan steers that frame.
+// How many are on time is the benchmark's business; here every candidate is accounted for once,
+// and the zoomed frames scanned with a candidate are exactly the ones the sensor accepted.
+TEST(RuntimeIntegration, ImmediateSteeringAccountsForEveryCandidate) {
+  constexpr std::uint64_t kShort = 60;
+  loop::SourceSpec spec = loop::resolve_source("0");
+  spec.scanner.flyback_s = 0.008;  // the window, sensor time
+  SensorServer sensor(loop::make_source(spec), sensor_config(1.0, kShort));
+  NodeConfig nc = node_config(sensor.port());
+  nc.client_queue_frames = 128;
+  nc.loop.steering = loop::Steering::immediate;
+  FoveationNode node(nc);
+  FrameLog log;
+  RegionLog regions;
+  RobotClient client(logging_client_config(node.port(), log, regions));
+  bool settled = false;
+  close_the_loop(sensor, node, client, kShort, settled);
+  if (HasFatalFailure()) return;
+  const NodeStats ns = node.stats();
+  const ClientStats cs = client.stats();
+  SCOPED_TRACE(format_stats(ns) + "\n" + format_stats(cs));
+  ASSERT_TRUE(settled);
+  EXPECT_EQ(ns.immediate_unanswered, 0u);
+  EXPECT_EQ(ns.immediate_on_time + ns.immediate_fell_back + ns.immediate_missed,
+            ns.plans_computed);
+  EXPECT_EQ(cs.regions_immediate, ns.immediate_on_time + ns.immediate_missed);
+  std::uint64_t scanned_immediate = 0;
+  for (const auto& m : log.snapshot()) {
+    if (m.frame.kind != FrameKind::zoomed || m.frame.plan_fallback) continue;
+    const std::int64_t source = m.frame.plan.source_uniform_frame;
+    EXPECT_TRUE(source == static_cast<std::int64_t>(m.frame.number) - 1 ||
+                source == static_cast<std::int64_t>(m.frame.number) - 3)
+        << "zoomed frame " << m.frame.number << " from uniform frame " << source;
+    if (source == static_cast<std::int64_t>(m.frame.number) - 1) ++scanned_immediate;
+  }
+  EXPECT_EQ(scanned_immediate, ns.immediate_on_time);
+  RecordProperty("immediate_on_time", static_cast<int>(ns.immediate_on_time));
+}
+
 }  // namespace
 }  // namespace fovea::runtime::test

@@ -53,6 +53,8 @@ struct ClientStats {
   std::uint64_t incomplete_frames = 0;
   std::uint64_t saliency_maps = 0;
   std::uint64_t regions = 0;
+  /// Regions whose plan was sent for the very next zoomed frame (the node's immediate steering).
+  std::uint64_t regions_immediate = 0;
   std::uint64_t dropped_by_node = 0;    ///< the node's dropped_for_client in the last frame
   std::uint64_t frame_number_gaps = 0;  ///< frames missing between consecutive numbers
   std::uint64_t rejected_messages = 0;  ///< undecodable messages from the node

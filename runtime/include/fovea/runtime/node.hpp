@@ -9,8 +9,9 @@
 //              flagged incomplete and passed on like any other.
 //   attention  takes uniform frames from a bounded queue (latest wins: when attention falls
 //              behind, the older frame is dropped and its plan counted as a deadline miss),
-//              runs attention and the planner (or the user's band), hands the plan to the
-//              receiver thread, saliency and region of interest to the clients.
+//              runs the foveation step (loop/foveation_step.hpp: refinement, attention,
+//              plans, the user's band), hands the plans to the receiver thread, saliency and
+//              region of interest to the clients.
 //   clients    Asio thread of the robot link: accepts clients, answers their input, and
 //              writes to each from its own bounded latest-wins queue of client_queue_frames
 //              frames: a client that reads slowly or not at all has its oldest queued frames
@@ -19,8 +20,10 @@
 //              interest.
 //
 // Deadline (paper Section 3: 80 ms at 25 Hz). The plan from uniform frame u steers zoomed
-// frame plan_target_frame(u, pipeline_depth) and must reach the sensor before that slot
-// begins. Just before sending, the receiver thread estimates the sensor clock (the newest
+// frame plan_target_frame(u, pipeline_depth) and must reach the sensor before that slot's
+// first line (after the flyback). With immediate steering the foveation step also makes a
+// candidate for zoomed frame u + 1, judged the same way against that frame's first line: it
+// is sent when in time, else the pipelined plan already sent for u + 1 steers it. Just before sending, the receiver thread estimates the sensor clock (the newest
 // sample time plus the wall time since it arrived, times the sensor's pace) and the wall time
 // left before that slot; when less than plan_margin_ms would remain, the plan is not sent and a
 // deadline miss counted (the sensor counts the same slot as a miss when it scans it uniform).
@@ -62,7 +65,7 @@ struct NodeConfig {
   Endpoint sensor{"127.0.0.1", 0};  ///< where the sensor listens (port required)
   Endpoint listen{"127.0.0.1", 0};  ///< for clients; port 0: ephemeral
   std::string name = "fovea-node";
-  loop::LoopConfig loop;                ///< receiver, attention, planner, pipeline depth
+  loop::LoopConfig loop;  ///< receiver, attention, planner, refinement, steering, pipeline depth
   double plan_margin_ms = 1.0;          ///< wall time a plan must have left to be sent, [0, 1000]
   std::size_t client_queue_frames = 4;  ///< per client, [1, 1024]
   std::size_t attention_queue_frames = 2;  ///< [1, 64]
@@ -115,6 +118,13 @@ struct NodeStats {
   std::uint64_t plans_not_sent_late = 0;
   std::uint64_t plans_rejected_late = 0;
   std::uint64_t attention_drops = 0;  ///< uniform frames dropped before attention
+  /// Immediate steering (loop.steering): each uniform frame's candidate for the very next zoomed
+  /// frame, judged against the time left before that frame's first line (the flyback window).
+  /// The counts above are of the pipelined plans, which are also the fallbacks.
+  std::uint64_t immediate_on_time = 0;    ///< sent in time and accepted by the sensor
+  std::uint64_t immediate_fell_back = 0;  ///< too little time left: not sent, the fallback steers
+  std::uint64_t immediate_missed = 0;     ///< sent, but refused by the sensor (late)
+  std::uint64_t immediate_unanswered = 0;  ///< sent, no answer from the sensor yet
   // links
   std::uint64_t sensor_connects = 0;
   std::uint64_t sensor_disconnects = 0;

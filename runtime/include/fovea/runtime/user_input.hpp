@@ -50,8 +50,7 @@ struct SteeringDecision {
 SteeringDecision decide_steering(const SteeringSettings& current, const SteeringSettings& startup,
                                  const protocol::UserInput& input, const ScanGeometry& geometry);
 
-/// The plan for a user band: the geometry's lines spread uniformly over it (planner::
-/// spread_lines with the optical resolution as minimum spacing). Kind zoomed.
+/// The plan for a user band: loop::band_plan, which the foveation step scans a band with.
 MirrorPlan roi_band_plan(const ElevationInterval& band, const ScanGeometry& geometry,
                          std::uint64_t sequence, std::int64_t source_uniform_frame);
 
