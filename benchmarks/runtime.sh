@@ -2,11 +2,14 @@
 # The issue's real-time targets (paper Section 6.2, Table 3), measured with the three programs
 # as separate processes over loopback:
 #   realtime     25 Hz, 2,000 frames (80 s): deadline misses, plan latency p99, network p99
+#   immediate    as realtime with a 2 ms flyback (FLYBACK_MS) and the node's --method motion
+#                (immediate steering): share of immediate plans on time, deadline misses
 #   accelerated  --speed S: samples/s sustained by sensor -> node -> one client, drops
-# Usage: benchmarks/runtime.sh [realtime|accelerated|all] [FOVEA_BINARY]
+# Usage: benchmarks/runtime.sh [realtime|immediate|accelerated|all] [FOVEA_BINARY]
 #   env: FRAMES (2000), SPEEDS ("12 20"), ACCEL_FRAMES (1000), OUT (a temp folder),
 #        SCENE (0: a built-in scene, ray cast per sample) or REPLAY (a range-sequence folder the
 #        sensor replays: a look-up per sample instead of ray casting, for the accelerated runs),
+#        FLYBACK_MS (2: the immediate run's sensor flyback),
 #        RT_PRIORITY (0: ordinary scheduling; N: --rt-priority N for sensor and node, SCHED_FIFO
 #        on their deadline-path threads, needs root or CAP_SYS_NICE), SCANNER_NICE (the sensor's
 #        --scanner-nice: unset keeps its default, 10, in realtime runs and 0 in accelerated ones)
@@ -28,6 +31,8 @@ sensor_args=()
 # niced (the real-time default, so that ray casting yields to the I/O threads) it starves
 # behind them and lags its clock (measured: 8.0 M samples/s niced, 10.1-10.6 M un-niced).
 [ -n "${SCANNER_NICE:-}" ] && sensor_args=(--scanner-nice "$SCANNER_NICE")
+flyback_ms="${FLYBACK_MS:-2}"
+run_sensor_args=()  # per run: extra sensor options
 out="${OUT:-$(mktemp -d -t fovea-bench-XXXXXX)}"
 mkdir -p "$out"
 [ -x "$fovea" ] || { echo "runtime.sh: no fovea binary at $fovea" >&2; exit 2; }
@@ -53,7 +58,7 @@ run() {
   local nice_args=("${sensor_args[@]}")
   [[ -z "${SCANNER_NICE:-}" && $name == accelerated* ]] && nice_args=(--scanner-nice 0)
   "$fovea" sensor "${source_args[@]}" --listen 127.0.0.1:0 --speed "$speed" --frames "$n" \
-    --duration "$seconds" --stats-json "$dir/sensor.json" "${rt_args[@]}" "${nice_args[@]}" >"$dir/sensor.log" 2>&1 &
+    --duration "$seconds" --stats-json "$dir/sensor.json" "${rt_args[@]}" "${nice_args[@]}" "${run_sensor_args[@]}" >"$dir/sensor.log" 2>&1 &
   pids+=($!); local sensor_pid=$!
   local sport; sport=$(wait_port "$dir/sensor.log")
   "$fovea" node --sensor "127.0.0.1:$sport" --listen 127.0.0.1:0 --frames "$n" --no-reconnect \
@@ -101,6 +106,14 @@ print(f"samples sent {s['samples_sent']} in {wall:.2f} s: {s['samples_sent']/wal
 # checks must hold on a loaded CI machine: it asserts the accounting of misses, not their absence).
 def verdict(name, ok, detail): print(f"  target {name:34s} {'met' if ok else 'MISSED'}  ({detail})")
 misses = n["deadline_misses"]["total"]
+im = n.get("immediate", {})
+judged = im.get("on_time", 0) + im.get("fell_back", 0) + im.get("missed", 0)
+if judged > 0:
+    print(f"immediate steering: {im['on_time']} on time, {im['fell_back']} fell back, "
+          f"{im['missed']} missed, {im['unanswered']} unanswered; client saw "
+          f"{c.get('regions_immediate', 0)} immediate regions of {c['regions']}")
+    share = im["on_time"] / judged
+    verdict("immediate plans on time >= 95%", share >= 0.95, f"{100 * share:.1f}% of {judged}")
 if speed == 1:
     verdict("zero deadline misses", misses == 0 and s["deadline_misses"] == 0,
             f"node {misses}, sensor {s['deadline_misses']}")
@@ -117,12 +130,18 @@ PY
 }
 
 if [ "$mode" = realtime ] || [ "$mode" = all ]; then
-  run realtime 1 "$frames"
+  run realtime 1 "$frames" --method paper
   report realtime 1
+fi
+if [ "$mode" = immediate ] || [ "$mode" = all ]; then
+  run_sensor_args=(--flyback-ms "$flyback_ms")
+  run immediate 1 "$frames" --method motion
+  run_sensor_args=()
+  report immediate 1
 fi
 if [ "$mode" = accelerated ] || [ "$mode" = all ]; then
   for speed in $speeds; do
-    run "accelerated-x$speed" "$speed" "$accel_frames" --plan-margin-ms 0.2
+    run "accelerated-x$speed" "$speed" "$accel_frames" --method paper --plan-margin-ms 0.2
     report "accelerated-x$speed" "$speed"
   done
 fi

@@ -90,6 +90,21 @@ void run_demo(const DemoOptions& o) {
   }
   const std::string table = eval::table2_markdown(results);
   const std::string timing = eval::timing_markdown(results);
+  // The paper's method beside the chosen one (unless that is the paper's), no figures.
+  std::string paper_table;
+  if (o.loop.method != "paper") {
+    EvaluateOptions paper = options;
+    paper.config = apply_method("paper", options.config);
+    paper.figures.reset();
+    paper.live = nullptr;
+    std::vector<eval::SourceEvaluation> paper_results;
+    for (const auto& scene : sensor::builtin_scenes()) {
+      if (scene.paper_sequence < 0 && !o.all_scenes) continue;
+      paper_results.push_back(evaluate_one(scene.name, paper).evaluation);
+    }
+    paper_table = eval::table2_markdown(paper_results);
+  }
+  const std::string method_title = "## Table 2, fovea, method `" + o.loop.method + "`";
 
   // The ablation (issue 6): the paper's method, each improvement alone, all together, on the
   // five paper scenes and two-robots, with a flyback on every row's scanner (the window that
@@ -131,11 +146,15 @@ void run_demo(const DemoOptions& o) {
         "(simulated scanner -> receiver -> attention on uniform frames -> winner-takes-all plan "
         "-> zoomed frame), with and without the camera-motion heuristics. Definitions: "
         "docs/evaluation.md in the fovea repository. Warm-up: "
-     << o.warmup << " sensor frames. Attention `" << options.config.attention.algorithm
+     << o.warmup << " sensor frames. Method `" << o.loop.method << "`: attention `"
+     << options.config.attention.algorithm
      << "`, planner `" << options.config.planner.algorithm << "`, pipeline depth "
-     << options.config.pipeline_depth << ".\n\n"
+     << options.config.pipeline_depth << ", steering " << loop::to_string(options.config.steering)
+     << (options.config.refine.enabled ? ", zoom refinement" : "") << ".\n\n"
      << "Measured on " << machine_description() << ", in " << seconds << " s.\n\n"
-     << "## Table 2, fovea\n\n" << table << "\n## Table 2, the paper (Breivik et al.)\n\n"
+     << method_title << "\n\n" << table;
+  if (!paper_table.empty()) md << "\n## Table 2, fovea, method `paper`\n\n" << paper_table;
+  md << "\n## Table 2, the paper (Breivik et al.)\n\n"
      << paper_table2_markdown() << "\n## Stage times per frame (ms)\n\n" << timing;
   if (o.ablation) {
     md << "\n## Ablation: the paper's method and fovea's improvements\n\n"
@@ -156,8 +175,10 @@ void run_demo(const DemoOptions& o) {
   }
   md << "Raw numbers: [results.json](results.json).\n";
 
-  std::cout << "\nTable 2, fovea (mean (sd) over each sequence)\n\n" << table
-            << "\nTable 2, the paper\n\n" << paper_table2_markdown()
+  std::cout << "\nTable 2, fovea, method " << o.loop.method << " (mean (sd) over each sequence)\n\n"
+            << table;
+  if (!paper_table.empty()) std::cout << "\nTable 2, fovea, method paper\n\n" << paper_table;
+  std::cout << "\nTable 2, the paper\n\n" << paper_table2_markdown()
             << "\nStage times per frame (ms)\n\n" << timing;
   if (o.ablation) std::cout << "\nAblation (" << ablation_seconds << " s)\n\n" << ablation;
   std::cout << "\nreport: " << (out / "README.md").string()

@@ -27,6 +27,7 @@ struct SensorOptions {
   std::string stats_json;
   int rt_priority = 0;
   int scanner_nice = runtime::SensorServerConfig{}.scanner_nice;
+  double flyback_ms = -1.0;  ///< < 0: the source's own
 };
 
 void run_sensor(const SensorOptions& o) {
@@ -40,7 +41,14 @@ void run_sensor(const SensorOptions& o) {
   config.realtime_priority = o.rt_priority;
   config.scanner_nice = o.scanner_nice;
   if (o.frames > 0) config.frames = o.frames;
-  const loop::SourceSpec spec = loop::resolve_source(o.scene.empty() ? o.replay : o.scene);
+  loop::SourceSpec spec = loop::resolve_source(o.scene.empty() ? o.replay : o.scene);
+  if (o.flyback_ms >= 0.0) {
+    if (!o.replay.empty()) {
+      throw CLI::ValidationError("--flyback-ms", "a replay keeps the scanner it was recorded with");
+    }
+    spec.scanner.flyback_s = 1e-3 * o.flyback_ms;
+    spec.scanner.validate();
+  }
   runtime::SensorServer server(loop::make_source(spec), config);
   server.start();
   std::printf(
@@ -68,6 +76,9 @@ void add_sensor_command(CLI::App& app) {
   cmd->add_option("--listen", o->listen, "HOST:PORT to listen on (port 0: any free port)")
       ->capture_default_str();
   cmd->add_option("--scene", o->scene, "built-in scene (name or paper sequence number)");
+  cmd->add_option("--flyback-ms", o->flyback_ms,
+                  "vertical mirror flyback at each frame's start, ms: the window of the node's "
+                  "immediate steering (default: the scene's, 0)");
   cmd->add_option("--replay", o->replay, "range-sequence folder to replay");
   cmd->add_option("--speed", o->speed, "sensor seconds per wall-clock second (pacing factor)")
       ->capture_default_str();

@@ -141,9 +141,6 @@ void add_improvement_options(CLI::App* command, loop::LoopConfig& config,
                              ImprovementOptions& options) {
   command->add_flag("--predict", options.predict,
                     "track the regions and plan for where they will be (fovea)");
-  command->add_option("--steering", options.steering,
-                      "pipelined (the paper's) or immediate (when the plan fits the flyback)")
-      ->capture_default_str();
   command->add_option("--transport-latency-ms", config.transport_latency_ms,
                       "immediate steering: plan transport time added to the compute time")
       ->capture_default_str();
@@ -166,14 +163,6 @@ void add_improvement_options(CLI::App* command, loop::LoopConfig& config,
 
 void apply_improvement_options(const ImprovementOptions& options, loop::LoopConfig& config) {
   config.planner.predict.enabled = options.predict;
-  if (options.steering == "immediate") {
-    config.steering = loop::Steering::immediate;
-  } else if (options.steering == "pipelined") {
-    config.steering = loop::Steering::pipelined;
-  } else {
-    throw ConfigError("loop.steering",
-                      "unknown steering '" + options.steering + "', must be pipelined or immediate");
-  }
   config.validate();
 }
 

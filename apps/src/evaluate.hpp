@@ -39,17 +39,15 @@ EvaluatedSource evaluate_one(const std::string& source, const EvaluateOptions& o
 std::string paper_table2_markdown();
 
 /// Registers the options of fovea's improvements on `command` (eval and demo): --predict,
-/// --steering, --transport-latency-ms, --flyback-ms, --min-outside-share, --max-regions,
+/// --transport-latency-ms, --flyback-ms, --min-outside-share, --max-regions,
 /// --widen-sigmas, --accel-sigma-deg-s2. Values are validated by LoopConfig::validate().
 struct ImprovementOptions {
   bool predict = false;
-  std::string steering = "pipelined";
   double flyback_ms = 0.0;
 };
 void add_improvement_options(CLI::App* command, loop::LoopConfig& config,
                              ImprovementOptions& options);
-/// Applies the options to `config` (throws ConfigError("loop.steering", ...) for an unknown
-/// steering name).
+/// Applies the options to `config` and validates it (ConfigError).
 void apply_improvement_options(const ImprovementOptions& options, loop::LoopConfig& config);
 
 /// One row of the ablation (issue 6): a named loop configuration.

@@ -4,21 +4,49 @@
 #include <cstdlib>
 #include <sstream>
 
+#include "fovea/core/errors.hpp"
 #include "fovea/runtime/user_input.hpp"
 
 namespace fovea::app {
 
+std::vector<std::string> method_names() { return {"paper", "motion"}; }
+
+loop::LoopConfig apply_method(const std::string& name, loop::LoopConfig c) {
+  c.planner.algorithm = "wta";
+  c.pipeline_depth = 1;
+  if (name == "paper") {
+    c.attention.algorithm = "background";
+    c.steering = loop::Steering::pipelined;
+    c.refine.enabled = false;
+  } else if (name == "motion") {
+    c.attention.algorithm = "background-mc";
+    c.steering = loop::Steering::immediate;
+    c.refine.enabled = true;
+  } else {
+    throw ConfigError("method", "unknown method '" + name + "', must be paper or motion");
+  }
+  return c;
+}
+
 void add_loop_options(CLI::App* command, LoopOptions& options) {
   auto& c = options.config;
-  command->add_option("--attention", c.attention.algorithm, "attention algorithm")
+  command
+      ->add_option("--method", options.method,
+                   "paper (background + wta, pipelined depth 1) or motion (background-mc, "
+                   "immediate steering, zoom refinement); the options below override its choices")
       ->capture_default_str();
-  command->add_option("--planner", c.planner.algorithm, "planner algorithm")
-      ->capture_default_str();
+  options.attention =
+      command->add_option("--attention", c.attention.algorithm, "attention algorithm (method's)");
+  options.planner =
+      command->add_option("--planner", c.planner.algorithm, "planner algorithm (method's: wta)");
+  options.steering_option = command->add_option(
+      "--steering", options.steering,
+      "pipelined (the paper's) or immediate (when the plan fits the flyback window; method's)");
   command->add_flag("--no-heuristics", options.no_heuristics,
                     "plain per-pixel Gaussian model (paper's 'without heuristics')");
-  command->add_option("--pipeline-depth", c.pipeline_depth,
-                      "plan from uniform frame 2k steers zoomed frame 2(k+depth)+1; paper: 1")
-      ->capture_default_str();
+  options.depth = command->add_option(
+      "--pipeline-depth", c.pipeline_depth,
+      "plan from uniform frame 2k steers zoomed frame 2(k+depth)+1 (method's: 1)");
   command->add_option("--outside-share", c.planner.wta.outside_share,
                       "share of zoomed lines kept outside the region of interest")
       ->capture_default_str();
@@ -31,8 +59,9 @@ void add_loop_options(CLI::App* command, LoopOptions& options) {
   command->add_flag("--complete", c.attention.completion.enabled,
                     "surface completion: grow salient regions over the smooth surface they are "
                     "on (fovea; attention.completion.* with --set)");
-  command->add_flag("--refine", c.refine.enabled,
-                    "zoom refinement: band ends where the last zoomed frame saw the edges (fovea)");
+  options.refine = command->add_flag(
+      "--refine,!--no-refine", c.refine.enabled,
+      "zoom refinement: band ends where the last zoomed frame saw the edges (method's)");
   command
       ->add_option("--refine-margin-deg", c.refine.margin_deg,
                    "zoom refinement: band grown by this beyond the first line off the object")
@@ -53,7 +82,25 @@ void add_loop_options(CLI::App* command, LoopOptions& options) {
 }
 
 loop::LoopConfig loop_config(const LoopOptions& options) {
-  loop::LoopConfig config = options.config;
+  const loop::LoopConfig& given = options.config;
+  loop::LoopConfig config = apply_method(options.method, given);
+  const auto overrides = [](const CLI::Option* option) {
+    return option != nullptr && option->count() > 0;
+  };
+  if (overrides(options.attention)) config.attention.algorithm = given.attention.algorithm;
+  if (overrides(options.planner)) config.planner.algorithm = given.planner.algorithm;
+  if (overrides(options.depth)) config.pipeline_depth = given.pipeline_depth;
+  if (overrides(options.refine)) config.refine.enabled = given.refine.enabled;
+  if (overrides(options.steering_option)) {
+    if (options.steering == "immediate") {
+      config.steering = loop::Steering::immediate;
+    } else if (options.steering == "pipelined") {
+      config.steering = loop::Steering::pipelined;
+    } else {
+      throw ConfigError("loop.steering", "unknown steering '" + options.steering +
+                                             "', must be pipelined or immediate");
+    }
+  }
   runtime::SteeringSettings settings;
   settings.attention = config.attention;
   settings.planner = config.planner;

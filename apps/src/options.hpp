@@ -13,21 +13,40 @@
 
 namespace fovea::app {
 
+/// The named methods of --method (docs/foveation-step.md):
+///   paper   the paper's: background model, winner-takes-all, pipelined at depth 1
+///   motion  fovea's best for the motion task (the ablation's `motion` row): the
+///           motion-compensated background model, immediate steering, zoom refinement
+inline constexpr const char* kDefaultMethod = "motion";
+std::vector<std::string> method_names();
+/// `base` with the choices of method `name` (attention and planner algorithm, steering,
+/// pipeline depth, refinement); throws ConfigError("method", ...) for an unknown name.
+loop::LoopConfig apply_method(const std::string& name, loop::LoopConfig base);
+
 struct LoopOptions {
   loop::LoopConfig config;
+  std::string method = kDefaultMethod;
+  std::string steering = "pipelined";
   bool no_heuristics = false;
   std::vector<std::string> set;  ///< --set NAME=VALUE, in order
+  /// The options that override the method's choices when given.
+  CLI::Option* attention = nullptr;
+  CLI::Option* planner = nullptr;
+  CLI::Option* depth = nullptr;
+  CLI::Option* steering_option = nullptr;
+  CLI::Option* refine = nullptr;
 };
 
-/// Registers --attention, --planner, --no-heuristics, --pipeline-depth, --outside-share,
-/// --margin-deg, --threshold, --refine (zoom refinement; --refine-margin-deg,
-/// --refine-tolerance-m) and --set NAME=VALUE (any steering parameter, e.g.
-/// attention.background.min_component_rows=2; repeatable) on `command`, writing into `options`.
+/// Registers --method, --attention, --planner, --steering, --no-heuristics, --pipeline-depth,
+/// --outside-share, --margin-deg, --threshold, --refine/--no-refine (zoom refinement;
+/// --refine-margin-deg, --refine-tolerance-m) and --set NAME=VALUE (any steering parameter,
+/// e.g. attention.background.min_component_rows=2; repeatable) on `command`, writing into
+/// `options`.
 void add_loop_options(CLI::App* command, LoopOptions& options);
 
-/// The validated config: --set applied in order, then --no-heuristics (throws ConfigError
-/// naming the bad field, CLI::ValidationError for a --set that is not NAME=VALUE or names no
-/// parameter).
+/// The validated config: the method's choices, each overridden by its option when given, then
+/// --set applied in order, then --no-heuristics (throws ConfigError naming the bad field,
+/// CLI::ValidationError for a --set that is not NAME=VALUE or names no parameter).
 loop::LoopConfig loop_config(const LoopOptions& options);
 
 /// Writes `value` (anything with operator<<, e.g. nlohmann::json) and a newline to `path`;
