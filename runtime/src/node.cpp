@@ -128,7 +128,7 @@ struct FoveationNode::Impl {
   double backoff_s;
   std::uint64_t link_session = 0;  ///< incremented per connection
   std::optional<Frame> last_zoomed;  ///< zoom refinement: goes with the next uniform frame's job
-  std::set<std::uint64_t> immediate_sequences;  ///< immediate plans sent, not yet answered
+  std::set<std::uint64_t> immediate_sequences;  ///< this session's immediate plans, unanswered
   bool session_streaming = false;  ///< a frame_start arrived in this session
   /// The newest frame started, over every session (gaps across a reconnection count as lost).
   std::optional<std::uint64_t> last_frame_started;
@@ -225,6 +225,7 @@ struct FoveationNode::Impl {
     session_streaming = false;
     have_sample_clock = false;
     pace_points.clear();
+    immediate_sequences.clear();  // a session gone answers nothing (counted unanswered)
     any_plan_sent = false;
     frame_open = false;
     sensor_conn = std::make_shared<Connection>(std::move(socket));
@@ -509,7 +510,6 @@ struct FoveationNode::Impl {
         sensor_conn->send(detail::encode_shared(
             protocol::Message{protocol::MirrorPlanMessage{out.immediate_target, *out.immediate}}));
         immediate_sequences.insert(out.immediate->sequence);
-        while (immediate_sequences.size() > 64) immediate_sequences.erase(immediate_sequences.begin());
         locked([&] { ++counters.immediate_unanswered; });
         immediate_sent = true;
       }
