@@ -102,6 +102,10 @@ rate = 1e6 * speed  # samples per second of sensor time x speed
 wall = s["elapsed_s"]
 print(f"samples sent {s['samples_sent']} in {wall:.2f} s: {s['samples_sent']/wall/1e6:.2f} M measured samples/s "
       f"({rate/1e6:.0f} M sample slots/s); sensor max lag {s['max_lag_ms']:.2f} ms, dropped {s['dropped_messages']}")
+sc = s.get("scan_ms", {})
+print(f"sensor ray casting per frame: median {f(sc.get('median'))}  p99 {f(sc.get('p99'))} ms "
+      f"(frame period {40 / speed:g} ms: when the scan takes most of it, the sensor lags its clock "
+      f"and the flyback window of immediate steering closes)")
 # The targets. These are timing, so they are judged here and not in test_runtime (whose
 # checks must hold on a loaded CI machine: it asserts the accounting of misses, not their absence).
 def verdict(name, ok, detail): print(f"  target {name:34s} {'met' if ok else 'MISSED'}  ({detail})")
