@@ -9,7 +9,8 @@
 #   env: FRAMES (2000), SPEEDS ("12 20"), ACCEL_FRAMES (1000), OUT (a temp folder),
 #        SCENE (0: a built-in scene, ray cast per sample) or REPLAY (a range-sequence folder the
 #        sensor replays: a look-up per sample instead of ray casting, for the accelerated runs),
-#        FLYBACK_MS (2: the immediate run's sensor flyback),
+#        FLYBACK_MS (2: the immediate run's sensor flyback), PLAN_MARGIN_MS (1: its node's
+#        --plan-margin-ms),
 #        RT_PRIORITY (0: ordinary scheduling; N: --rt-priority N for sensor and node, SCHED_FIFO
 #        on their deadline-path threads, needs root or CAP_SYS_NICE), SCANNER_NICE (the sensor's
 #        --scanner-nice: unset keeps its default, 10, in realtime runs and 0 in accelerated ones)
@@ -139,7 +140,7 @@ if [ "$mode" = realtime ] || [ "$mode" = all ]; then
 fi
 if [ "$mode" = immediate ] || [ "$mode" = all ]; then
   run_sensor_args=(--flyback-ms "$flyback_ms")
-  run immediate 1 "$frames" --method motion
+  run immediate 1 "$frames" --method motion --plan-margin-ms "${PLAN_MARGIN_MS:-1}"
   run_sensor_args=()
   report immediate 1
 fi
