@@ -34,6 +34,7 @@ add_subdirectory(peers)
 add_subdirectory(protocol)
 add_subdirectory(runtime)
 add_subdirectory(viewer)
+add_subdirectory(foxglove)
 add_subdirectory(apps)
 
 if(FOVEA_BUILD_TESTS)
