@@ -1,16 +1,9 @@
 # The Foxglove WebSocket server (issue 21): Boost.Beast (header-only; Boost.Asio), messages in
 # nlohmann-json, the foxglove.* JSON Schemas (from @foxglove/schemas) embedded at build time.
 find_package(Boost 1.74 REQUIRED)
-if(TARGET fovea_ros)
-  set(fovea_foxglove_ros fovea::ros)
-endif()
 fovea_add_module(NAME foxglove
-  PUBLIC_DEPS fovea::core fovea::planner fovea::protocol ${fovea_foxglove_ros}
+  PUBLIC_DEPS fovea::core fovea::planner fovea::protocol fovea::ros
   PRIVATE_DEPS Boost::headers Threads::Threads nlohmann_json::nlohmann_json)
-if(TARGET fovea_foxglove AND NOT TARGET fovea_ros)
-  # The ros module's channel interface is header-only until its sources exist.
-  target_include_directories(fovea_foxglove PUBLIC ${PROJECT_SOURCE_DIR}/ros/include)
-endif()
 if(TARGET fovea_foxglove)
   # The JSON Schemas as C strings (schemas.hpp), regenerated when a schema file changes.
   set(schema_cpp ${CMAKE_CURRENT_BINARY_DIR}/foxglove_schemas.cpp)

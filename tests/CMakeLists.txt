@@ -19,6 +19,9 @@ endforeach()
 # The viewer: its server's GoogleTest binary and the browser test (tests/viewer/).
 add_subdirectory(viewer)
 
+# The Foxglove WebSocket server (tests/foxglove/).
+add_subdirectory(foxglove)
+
 # The fovea command end to end, as a user runs it (tests/cli/cli_test.sh).
 if(TARGET fovea)
   add_test(NAME cli.end_to_end COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/cli_test.sh $<TARGET_FILE:fovea>)

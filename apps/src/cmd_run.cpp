@@ -10,6 +10,7 @@
 #include "fovea/loop/evaluation.hpp"
 #include "fovea/viewer/loop_view.hpp"
 #include "fovea/viewer/server.hpp"
+#include "foxglove_output.hpp"
 #include "options.hpp"
 #include "render.hpp"
 
@@ -26,6 +27,7 @@ struct RunOptions {
   double hold_s = 0.0;    ///< keep the viewer up this long after the last frame
   bool realtime = false;  ///< pace the loop at the sensor's frame rate
   bool paused = false;    ///< with --http: start paused (the page's resume or step runs it)
+  std::string foxglove;   ///< HOST:PORT of the Foxglove WebSocket server; empty: none
 };
 
 using Clock = std::chrono::steady_clock;
@@ -83,6 +85,13 @@ void run_loop(const RunOptions& o) {
                 live->server.port());
     std::fflush(stdout);
   }
+  std::unique_ptr<FoxgloveOutput> fox;
+  std::unique_ptr<RunSteering> fox_steering;
+  if (!o.foxglove.empty()) {
+    fox = std::make_unique<FoxgloveOutput>(o.foxglove, true);
+    fox_steering = std::make_unique<RunSteering>(fl);
+    fox->announce();
+  }
   const auto run_start = Clock::now();
   auto frame_time = [&](std::uint64_t f) {  // --realtime: frame f's start after the origin
     return std::chrono::duration_cast<Clock::duration>(
@@ -109,6 +118,7 @@ void run_loop(const RunOptions& o) {
       }
       live->controls.stepped();
     }
+    if (fox) fox_steering->poll(fox->server());
     if (o.realtime) std::this_thread::sleep_until(pace_origin + frame_time(f));
     loop::StepResult step = fl.step();
     std::optional<eval::IncreaseScores> increase;
@@ -170,6 +180,16 @@ void run_loop(const RunOptions& o) {
       live->publish(fl);
       live->publish_ms.push_back(ms_since(t0));
     }
+    if (fox) {
+      fox->publish({&step.frame, &g, step.saliency ? &*step.saliency : nullptr,
+                    step.plan ? &*step.plan : nullptr, step.plan_target.value_or(0)});
+      fox->publish_stats(frame.number, {{"frames", static_cast<double>(f + 1)},
+                                        {"receiver_ms", step.times.receiver_ms},
+                                        {"attention_ms", step.times.attention_ms},
+                                        {"planner_ms", step.times.planner_ms},
+                                        {"plan_fallbacks",
+                                         static_cast<double>(fl.source().fallbacks())}});
+    }
     fl.recycle(std::move(step.frame));
   }
   const double loop_s = ms_since(run_start) / 1000.0;
@@ -184,6 +204,7 @@ void run_loop(const RunOptions& o) {
       s.mean ? (std::to_string(static_cast<int>(100 * *s.mean + 0.5)) + "%").c_str() : "-",
       static_cast<unsigned long long>(fl.source().fallbacks()));
   std::printf("loop: %.1f frames/s over %.2f s\n", loop_s > 0 ? frames / loop_s : 0.0, loop_s);
+  if (fox) std::printf("%s\n", fox->summary().c_str());
   if (live) {
     const auto pub = eval::summarize_times(live->publish_ms);
     const viewer::ViewerStats st = live->server.stats();
@@ -194,14 +215,15 @@ void run_loop(const RunOptions& o) {
         static_cast<unsigned long long>(st.sent),
         static_cast<unsigned long long>(st.dropped_unsent),
         static_cast<unsigned long long>(st.dropped_slow_page));
-    std::fflush(stdout);
-    // Keep serving (and answering controls) until --hold-s has passed.
-    const auto hold_end = Clock::now() + std::chrono::duration_cast<Clock::duration>(
-                                             std::chrono::duration<double>(o.hold_s));
-    while (Clock::now() < hold_end) {
-      live->poll(fl);
-      std::this_thread::sleep_for(std::chrono::milliseconds(20));
-    }
+  }
+  std::fflush(stdout);
+  // Keep serving (and answering controls and user input) until --hold-s has passed.
+  const auto hold_end = Clock::now() + std::chrono::duration_cast<Clock::duration>(
+                                           std::chrono::duration<double>(o.hold_s));
+  while ((live || fox) && Clock::now() < hold_end) {
+    if (live) live->poll(fl);
+    if (fox) fox_steering->poll(fox->server());
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
 }
 
@@ -220,8 +242,11 @@ void add_run_command(CLI::App& app) {
                   "serve the live viewer on HOST:PORT (e.g. 127.0.0.1:8080; port 0: any free "
                   "port, printed on stdout)");
   cmd->add_option("--hold-s", options->hold_s,
-                  "with --http: keep serving this many seconds after the last frame")
+                  "with --http or --foxglove: keep serving this many seconds after the last frame")
       ->check(CLI::Range(0.0, 86400.0));
+  cmd->add_option("--foxglove", options->foxglove,
+                  "serve the Foxglove WebSocket protocol on HOST:PORT (e.g. 127.0.0.1:8765; port "
+                  "0: any free port, printed on stdout)");
   cmd->add_flag("--realtime", options->realtime, "pace the loop at the sensor's frame rate");
   cmd->add_flag("--paused", options->paused,
                 "with --http: start paused; the page's resume or step runs the loop");

@@ -100,28 +100,45 @@ std::uint64_t stamp_ns(double time_s) noexcept {
   return static_cast<std::uint64_t>(std::llround(time_s * 1e9));
 }
 
-std::optional<std::string> scene_update_json(const ros::FrameEvent& event,
-                                             const FrameNames& names, double draw_range_m) {
-  if (!event.plan || !event.frame || !event.geometry) return std::nullopt;
+namespace {
+
+json plan_metadata(const ros::FrameEvent& event) {
+  return json::array({{{"key", "target_frame"}, {"value", std::to_string(event.plan_target)}},
+                      {{"key", "uniform_frame"}, {"value", std::to_string(event.frame->number)}}});
+}
+
+std::string scene(const ros::FrameEvent& event, const FrameNames& names, const char* id,
+                  json lines) {
   const std::uint64_t stamp = stamp_ns(event.frame->start_time_s);
+  return dump({{"deletions", json::array()},
+               {"entities", json::array({entity(id, stamp, names.sensor, std::move(lines),
+                                                plan_metadata(event))})}});
+}
+
+}  // namespace
+
+std::optional<std::string> plan_scene_json(const ros::FrameEvent& event, const FrameNames& names,
+                                           double draw_range_m) {
+  if (!event.plan || !event.frame || !event.geometry) return std::nullopt;
   const double fov_h = event.geometry->fov_h_rad();
-  json plan_lines = json::array();
+  json lines = json::array();
   for (const double el : event.plan->plan.elevation_rad) {
-    plan_lines.push_back(line(0, arc(el, fov_h, draw_range_m), color(1.0, 0.85, 0.1, 0.9), 1.0));
+    lines.push_back(line(0, arc(el, fov_h, draw_range_m), color(1.0, 0.85, 0.1, 0.9), 1.0));
   }
-  json roi_lines = json::array();
+  return scene(event, names, "plan", std::move(lines));
+}
+
+std::optional<std::string> roi_scene_json(const ros::FrameEvent& event, const FrameNames& names,
+                                          double draw_range_m) {
+  if (!event.plan || !event.frame || !event.geometry) return std::nullopt;
+  const double fov_h = event.geometry->fov_h_rad();
+  json lines = json::array();
   for (const ElevationInterval& r : event.plan->regions) {
     json outline = arc(r.top_rad, fov_h, draw_range_m);
     for (auto& p : arc(r.bottom_rad, fov_h, draw_range_m, true)) outline.push_back(std::move(p));
-    roi_lines.push_back(line(1, std::move(outline), color(1.0, 0.2, 0.2, 1.0), 3.0));
+    lines.push_back(line(1, std::move(outline), color(1.0, 0.2, 0.2, 1.0), 3.0));
   }
-  const json target = {{"key", "target_frame"}, {"value", std::to_string(event.plan_target)}};
-  const json source = {{"key", "uniform_frame"}, {"value", std::to_string(event.frame->number)}};
-  json update = {{"deletions", json::array()},
-                 {"entities",
-                  {entity("plan", stamp, names.sensor, std::move(plan_lines), {target, source}),
-                   entity("roi", stamp, names.sensor, std::move(roi_lines), {target, source})}}};
-  return dump(update);
+  return scene(event, names, "roi", std::move(lines));
 }
 
 std::optional<std::string> frame_transform_json(const Frame& frame, const FrameNames& names) {

@@ -92,6 +92,7 @@ StepResult FoveationLoop::step() {
       context.target_time_s = planner::frame_mid_time_s(g, next);
       t0 = Clock::now();
       result.plan = planner_->plan(*result.saliency, g, plan_sequence_++, context);
+      if (plan_override_) plan_override_(frame, *result.plan);
       result.times.planner_ms = refine_ms + elapsed_ms(t0);
       result.plan_latency_ms =
           result.times.attention_ms + result.times.planner_ms + config_.transport_latency_ms;
@@ -102,6 +103,7 @@ StepResult FoveationLoop::step() {
       // the planner predicts); not counted in the latency above.
       context.target_time_s = planner::frame_mid_time_s(g, pipelined);
       planner::PlanResult later = planner_->plan(*result.saliency, g, plan_sequence_++, context);
+      if (plan_override_) plan_override_(frame, later);
       if (on_time) {
         ++immediate_plans_;
         scheduled_[next] = result.plan->plan;
@@ -117,6 +119,7 @@ StepResult FoveationLoop::step() {
       context.target_time_s = planner::frame_mid_time_s(g, pipelined);
       t0 = Clock::now();
       result.plan = planner_->plan(*result.saliency, g, plan_sequence_++, context);
+      if (plan_override_) plan_override_(frame, *result.plan);
       result.times.planner_ms = refine_ms + elapsed_ms(t0);
       result.plan_target = pipelined;
       scheduled_[pipelined] = result.plan->plan;

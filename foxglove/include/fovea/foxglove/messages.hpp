@@ -34,12 +34,15 @@ ros::Channel stats_channel(std::string topic);  ///< a fovea schema: {"frame", "
 /// Nanoseconds of a sensor-clock time in seconds (negative and non-finite: 0).
 std::uint64_t stamp_ns(double time_s) noexcept;
 
-/// The plan of a uniform frame's event as a SceneUpdate in the sensor frame: entity "plan"
-/// (one line strip per planned line, across the horizontal field at draw_range_m) and entity
-/// "roi" (the outline of each region of interest; no lines when nothing is salient).
-/// nullopt when the event carries no plan.
-std::optional<std::string> scene_update_json(const ros::FrameEvent& event,
-                                             const FrameNames& names, double draw_range_m = 10.0);
+/// The plan of a uniform frame's event as a SceneUpdate in the sensor frame: entity "plan",
+/// one line strip per planned line across the horizontal field at draw_range_m. nullopt when
+/// the event carries no plan.
+std::optional<std::string> plan_scene_json(const ros::FrameEvent& event, const FrameNames& names,
+                                           double draw_range_m = 10.0);
+/// Entity "roi": the outline of each region of interest the plan chose (no lines when nothing
+/// is salient). nullopt when the event carries no plan.
+std::optional<std::string> roi_scene_json(const ros::FrameEvent& event, const FrameNames& names,
+                                          double draw_range_m = 10.0);
 
 /// world -> sensor from the frame's odometry; nullopt without odometry.
 std::optional<std::string> frame_transform_json(const Frame& frame, const FrameNames& names);

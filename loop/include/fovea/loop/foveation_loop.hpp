@@ -12,6 +12,7 @@
 
 #include <chrono>
 #include <cstdint>
+#include <functional>
 #include <map>
 #include <memory>
 #include <optional>
@@ -102,6 +103,10 @@ class FoveationLoop {
                    const planner::PlannerConfig& planner);
   /// As reconfigure() for the planner alone: the attention keeps its learnt state.
   void reconfigure_planner(const planner::PlannerConfig& planner);
+  /// Called with each plan (and the uniform frame it was made from) before it is scheduled, so
+  /// a host may replace it, e.g. with a user's region of interest; empty: plans stay as made.
+  using PlanOverride = std::function<void(std::uint64_t uniform_frame, planner::PlanResult& plan)>;
+  void set_plan_override(PlanOverride override) { plan_override_ = std::move(override); }
   /// Immediate steering: plans that made the window, and plans that were late (pipelined).
   std::uint64_t immediate_plans() const noexcept { return immediate_plans_; }
   std::uint64_t late_plans() const noexcept { return late_plans_; }
@@ -122,6 +127,7 @@ class FoveationLoop {
   std::uint64_t plan_sequence_ = 1;
   std::uint64_t immediate_plans_ = 0, late_plans_ = 0;
   Frame spare_;  ///< buffers handed back to the receiver
+  PlanOverride plan_override_;
 };
 
 /// The zoomed frame a plan from uniform frame `uniform_frame` steers (see the file comment).

@@ -1,0 +1,136 @@
+#include "foxglove_output.hpp"
+
+#include <chrono>
+#include <cstdio>
+
+#include "fovea/core/errors.hpp"
+#include "fovea/eval/metrics.hpp"
+#include "fovea/foxglove/messages.hpp"
+#include "fovea/ros/frame_publisher.hpp"
+
+namespace fovea::app {
+namespace {
+
+foxglove::ServerConfig server_config(const std::string& listen, bool client_publish) {
+  foxglove::ServerConfig c = foxglove::parse_listen(listen);
+  if (client_publish) c.client_topics = {std::string(foxglove::kUserInputTopic)};
+  return c;
+}
+
+}  // namespace
+
+FoxgloveOutput::FoxgloveOutput(const std::string& listen, bool client_publish)
+    : config_(server_config(listen, client_publish)),
+      server_(config_),
+      publisher_(server_, {}, [this](ros::ChannelId id) { return server_.has_subscribers(id); }) {}
+
+void FoxgloveOutput::announce() const {
+  const bool v6 = config_.address.find(':') != std::string::npos;
+  std::printf("foxglove: ws://%s%s%s:%d\n", v6 ? "[" : "", config_.address.c_str(), v6 ? "]" : "",
+              server_.port());
+  std::fflush(stdout);
+}
+
+void FoxgloveOutput::publish(const ros::FrameEvent& event) {
+  const auto t0 = std::chrono::steady_clock::now();
+  publisher_.publish(event, ros::wall_time_ns());
+  const double ms =
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  std::lock_guard lock(mutex_);
+  publish_ms_.push_back(ms);
+}
+
+void FoxgloveOutput::publish_stats(std::uint64_t frame,
+                                   const std::map<std::string, double>& counters) {
+  std::map<std::string, double> all = counters;
+  const foxglove::ServerStats s = server_.stats();
+  all["foxglove.sent"] = static_cast<double>(s.sent);
+  all["foxglove.dropped_slow_client"] = static_cast<double>(s.dropped_slow_client);
+  all["foxglove.dropped_pending"] = static_cast<double>(s.dropped_pending);
+  all["foxglove.clients"] = s.clients;
+  publisher_.publish_stats(frame, all, ros::wall_time_ns(), 0);
+}
+
+std::vector<double> FoxgloveOutput::publish_ms() const {
+  std::lock_guard lock(mutex_);
+  return publish_ms_;
+}
+
+std::string FoxgloveOutput::summary() const {
+  const auto t = eval::summarize_times(publish_ms());
+  const foxglove::ServerStats s = server_.stats();
+  char buf[400];
+  std::snprintf(buf, sizeof buf,
+                "foxglove: publish median %.3f ms, p99 %.3f ms per frame; %llu messages sent, "
+                "%llu dropped for slow clients (%llu warnings), %llu dropped before sending, "
+                "%llu client errors, %llu user inputs",
+                t.median.value_or(0), t.p99.value_or(0),
+                static_cast<unsigned long long>(s.sent),
+                static_cast<unsigned long long>(s.dropped_slow_client),
+                static_cast<unsigned long long>(s.slow_warnings),
+                static_cast<unsigned long long>(s.dropped_pending),
+                static_cast<unsigned long long>(s.client_errors),
+                static_cast<unsigned long long>(s.publications));
+  return buf;
+}
+
+RunSteering::RunSteering(loop::FoveationLoop& loop) : loop_(loop) {
+  startup_.attention = loop.config().attention;
+  startup_.planner = loop.config().planner;
+  current_ = startup_;
+  loop_.set_plan_override([this](std::uint64_t uniform_frame, planner::PlanResult& plan) {
+    if (!current_.roi_active) return;
+    if (uniform_frame != last_roi_frame_) {  // immediate steering plans twice per frame
+      last_roi_frame_ = uniform_frame;
+      if (current_.roi_frames > 0 && roi_left_ == 0) {
+        current_.roi_active = false;  // the band's frames have passed
+        return;
+      }
+      if (roi_left_ > 0) --roi_left_;
+    }
+    plan.plan = runtime::roi_band_plan(current_.roi, loop_.geometry(), plan.plan.sequence,
+                                       static_cast<std::int64_t>(uniform_frame));
+    plan.salient = true;
+    plan.regions = {current_.roi};
+  });
+}
+
+void RunSteering::poll(foxglove::Server& server) {
+  while (auto publication = server.poll_publication()) {
+    const std::string text(publication->payload.begin(), publication->payload.end());
+    std::string error;
+    auto input = foxglove::parse_user_input(text, &error);
+    if (!input) {
+      server.status(publication->client, foxglove::StatusLevel::error, error);
+      continue;
+    }
+    current_.attention = loop_.config().attention;
+    current_.planner = loop_.config().planner;
+    if (input->kind == protocol::UserInputKind::set_attention && input->algorithm.empty()) {
+      input->algorithm = current_.attention.algorithm;
+    }
+    const runtime::SteeringDecision d =
+        runtime::decide_steering(current_, startup_, *input, loop_.geometry());
+    if (!d.accepted) {
+      server.status(publication->client, foxglove::StatusLevel::error,
+                    "user input refused: " + d.reason);
+      continue;
+    }
+    try {
+      if (input->kind != protocol::UserInputKind::roi_band) {
+        loop_.reconfigure(d.settings.attention, d.settings.planner);
+      }
+    } catch (const ConfigError& e) {
+      server.status(publication->client, foxglove::StatusLevel::error,
+                    std::string("user input refused: ") + e.what());
+      continue;
+    }
+    current_ = d.settings;
+    roi_left_ = current_.roi_frames;
+    last_roi_frame_ = ~0ull;
+    server.status(publication->client, foxglove::StatusLevel::info,
+                  "user input accepted: " + d.reason);
+  }
+}
+
+}  // namespace fovea::app
