@@ -2,7 +2,8 @@
 # Builds the libFuzzer targets of fuzz/ (clang, ASan + UBSan) and runs each for a bounded time.
 #   scripts/fuzz.sh [seconds per target (default $FOVEA_FUZZ_SECONDS or 60)] [target...]
 # Targets: protocol (wire decoder + StreamDecoder), sequence (range-sequence reader), plan
-# (check_plan and the scanner geometry). Each starts from its committed seeds
+# (check_plan and the scanner geometry), foxglove (the Foxglove server's client messages).
+# Each starts from its committed seeds
 # (fuzz/corpus/<target>/) plus the crash inputs kept as regression tests
 # (tests/<module>/regressions/), into a working corpus in the build folder (the committed seeds
 # are never modified). A crash, leak, timeout or out-of-memory fails the run; its input is
@@ -15,7 +16,7 @@ root=$(pwd)
 seconds=${1:-${FOVEA_FUZZ_SECONDS:-60}}
 shift || true
 targets=("$@")
-((${#targets[@]})) || targets=(protocol sequence plan)
+((${#targets[@]})) || targets=(protocol sequence plan foxglove)
 build=${FOVEA_FUZZ_DIR:-$root/build-fuzz}
 cxx=${FOVEA_FUZZ_CXX:-$(command -v clang++-14 || command -v clang++ || true)}
 [[ -n $cxx ]] || { echo "fuzz.sh: clang++ not found (apt-get install clang libclang-rt-14-dev)" >&2; exit 1; }
