@@ -11,6 +11,7 @@
 #include "fovea/sensor/scenes.hpp"
 #include "fovea/viewer/loop_view.hpp"
 #include "fovea/viewer/server.hpp"
+#include "foxglove_output.hpp"
 #include "options.hpp"
 
 namespace fovea::app {
@@ -27,6 +28,7 @@ struct DemoOptions {
   double ablation_flyback_ms = 2.0;
   unsigned threads = 0;  ///< 0: hardware_concurrency
   std::string http;      ///< live viewer address, empty: none
+  std::string foxglove;  ///< Foxglove WebSocket server address, empty: none
 };
 
 std::string machine_description() {
@@ -76,6 +78,20 @@ void run_demo(const DemoOptions& o) {
         live->acknowledge(control->id, false, step.frame.number,
                           "the demo's runs are fixed: use fovea run --http for the controls");
       }
+    };
+  }
+
+  // --foxglove: the same runs in Foxglove (read-only, as the viewer: no clientPublish).
+  std::unique_ptr<FoxgloveOutput> fox;
+  if (!o.foxglove.empty()) {
+    fox = std::make_unique<FoxgloveOutput>(o.foxglove, false);
+    fox->announce();
+    options.live = [&fox, viewer_live = std::move(options.live)](
+                       const std::string& source, const ScanGeometry& geometry,
+                       double max_range_m, const loop::StepResult& step) {
+      if (viewer_live) viewer_live(source, geometry, max_range_m, step);
+      fox->publish({&step.frame, &geometry, step.saliency ? &*step.saliency : nullptr,
+                    step.plan ? &*step.plan : nullptr, step.plan_target.value_or(0)});
     };
   }
 
@@ -160,6 +176,7 @@ void run_demo(const DemoOptions& o) {
             << "\nTable 2, the paper\n\n" << paper_table2_markdown()
             << "\nStage times per frame (ms)\n\n" << timing;
   if (o.ablation) std::cout << "\nAblation (" << ablation_seconds << " s)\n\n" << ablation;
+  if (fox) std::cout << "\n" << fox->summary() << "\n";
   std::cout << "\nreport: " << (out / "README.md").string()
             << " (" << seconds << " s on " << machine_description() << ")\n";
 }
@@ -175,6 +192,8 @@ void add_demo_command(CLI::App& app) {
   cmd->add_option("--out", options->out, "report folder")->capture_default_str();
   cmd->add_option("--http", options->http,
                   "serve the live viewer of Table 2's runs on HOST:PORT (port 0: any free port)");
+  cmd->add_option("--foxglove", options->foxglove,
+                  "serve Table 2's runs to Foxglove on HOST:PORT (port 0: any free port)");
   cmd->add_option("--warmup", options->warmup, "sensor frames left out at the start")
       ->capture_default_str()
       ->check(CLI::Range(0, 100000));

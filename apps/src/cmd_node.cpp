@@ -13,6 +13,7 @@
 #include "fovea/viewer/loop_view.hpp"
 #include "fovea/viewer/server.hpp"
 #include "fovea/runtime/run_control.hpp"
+#include "foxglove_output.hpp"
 #include "options.hpp"
 #include "stats_output.hpp"
 
@@ -34,6 +35,7 @@ struct NodeOptions {
   std::string stats_json;
   int rt_priority = 0;
   std::string http;
+  std::string foxglove;  ///< HOST:PORT of the Foxglove WebSocket server; empty: none
 };
 
 /// The live viewer of `fovea node --http`: what the node's threads observe, folded into
@@ -86,8 +88,25 @@ void run_node(const NodeOptions& o) {
     std::printf("fovea node: viewer on http://%s:%u/\n",
                 viewer::parse_listen(o.http).address.c_str(), static_cast<unsigned>(live->port()));
   }
+  std::unique_ptr<FoxgloveOutput> fox;
+  if (!o.foxglove.empty()) {
+    fox = std::make_unique<FoxgloveOutput>(o.foxglove, true);
+    auto viewer_observer = std::move(config.observer);
+    config.observer = [fox = fox.get(), viewer_observer](const runtime::NodeObservation& seen) {
+      if (viewer_observer) viewer_observer(seen);
+      fox->publish_later({seen.frame, seen.geometry, seen.saliency, seen.plan, seen.plan_target});
+    };
+    fox->announce();
+  }
   runtime::FoveationNode node(config);
   node.start();
+  std::unique_ptr<NodeSteering> fox_steering;
+  if (fox) {
+    fox_steering = std::make_unique<NodeSteering>(
+        runtime::Endpoint{config.listen.host, static_cast<std::uint16_t>(node.port())},
+        config.loop.attention.algorithm);
+  }
+  auto last_stats = std::chrono::steady_clock::now();
   std::printf("fovea node: listening for clients on %s:%u, sensor %s\n", config.listen.host.c_str(),
               static_cast<unsigned>(node.port()), runtime::to_string(config.sensor).c_str());
   std::fflush(stdout);
@@ -109,12 +128,25 @@ void run_node(const NodeOptions& o) {
   const auto reason = runtime::run_until(
       limits,
       [&] {
+        if (fox) {
+          fox_steering->poll(fox->server());
+          if (std::chrono::steady_clock::now() - last_stats > std::chrono::seconds(1)) {
+            last_stats = std::chrono::steady_clock::now();
+            const runtime::NodeStats s = node.stats();
+            fox->publish_stats(s.frames, {{"frames", static_cast<double>(s.frames)},
+                                          {"plans_sent", static_cast<double>(s.plans_sent)},
+                                          {"deadline_misses", static_cast<double>(s.deadline_misses)},
+                                          {"clients", static_cast<double>(s.clients_connected)}});
+          }
+        }
         if (o.frames > 0 && node.stats().frames >= o.frames) return true;
         // Without reconnection, the run ends with the sensor link.
         return !config.reconnect && !node.sensor_status().connected;
       },
       [&] { print_stats(node.stats()); });
+  fox_steering.reset();
   node.stop();
+  if (fox) std::printf("%s\n", fox->summary().c_str());
   report_stopped("node", runtime::to_string(reason), node.stats(), o.stats_json);
 }
 
@@ -148,6 +180,9 @@ void add_node_command(CLI::App& app) {
                   "below; 0: ordinary scheduling; needs root or CAP_SYS_NICE)")
       ->check(CLI::Range(0, runtime::kMaxRealtimePriority));
   cmd->add_option("--http", o->http, "serve the live viewer on HOST:PORT (port 0: any free port)");
+  cmd->add_option("--foxglove", o->foxglove,
+                  "serve the Foxglove WebSocket protocol on HOST:PORT (port 0: any free port); "
+                  "user input published on /fovea/user_input goes to the node as a client's");
   cmd->callback([o] { run_node(*o); });
 }
 

@@ -24,6 +24,51 @@ FoxgloveOutput::FoxgloveOutput(const std::string& listen, bool client_publish)
       server_(config_),
       publisher_(server_, {}, [this](ros::ChannelId id) { return server_.has_subscribers(id); }) {}
 
+FoxgloveOutput::~FoxgloveOutput() {
+  {
+    std::lock_guard lock(work_mutex_);
+    stopping_ = true;
+  }
+  work_cv_.notify_all();
+  if (worker_.joinable()) worker_.join();
+}
+
+void FoxgloveOutput::publish_later(const ros::FrameEvent& event) {
+  if (!event.frame || !event.geometry) return;
+  Owned owned{deep_copy(*event.frame), *event.geometry, std::nullopt, std::nullopt,
+              event.plan_target};
+  if (event.saliency) {
+    owned.saliency = *event.saliency;
+    owned.saliency->saliency = event.saliency->saliency.clone();
+  }
+  if (event.plan) owned.plan = *event.plan;
+  {
+    std::lock_guard lock(work_mutex_);
+    if (!worker_.joinable()) worker_ = std::thread([this] { work(); });
+    if (work_.size() >= 4) {
+      work_.pop_front();
+      ++dropped_later_;
+    }
+    work_.push_back(std::move(owned));
+  }
+  work_cv_.notify_one();
+}
+
+void FoxgloveOutput::work() {
+  for (;;) {
+    Owned o;
+    {
+      std::unique_lock lock(work_mutex_);
+      work_cv_.wait(lock, [&] { return stopping_ || !work_.empty(); });
+      if (work_.empty()) return;  // stopping
+      o = std::move(work_.front());
+      work_.pop_front();
+    }
+    publish({&o.frame, &o.geometry, o.saliency ? &*o.saliency : nullptr,
+             o.plan ? &*o.plan : nullptr, o.plan_target});
+  }
+}
+
 void FoxgloveOutput::announce() const {
   const bool v6 = config_.address.find(':') != std::string::npos;
   std::printf("foxglove: ws://%s%s%s:%d\n", v6 ? "[" : "", config_.address.c_str(), v6 ? "]" : "",
@@ -59,16 +104,22 @@ std::vector<double> FoxgloveOutput::publish_ms() const {
 std::string FoxgloveOutput::summary() const {
   const auto t = eval::summarize_times(publish_ms());
   const foxglove::ServerStats s = server_.stats();
-  char buf[400];
+  std::uint64_t dropped_later = 0;
+  {
+    std::lock_guard lock(work_mutex_);
+    dropped_later = dropped_later_;
+  }
+  char buf[480];
   std::snprintf(buf, sizeof buf,
                 "foxglove: publish median %.3f ms, p99 %.3f ms per frame; %llu messages sent, "
                 "%llu dropped for slow clients (%llu warnings), %llu dropped before sending, "
-                "%llu client errors, %llu user inputs",
+                "%llu frames dropped before encoding, %llu client errors, %llu user inputs",
                 t.median.value_or(0), t.p99.value_or(0),
                 static_cast<unsigned long long>(s.sent),
                 static_cast<unsigned long long>(s.dropped_slow_client),
                 static_cast<unsigned long long>(s.slow_warnings),
                 static_cast<unsigned long long>(s.dropped_pending),
+                static_cast<unsigned long long>(dropped_later),
                 static_cast<unsigned long long>(s.client_errors),
                 static_cast<unsigned long long>(s.publications));
   return buf;
@@ -130,6 +181,54 @@ void RunSteering::poll(foxglove::Server& server) {
     last_roi_frame_ = ~0ull;
     server.status(publication->client, foxglove::StatusLevel::info,
                   "user input accepted: " + d.reason);
+  }
+}
+
+NodeSteering::NodeSteering(const runtime::Endpoint& node, std::string startup_algorithm)
+    : startup_algorithm_(std::move(startup_algorithm)) {
+  config_.node = node;
+  config_.name = "fovea-foxglove";
+  config_.streams = protocol::kStreamRoi;  // the replies are what it is for
+}
+
+NodeSteering::~NodeSteering() {
+  if (client_) client_->stop();
+}
+
+void NodeSteering::poll(foxglove::Server& server) {
+  while (auto publication = server.poll_publication()) {
+    const std::string text(publication->payload.begin(), publication->payload.end());
+    std::string error;
+    auto input = foxglove::parse_user_input(text, &error);
+    if (!input) {
+      server.status(publication->client, foxglove::StatusLevel::error, error);
+      continue;
+    }
+    if (input->kind == protocol::UserInputKind::set_attention && input->algorithm.empty()) {
+      input->algorithm = startup_algorithm_;
+    }
+    try {
+      if (!client_) {
+        client_ = std::make_unique<runtime::RobotClient>(config_);
+        client_->start();
+      }
+      pending_[client_->send_input(*input)] = publication->client;
+    } catch (const std::exception& e) {
+      client_.reset();
+      server.status(publication->client, foxglove::StatusLevel::error,
+                    std::string("user input not delivered to the node: ") + e.what());
+    }
+  }
+  if (!client_ || pending_.empty()) return;
+  const runtime::ClientStats stats = client_->stats();
+  for (; replies_seen_ < stats.replies.size(); ++replies_seen_) {
+    const protocol::UserInputReply& r = stats.replies[replies_seen_];
+    const auto it = pending_.find(r.request_id);
+    if (it == pending_.end()) continue;
+    server.status(it->second, r.accepted ? foxglove::StatusLevel::info : foxglove::StatusLevel::error,
+                  std::string(r.accepted ? "user input accepted: " : "user input refused: ") +
+                      r.reason);
+    pending_.erase(it);
   }
 }
 

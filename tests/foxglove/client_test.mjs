@@ -37,13 +37,13 @@ async function waitFor(pred, ms, what) {
 
 // ---- start fovea run ------------------------------------------------------------------------
 const frames = 900;  // at the scene's frame rate, longer than the test needs; killed at the end
-const fovea = spawn(args.fovea, ["run", "2", "--foxglove", "127.0.0.1:0", "--realtime", "--quiet",
+const fovea = spawn(args.fovea, ["run", "2", "--foxglove", "127.0.0.1:0", "--http", "127.0.0.1:0", "--realtime", "--quiet",
                                  "--frames", String(frames)], { stdio: ["ignore", "pipe", "pipe"] });
 let stdout = "";
 fovea.stdout.on("data", (d) => (stdout += d));
 fovea.stderr.on("data", (d) => process.stderr.write(d));
 const hardStop = setTimeout(() => { console.log("FAIL whole test timed out"); fovea.kill("SIGKILL"); process.exit(1); }, 240000);
-await waitFor(() => /foxglove: ws:\/\/\S+/.test(stdout), 20000, "fovea to print its address");
+await waitFor(() => /foxglove: ws:\/\/\S+/.test(stdout) && /viewer: http:\/\/\S+/.test(stdout), 20000, "fovea to print its addresses");
 const url = stdout.match(/foxglove: (ws:\/\/\S+)/)[1];
 console.log(`fovea serves ${url}`);
 
@@ -60,6 +60,19 @@ function connect(subprotocol) {
   client.on("error", (e) => console.log(`client error: ${e}`));
   return state;
 }
+
+// ---- the browser viewer serves the same run at the same time --------------------------------
+const viewerUrl = stdout.match(/viewer: (http:\/\/\S+)/)[1];
+const page = await fetch(viewerUrl);
+check(page.status === 200, `the live viewer's page is served beside Foxglove (${page.status})`);
+const snapshots = await new Promise((resolve) => {
+  const ws = new WebSocket(viewerUrl.replace("http:", "ws:") + "ws");
+  let n = 0;
+  ws.on("message", (_d, isBinary) => { if (isBinary && ++n === 3) { ws.close(); resolve(n); } });
+  ws.on("error", () => resolve(n));
+  setTimeout(() => { ws.close(); resolve(n); }, 10000);
+});
+check(snapshots === 3, `the live viewer streams snapshots of the same run (${snapshots})`);
 
 // ---- handshake, both names ------------------------------------------------------------------
 const a = connect("foxglove.websocket.v1");
