@@ -2,9 +2,10 @@
 // Foxglove (foxglove::Publisher on a foxglove::Server: PointCloud2 CDR, RawImage / SceneUpdate /
 // FrameTransform JSON, then the copy handed to the I/O thread), with 0, 1 and 4 clients
 // connected over loopback and subscribed to every channel, each reading as fast as it can on
-// its own thread. Median and p99 over all iterations are reported as counters (ms).
+// its own thread. Median and p99 over all iterations are reported as counters (ms), of the
+// wall time and of the publishing thread's CPU time.
 // Frames: 40 steps of scene 2 (robot-crossing-moving: odometry, so /tf is published too).
-//   build/benchmarks/bench_foxglove --benchmark_min_time=3s
+//   build/benchmarks/bench_foxglove --benchmark_min_time=3
 
 #include <benchmark/benchmark.h>
 
@@ -18,6 +19,8 @@
 #include <memory>
 #include <thread>
 #include <vector>
+
+#include <time.h>
 
 #include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
@@ -33,6 +36,13 @@ using namespace fovea;
 namespace asio = boost::asio;
 namespace beast = boost::beast;
 namespace websocket = beast::websocket;
+
+/// This thread's CPU time, ms: on a loaded machine the wall time also counts waiting for a core.
+double thread_cpu_ms() {
+  timespec t{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return t.tv_sec * 1e3 + t.tv_nsec * 1e-6;
+}
 
 const std::vector<loop::StepResult>& steps() {
   static const std::vector<loop::StepResult> s = [] {
@@ -101,7 +111,7 @@ class ReadingClient {
 void BM_FoxglovePublish(benchmark::State& state) {
   const auto& s = steps();
   const int clients = static_cast<int>(state.range(0));
-  std::vector<double> ms;
+  std::vector<double> ms, cpu_ms;
   std::uint64_t received = 0;
   foxglove::ServerStats stats;
   {
@@ -126,7 +136,9 @@ void BM_FoxglovePublish(benchmark::State& state) {
                                   step.saliency ? &*step.saliency : nullptr,
                                   step.plan ? &*step.plan : nullptr, step.plan_target.value_or(0)};
       const auto t0 = std::chrono::steady_clock::now();
+      const double c0 = thread_cpu_ms();
       publisher.publish(event, ros::wall_time_ns());
+      cpu_ms.push_back(thread_cpu_ms() - c0);
       ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0)
                        .count());
     }
@@ -135,8 +147,12 @@ void BM_FoxglovePublish(benchmark::State& state) {
     for (const auto& r : readers) received += r->messages();
   }
   std::sort(ms.begin(), ms.end());
+  std::sort(cpu_ms.begin(), cpu_ms.end());
+  const auto p99 = [](const std::vector<double>& v) { return v[std::min(v.size() - 1, v.size() * 99 / 100)]; };
   state.counters["median_ms"] = ms[ms.size() / 2];
-  state.counters["p99_ms"] = ms[std::min(ms.size() - 1, ms.size() * 99 / 100)];
+  state.counters["p99_ms"] = p99(ms);
+  state.counters["cpu_median_ms"] = cpu_ms[cpu_ms.size() / 2];
+  state.counters["cpu_p99_ms"] = p99(cpu_ms);
   state.counters["received_per_frame"] = static_cast<double>(received) / ms.size();
   state.counters["dropped_slow_client"] = static_cast<double>(stats.dropped_slow_client);
   state.counters["dropped_pending"] = static_cast<double>(stats.dropped_pending);
