@@ -3,7 +3,8 @@
 // both subprotocol names, serverInfo first, every JSON channel's messages against
 // @foxglove/schemas' JSON Schemas (ajv), PointCloud2 decoded by @foxglove/rosmsg2-
 // serialization, user input on /fovea/user_input steering the plan, refusals naming the field,
-// unsubscribe, and a client that stops reading while another keeps its rate.
+// unsubscribe, and a client that stops reading while another keeps its rate; then the same
+// topics and user input through `fovea node --foxglove` with `fovea sensor`.
 // usage: node client_test.mjs --fovea FOVEA --work DIR
 import { spawn } from "node:child_process";
 import { createRequire } from "node:module";
@@ -181,8 +182,11 @@ send({ roi: { top_deg: top, bottom_deg: bottom } });
 await waitFor(() => statusCount() > n, 5000, "the acceptance");
 check(a.statuses[n]?.level === 0 && /accepted/.test(a.statuses[n]?.message), `ROI accepted: ${a.statuses[n]?.message}`);
 const acceptedAt = Date.now();
-await waitFor(() => messages.get("/fovea/plan").some((m) => m.at > acceptedAt + 50), 5000, "a plan after the ROI");
-const after = messages.get("/fovea/plan").find((m) => m.at > acceptedAt + 50);
+// The third plan to arrive after the acceptance: one queued before the status (texts go first)
+// may still arrive after it.
+const plansAfter = (list, t) => list.filter((m) => m.at > t);
+await waitFor(() => plansAfter(messages.get("/fovea/plan"), acceptedAt).length >= 3, 20000, "plans after the ROI");
+const after = plansAfter(messages.get("/fovea/plan"), acceptedAt)[2];
 const els = after ? planElevations(after) : [];
 const inBand = els.length > 0 && els.every((e) => e <= top + 1e-6 && e >= bottom - 1e-6);
 check(inBand, `the next plan's ${els.length} lines lie in ${bottom}..${top} deg (${els.slice(0, 3).map((e) => e.toFixed(2))}...)`);
@@ -241,6 +245,57 @@ a.ws.close();
 b.ws.close();
 fovea.kill("SIGTERM");
 await new Promise((r) => fovea.on("exit", r));
+
+// ---- fovea node --foxglove: the same topics; user input goes to the node as a client's -----
+function start(argv, pattern, what) {
+  const child = spawn(args.fovea, argv, { stdio: ["ignore", "pipe", "pipe"] });
+  const out = { text: "", child };
+  child.stdout.on("data", (d) => (out.text += d));
+  child.stderr.on("data", (d) => process.stderr.write(d));
+  return waitFor(() => pattern.test(out.text), 20000, what).then(() => out);
+}
+const sensor = await start(["sensor", "--listen", "127.0.0.1:0", "--scene", "2", "--frames", "1500"],
+                           /listening on \S+/, "the sensor");
+const sensorAt = sensor.text.match(/listening on (\S+)/)[1];
+const node = await start(["node", "--sensor", sensorAt, "--foxglove", "127.0.0.1:0", "--duration", "60"],
+                         /foxglove: ws:\/\/\S+/, "the node's Foxglove address");
+const nodeUrl = node.text.match(/foxglove: (ws:\/\/\S+)/)[1];
+const nws = new WebSocket(nodeUrl, ["foxglove.sdk.v1"]);
+const nc = new FoxgloveClient({ ws: nws });
+const nodePlans = [], nodeStatuses = [], nodeTopics = new Map();
+let nodeServerInfo = null;
+nc.on("serverInfo", (i) => (nodeServerInfo = i));
+nc.on("status", (st) => nodeStatuses.push(st));
+nc.on("advertise", (cs) => cs.forEach((c) => nodeTopics.set(nc.subscribe(c.id), c.topic)));
+const nodeCounts = {};
+nc.on("message", ({ subscriptionId, data }) => {
+  const t = nodeTopics.get(subscriptionId);
+  nodeCounts[t] = (nodeCounts[t] ?? 0) + 1;
+  if (t === "/fovea/plan") nodePlans.push({ at: Date.now(), data: new Uint8Array(data.buffer, data.byteOffset, data.byteLength).slice() });
+});
+await waitFor(() => nodePlans.length >= 2 && (nodeCounts["/fovea/points/zoomed"] ?? 0) >= 2, 30000, "the node's plans and clouds");
+check(nodeServerInfo?.capabilities?.includes("clientPublish"), "fovea node: serverInfo has clientPublish");
+check(nodeTopics.size === 9, `fovea node: ${nodeTopics.size} channels subscribed`);
+const nodeInput = nc.advertise({ topic: "/fovea/user_input", encoding: "json", schemaName: "fovea.UserInput" });
+const nodeSend = (obj) => nc.sendMessage(nodeInput, new TextEncoder().encode(JSON.stringify(obj)));
+nodeSend({ roi: { top_deg: 80, bottom_deg: 70 } });
+await waitFor(() => nodeStatuses.length >= 1, 10000, "the node's answer");
+check(nodeStatuses[0]?.level === 2 && /band/.test(nodeStatuses[0]?.message), `fovea node refuses a band outside the field: ${nodeStatuses[0]?.message}`);
+nodeSend({ roi: { top_deg: top, bottom_deg: bottom } });
+await waitFor(() => nodeStatuses.length >= 2, 10000, "the node's answer");
+check(nodeStatuses[1]?.level === 0 && /accepted/.test(nodeStatuses[1]?.message), `fovea node accepts the ROI: ${nodeStatuses[1]?.message}`);
+const nodeAccepted = Date.now();
+// The sixth plan after the acceptance: the node's publishing worker holds up to four.
+await waitFor(() => plansAfter(nodePlans, nodeAccepted).length >= 6, 30000, "node plans after the ROI");
+const nodeAfter = plansAfter(nodePlans, nodeAccepted)[5];
+const nodeEls = nodeAfter ? planElevations(nodeAfter) : [];
+check(nodeEls.length > 0 && nodeEls.every((e) => e <= top + 1e-6 && e >= bottom - 1e-6),
+      `fovea node: the next plan's ${nodeEls.length} lines lie in ${bottom}..${top} deg`);
+nws.close();
+for (const c of [node.child, sensor.child]) {
+  c.kill("SIGTERM");
+  await new Promise((r) => (c.exitCode !== null ? r() : c.on("exit", r)));
+}
 clearTimeout(hardStop);
 console.log(failures === 0 ? "foxglove.client: all checks passed" : `foxglove.client: ${failures} FAILED`);
 process.exit(failures === 0 ? 0 : 1);
