@@ -4,7 +4,7 @@
 # Targets: protocol (wire decoder + StreamDecoder), sequence (range-sequence reader), plan
 # (check_plan and the scanner geometry), sweep (the PCD, PLY and KITTI .bin parsers), mcap
 # (the MCAP reader and the PointCloud2 decoder on its messages), point_cloud (the PointCloud2
-# decoder). Each starts from its committed seeds
+# decoder), foxglove (the Foxglove server's client messages). Each starts from its committed seeds
 # (fuzz/corpus/<target>/) plus the crash inputs kept as regression tests
 # (tests/<module>/regressions/), into a working corpus in the build folder (the committed seeds
 # are never modified). A crash, leak, timeout or out-of-memory fails the run; its input is
@@ -17,7 +17,7 @@ root=$(pwd)
 seconds=${1:-${FOVEA_FUZZ_SECONDS:-60}}
 shift || true
 targets=("$@")
-((${#targets[@]})) || targets=(protocol sequence plan sweep mcap point_cloud)
+((${#targets[@]})) || targets=(protocol sequence plan sweep mcap point_cloud foxglove)
 build=${FOVEA_FUZZ_DIR:-$root/build-fuzz}
 cxx=${FOVEA_FUZZ_CXX:-$(command -v clang++-14 || command -v clang++ || true)}
 [[ -n $cxx ]] || { echo "fuzz.sh: clang++ not found (apt-get install clang libclang-rt-14-dev)" >&2; exit 1; }
