@@ -21,6 +21,7 @@ find_package(Threads REQUIRED)
 
 # Modules, in dependency order. One folder = one library = one namespace.
 add_subdirectory(core)
+add_subdirectory(odometry)
 add_subdirectory(io)
 add_subdirectory(sensor)
 add_subdirectory(replay)

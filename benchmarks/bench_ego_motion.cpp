@@ -1,0 +1,120 @@
+// Ego-motion from the scans (odometry::EgoMotionEstimator): relative pose error per uniform
+// frame against the true sensor pose on the moving built-in scenes, printed first, then the
+// time per uniform frame (450 x 80) on one thread. Run in a Release build:
+//   build/benchmarks/bench_ego_motion --benchmark_repetitions=5 --benchmark_report_aggregates_only
+// docs/ego-motion.md has the method and the table.
+
+#include <benchmark/benchmark.h>
+
+#include <cstdio>
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "ego/ego_frames.hpp"
+#include "fovea/odometry/ego_motion.hpp"
+
+namespace {
+
+using namespace fovea;
+
+const bench::PosedFrames& scene_frames(const std::string& scene) {
+  static std::map<std::string, bench::PosedFrames> cache;
+  auto it = cache.find(scene);
+  if (it == cache.end()) it = cache.emplace(scene, bench::uniform_frames(scene)).first;
+  return it->second;
+}
+
+// One pass over a scene: RPE of the estimate (and of the scene's odometry) per uniform step.
+void report_accuracy(const std::string& scene, odometry::EgoMotionMode mode) {
+  const bench::PosedFrames& data = scene_frames(scene);
+  odometry::EgoMotionConfig config;
+  config.mode = mode;
+  odometry::EgoMotionEstimator estimator(config);
+  std::vector<double> t_mm, r_deg, odo_t_mm, odo_r_deg, iterations;
+  std::optional<Pose> previous;
+  std::size_t rejected = 0;
+  for (std::size_t i = 0; i < data.frames.size(); ++i) {
+    const Frame& f = data.frames[i];
+    std::optional<Pose> prior;
+    if (mode == odometry::EgoMotionMode::refine && f.odometry)
+      prior = f.odometry->world_from_sensor;
+    const odometry::EgoMotionEstimate e = estimator.register_frame(f, prior);
+    if (!e.pose) ++rejected;
+    if (e.pose && previous && i > 0) {
+      const bench::StepError err = bench::relative_pose_error(data.truth[i - 1], data.truth[i],
+                                                              *previous, e.pose->world_from_sensor);
+      t_mm.push_back(err.translation_mm);
+      r_deg.push_back(err.rotation_deg);
+      iterations.push_back(e.quality.iterations);
+    }
+    if (i > 0 && f.odometry && data.frames[i - 1].odometry) {
+      const bench::StepError err = bench::relative_pose_error(
+          data.truth[i - 1], data.truth[i], data.frames[i - 1].odometry->world_from_sensor,
+          f.odometry->world_from_sensor);
+      odo_t_mm.push_back(err.translation_mm);
+      odo_r_deg.push_back(err.rotation_deg);
+    }
+    previous = e.pose ? std::optional<Pose>(e.pose->world_from_sensor) : std::nullopt;
+  }
+  const bench::Summary t = bench::summarise(t_mm), r = bench::summarise(r_deg),
+                       it = bench::summarise(iterations), ot = bench::summarise(odo_t_mm),
+                       orr = bench::summarise(odo_r_deg);
+  std::printf(
+      "%-22s %-6s steps %3zu rejected %zu | RPE mm mean %.2f rms %.2f max %.2f | deg mean "
+      "%.4f rms %.4f max %.4f | iter %.1f | odometry mm rms %.2f deg rms %.4f\n",
+      scene.c_str(), odometry::to_string(mode), t.n, rejected, t.mean, t.rms, t.max, r.mean, r.rms,
+      r.max, it.mean, ot.rms, orr.rms);
+}
+
+void BM_EgoMotion(benchmark::State& state, std::string scene, odometry::EgoMotionMode mode) {
+  const bench::PosedFrames& data = scene_frames(scene);
+  odometry::EgoMotionConfig config;
+  config.mode = mode;
+  odometry::EgoMotionEstimator estimator(config);
+  std::size_t i = 0;
+  double iterations = 0.0, points = 0.0;
+  for (auto _ : state) {
+    if (i == data.frames.size()) {  // the sequence ends: start again on an empty map
+      state.PauseTiming();
+      estimator.reset();
+      i = 0;
+      state.ResumeTiming();
+    }
+    const Frame& f = data.frames[i++];
+    std::optional<Pose> prior;
+    if (mode == odometry::EgoMotionMode::refine && f.odometry)
+      prior = f.odometry->world_from_sensor;
+    const odometry::EgoMotionEstimate e = estimator.register_frame(f, prior);
+    iterations += e.quality.iterations;
+    points += static_cast<double>(e.quality.points);
+    benchmark::DoNotOptimize(e);
+  }
+  state.counters["iterations"] = benchmark::Counter(iterations, benchmark::Counter::kAvgIterations);
+  state.counters["points"] = benchmark::Counter(points, benchmark::Counter::kAvgIterations);
+}
+BENCHMARK_CAPTURE(BM_EgoMotion, crossing_moving_scan, std::string("robot-crossing-moving"),
+                  odometry::EgoMotionMode::scan)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_EgoMotion, approach_moving_scan, std::string("robot-approach-moving"),
+                  odometry::EgoMotionMode::scan)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_EgoMotion, crossing_moving_refine, std::string("robot-crossing-moving"),
+                  odometry::EgoMotionMode::refine)
+    ->Unit(benchmark::kMillisecond);
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  for (const char* scene : {"robot-crossing-moving", "robot-approach-moving"}) {
+    report_accuracy(scene, odometry::EgoMotionMode::scan);
+    report_accuracy(scene, odometry::EgoMotionMode::refine);
+  }
+  std::fflush(stdout);
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}

@@ -1,0 +1,1 @@
+fovea_add_module(NAME odometry PUBLIC_DEPS fovea::core)

@@ -1,0 +1,395 @@
+#include "fovea/odometry/ego_motion.hpp"
+
+#include <cmath>
+#include <string>
+#include <vector>
+
+#include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
+#include <Eigen/Geometry>
+
+#include "fovea/core/errors.hpp"
+#include "voxel_map.hpp"
+
+namespace fovea::odometry {
+namespace {
+
+constexpr double kMapVoxelShare = 0.25;
+constexpr double kSourceVoxelShare = 0.75;
+// A map voxel's plane must spread at least this share of the voxel (standard deviation) in
+// both directions.
+constexpr double kMinPlaneExtent = 0.15;
+
+using Vector6d = Eigen::Matrix<double, 6, 1>;
+using Matrix6d = Eigen::Matrix<double, 6, 6>;
+
+// The registration's update as a pose: rotation vector (first three) and translation.
+Pose exp_update(const Vector6d& dx) {
+  Pose pose = Pose::Identity();
+  const Eigen::Vector3d w = dx.head<3>();
+  const double angle = w.norm();
+  if (angle > 0.0) pose.linear() = Eigen::AngleAxisd(angle, w / angle).toRotationMatrix();
+  pose.translation() = dx.tail<3>();
+  return pose;
+}
+
+// KISS-ICP's model error of a pose deviation: its translation plus the largest displacement its
+// rotation causes at max_range (Equation (4) of the paper).
+double model_error(const Pose& deviation, double max_range_m) {
+  const double angle = Eigen::AngleAxisd(deviation.rotation()).angle();
+  return deviation.translation().norm() + 2.0 * max_range_m * std::sin(0.5 * angle);
+}
+
+struct IcpResult {
+  Pose pose = Pose::Identity();
+  int iterations = 0;
+  bool converged = false;
+  std::size_t inliers = 0;
+  double constraint_ratio = 0.0;
+};
+
+}  // namespace
+
+const char* to_string(EgoMotionMode mode) noexcept {
+  switch (mode) {
+    case EgoMotionMode::off:
+      return "off";
+    case EgoMotionMode::automatic:
+      return "auto";
+    case EgoMotionMode::scan:
+      return "scan";
+    case EgoMotionMode::refine:
+      return "refine";
+  }
+  return "?";
+}
+
+std::optional<EgoMotionMode> parse_ego_motion_mode(std::string_view text) noexcept {
+  for (EgoMotionMode m :
+       {EgoMotionMode::off, EgoMotionMode::automatic, EgoMotionMode::scan, EgoMotionMode::refine}) {
+    if (text == to_string(m)) return m;
+  }
+  return std::nullopt;
+}
+
+const char* to_string(RegistrationStatus status) noexcept {
+  switch (status) {
+    case RegistrationStatus::registered:
+      return "registered";
+    case RegistrationStatus::first_frame:
+      return "first_frame";
+    case RegistrationStatus::too_few_points:
+      return "too_few_points";
+    case RegistrationStatus::diverged:
+      return "diverged";
+    case RegistrationStatus::degenerate:
+      return "degenerate";
+  }
+  return "?";
+}
+
+void EgoMotionConfig::validate() const {
+  const std::string p = "odometry.";
+  if (!parse_ego_motion_mode(to_string(mode))) throw ConfigError(p + "mode", "unknown mode");
+  require_in_range(p + "voxel_size_m", voxel_size_m, 0.01, 10.0);
+  require_in_range(p + "max_points_per_voxel", max_points_per_voxel, 1, 1000);
+  require_in_range(p + "min_range_m", min_range_m, 0.0, 1000.0);
+  require_in_half_open(p + "max_range_m", max_range_m, 0.0, 1000.0);
+  if (max_range_m <= min_range_m) {
+    throw ConfigError(p + "max_range_m", "must be greater than odometry.min_range_m");
+  }
+  require_in_half_open(p + "initial_threshold_m", initial_threshold_m, 0.0, 100.0);
+  require_in_half_open(p + "min_threshold_m", min_threshold_m, 0.0, 100.0);
+  require_in_range(p + "max_iterations", max_iterations, 1, 1000);
+  require_in_half_open(p + "convergence", convergence, 0.0, 1.0);
+  require_in_range(p + "min_points", min_points, 3, 1e6);
+  require_in_range(p + "min_inlier_share", min_inlier_share, 0.0, 1.0);
+  require_in_range(p + "min_constraint_ratio", min_constraint_ratio, 0.0, 1.0);
+}
+
+struct EgoMotionEstimator::State {
+  explicit State(const EgoMotionConfig& c) : map(c.voxel_size_m, c.max_points_per_voxel) {}
+  detail::VoxelMap map;
+  Pose last_pose = Pose::Identity();
+  Pose velocity = Pose::Identity();  ///< last_pose^-1 * the pose before, per frame
+  std::optional<Pose> last_prior;
+  double model_sse = 0.0;  ///< adaptive threshold: sum of squared model errors
+  std::uint64_t model_samples = 0;
+  // Scratch buffers reused across frames.
+  std::vector<Eigen::Vector3d> filtered, moved;
+  std::vector<Eigen::Vector3f> frame_points;
+  std::vector<float> cos_az, sin_az;
+};
+
+EgoMotionEstimator::EgoMotionEstimator(const EgoMotionConfig& config)
+    : config_((config.validate(), config)), state_(std::make_unique<State>(config_)) {}
+EgoMotionEstimator::~EgoMotionEstimator() = default;
+EgoMotionEstimator::EgoMotionEstimator(EgoMotionEstimator&&) noexcept = default;
+EgoMotionEstimator& EgoMotionEstimator::operator=(EgoMotionEstimator&&) noexcept = default;
+
+void EgoMotionEstimator::reset() { state_ = std::make_unique<State>(config_); }
+
+std::size_t EgoMotionEstimator::map_points() const noexcept { return state_->map.size(); }
+
+EgoMotionEstimate EgoMotionEstimator::register_frame(const Frame& frame,
+                                                     const std::optional<Pose>& prior) {
+  // frame_points with the ray directions tabled per row and column (one sincos each).
+  std::vector<Eigen::Vector3f>& points = state_->frame_points;
+  points.clear();
+  const int width = frame.width(), height = frame.height();
+  const bool grid_ok = width > 0 && height > 0 &&
+                       frame.col_azimuth_rad.size() == static_cast<std::size_t>(width) &&
+                       frame.row_elevation_rad.size() == static_cast<std::size_t>(height) &&
+                       frame.valid.rows == height && frame.valid.cols == width;
+  if (grid_ok) {
+    std::vector<float>& ca = state_->cos_az;
+    std::vector<float>& sa = state_->sin_az;
+    ca.resize(static_cast<std::size_t>(width));
+    sa.resize(static_cast<std::size_t>(width));
+    for (int c = 0; c < width; ++c) {
+      ca[static_cast<std::size_t>(c)] =
+          static_cast<float>(std::cos(frame.col_azimuth_rad[static_cast<std::size_t>(c)]));
+      sa[static_cast<std::size_t>(c)] =
+          static_cast<float>(std::sin(frame.col_azimuth_rad[static_cast<std::size_t>(c)]));
+    }
+    points.reserve(static_cast<std::size_t>(width) * static_cast<std::size_t>(height));
+    for (int r = 0; r < height; ++r) {
+      const double el = frame.row_elevation_rad[static_cast<std::size_t>(r)];
+      const float ce = static_cast<float>(std::cos(el)), se = static_cast<float>(std::sin(el));
+      const float* range = frame.range_m.ptr<float>(r);
+      const std::uint8_t* valid = frame.valid.ptr<std::uint8_t>(r);
+      for (int c = 0; c < width; ++c) {
+        if (!valid[c]) continue;
+        const float rc = range[c] * ce;
+        points.emplace_back(rc * ca[static_cast<std::size_t>(c)],
+                            rc * sa[static_cast<std::size_t>(c)], range[c] * se);
+      }
+    }
+  }
+  return register_points(points, 0.5 * (frame.start_time_s + frame.end_time_s), prior);
+}
+
+namespace {
+
+// ICP with a Geman-McClure kernel (KISS-ICP, Equations (5)-(7)): source points in the sensor
+// frame, registered from `initial` against the map, each with its nearest map point within
+// 3 sigma. Point-to-plane takes the residual along the map voxel's plane normal; point-to-point
+// (KISS-ICP's) the whole difference. Also the constraint ratio (EgoMotionConfig) at the last
+// iteration: point-to-plane information, unweighted, lever arms from the sensor divided by the
+// mean range so that rotation and translation compare.
+IcpResult align(const detail::VoxelMap& map, std::span<const Eigen::Vector3d> source,
+                const Pose& initial, double sigma, const EgoMotionConfig& config) {
+  const double max_distance = 3.0 * sigma;
+  const double max_d2 = max_distance * max_distance;
+  const double kernel = sigma / 3.0;
+  const bool to_plane = config.metric == IcpMetric::point_to_plane;
+  IcpResult result;
+  result.pose = initial;
+  for (int it = 0; it < config.max_iterations; ++it) {
+    Matrix6d jtj = Matrix6d::Zero();
+    Vector6d jtr = Vector6d::Zero();
+    Matrix6d info = Matrix6d::Zero();
+    double range_sum = 0.0;
+    std::size_t inliers = 0, planar = 0;
+    const Eigen::Vector3d origin = result.pose.translation();
+    for (const Eigen::Vector3d& s : source) {
+      const Eigen::Vector3d p = result.pose * s;
+      // Point-to-plane: the plane of the map voxel the point falls in (one lookup, gated by
+      // the residual); point-to-point: the nearest map point within 3 sigma.
+      detail::Neighbour n;
+      if (to_plane) {
+        n.voxel = map.at(p);
+      } else {
+        n = map.nearest(p, max_d2);
+      }
+      if (n.voxel == nullptr) continue;
+      const Eigen::Vector3d& normal = n.voxel->plane_normal(kMinPlaneExtent * config.voxel_size_m);
+      const bool has_normal = normal.squaredNorm() > 0.0;
+      if (to_plane && has_normal && std::abs(normal.dot(p - n.voxel->centroid)) > max_distance) {
+        continue;
+      }
+      if (has_normal) {
+        Vector6d a;
+        a.head<3>() = (p - origin).cross(normal);
+        a.tail<3>() = normal;
+        info.noalias() += a * a.transpose();
+        range_sum += s.norm();
+        ++planar;
+      }
+      if (to_plane) {
+        if (!has_normal) continue;
+        // r = n.(p - c) to the voxel's plane (its centroid c, not the nearest noisy point, which
+        // would pull the residual towards zero); an update exp(dx) moves p by w x p + t:
+        // dr = (p x n).w + n.t.
+        const double r = normal.dot(p - n.voxel->centroid);
+        Vector6d j;
+        j.head<3>() = p.cross(normal);
+        j.tail<3>() = normal;
+        const double denom = kernel + r * r;
+        const double w = kernel * kernel / (denom * denom);
+        jtj.noalias() += w * j * j.transpose();
+        jtr.noalias() += w * r * j;
+      } else {
+        const Eigen::Vector3d r = p - n.point;
+        // J = [-[p]x  I] for an update exp(dx) applied on the left (rotation first).
+        Eigen::Matrix<double, 3, 6> j;
+        j.block<3, 3>(0, 0) << 0.0, p.z(), -p.y(), -p.z(), 0.0, p.x(), p.y(), -p.x(), 0.0;
+        j.block<3, 3>(0, 3).setIdentity();
+        const double denom = kernel + r.squaredNorm();
+        const double w = kernel * kernel / (denom * denom);
+        jtj.noalias() += j.transpose() * w * j;
+        jtr.noalias() += j.transpose() * w * r;
+      }
+      ++inliers;
+    }
+    result.inliers = inliers;
+    result.iterations = it + 1;
+    if (inliers < 6) return result;
+    result.constraint_ratio = 0.0;
+    if (planar >= 6) {
+      // Rotation rows and columns scaled by 1 / mean range (lever arms in units of it).
+      const double scale = static_cast<double>(planar) / range_sum;
+      Vector6d d;
+      d << scale, scale, scale, 1.0, 1.0, 1.0;
+      const Matrix6d scaled = d.asDiagonal() * info * d.asDiagonal();
+      Eigen::SelfAdjointEigenSolver<Matrix6d> eig(scaled, Eigen::EigenvaluesOnly);
+      const Vector6d& values = eig.eigenvalues();
+      if (values(5) > 0.0) result.constraint_ratio = std::max(0.0, values(0)) / values(5);
+    }
+    const Vector6d dx = jtj.ldlt().solve(-jtr);
+    if (!dx.allFinite()) return result;
+    result.pose = exp_update(dx) * result.pose;
+    if (dx.norm() < config.convergence) {
+      result.converged = true;
+      return result;
+    }
+  }
+  return result;
+}
+
+}  // namespace
+
+EgoMotionEstimate EgoMotionEstimator::register_points(std::span<const Eigen::Vector3f> points,
+                                                      double time_s,
+                                                      const std::optional<Pose>& prior) {
+  State& s = *state_;
+  const EgoMotionConfig& c = config_;
+  ++stats_.frames;
+  EgoMotionEstimate estimate;
+  RegistrationQuality& q = estimate.quality;
+  q.input_points = points.size();
+
+  std::optional<Pose> good_prior;
+  if (prior) {
+    if (is_valid_pose(*prior)) {
+      good_prior = prior;
+    } else {
+      ++stats_.invalid_priors;
+    }
+  }
+
+  s.filtered.clear();
+  s.filtered.reserve(points.size());
+  const double min2 = c.min_range_m * c.min_range_m, max2 = c.max_range_m * c.max_range_m;
+  for (const Eigen::Vector3f& pf : points) {
+    const Eigen::Vector3d p = pf.cast<double>();
+    const double r2 = p.squaredNorm();
+    if (p.allFinite() && r2 >= min2 && r2 <= max2) s.filtered.push_back(p);
+  }
+  q.rejected_points = points.size() - s.filtered.size();
+  // The map takes the frame at kMapVoxelShare of its voxel (KISS-ICP: a half; denser here,
+  // so that each voxel has points enough for its plane), registration uses 1.5 voxels.
+  const std::vector<Eigen::Vector3d> kept =
+      detail::voxel_downsample(s.filtered, kMapVoxelShare * c.voxel_size_m);
+  const std::vector<Eigen::Vector3d> source =
+      detail::voxel_downsample(kept, kSourceVoxelShare * c.voxel_size_m);
+  q.points = source.size();
+
+  // The prediction: the prior's delta when there are two priors, else constant velocity.
+  Pose prediction = s.last_pose * s.velocity;
+  if (good_prior && s.last_prior)
+    prediction = s.last_pose * (s.last_prior->inverse() * *good_prior);
+
+  const auto reject = [&](RegistrationStatus status, std::uint64_t& counter) {
+    ++counter;
+    estimate.status = status;
+    // The motion model coasts on the prediction; the map is left as it was.
+    if (!s.map.empty()) s.last_pose = prediction;
+    s.last_prior = good_prior;
+    return estimate;
+  };
+  if (source.size() < static_cast<std::size_t>(c.min_points)) {
+    return reject(RegistrationStatus::too_few_points, stats_.too_few_points);
+  }
+
+  const auto accept = [&](const Pose& pose, RegistrationStatus status) {
+    ++stats_.registered;
+    estimate.status = status;
+    estimate.pose = StampedPose{time_s, pose};
+    s.velocity = s.last_pose.inverse() * pose;
+    s.last_pose = pose;
+    s.last_prior = good_prior;
+    s.moved.resize(kept.size());
+    for (std::size_t i = 0; i < kept.size(); ++i) s.moved[i] = pose * kept[i];
+    s.map.add(s.moved);
+    s.map.remove_far(pose.translation(), c.max_range_m);
+    return estimate;
+  };
+  if (s.map.empty()) {
+    s.last_pose = good_prior.value_or(Pose::Identity());
+    return accept(s.last_pose, RegistrationStatus::first_frame);
+  }
+
+  // The adaptive threshold (KISS-ICP Section III-C): sigma from past prediction errors.
+  // fovea's departure: every registration teaches it (KISS-ICP skips motions below a
+  // minimum, outdoor-sized), and it never falls below min_threshold_m.
+  const double sigma =
+      s.model_samples == 0
+          ? c.initial_threshold_m
+          : std::max(c.min_threshold_m,
+                     std::sqrt(s.model_sse / static_cast<double>(s.model_samples)));
+  q.threshold_m = sigma;
+  const IcpResult icp = align(s.map, source, prediction, sigma, c);
+  q.iterations = icp.iterations;
+  q.converged = icp.converged;
+  q.inliers = icp.inliers;
+  q.constraint_ratio = icp.constraint_ratio;
+  // A geometry that leaves a direction free is the cause whether or not ICP settled.
+  if (q.constraint_ratio < c.min_constraint_ratio) {
+    return reject(RegistrationStatus::degenerate, stats_.degenerate);
+  }
+  if (!icp.converged ||
+      static_cast<double>(icp.inliers) < c.min_inlier_share * static_cast<double>(source.size())) {
+    return reject(RegistrationStatus::diverged, stats_.diverged);
+  }
+  const double error = model_error(prediction.inverse() * icp.pose, c.max_range_m);
+  s.model_sse += error * error;
+  ++s.model_samples;
+  return accept(icp.pose, RegistrationStatus::registered);
+}
+
+std::optional<EgoMotionEstimate> apply_ego_motion(const EgoMotionConfig& config,
+                                                  EgoMotionEstimator& estimator, Frame& frame) {
+  switch (config.mode) {
+    case EgoMotionMode::off:
+      return std::nullopt;
+    case EgoMotionMode::automatic:
+      if (frame.odometry) return std::nullopt;
+      break;
+    case EgoMotionMode::scan:
+    case EgoMotionMode::refine:
+      break;
+  }
+  std::optional<Pose> prior;
+  if (config.mode == EgoMotionMode::refine && frame.odometry)
+    prior = frame.odometry->world_from_sensor;
+  EgoMotionEstimate estimate = estimator.register_frame(frame, prior);
+  if (estimate.pose) {
+    frame.odometry = estimate.pose;
+  } else if (config.mode == EgoMotionMode::scan) {
+    frame.odometry.reset();
+  }
+  return estimate;
+}
+
+}  // namespace fovea::odometry
