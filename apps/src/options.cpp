@@ -46,6 +46,12 @@ void add_loop_options(CLI::App* command, LoopOptions& options) {
                    "zoom refinement: a zoomed sample this close to the object's range sees it")
       ->capture_default_str();
   command
+      ->add_option("--ego-motion", options.ego_motion,
+                   "sensor motion from the scans, where odometry goes: off, auto (when the "
+                   "source has none), scan (always), refine (the odometry's delta as prediction)")
+      ->check(CLI::IsMember({"off", "auto", "scan", "refine"}))
+      ->capture_default_str();
+  command
       ->add_option("--set", options.set,
                    "NAME=VALUE: any steering parameter (docs/protocol.md, user_input), "
                    "e.g. attention.background.min_component_rows=2; repeatable")
@@ -72,6 +78,12 @@ loop::LoopConfig loop_config(const LoopOptions& options) {
   config.attention = settings.attention;
   config.planner = settings.planner;
   if (options.no_heuristics) config.attention.background.heuristics = false;
+  const auto ego_motion = odometry::parse_ego_motion_mode(options.ego_motion);
+  if (!ego_motion) {
+    throw CLI::ValidationError("--ego-motion",
+                               "'" + options.ego_motion + "' is not off|auto|scan|refine");
+  }
+  config.ego_motion.mode = *ego_motion;
   config.validate();
   return config;
 }

@@ -17,11 +17,12 @@ struct LoopOptions {
   loop::LoopConfig config;
   bool no_heuristics = false;
   std::vector<std::string> set;  ///< --set NAME=VALUE, in order
+  std::string ego_motion = "off";  ///< --ego-motion off|auto|scan|refine
 };
 
 /// Registers --attention, --planner, --no-heuristics, --pipeline-depth, --outside-share,
 /// --margin-deg, --threshold, --refine (zoom refinement; --refine-margin-deg,
-/// --refine-tolerance-m) and --set NAME=VALUE (any steering parameter, e.g.
+/// --refine-tolerance-m), --ego-motion off|auto|scan|refine and --set NAME=VALUE (any steering parameter, e.g.
 /// attention.background.min_component_rows=2; repeatable) on `command`, writing into `options`.
 void add_loop_options(CLI::App* command, LoopOptions& options);
 

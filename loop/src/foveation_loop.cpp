@@ -32,6 +32,7 @@ void LoopConfig::validate() const {
   attention.validate();
   planner.validate();
   refine.validate();
+  ego_motion.validate();
 }
 
 FoveationLoop::FoveationLoop(std::unique_ptr<sensor::SampleSource> source, const LoopConfig& config)
@@ -39,7 +40,8 @@ FoveationLoop::FoveationLoop(std::unique_ptr<sensor::SampleSource> source, const
       config_((config.validate(), config)),
       assembler_(source_->geometry(), config_.receiver),
       attention_(attention::make_attention(config_.attention)),
-      planner_(planner::make_planner(config_.planner)) {
+      planner_(planner::make_planner(config_.planner)),
+      ego_motion_(config_.ego_motion) {
   if (config_.refine.enabled) refiner_.emplace(config_.refine, config_.planner.wta.threshold);
 }
 
@@ -66,6 +68,14 @@ StepResult FoveationLoop::step() {
   result.frame = assembler_.finish(std::move(spare_));
   result.times.receiver_ms = elapsed_ms(t0);
   if (refiner_ && result.frame.kind == FrameKind::zoomed) refiner_->observe_zoomed(result.frame);
+
+  // --- ego-motion hook (fovea's addition): the scan estimate where odometry goes ---
+  if (result.frame.kind == FrameKind::uniform && config_.ego_motion.mode != odometry::EgoMotionMode::off) {
+    t0 = Clock::now();
+    result.ego_motion = odometry::apply_ego_motion(config_.ego_motion, ego_motion_, result.frame);
+    result.times.ego_motion_ms = elapsed_ms(t0);
+  }
+  // --- end of the ego-motion hook ---
 
   if (result.frame.kind == FrameKind::uniform) {
     // Attention (Section 4) and the saliency-to-plan conversion (Section 4.1).
@@ -94,7 +104,8 @@ StepResult FoveationLoop::step() {
       result.plan = planner_->plan(*result.saliency, g, plan_sequence_++, context);
       result.times.planner_ms = refine_ms + elapsed_ms(t0);
       result.plan_latency_ms =
-          result.times.attention_ms + result.times.planner_ms + config_.transport_latency_ms;
+          result.times.ego_motion_ms + result.times.attention_ms + result.times.planner_ms +
+          config_.transport_latency_ms;
       result.steering_window_ms = 1e3 * steering_window_s();
       const bool on_time = result.plan_latency_ms <= result.steering_window_ms;
       result.immediate_on_time = on_time;

@@ -18,6 +18,7 @@
 
 #include "fovea/attention/attention.hpp"
 #include "fovea/core/frame.hpp"
+#include "fovea/odometry/ego_motion.hpp"
 #include "fovea/planner/edge_refiner.hpp"
 #include "fovea/planner/planner.hpp"
 #include "fovea/receiver/receiver.hpp"
@@ -52,6 +53,9 @@ struct LoopConfig {
   /// Zoom refinement (planner/edge_refiner.hpp): each zoomed frame measures the edges of the
   /// band it was planned for, and the next plans end their bands there.
   planner::RefineConfig refine;
+  /// Ego-motion from the scans (odometry/ego_motion.hpp): sets uniform frames' odometry before
+  /// attention; mode off by default.
+  odometry::EgoMotionConfig ego_motion;
   void validate() const;  ///< throws ConfigError naming the field
 };
 
@@ -61,6 +65,7 @@ struct StageTimes {
   double receiver_ms = 0.0;   ///< samples to images (paper Table 3: data receiver)
   double attention_ms = 0.0;  ///< uniform frames only (paper Table 3: attention computation)
   double planner_ms = 0.0;    ///< uniform frames only
+  double ego_motion_ms = 0.0; ///< uniform frames with ego_motion on; not in attention_ms
 };
 
 /// What one step produced.
@@ -72,6 +77,8 @@ struct StepResult {
   /// Immediate steering: whether this uniform frame's plan made the window (plan_target is
   /// then frame + 1), and the latency and window it was judged by, milliseconds.
   std::optional<bool> immediate_on_time;
+  /// Uniform frames with ego_motion on: how the scan registration went (see apply_ego_motion).
+  std::optional<odometry::EgoMotionEstimate> ego_motion;
   double plan_latency_ms = 0.0;
   double steering_window_ms = 0.0;
   StageTimes times;
@@ -117,6 +124,7 @@ class FoveationLoop {
   std::unique_ptr<attention::Attention> attention_;
   std::unique_ptr<planner::Planner> planner_;
   std::optional<planner::EdgeRefiner> refiner_;    ///< config.refine.enabled
+  odometry::EgoMotionEstimator ego_motion_;
   std::map<std::uint64_t, MirrorPlan> scheduled_;  ///< zoomed frame -> plan to scan it with
   std::uint64_t next_frame_ = 0;
   std::uint64_t plan_sequence_ = 1;
