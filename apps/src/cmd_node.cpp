@@ -75,6 +75,11 @@ void run_node(const NodeOptions& o) {
   config.sensor = runtime::parse_endpoint(o.sensor, "--sensor", false);
   config.listen = runtime::parse_endpoint(o.listen, "--listen");
   config.loop = loop_config(o.loop);
+  // The node's attention worker has no ego-motion hook yet: refuse rather than ignore it.
+  if (config.loop.ego_motion.mode != odometry::EgoMotionMode::off) {
+    throw CLI::ValidationError("--ego-motion",
+                               "node supports only 'off' for now (use run or eval)");
+  }
   config.plan_margin_ms = o.plan_margin_ms;
   config.client_queue_frames = o.client_queue;
   config.reconnect = !o.no_reconnect;

@@ -70,7 +70,8 @@ StepResult FoveationLoop::step() {
   if (refiner_ && result.frame.kind == FrameKind::zoomed) refiner_->observe_zoomed(result.frame);
 
   // --- ego-motion hook (fovea's addition): the scan estimate where odometry goes ---
-  if (result.frame.kind == FrameKind::uniform && config_.ego_motion.mode != odometry::EgoMotionMode::off) {
+  if (result.frame.kind == FrameKind::uniform &&
+      config_.ego_motion.mode != odometry::EgoMotionMode::off) {
     t0 = Clock::now();
     result.ego_motion = odometry::apply_ego_motion(config_.ego_motion, ego_motion_, result.frame);
     result.times.ego_motion_ms = elapsed_ms(t0);
