@@ -10,6 +10,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <ctime>
 #include <filesystem>
 #include <fstream>
@@ -57,11 +58,16 @@ Cloud::Ptr downsample(const Cloud::Ptr& in, float leaf) {
 // A frame-to-frame registration: returns world_from_sensor poses, or nullopt per rejected frame.
 using Estimator = std::function<std::optional<Pose>(const std::vector<Eigen::Vector3f>&, double)>;
 
-Estimator fovea_estimator(const odometry::EgoMotionConfig& config) {
+Estimator fovea_estimator(const odometry::EgoMotionConfig& config, bool verbose = false) {
   auto estimator = std::make_shared<odometry::EgoMotionEstimator>(config);
-  return [estimator](const std::vector<Eigen::Vector3f>& points,
-                     double time_s) -> std::optional<Pose> {
+  return [estimator, verbose](const std::vector<Eigen::Vector3f>& points,
+                              double time_s) -> std::optional<Pose> {
     const odometry::EgoMotionEstimate e = estimator->register_points(points, time_s);
+    if (verbose && !e.pose && e.status != odometry::RegistrationStatus::first_frame) {
+      std::printf("  fovea: %s (points %zu, inliers %zu, iterations %d, constraint ratio %.5f)\n",
+                  odometry::to_string(e.status), e.quality.points, e.quality.inliers,
+                  e.quality.iterations, e.quality.constraint_ratio);
+    }
     if (!e.pose) return std::nullopt;
     return e.pose->world_from_sensor;
   };
@@ -165,7 +171,7 @@ std::vector<std::vector<Eigen::Vector3f>> load_kitti(const std::string& folder, 
   return sweeps;
 }
 
-void run_kitti(const std::string& folder) {
+void run_kitti(const std::string& folder, double min_constraint_ratio) {
   if (!std::filesystem::is_directory(folder)) {
     std::printf("KITTI sweeps: %s not found, skipped\n", folder.c_str());
     return;
@@ -178,6 +184,8 @@ void run_kitti(const std::string& folder) {
   outdoor.min_range_m = 3.0;
   outdoor.initial_threshold_m = 2.0;
   outdoor.min_threshold_m = 0.1;
+  outdoor.min_constraint_ratio = min_constraint_ratio;
+  outdoor.min_inlier_share = 0.1;  // HDL-64 rows are sparse: few 1 m voxels hold a plane
   std::printf("\nKITTI %s (10 Hz, no poses): speed = translation per sweep x 10\n", folder.c_str());
   std::printf(
       "| window | method | sweeps | rejected | speed m/s mean | min | max | ms median | ms mean "
@@ -185,7 +193,7 @@ void run_kitti(const std::string& folder) {
   for (bool front : {true, false}) {
     const auto sweeps = load_kitti(folder, front);
     std::vector<std::pair<std::string, Estimator>> methods = {
-        {"fovea (scan)", fovea_estimator(outdoor)},
+        {"fovea (scan)", fovea_estimator(outdoor, true)},
         {"PCL ICP",
          pcl_estimator<pcl::IterativeClosestPoint<pcl::PointXYZ, pcl::PointXYZ>>(0.5f, 2.0, 50)},
         {"PCL GICP",
@@ -220,6 +228,10 @@ void run_kitti(const std::string& folder) {
 
 int main(int argc, char** argv) {
   const std::string kitti = argc > 1 ? argv[1] : "../shared/real/kitti-city-1";
+  // Optional: "kitti-only [min_constraint_ratio]" skips the built-in scenes.
+  const bool kitti_only = argc > 2 && std::string(argv[2]) == "kitti-only";
+  const double ratio =
+      argc > 3 ? std::atof(argv[3]) : odometry::EgoMotionConfig{}.min_constraint_ratio;
   std::printf("machine: %u hardware threads; load average: ", std::thread::hardware_concurrency());
   {
     std::ifstream load("/proc/loadavg");
@@ -235,6 +247,7 @@ int main(int argc, char** argv) {
   odometry::EgoMotionConfig indoor;
   indoor.mode = odometry::EgoMotionMode::scan;
   for (const char* scene : {"robot-crossing-moving", "robot-approach-moving"}) {
+    if (kitti_only) break;
     const bench::PosedFrames data = bench::uniform_frames(scene);
     print_row(scene, run_scene("fovea (scan)", data, fovea_estimator(indoor)));
     print_row(scene,
@@ -248,6 +261,6 @@ int main(int argc, char** argv) {
             pcl_estimator<pcl::GeneralizedIterativeClosestPoint<pcl::PointXYZ, pcl::PointXYZ>>(
                 0.05f, 0.2, 50)));
   }
-  run_kitti(kitti);
+  run_kitti(kitti, ratio);
   return 0;
 }
