@@ -172,9 +172,9 @@ EgoMotionEstimate EgoMotionEstimator::register_frame(const Frame& frame,
 namespace {
 
 // ICP with a Geman-McClure kernel (KISS-ICP, Equations (5)-(7)): source points in the sensor
-// frame, registered from `initial` against the map, each with its nearest map point within
-// 3 sigma. Point-to-plane takes the residual along the map voxel's plane normal; point-to-point
-// (KISS-ICP's) the whole difference. Also the constraint ratio (EgoMotionConfig) at the last
+// frame, registered from `initial` against the map. Point-to-plane: the residual to the plane
+// of the map voxel the point falls in, gated at 3 sigma; point-to-point (KISS-ICP's): the
+// difference to the nearest map point within 3 sigma. Also the constraint ratio (EgoMotionConfig) at the last
 // iteration: point-to-plane information, unweighted, lever arms from the sensor divided by the
 // mean range so that rotation and translation compare.
 IcpResult align(const detail::VoxelMap& map, std::span<const Eigen::Vector3d> source,

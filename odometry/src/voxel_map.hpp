@@ -65,7 +65,8 @@ class VoxelMap {
     const auto it = voxels_.find(voxel_of(point, inv_size_));
     return it == voxels_.end() ? nullptr : &it->second;
   }
-  /// The nearest map point within sqrt(max_squared_distance), or none (voxel == nullptr).
+  /// The nearest map point within sqrt(max_squared_distance), searched at most one voxel away,
+  /// or none (voxel == nullptr).
   Neighbour nearest(const Eigen::Vector3d& query, double max_squared_distance) const;
 
  private:

@@ -43,7 +43,7 @@ struct EgoMotionConfig {
   EgoMotionMode mode = EgoMotionMode::off;
   IcpMetric metric = IcpMetric::point_to_plane;
   double voxel_size_m =
-      0.2;  ///< map voxel; the frame is kept at half, registered at 1.5x; [0.01, 10]
+      0.2;  ///< map voxel (the map takes the frame at a quarter, registration at 0.75); [0.01, 10]
   int max_points_per_voxel = 20;  ///< map points kept per voxel, [1, 1000]
   double min_range_m = 0.2;       ///< points nearer are dropped (the mount), [0, 1000]
   double max_range_m = 20.0;      ///< points farther are dropped; also the map's radius, (0, 1000]
