@@ -35,11 +35,12 @@ struct LoopOptions {
   CLI::Option* depth = nullptr;
   CLI::Option* steering_option = nullptr;
   CLI::Option* refine = nullptr;
+  std::string ego_motion = "off";  ///< --ego-motion off|auto|scan|refine
 };
 
 /// Registers --method, --attention, --planner, --steering, --no-heuristics, --pipeline-depth,
 /// --outside-share, --margin-deg, --threshold, --refine/--no-refine (zoom refinement;
-/// --refine-margin-deg, --refine-tolerance-m) and --set NAME=VALUE (any steering parameter,
+/// --refine-margin-deg, --refine-tolerance-m), --ego-motion off|auto|scan|refine and --set NAME=VALUE (any steering parameter,
 /// e.g. attention.background.min_component_rows=2; repeatable) on `command`, writing into
 /// `options`.
 void add_loop_options(CLI::App* command, LoopOptions& options);

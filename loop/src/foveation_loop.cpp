@@ -32,6 +32,7 @@ void LoopConfig::validate() const {
   attention.validate();
   planner.validate();
   refine.validate();
+  ego_motion.validate();
 }
 
 FoveationLoop::FoveationLoop(std::unique_ptr<sensor::SampleSource> source, const LoopConfig& config)
@@ -72,10 +73,15 @@ StepResult FoveationLoop::step() {
   StepPlans plans = foveation_.plan_uniform(result.frame, geometry(), *result.saliency);
   result.times.attention_ms = plans.attention_ms;
   result.times.planner_ms = plans.planner_ms;
+  if (plans.ego_motion) {
+    result.frame.odometry = plans.odometry;  // what attention used, for eval and recordings
+    result.ego_motion = std::move(plans.ego_motion);
+    result.times.ego_motion_ms = plans.ego_motion_ms;
+  }
   if (plans.immediate) {
     // Simulated time: the measured compute time plus the transport against the window.
-    result.plan_latency_ms =
-        result.times.attention_ms + result.times.planner_ms + config_.transport_latency_ms;
+    result.plan_latency_ms = result.times.ego_motion_ms + result.times.attention_ms +
+                             result.times.planner_ms + config_.transport_latency_ms;
     result.steering_window_ms = 1e3 * steering_window_s();
     const bool on_time = result.plan_latency_ms <= result.steering_window_ms;
     result.immediate_on_time = on_time;

@@ -41,7 +41,9 @@ FoveationStep::FoveationStep(const LoopConfig& config)
       attention_cfg_(config.attention),
       planner_cfg_(config.planner),
       attention_(attention::make_attention(config.attention)),
-      planner_(planner::make_planner(config.planner)) {
+      planner_(planner::make_planner(config.planner)),
+      ego_cfg_(config.ego_motion),
+      ego_(config.ego_motion) {
   restart_refinement();
 }
 
@@ -57,9 +59,20 @@ StepPlans FoveationStep::plan_uniform(const Frame& uniform, const ScanGeometry& 
                                       SaliencyMap& saliency) {
   StepPlans out;
   const std::uint64_t frame = uniform.number;
-  // Attention (Section 4).
   auto t0 = Clock::now();
-  attention_->process_into(uniform, saliency);
+  // Ego-motion from the scan, where odometry goes: attention sees the frame with the estimate.
+  // The copy shares the images; only the odometry differs.
+  std::optional<Frame> estimated;
+  if (ego_cfg_.mode != odometry::EgoMotionMode::off) {
+    estimated = uniform;
+    out.ego_motion = odometry::apply_ego_motion(ego_cfg_, ego_, *estimated);
+    out.odometry = estimated->odometry;
+    out.ego_motion_ms = elapsed_ms(t0);
+    t0 = Clock::now();
+  }
+  const Frame& seen = estimated ? *estimated : uniform;
+  // Attention (Section 4).
+  attention_->process_into(seen, saliency);
   out.attention_ms = elapsed_ms(t0);
 
   out.target = plan_target_frame(frame, pipeline_depth_);
@@ -92,7 +105,7 @@ StepPlans FoveationStep::plan_uniform(const Frame& uniform, const ScanGeometry& 
   if (refiner_) {
     // Zoom refinement: the edges the last zoomed frame measured, and this frame's reaches
     // (which is why the refiner sees the uniform frame before the plan).
-    refiner_->observe_uniform(uniform, saliency);
+    refiner_->observe_uniform(seen, saliency);
     context.edge_hints = refiner_->hints();
     context.reach_hints = refiner_->reaches();
   }

@@ -622,6 +622,7 @@ struct FoveationNode::Impl {
       }
       if (job.session != step_session) {  // a new sensor session numbers frames anew
         step->restart_refinement();
+        step->restart_ego_motion();
         step_session = job.session;
       }
       if (job.zoomed) step->observe_zoomed(*job.zoomed);

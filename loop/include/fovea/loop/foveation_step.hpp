@@ -4,7 +4,8 @@
 // (FoveationLoop), the node's attention worker, the benchmark workload and the runtime tests.
 //
 //   zoomed frame   -> zoom refinement measures the edges of the band it was scanned for
-//   uniform frame  -> attention -> refinement (its reaches) -> plan(s)
+//   uniform frame  -> ego-motion from the scan (when on) -> attention -> refinement (its
+//                     reaches) -> plan(s)
 //
 // Plans. With steering `pipelined` one plan, for zoomed frame plan_target_frame(u, depth).
 // With steering `immediate` two: first the immediate candidate for u + 1 (its time is the
@@ -28,6 +29,7 @@
 #include "fovea/core/mirror_plan.hpp"
 #include "fovea/core/saliency.hpp"
 #include "fovea/core/scan_geometry.hpp"
+#include "fovea/odometry/ego_motion.hpp"
 #include "fovea/planner/edge_refiner.hpp"
 #include "fovea/planner/planner.hpp"
 
@@ -66,6 +68,11 @@ struct StepPlans {
   double attention_ms = 0.0;
   /// Refinement plus the first plan made (the immediate candidate with immediate steering).
   double planner_ms = 0.0;
+  /// Ego-motion on (LoopConfig::ego_motion): how the scan registration went, its time, and the
+  /// odometry attention used (the estimate, or the source's where the mode keeps it).
+  std::optional<odometry::EgoMotionEstimate> ego_motion;
+  double ego_motion_ms = 0.0;
+  std::optional<StampedPose> odometry;
   bool user_band = false;   ///< the plans scan the user's band, not attention's choice
   bool band_ended = false;  ///< that band has run its course with this frame
 };
@@ -101,6 +108,8 @@ class FoveationStep {
   void reconfigure_planner(const planner::PlannerConfig& planner);
   /// Forgets what refinement measured (a new sensor session numbers its frames anew).
   void restart_refinement();
+  /// Forgets the ego-motion's local map and velocity (a new sensor session).
+  void restart_ego_motion() { ego_.reset(); }
   /// Forgets the attention's learnt state (a new pass over a recording).
   void reset_attention() { attention_->reset(); }
 
@@ -119,6 +128,8 @@ class FoveationStep {
   std::unique_ptr<planner::Planner> planner_;
   std::optional<planner::EdgeRefiner> refiner_;  ///< refine.enabled
   std::optional<UserBand> band_;
+  odometry::EgoMotionConfig ego_cfg_;
+  odometry::EgoMotionEstimator ego_;  ///< used when ego_cfg_.mode is not off
   std::uint64_t sequence_ = 1;
 };
 
