@@ -4,6 +4,7 @@
 
 #include "fovea/attention/background_attention.hpp"
 #include "fovea/core/errors.hpp"
+#include "fovea/core/param_table.hpp"
 #include "stage_support.hpp"
 
 namespace fovea::attention {
@@ -151,33 +152,83 @@ void FusionConfig::validate() const {
   }
 }
 
+ParamTable<BackgroundModelConfig> BackgroundModelConfig::params() {
+  using C = BackgroundModelConfig;
+  static const Param<C> table[] = {
+      real("match_sigmas", &C::match_sigmas, above(0, 100),
+           "step 1: a deviation beyond this many sigmas is a motion candidate"),
+      real("min_sigma_m", &C::min_sigma_m, above(0, 100), "floor of the model's sigma, metres"),
+      real("initial_sigma_m", &C::initial_sigma_m, above(0, 100),
+           "sigma of a freshly learnt pixel, metres"),
+      real("history_frames", &C::history_frames, closed(1, 1e6),
+           "steady-state memory: learning rate 1 / min(samples, this), frames"),
+      real("saliency_scale_sigmas", &C::saliency_scale_sigmas, above(0, 100),
+           "step 7: saliency ramps to 1 over this many sigmas beyond match_sigmas"),
+      flag("heuristics", &C::heuristics, "steps 2-5 on; 0 = the plain per-pixel model"),
+      flag("use_odometry", &C::use_odometry, "step 2: the odometry explains camera motion"),
+      flag("odometry_carries_model", &C::odometry_carries_model,
+           "step 2: every modelled pixel's mean carried to the new viewpoint"),
+      real("odometry_tolerance_m", &C::odometry_tolerance_m, closed(0, 100),
+           "step 2: odometry error allowed on top of the match band, metres"),
+      flag("odometry_search", &C::odometry_search,
+           "step 2: a candidate matching a neighbour's predicted range is camera motion"),
+      flag("odometry_search_directed", &C::odometry_search_directed,
+           "step 2: the window reaches only towards where the content came from"),
+      flag("odometry_search_keeps_accepted", &C::odometry_search_keeps_accepted,
+           "step 2: pixels of last frame's objects are not searched"),
+      integer("odometry_search_max_cols", &C::odometry_search_max_cols, closed(0, 64),
+              "step 2: largest half-width of the window, columns"),
+      integer("odometry_search_max_rows", &C::odometry_search_max_rows, closed(0, 64),
+              "step 2: largest half-height of the window, rows"),
+      flag("closer_farther", &C::closer_farther,
+           "step 3: closer candidates halt learning, farther ones relearn"),
+      real("farther_rate", &C::farther_rate, above(0, 1),
+           "step 3: learning rate where the background moved away, per frame"),
+      flag("scene_motion", &C::scene_motion, "step 4: overall scene motion relearns the image"),
+      real("scene_motion_share", &C::scene_motion_share, above(0, 1),
+           "step 4: share of modelled pixels moving that is overall scene motion"),
+      real("scene_relearn_rate", &C::scene_relearn_rate, above(0, 1),
+           "step 4: learning rate on a scene-motion frame, per frame"),
+      flag("component_filter", &C::component_filter,
+           "step 5: candidate components filtered by size and shape"),
+      integer("min_component_pixels", &C::min_component_pixels, closed(1, 1e8),
+              "step 5: smaller components are noise, pixels"),
+      integer("min_persistent_pixels", &C::min_persistent_pixels, closed(0, 1e8),
+              "step 5: smaller components kept when they persist, pixels (0: off)"),
+      real("max_component_share", &C::max_component_share, above(0, 1),
+           "step 5: larger components (share of the image) are misclassified background"),
+      real("min_fill", &C::min_fill, closed(0, 1),
+           "step 5: components filling less of their box are slivers"),
+      integer("min_component_cols", &C::min_component_cols, closed(1, 1e6),
+              "step 5: foreground on no horizontal run this long is a sliver, columns"),
+      integer("min_component_rows", &C::min_component_rows, closed(1, 1e6),
+              "step 5: the same along columns, rows (1: off)"),
+      flag("slivers_attach", &C::slivers_attach,
+           "step 5: slivers touching an accepted object are part of it"),
+      integer("min_attach_rows", &C::min_attach_rows, closed(1, 1e6),
+              "step 5: slivers attach only to objects this many rows tall"),
+      real("fast_relearn_rate", &C::fast_relearn_rate, above(0, 1),
+           "step 5: learning rate of misclassified regions, per frame"),
+      flag("noise_teaches_variance", &C::noise_teaches_variance,
+           "step 6: noise components teach the variance too"),
+      flag("motion_compensation", &C::motion_compensation,
+           "the model warped into each new viewpoint by the odometry (background-mc)"),
+      flag("motion_compensation_check", &C::motion_compensation_check,
+           "the warp used only when the image matches it better than no warp"),
+      integer("motion_compensation_search_cols", &C::motion_compensation_search_cols,
+              closed(0, 64), "step 2's window after the warp, half-width, columns"),
+      integer("motion_compensation_search_rows", &C::motion_compensation_search_rows,
+              closed(0, 64), "step 2's window after the warp, half-height, rows"),
+      integer("motion_compensation_min_rows", &C::motion_compensation_min_rows, closed(1, 1e6),
+              "min_component_rows on warped frames, rows"),
+      integer("motion_compensation_min_cols", &C::motion_compensation_min_cols, closed(1, 1e6),
+              "min_component_cols on warped frames, columns"),
+  };
+  return table;
+}
+
 void BackgroundModelConfig::validate() const {
-  const std::string p = "attention.background.";
-  require_in_half_open(p + "match_sigmas", match_sigmas, 0.0, 100.0);
-  require_in_half_open(p + "min_sigma_m", min_sigma_m, 0.0, 100.0);
-  require_in_half_open(p + "initial_sigma_m", initial_sigma_m, 0.0, 100.0);
-  require_in_range(p + "history_frames", history_frames, 1.0, 1e6);
-  require_in_half_open(p + "saliency_scale_sigmas", saliency_scale_sigmas, 0.0, 100.0);
-  require_in_range(p + "odometry_tolerance_m", odometry_tolerance_m, 0.0, 100.0);
-  require_in_range(p + "odometry_search_max_cols", odometry_search_max_cols, 0.0, 64.0);
-  require_in_range(p + "odometry_search_max_rows", odometry_search_max_rows, 0.0, 64.0);
-  require_in_half_open(p + "farther_rate", farther_rate, 0.0, 1.0);
-  require_in_half_open(p + "scene_motion_share", scene_motion_share, 0.0, 1.0);
-  require_in_half_open(p + "scene_relearn_rate", scene_relearn_rate, 0.0, 1.0);
-  require_in_range(p + "min_component_pixels", min_component_pixels, 1.0, 1e8);
-  require_in_range(p + "min_persistent_pixels", min_persistent_pixels, 0.0, 1e8);
-  require_in_half_open(p + "max_component_share", max_component_share, 0.0, 1.0);
-  require_in_range(p + "min_fill", min_fill, 0.0, 1.0);
-  require_in_range(p + "min_component_cols", min_component_cols, 1.0, 1e6);
-  require_in_range(p + "min_component_rows", min_component_rows, 1.0, 1e6);
-  require_in_range(p + "min_attach_rows", min_attach_rows, 1.0, 1e6);
-  require_in_half_open(p + "fast_relearn_rate", fast_relearn_rate, 0.0, 1.0);
-  require_in_range(p + "motion_compensation_search_cols", motion_compensation_search_cols, 0.0,
-                   64.0);
-  require_in_range(p + "motion_compensation_search_rows", motion_compensation_search_rows, 0.0,
-                   64.0);
-  require_in_range(p + "motion_compensation_min_rows", motion_compensation_min_rows, 1.0, 1e6);
-  require_in_range(p + "motion_compensation_min_cols", motion_compensation_min_cols, 1.0, 1e6);
+  validate_all(params(), *this, "attention.background.");
 }
 
 void AttentionConfig::validate() const {

@@ -18,16 +18,29 @@ constexpr float kDepthEdge = 0.25f;
 
 }  // namespace
 
-void CompletionConfig::validate() const {
-  const std::string p = "attention.completion.";
-  require_in_half_open(p + "min_seed_saliency", min_seed_saliency, 0.0, 1.0);
-  require_in_range(p + "max_slope", max_slope, 0.0, 100.0);
-  require_in_range(p + "step_noise_m", step_noise_m, 0.0, 10.0);
-  require_in_half_open(p + "max_range_spread_m", max_range_spread_m, 0.0, 100.0);
-  require_in_range(p + "max_growth", max_growth, 0.0, 100.0);
-  require_in_range(p + "min_seed_rows", min_seed_rows, 1.0, 1e6);
-  require_in_range(p + "column_pad", column_pad, 0.0, 1e6);
+ParamTable<CompletionConfig> CompletionConfig::params() {
+  using C = CompletionConfig;
+  static const Param<C> table[] = {
+      flag("enabled", &C::enabled, "grow salient regions over the surface they are on"),
+      real("min_seed_saliency", &C::min_seed_saliency, above(0, 1),
+           "pixels at least this salient seed the growth"),
+      real("max_slope", &C::max_slope, closed(0, 100),
+           "largest range change per radian of ray angle, relative to range"),
+      real("step_noise_m", &C::step_noise_m, closed(0, 10),
+           "range noise allowed in a step between neighbours, metres"),
+      real("max_range_spread_m", &C::max_range_spread_m, above(0, 100),
+           "a grown pixel's range is within this of its seed's, metres"),
+      real("max_growth", &C::max_growth, closed(0, 100),
+           "pixels grown at most, as a multiple of the seeds' count"),
+      integer("min_seed_rows", &C::min_seed_rows, closed(1, 1e6),
+              "seeds come from salient components at least this many rows tall"),
+      integer("column_pad", &C::column_pad, closed(0, 1e6),
+              "growth stays within the seed's columns widened by this, columns"),
+  };
+  return table;
 }
+
+void CompletionConfig::validate() const { validate_all(params(), *this, "attention.completion."); }
 
 SurfaceCompletion::SurfaceCompletion(const CompletionConfig& config) : config_(config) {
   config_.validate();

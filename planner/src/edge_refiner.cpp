@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "fovea/core/errors.hpp"
+#include "fovea/core/param_table.hpp"
 #include "fovea/core/units.hpp"
 
 namespace fovea::planner {
@@ -16,14 +17,33 @@ constexpr double kAtRowDeg = 0.01;
 
 }  // namespace
 
-void RefineConfig::validate() const {
-  require_in_half_open("loop.refine.range_tolerance_m", range_tolerance_m, 0.0, 10.0);
-  require_in_half_open("loop.refine.min_column_share", min_column_share, 0.0, 1.0);
-  require_in_range("loop.refine.margin_deg", margin_deg, 0.0, 5.0);
-  require_in_range("loop.refine.search_deg", search_deg, 0.0, 20.0);
-  require_in_range("loop.refine.inward_min_rows", inward_min_rows, 0.0, 10.0);
-  require_in_range("loop.refine.probe_lines", probe_lines, 0.0, 20.0);
+ParamTable<RefineConfig> RefineConfig::params() {
+  using C = RefineConfig;
+  static const Param<C> table[] = {
+      flag("enabled", &C::enabled, "the loop refines the planner's band ends"),
+      real("range_tolerance_m", &C::range_tolerance_m, above(0, 10),
+           "a zoomed sample this close to the object's range sees it, metres"),
+      real("search_deg", &C::search_deg, closed(0, 20),
+           "the end row's salient columns widened by this at each side, degrees"),
+      real("min_column_share", &C::min_column_share, above(0, 1),
+           "share of the end row's salient columns a line must see"),
+      real("margin_deg", &C::margin_deg, closed(0, 5),
+           "added beyond the first line off the object, degrees"),
+      flag("widen_along_object", &C::widen_along_object,
+           "a short band grows along the object first"),
+      flag("start_inwards", &C::start_inwards, "a grazed end row starts the walk inwards"),
+      flag("lead_inwards", &C::lead_inwards, "a bound moving inwards gets a negative rate"),
+      real("inward_min_rows", &C::inward_min_rows, closed(0, 10),
+           "inward moves smaller than this are jitter, map rows"),
+      flag("probe_out_of_lines", &C::probe_out_of_lines,
+           "a walk out of lines hints a probe beyond the band"),
+      real("probe_lines", &C::probe_lines, closed(0, 20), "the probe's reach, line spacings"),
+      flag("walk_top_reaches", &C::walk_top_reaches, "a top end with a reach is walked too"),
+  };
+  return table;
 }
+
+void RefineConfig::validate() const { validate_all(params(), *this, "loop.refine."); }
 
 EdgeRefiner::EdgeRefiner(const RefineConfig& config, double threshold)
     : config_((config.validate(), config)), threshold_(threshold) {

@@ -4,35 +4,62 @@
 #include <cmath>
 
 #include "fovea/core/errors.hpp"
+#include "fovea/core/param_table.hpp"
 #include "line_layout.hpp"
 #include "predict_planner.hpp"
 #include "wta_planner.hpp"
 
 namespace fovea::planner {
 
-void WtaConfig::validate() const {
-  require_in_range("planner.wta.row_filter_sigma_deg", row_filter_sigma_deg, 0.0, 10.0);
-  require_in_half_open("planner.wta.threshold", threshold, 0.0, 1.0);
-  require_in_range("planner.wta.margin_deg", margin_deg, 0.0, 30.0);
-  require_in_range("planner.wta.outside_share", outside_share, 0.0, 0.9);
+ParamTable<WtaConfig> WtaConfig::params() {
+  using C = WtaConfig;
+  static const Param<C> table[] = {
+      real("row_filter_sigma_deg", &C::row_filter_sigma_deg, closed(0, 10),
+           "Gaussian smoothing of the per-row maximum, degrees (0: none)"),
+      real("threshold", &C::threshold, above(0, 1), "a row scoring below this is not salient"),
+      real("margin_deg", &C::margin_deg, closed(0, 30), "band grown by this at each end, degrees"),
+      flag("trim_to_raw", &C::trim_to_raw, "step 4: the band trimmed to the unsmoothed rows"),
+      real("outside_share", &C::outside_share, closed(0, 0.9),
+           "share of lines spread evenly outside the band"),
+      flag("winner_by_mass", &C::winner_by_mass,
+           "step 3: the run holding the most saliency wins (0: the paper's)"),
+  };
+  return table;
 }
+void WtaConfig::validate() const { validate_all(params(), *this, "planner.wta."); }
 
-void MultiConfig::validate() const {
-  require_in_range("planner.multi.max_regions", max_regions, 1, 16);
-  require_in_range("planner.multi.min_weight_share", min_weight_share, 0.0, 1.0);
-  require_in_range("planner.multi.min_outside_share", min_outside_share, 0.0, 0.9);
+ParamTable<MultiConfig> MultiConfig::params() {
+  using C = MultiConfig;
+  static const Param<C> table[] = {
+      integer("max_regions", &C::max_regions, closed(1, 16), "regions served at most"),
+      real("min_weight_share", &C::min_weight_share, closed(0, 1),
+           "runs weaker than this share of the strongest are dropped"),
+      real("min_outside_share", &C::min_outside_share, closed(0, 0.9),
+           "share of lines kept outside the regions"),
+  };
+  return table;
 }
+void MultiConfig::validate() const { validate_all(params(), *this, "planner.multi."); }
 
-void PredictConfig::validate() const {
-  require_in_half_open("planner.predict.accel_sigma_deg_s2", accel_sigma_deg_s2, 0.0, 1e4);
-  require_in_half_open("planner.predict.measurement_sigma_deg", measurement_sigma_deg, 0.0, 10.0);
-  require_in_range("planner.predict.initial_rate_sigma_deg_s", initial_rate_sigma_deg_s, 0.0,
-                   1e3);
-  require_in_range("planner.predict.widen_sigmas", widen_sigmas, 0.0, 5.0);
-  require_in_range("planner.predict.max_widen_deg", max_widen_deg, 0.0, 30.0);
-  require_in_range("planner.predict.gate_deg", gate_deg, 0.0, 90.0);
-  require_in_range("planner.predict.max_coast", max_coast, 0, 10);
+ParamTable<PredictConfig> PredictConfig::params() {
+  using C = PredictConfig;
+  static const Param<C> table[] = {
+      flag("enabled", &C::enabled, "regions tracked and predicted to the zoomed frame"),
+      real("accel_sigma_deg_s2", &C::accel_sigma_deg_s2, above(0, 1e4),
+           "process noise, degrees / s^2"),
+      real("measurement_sigma_deg", &C::measurement_sigma_deg, above(0, 10),
+           "row quantisation and edge noise, degrees"),
+      real("initial_rate_sigma_deg_s", &C::initial_rate_sigma_deg_s, closed(0, 1e3),
+           "a new track's rate uncertainty, degrees / s"),
+      real("widen_sigmas", &C::widen_sigmas, closed(0, 5), "band grown by this many sigmas"),
+      real("max_widen_deg", &C::max_widen_deg, closed(0, 30),
+           "widening at most this much at each end, degrees"),
+      real("gate_deg", &C::gate_deg, closed(0, 90), "track association distance, degrees"),
+      integer("max_coast", &C::max_coast, closed(0, 10), "maps a track survives unmeasured"),
+  };
+  return table;
 }
+void PredictConfig::validate() const { validate_all(params(), *this, "planner.predict."); }
 
 double frame_mid_time_s(const ScanGeometry& geometry, std::uint64_t frame) {
   return geometry.line_start_s(frame, 0) +

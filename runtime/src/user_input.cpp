@@ -1,116 +1,40 @@
 #include "fovea/runtime/user_input.hpp"
 
 #include <cmath>
-#include <functional>
-#include <map>
+#include <string_view>
 
 #include "fovea/core/errors.hpp"
+#include "fovea/core/param_table.hpp"
 #include "fovea/core/units.hpp"
 
 namespace fovea::runtime {
 namespace {
 
-/// How a parameter value lands in the settings; returns an error text or "".
-using Setter = std::function<std::string(SteeringSettings&, double)>;
+// The settings' sections a client may set, each a config's parameter table under a prefix.
+template <typename Config>
+struct Section {
+  std::string_view prefix;
+  Config& (*of)(SteeringSettings&);
+  ParamTable<Config> table;
+};
 
-// The settings' sections a parameter lives in.
-attention::BackgroundModelConfig& background(SteeringSettings& s) { return s.attention.background; }
-attention::CompletionConfig& completion(SteeringSettings& s) { return s.attention.completion; }
-planner::WtaConfig& wta(SteeringSettings& s) { return s.planner.wta; }
-planner::MultiConfig& multi(SteeringSettings& s) { return s.planner.multi; }
-planner::PredictConfig& predict(SteeringSettings& s) { return s.planner.predict; }
-
-template <auto Section, typename Config>
-Setter real(double Config::*field) {
-  return [field](SteeringSettings& s, double v) {
-    Section(s).*field = v;
-    return std::string();
-  };
-}
-template <auto Section, typename Config>
-Setter flag(bool Config::*field) {
-  return [field](SteeringSettings& s, double v) {
-    if (v != 0.0 && v != 1.0) return std::string("must be 0 or 1");
-    Section(s).*field = v == 1.0;
-    return std::string();
-  };
-}
-template <auto Section = background, typename Config>
-Setter integer(int Config::*field) {
-  return [field](SteeringSettings& s, double v) {
-    if (v != std::floor(v) || std::abs(v) > 1e9) return std::string("must be an integer");
-    Section(s).*field = static_cast<int>(v);
-    return std::string();
-  };
-}
-
-const std::map<std::string, Setter>& setters() {
-  using B = attention::BackgroundModelConfig;
-  static const std::map<std::string, Setter> table = {
-      {"attention.background.match_sigmas", real<background>(&B::match_sigmas)},
-      {"attention.background.min_sigma_m", real<background>(&B::min_sigma_m)},
-      {"attention.background.initial_sigma_m", real<background>(&B::initial_sigma_m)},
-      {"attention.background.history_frames", real<background>(&B::history_frames)},
-      {"attention.background.saliency_scale_sigmas", real<background>(&B::saliency_scale_sigmas)},
-      {"attention.background.heuristics", flag<background>(&B::heuristics)},
-      {"attention.background.use_odometry", flag<background>(&B::use_odometry)},
-      {"attention.background.odometry_tolerance_m", real<background>(&B::odometry_tolerance_m)},
-      {"attention.background.closer_farther", flag<background>(&B::closer_farther)},
-      {"attention.background.farther_rate", real<background>(&B::farther_rate)},
-      {"attention.background.scene_motion", flag<background>(&B::scene_motion)},
-      {"attention.background.scene_motion_share", real<background>(&B::scene_motion_share)},
-      {"attention.background.component_filter", flag<background>(&B::component_filter)},
-      {"attention.background.min_component_pixels", integer(&B::min_component_pixels)},
-      {"attention.background.min_persistent_pixels", integer(&B::min_persistent_pixels)},
-      {"attention.background.max_component_share", real<background>(&B::max_component_share)},
-      {"attention.background.min_fill", real<background>(&B::min_fill)},
-      {"attention.background.fast_relearn_rate", real<background>(&B::fast_relearn_rate)},
-      {"attention.background.min_component_cols", integer(&B::min_component_cols)},
-      {"attention.background.min_component_rows", integer(&B::min_component_rows)},
-      {"attention.background.slivers_attach", flag<background>(&B::slivers_attach)},
-      {"attention.background.min_attach_rows", integer(&B::min_attach_rows)},
-      {"attention.background.noise_teaches_variance", flag<background>(&B::noise_teaches_variance)},
-      {"attention.background.motion_compensation", flag<background>(&B::motion_compensation)},
-      {"attention.background.motion_compensation_check",
-       flag<background>(&B::motion_compensation_check)},
-      {"attention.background.motion_compensation_search_cols",
-       integer(&B::motion_compensation_search_cols)},
-      {"attention.background.motion_compensation_search_rows",
-       integer(&B::motion_compensation_search_rows)},
-      {"attention.background.motion_compensation_min_rows",
-       integer(&B::motion_compensation_min_rows)},
-      {"attention.background.motion_compensation_min_cols",
-       integer(&B::motion_compensation_min_cols)},
-      {"attention.completion.enabled", flag<completion>(&attention::CompletionConfig::enabled)},
-      {"attention.completion.min_seed_saliency",
-       real<completion>(&attention::CompletionConfig::min_seed_saliency)},
-      {"attention.completion.max_slope", real<completion>(&attention::CompletionConfig::max_slope)},
-      {"attention.completion.step_noise_m",
-       real<completion>(&attention::CompletionConfig::step_noise_m)},
-      {"attention.completion.max_range_spread_m",
-       real<completion>(&attention::CompletionConfig::max_range_spread_m)},
-      {"attention.completion.max_growth",
-       real<completion>(&attention::CompletionConfig::max_growth)},
-      {"attention.completion.min_seed_rows",
-       integer<completion>(&attention::CompletionConfig::min_seed_rows)},
-      {"attention.completion.column_pad",
-       integer<completion>(&attention::CompletionConfig::column_pad)},
-      {"planner.wta.row_filter_sigma_deg", real<wta>(&planner::WtaConfig::row_filter_sigma_deg)},
-      {"planner.wta.threshold", real<wta>(&planner::WtaConfig::threshold)},
-      {"planner.wta.margin_deg", real<wta>(&planner::WtaConfig::margin_deg)},
-      {"planner.wta.outside_share", real<wta>(&planner::WtaConfig::outside_share)},
-      {"planner.wta.winner_by_mass", flag<wta>(&planner::WtaConfig::winner_by_mass)},
-      {"planner.multi.min_weight_share", real<multi>(&planner::MultiConfig::min_weight_share)},
-      {"planner.multi.min_outside_share", real<multi>(&planner::MultiConfig::min_outside_share)},
-      {"planner.predict.accel_sigma_deg_s2",
-       real<predict>(&planner::PredictConfig::accel_sigma_deg_s2)},
-      {"planner.predict.measurement_sigma_deg",
-       real<predict>(&planner::PredictConfig::measurement_sigma_deg)},
-      {"planner.predict.widen_sigmas", real<predict>(&planner::PredictConfig::widen_sigmas)},
-      {"planner.predict.max_widen_deg", real<predict>(&planner::PredictConfig::max_widen_deg)},
-      {"planner.predict.gate_deg", real<predict>(&planner::PredictConfig::gate_deg)},
-  };
-  return table;
+template <typename F>
+void for_each_section(F&& f) {
+  f(Section<attention::BackgroundModelConfig>{
+      "attention.background.", [](SteeringSettings& s) -> auto& { return s.attention.background; },
+      attention::BackgroundModelConfig::params()});
+  f(Section<attention::CompletionConfig>{
+      "attention.completion.", [](SteeringSettings& s) -> auto& { return s.attention.completion; },
+      attention::CompletionConfig::params()});
+  f(Section<planner::WtaConfig>{"planner.wta.",
+                                [](SteeringSettings& s) -> auto& { return s.planner.wta; },
+                                planner::WtaConfig::params()});
+  f(Section<planner::MultiConfig>{"planner.multi.",
+                                  [](SteeringSettings& s) -> auto& { return s.planner.multi; },
+                                  planner::MultiConfig::params()});
+  f(Section<planner::PredictConfig>{"planner.predict.",
+                                    [](SteeringSettings& s) -> auto& { return s.planner.predict; },
+                                    planner::PredictConfig::params()});
 }
 
 std::string degrees(double rad) {
@@ -126,19 +50,33 @@ SteeringDecision refuse(const SteeringSettings& current, std::string reason) {
 }  // namespace
 
 std::string set_parameter(SteeringSettings& settings, const std::string& name, double value) {
-  const auto it = setters().find(name);
-  if (it == setters().end()) {
-    return "unknown parameter \"" + name + "\" (see docs/protocol.md, user_input, for the names)";
-  }
-  if (!std::isfinite(value)) return name + " is not finite";
-  const std::string problem = it->second(settings, value);
-  return problem.empty() ? problem : name + " " + problem;
+  std::string problem = "unknown parameter \"" + name +
+                        "\" (see docs/protocol.md, user_input, for the names)";
+  for_each_section([&](const auto& section) {
+    if (!name.starts_with(section.prefix)) return;
+    const std::string_view field = std::string_view(name).substr(section.prefix.size());
+    if (find_param(section.table, field) == nullptr) return;
+    auto& config = section.of(settings);
+    auto changed = config;
+    const std::string why = set_by_name(section.table, changed, field, value);
+    if (why.empty()) config = changed;
+    problem = why.empty() ? why : name + " " + why;
+  });
+  return problem;
 }
 
 std::vector<std::string> steering_parameter_names() {
   std::vector<std::string> names;
-  for (const auto& [name, setter] : setters()) names.push_back(name);
+  for_each_section([&](const auto& section) {
+    for (const auto& p : section.table) names.push_back(std::string(section.prefix) + std::string(p.name));
+  });
   return names;
+}
+
+std::string steering_parameters_markdown() {
+  std::string out = "| name | range | default | meaning |\n|---|---|---|---|\n";
+  for_each_section([&](const auto& section) { out += param_markdown_rows(section.table, section.prefix); });
+  return out;
 }
 
 SteeringDecision decide_steering(const SteeringSettings& current, const SteeringSettings& startup,

@@ -12,6 +12,7 @@
 #include "fovea/attention/attention.hpp"
 #include "fovea/attention/background_attention.hpp"
 #include "fovea/core/errors.hpp"
+#include "../support/param_table_checks.hpp"
 
 namespace fovea::attention {
 namespace {
@@ -192,6 +193,14 @@ TEST(BackgroundModelConfig, BoundariesAreAccepted) {
   c.min_component_cols = 1;
   c.min_component_rows = 1;
   EXPECT_NO_THROW(c.validate());
+}
+
+TEST(BackgroundModelConfig, EveryTableRowIsValidatedAndSettable) {
+  test::check_param_table(BackgroundModelConfig::params(), "attention.background.");
+}
+
+TEST(CompletionConfig, EveryTableRowIsValidatedAndSettable) {
+  test::check_param_table(CompletionConfig::params(), "attention.completion.");
 }
 
 }  // namespace

@@ -2,6 +2,10 @@
 
 #include <gtest/gtest.h>
 
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
 #include "fovea/core/errors.hpp"
 #include "fovea/core/units.hpp"
 #include "fovea/runtime/endpoint.hpp"
@@ -144,6 +148,25 @@ TEST(RuntimeSteering, SetParameterSetsOneFieldOrSaysWhyNot) {
             std::string::npos);
   EXPECT_EQ(s.attention.background.min_component_rows,
             before.attention.background.min_component_rows);
+}
+
+TEST(RuntimeSteering, TheDocsListIsTheParameterTables) {
+  const auto path = std::filesystem::path(FOVEA_SOURCE_DIR) / "docs" / "protocol.md";
+  std::ifstream in(path);
+  ASSERT_TRUE(in) << path;
+  std::stringstream text;
+  text << in.rdbuf();
+  const std::string doc = text.str();
+  const std::string begin = "<!-- parameters: begin -->\n", end = "<!-- parameters: end -->";
+  const auto b = doc.find(begin), e = doc.find(end);
+  ASSERT_NE(b, std::string::npos);
+  ASSERT_NE(e, std::string::npos);
+  EXPECT_EQ(doc.substr(b + begin.size(), e - b - begin.size()), steering_parameters_markdown())
+      << "docs/protocol.md's parameter list must be exactly this text";
+  for (const std::string& name : steering_parameter_names()) {
+    SteeringSettings s;
+    EXPECT_NE(set_parameter(s, name, std::nan("")), "") << name;
+  }
 }
 
 TEST(RuntimeSteering, BandsHeuristicsAndWithdraw) {

@@ -2,6 +2,8 @@
 
 #include <string_view>
 
+#include "fovea/core/param_table.hpp"
+
 // Parameters of the background-model motion attention (paper Section 4): a per-pixel Gaussian
 // model of range (Stauffer and Grimson [19]) with the paper's heuristics for a moving sensor.
 // Each heuristic is switchable so its effect can be measured; `heuristics = false` runs the
@@ -263,6 +265,8 @@ struct BackgroundModelConfig {
   /// have one build. stats().kernels names the build in use.
   KernelBuild kernels = KernelBuild::widest;
 
+  /// The parameters: names, ranges and meanings (validate(), --set and the docs list).
+  static ParamTable<BackgroundModelConfig> params();
   /// Throws ConfigError("attention.background.<field>", ...) naming the field and its allowed
   /// range when a value is outside it (never replaces a bad value).
   void validate() const;

@@ -38,6 +38,7 @@
 
 #include "fovea/attention/components.hpp"
 #include "fovea/core/frame.hpp"
+#include "fovea/core/param_table.hpp"
 
 namespace fovea::attention {
 
@@ -68,6 +69,8 @@ struct CompletionConfig {
   /// A pixel grows only within its seed component's columns, widened by this many on each
   /// side. Columns, default 2, allowed [0, 1e6].
   int column_pad = 2;
+  /// The parameters: names, ranges and meanings (validate(), --set and the docs list).
+  static ParamTable<CompletionConfig> params();
   /// Throws ConfigError("attention.completion.<field>", ...).
   void validate() const;
 };

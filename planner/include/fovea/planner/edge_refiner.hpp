@@ -97,7 +97,9 @@ struct RefineConfig {
   /// steps in range above its wheels (measured on a trial build: robot-approach's guaranteed
   /// increase 5.3 -> 4.4). false: no top reach is walked.
   bool walk_top_reaches = true;
-  void validate() const;     ///< throws ConfigError("loop.refine.<field>", ...)
+  /// The parameters: names, ranges and meanings (validate(), --set and the docs list).
+  static ParamTable<RefineConfig> params();
+  void validate() const;  ///< throws ConfigError("loop.refine.<field>", ...)
 };
 
 class EdgeRefiner {

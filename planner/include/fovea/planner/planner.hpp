@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "fovea/core/mirror_plan.hpp"
+#include "fovea/core/param_table.hpp"
 #include "fovea/core/saliency.hpp"
 #include "fovea/core/scan_geometry.hpp"
 
@@ -65,7 +66,9 @@ struct WtaConfig {
   /// The runs themselves are found as the paper's; ties go to the topmost. The multi planner's
   /// weights stay the smoothed totals.
   bool winner_by_mass = false;
-  void validate() const;              ///< throws ConfigError("planner.wta.<field>", ...)
+  /// The parameters: names, ranges and meanings (validate(), --set and the docs list).
+  static ParamTable<WtaConfig> params();
+  void validate() const;  ///< throws ConfigError("planner.wta.<field>", ...)
 };
 
 /// Multi-region planner ("multi", fovea's addition beyond the paper). Steps 1-4 of the
@@ -90,7 +93,9 @@ struct MultiConfig {
   int max_regions = 4;             ///< regions served at most, [1, 16]
   double min_weight_share = 0.15;  ///< runs weaker than this share of the strongest dropped, [0, 1]
   double min_outside_share = 0.05; ///< share of lines kept outside the regions, [0, 0.9]
-  void validate() const;           ///< throws ConfigError("planner.multi.<field>", ...)
+  /// The parameters: names, ranges and meanings (validate(), --set and the docs list).
+  static ParamTable<MultiConfig> params();
+  void validate() const;  ///< throws ConfigError("planner.multi.<field>", ...)
 };
 
 /// Prediction (fovea's addition): a wrapper around the chosen planner ("wta" or "multi") that
@@ -127,7 +132,9 @@ struct PredictConfig {
   double max_widen_deg = 2.0;            ///< at most this much at each end, degrees, [0, 30]
   double gate_deg = 4.0;                 ///< association distance, degrees, [0, 90]
   int max_coast = 1;                     ///< maps a track survives unmeasured, [0, 10]
-  void validate() const;                 ///< throws ConfigError("planner.predict.<field>", ...)
+  /// The parameters: names, ranges and meanings (validate(), --set and the docs list).
+  static ParamTable<PredictConfig> params();
+  void validate() const;  ///< throws ConfigError("planner.predict.<field>", ...)
 };
 
 struct PlannerConfig {

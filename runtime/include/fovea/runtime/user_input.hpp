@@ -25,14 +25,19 @@ struct SteeringSettings {
 };
 
 /// The parameter names a set_attention input may carry, e.g.
-/// "attention.background.match_sigmas", "planner.wta.threshold". Booleans take 0 or 1,
-/// integers an integral value.
+/// "attention.background.match_sigmas", "planner.wta.threshold": the parameter tables
+/// (fovea/core/param_table.hpp) of the background model, completion and the planners, each
+/// under its section's prefix. Booleans take 0 or 1, integers an integral value.
 std::vector<std::string> steering_parameter_names();
+
+/// Those parameters as a markdown table (name, range, default, meaning): docs/protocol.md's
+/// list is this text (a test checks it).
+std::string steering_parameters_markdown();
 
 /// Sets one named parameter (a steering_parameter_names() entry) in `settings`. Returns ""
 /// when set, else why not (unknown name, a value not finite, not 0 or 1 for a boolean, not
-/// integral for an integer); `settings` is then unchanged. Ranges are not checked here: the
-/// configs' validate() does that. Used by decide_steering and by the CLI's --set.
+/// integral for an integer, outside its range); `settings` is then unchanged. Rules between
+/// fields are left to the configs' validate(). Used by decide_steering and by the CLI's --set.
 std::string set_parameter(SteeringSettings& settings, const std::string& name, double value);
 
 struct SteeringDecision {
