@@ -177,13 +177,6 @@ void apply_improvement_options(const ImprovementOptions& options, loop::LoopConf
   config.validate();
 }
 
-// The ablation's persistence setting: components of 6 to 11 pixels kept when they persist
-// (measured on the six scenes with a 2 ms flyback: 4 lets the manipulator's table flicker in,
-// 6 keeps robot-approach-moving's distant robot from its first frames). Not in "all": with the
-// warped model it costs share (background-mc on robot-crossing-moving 93 -> 90%,
-// robot-approach-moving 77 -> 73%; the warp's misregistered edges persist too).
-constexpr int kAblationPersistentPixels = 6;
-
 std::vector<AblationVariant> ablation_variants(const loop::LoopConfig& base) {
   loop::LoopConfig paper = base;
   paper.attention.algorithm = "background";
@@ -201,12 +194,6 @@ std::vector<AblationVariant> ablation_variants(const loop::LoopConfig& base) {
   if (mc) {
     AblationVariant a{"+background-mc", "motion-compensated background model", paper};
     a.config.attention.algorithm = "background-mc";
-    v.push_back(a);
-  }
-  {
-    AblationVariant a{"+persistence",
-                      "small components kept when they persist (min_persistent_pixels 6)", paper};
-    a.config.attention.background.min_persistent_pixels = kAblationPersistentPixels;
     v.push_back(a);
   }
   {

@@ -19,7 +19,7 @@
 //   classify             steps 1-3, writes a Label per pixel, the mask and the band of rows
 //                        holding foreground
 //   search_neighbourhood step 2's neighbourhood test on the candidates classify left
-//                        unexplained (with odometry and odometry_search)
+//                        unexplained (with odometry)
 //   (step 4)             counts of classify decide overall scene motion
 //   filter_components    step 5 on the mask's band (cut_slivers, then connected components),
 //                        rewrites the labels of foreground pixels
@@ -68,7 +68,7 @@ constexpr Label kLearnt = 1;         // first valid range of the pixel: the mode
 constexpr Label kMatch = 2;          // fits the model: default rate (step 6)
 constexpr Label kCamera = 3;         // step 2: explained by odometry, mean := r
 constexpr Label kForeground = 4;     // step 3: foreground candidate, awaiting step 5
-constexpr Label kFarther = 5;        // step 3: background moved away, relearnt at farther_rate
+constexpr Label kFarther = 5;        // step 3: background moved away, relearnt at kFartherRate
 constexpr Label kAccepted = 6;       // step 5: in an accepted component, salient
 constexpr Label kNoise = 7;          // step 5: too small a component, default rate
 constexpr Label kMisclassified = 8;  // step 5: too large or too thin a component, fast relearn
@@ -77,6 +77,20 @@ constexpr Label kSliver = 10;  // step 5, transient: on too narrow a run, miscla
                                // hangs on an accepted component
 
 constexpr double kAngleTolerance = 1e-9;
+
+// The heuristics' fixed parts (the paper's steps at the values fovea always ran them with).
+constexpr int kSearchMaxCols = 4;   // step 2: the neighbourhood window's largest half-width
+constexpr int kSearchMaxRows = 2;   // and half-height (rows are about 4 times coarser)
+constexpr double kFartherRate = 0.5;        // step 3: where the background moved away
+constexpr double kSceneRelearnRate = 1.0;   // step 4: the model restarts from the new view
+constexpr double kMaxComponentShare = 0.25;  // step 5: larger components are background
+constexpr double kMinFill = 0.15;           // step 5: sparser components are slivers
+constexpr int kMinAttachRows = 3;  // step 5: slivers attach only to objects this tall
+constexpr double kFastRelearnRate = 0.5;    // step 5: misclassified regions
+// Motion compensation: a warped model misregisters depth edges by a fraction of a pixel, so
+// warped frames ask for components at least this tall and wide (the larger test applies).
+constexpr int kWarpedMinRows = 2;
+constexpr int kWarpedMinCols = 4;
 constexpr float kMaxRange = std::numeric_limits<float>::max();
 
 // Per-frame constants of the kernels, in float.
@@ -84,13 +98,11 @@ struct KernelParams {
   float match_sigmas = 0, min_sigma_m = 0, initial_var = 0, history = 0, inv_scale = 0;
   float inv_history = 0;  // 1 / history, in float (the default rate of a mature pixel)
   float tolerance_m = 0, farther_rate = 0, fast_rate = 0, scene_rate = 0;
-  bool halting = false;      // accepted foreground stops learning (closer/farther on)
-  bool two_sided = false;    // foreground on both sides of the model (closer/farther off)
+  bool halting = false;      // accepted foreground stops learning (heuristics on)
+  bool two_sided = false;    // foreground on both sides of the model (heuristics off)
   bool components = false;   // step 5 runs; otherwise every foreground pixel is accepted
   bool scene = false;        // step 4 fired on this frame
-  bool carry_model = false;  // step 2 carries the means to the new viewpoint
   float carry_noise_m = 0;   // a carry larger than this keeps the variance from learning
-  bool noise_gain = false;   // noise components teach the variance (noise_teaches_variance)
 };
 
 // current_from_previous in float. Its first two rotation columns are pre-applied to the column
@@ -99,16 +111,13 @@ struct MotionParams {
   float r02 = 0, r12 = 0, r22 = 0, tx = 0, ty = 0, tz = 0;
 };
 
-// Step 2's neighbourhood window (odometry_search), in float: the motion as a rotation vector
+// Step 2's neighbourhood window, in float: the motion as a rotation vector
 // (angle times axis, radians) and a translation (metres), the grid's pitch as pixels per
 // radian, and the caps.
 struct SearchParams {
   float wx = 0, wy = 0, wz = 0, tx = 0, ty = 0, tz = 0;
   float rows_per_rad = 0;  // 1 / row pitch (0: a single row, no vertical search)
   int max_cols = 0, max_rows = 0;
-  bool keep_accepted = false;      // odometry_search_keeps_accepted
-  bool directed = false;           // odometry_search_directed
-  int min_cols = 0, min_rows = 0;  // least reach (motion compensation's residual window)
 };
 
 // Pixel counts accumulated by classify_row.
@@ -224,7 +233,7 @@ FOVEA_KERNEL_INLINE void classify_row(int width, ClassifyRow q, KernelParams p, 
           predicted_range(m, ce, q.ray_x[x], q.ray_y[x], q.ray_z[x], sx, sy, sz, tx, ty, tz);
       explained = candidate & (std::fabs(r - predicted) < p.tolerance_m + threshold);
       // The pixel's background is carried to the new viewpoint before it learns.
-      const bool carry = p.carry_model & ok & modelled & !explained;
+      const bool carry = ok & modelled & !explained;
       q.mean[x] = select(carry, predicted, m);
       carried = carry & !candidate & (std::fabs(predicted - m) > p.carry_noise_m);
     }
@@ -297,7 +306,7 @@ FOVEA_KERNEL_INLINE void update_pixels(int width, UpdateRow q, KernelParams p) {
     a = select(camera, 1.0f, a);
     const bool noise = l == kNoise;
     const bool gain =
-        ((normal & !carried & (!noise | p.noise_gain)) | (accepted & accepted_gain)) & !relearn;
+        ((normal & !carried & !noise) | (accepted & accepted_gain)) & !relearn;
     const float d = r - m;
     const float m2 = select(learn, r, m + a * d);
     const float v2 = select(learn, p.initial_var, v + select(gain, a, 0.0f) * (d * d - v));
@@ -358,7 +367,7 @@ FOVEA_KERNEL_INLINE void predict_row(int width, PredictRow q, KernelParams p, Mo
     const std::int32_t l = q.code[x];
     const float m = q.mean[x];
     const bool modelled = q.samples[x] > 0.0f;
-    const bool carried = p.carry_model & modelled & (l != kInvalid) & (l != kCamera);
+    const bool carried = modelled & (l != kInvalid) & (l != kCamera);
     const float predicted = predicted_range(m, ce, q.ray_x[x], q.ray_y[x], q.ray_z[x], sx, sy, sz,
                                             motion.tx, motion.ty, motion.tz);
     q.predicted[x] = select(carried, m, predicted);
@@ -541,7 +550,7 @@ class BackgroundAttentionImpl final : public BackgroundAttention {
   BackgroundModelStats stats_;
   ModelWarp warp_;           // motion compensation (sized by adopt_grid when it is on)
   bool warp_ready_ = false;  // the grid can be warped
-  int min_rows_ = 1;         // step 5's min_component_rows on this frame
+  int min_rows_ = 1;         // step 5's least run height on this frame (1: no test)
   int min_cols_ = 3;         // step 5's min_component_cols on this frame
 };
 
@@ -668,15 +677,13 @@ KernelParams BackgroundAttentionImpl::kernel_params() const {
   p.inv_history = 1.0f / p.history;
   p.inv_scale = static_cast<float>(1.0 / c.saliency_scale_sigmas);
   p.tolerance_m = static_cast<float>(c.odometry_tolerance_m);
-  p.farther_rate = static_cast<float>(c.farther_rate);
-  p.fast_rate = static_cast<float>(c.fast_relearn_rate);
-  p.scene_rate = static_cast<float>(c.scene_relearn_rate);
-  p.halting = c.heuristics && c.closer_farther;
+  p.farther_rate = static_cast<float>(kFartherRate);
+  p.fast_rate = static_cast<float>(kFastRelearnRate);
+  p.scene_rate = static_cast<float>(kSceneRelearnRate);
+  p.halting = c.heuristics;
   p.two_sided = !p.halting;
-  p.components = c.heuristics && c.component_filter;
-  p.carry_model = c.odometry_carries_model;  // only read when step 2 runs
+  p.components = c.heuristics;
   p.carry_noise_m = static_cast<float>(0.1 * c.min_sigma_m);
-  p.noise_gain = c.noise_teaches_variance;
   return p;
 }
 
@@ -698,8 +705,8 @@ KernelParams BackgroundAttentionImpl::kernel_params() const {
 // + match_sigmas * sigma is camera motion. This per-pixel approximation keeps the point on its
 // old ray instead of re-projecting it into the new image (a later improvement). |p'| and its
 // band are also written, for every pixel with a model (valid this frame or not), into the
-// planes search_neighbourhood reads (odometry_search: the same test against neighbours).
-// Beyond the paper's text (odometry_carries_model, default on): every valid pixel with a model
+// planes search_neighbourhood reads (the same test against neighbours).
+// Beyond the paper's text, every valid pixel with a model
 // that the odometry does not explain has its mean replaced by |p'| before step 6 learns, so the
 // model moves with the sensor: camera motion smaller than the match band (a slow sensor, or a
 // young model with its wide initial sigma) no longer piles up as lag, and the background kept
@@ -777,10 +784,8 @@ SearchParams BackgroundAttentionImpl::search_params(const Pose& motion) const {
   s.ty = static_cast<float>(t.y());
   s.tz = static_cast<float>(t.z());
   s.rows_per_rad = rows_per_rad_;
-  s.max_cols = config_.odometry_search_max_cols;
-  s.max_rows = config_.odometry_search_max_rows;
-  s.keep_accepted = config_.odometry_search_keeps_accepted;
-  s.directed = config_.odometry_search_directed;
+  s.max_cols = kSearchMaxCols;
+  s.max_rows = kSearchMaxRows;
   return s;
 }
 
@@ -794,12 +799,12 @@ inline int window_half_size(float pixels, int cap) noexcept {
 
 // The window's extent along one axis, as offsets [lo, hi] (lo <= 0 <= hi) from the candidate,
 // for a signed displacement of `shift` pixels (the content moved by +shift, so it came from
-// -shift). Symmetric: +-|shift|. Directed: from the source -shift to the pixel itself.
-inline void window_extent(float shift, int cap, bool directed, int least, int& lo,
-                          int& hi) noexcept {
-  const int reach = std::max(window_half_size(std::fabs(shift), cap), least);
-  lo = directed && shift < 0.0f ? 0 : -reach;
-  hi = directed && shift > 0.0f ? 0 : reach;
+// -shift). Directed: from the source -shift to the pixel itself, not beyond it (a moving
+// object's own advancing edge is not explained by its pixels already in the model).
+inline void window_extent(float shift, int cap, int& lo, int& hi) noexcept {
+  const int reach = window_half_size(std::fabs(shift), cap);
+  lo = shift < 0.0f ? 0 : -reach;
+  hi = shift > 0.0f ? 0 : reach;
 }
 
 // Fills predicted_ and band_ for rows [first, last] not yet filled in this search (predict_row:
@@ -827,7 +832,7 @@ void BackgroundAttentionImpl::predict_rows(int first, int last, const KernelPara
   }
 }
 
-// Step 2's neighbourhood test (odometry_search; beyond the paper's per-pixel test, in its
+// Step 2's neighbourhood test (beyond the paper's per-pixel test, in its
 // spirit: still each pixel against model pixels, nothing re-projected). Under rotation and
 // translation the image slides, so near a depth edge a pixel may now see the surface that its
 // neighbour's model holds: the per-pixel test compares it with the wrong surface, calls it
@@ -838,7 +843,7 @@ void BackgroundAttentionImpl::predict_rows(int first, int last, const KernelPara
 // odometry_tolerance_m + match_sigmas * sigma_k; recomputed by predict_row for the rows the
 // windows reach, bit-identical). Such a pixel is labelled like any camera
 // motion (relearnt at once, mean := r). Candidates (closer or farther) are searched, except,
-// with odometry_search_keeps_accepted, those accepted as a moving object on the previous frame.
+// those accepted as a moving object on the previous frame.
 //
 // The window. For a point at range rho seen along the unit ray d of the candidate, the motion
 // (rotation vector w, translation t: p' = R p + t) moves its direction, to first order, by
@@ -883,7 +888,7 @@ void BackgroundAttentionImpl::search_neighbourhood(const Frame& frame, const Ker
     for (int x = detail::next_either(label, 0, width_, foreground_label, kFarther); x < width_;
          x = detail::next_either(label, x + 1, width_, foreground_label, kFarther)) {
       const bool foreground = label[x] == foreground_label;
-      if (s.keep_accepted && previous[x] == kAccepted) continue;
+      if (previous[x] == kAccepted) continue;
       const float r = range[x];
       const float rho = std::min(r, mean_row[x]);
       const float ca = col_cos_[static_cast<std::size_t>(x)];
@@ -895,8 +900,8 @@ void BackgroundAttentionImpl::search_neighbourhood(const Frame& frame, const Ker
       const float horizontal = w_el + t_az / rho;
       const float vertical = t_el / rho - w_az;
       int c_lo, c_hi, r_lo, r_hi;
-      window_extent(horizontal * cols_per_rad, s.max_cols, s.directed, s.min_cols, c_lo, c_hi);
-      window_extent(vertical * s.rows_per_rad, s.max_rows, s.directed, s.min_rows, r_lo, r_hi);
+      window_extent(horizontal * cols_per_rad, s.max_cols, c_lo, c_hi);
+      window_extent(vertical * s.rows_per_rad, s.max_rows, r_lo, r_hi);
       counts.search_cols = std::max(counts.search_cols, std::max(-c_lo, c_hi));
       counts.search_rows = std::max(counts.search_rows, std::max(-r_lo, r_hi));
       // The pixel alone already failed its own test in classify.
@@ -938,10 +943,10 @@ void BackgroundAttentionImpl::search_neighbourhood(const Frame& frame, const Ker
   }
 }
 
-// Step 5's shape test for slivers (min_component_cols, min_component_rows), on the band of
+// Step 5's shape test for slivers (min_component_cols; on warped frames kWarpedMinCols and kWarpedMinRows), on the band of
 // rows holding foreground: a foreground pixel on no horizontal run of at least
 // min_component_cols foreground pixels, or (then, on what is left) on no vertical run of at
-// least min_component_rows, is a depth-edge sliver: taken out of the mask and labelled
+// least the least run height, is a depth-edge sliver: taken out of the mask and labelled
 // misclassified. This is the opening of the mask by a line of that length, written as a run
 // scan (exact for any length, where OpenCV's morphologyEx anchors an even-length line off
 // centre, and no scratch image). The horizontal runs are the labeller's runs of the size
@@ -987,45 +992,27 @@ int BackgroundAttentionImpl::cut_slivers(const cv::Range& band) {
   return cut;
 }
 
-// Step 5's size test for the last labelling (`count` labels, band-relative rows): sized_[c]
-// when component c has min_component_pixels, or min_persistent_pixels and a pixel whose 3 x 3
-// neighbourhood held a salient or noise pixel in the previous frame (previous_label_).
-void BackgroundAttentionImpl::mark_sized(int count, const cv::Range& band) {
+// Step 5's size test for the last labelling (`count` labels): sized_[c] when component c has
+// min_component_pixels.
+void BackgroundAttentionImpl::mark_sized(int count, const cv::Range&) {
   sized_.assign(static_cast<std::size_t>(std::max(count, 1)), 0);  // capacity reserved
   const int min_pixels = config_.min_component_pixels;
-  const int min_persistent = config_.min_persistent_pixels;
   for (int c = 1; c < count; ++c) {
     sized_[static_cast<std::size_t>(c)] =
         component_stats_[static_cast<std::size_t>(c)].area >= min_pixels;
-  }
-  if (min_persistent <= 0 || min_persistent >= min_pixels) return;
-  for (const ComponentRun& run : labeller_.runs()) {
-    const auto c = static_cast<std::size_t>(run.component);
-    if (sized_[c] || component_stats_[c].area < min_persistent) continue;
-    const int y = band.start + run.row;
-    const int x0 = std::max(run.begin - 1, 0), x1 = std::min(run.end + 1, width_);
-    for (int yy = std::max(y - 1, 0); yy <= std::min(y + 1, height_ - 1) && !sized_[c]; ++yy) {
-      const Label* previous = previous_label_.data() + static_cast<std::size_t>(yy) * width_;
-      for (int x = x0; x < x1; ++x) {
-        if (previous[x] == kAccepted || previous[x] == kNoise) {
-          sized_[c] = 1;
-          break;
-        }
-      }
-    }
   }
 }
 
 // Step 5 (paper: "We remove these artifacts by filtering connected components by size and
 // shape. These pixels are marked for fast relearning"): 8-connected components of the
 // foreground mask. Size first: fewer than min_component_pixels is noise (not salient; default
-// rate for the mean, the variance only with noise_teaches_variance). Then shape: cut_slivers
+// rate for the mean, not the variance: a deviation beyond the match band is not range noise). Then shape: cut_slivers
 // takes the pixels of runs too narrow (or too short) out of the rest, and the components are
 // labelled again (a remnant below min_component_pixels is noise too). More than
-// max_component_share of the image, or fill = area / bounding-box area below min_fill (the
-// diagonal slivers a moving depth edge leaves): misclassified (fast_relearn_rate, not salient).
+// kMaxComponentShare of the image, or fill = area / bounding-box area below kMinFill (the
+// diagonal slivers a moving depth edge leaves): misclassified (kFastRelearnRate, not salient).
 // The rest are accepted: salient, learning as step 3 decided (halted when closer/farther is on).
-// Last, slivers hanging on an accepted component join it (attach_slivers, slivers_attach).
+// Last, slivers hanging on an accepted component join it (attach_slivers).
 // Labelling: ComponentLabeller (components.hpp), which gives cv::connectedComponentsWithStats'
 // answer (tests/attention/test_components.cpp) without its per-call scratch allocations. Its
 // runs are walked instead of a label image: the mask's nonzero pixels are exactly the pixels
@@ -1059,7 +1046,7 @@ void BackgroundAttentionImpl::filter_components(BackgroundFrameCounts& counts) {
   }
   const int count = labeller_.label_runs(mask, component_stats_);
   mark_sized(count, band);
-  const double max_area = config_.max_component_share * static_cast<double>(pixels());
+  const double max_area = kMaxComponentShare * static_cast<double>(pixels());
   component_label_.assign(static_cast<std::size_t>(count), kInvalid);
   for (int c = 1; c < count; ++c) {
     const ComponentStats& s = component_stats_[static_cast<std::size_t>(c)];
@@ -1068,7 +1055,7 @@ void BackgroundAttentionImpl::filter_components(BackgroundFrameCounts& counts) {
     Label l = kAccepted;
     if (!sized(c)) {
       l = kNoise;
-    } else if (area > max_area || area < config_.min_fill * box) {
+    } else if (area > max_area || area < kMinFill * box) {
       l = kMisclassified;
     } else {
       ++counts.accepted_components;
@@ -1084,7 +1071,7 @@ void BackgroundAttentionImpl::filter_components(BackgroundFrameCounts& counts) {
     counts.misclassified += l == kMisclassified ? length : 0;
   }
   if (slivers == 0) return;
-  const int attached = config_.slivers_attach ? attach_slivers(band) : 0;
+  const int attached = attach_slivers(band);
   counts.accepted += attached;
   counts.slivers_attached = attached;
   counts.slivers -= attached;
@@ -1096,7 +1083,7 @@ void BackgroundAttentionImpl::filter_components(BackgroundFrameCounts& counts) {
   }
 }
 
-// Step 5: slivers 8-connected to an accepted component at least min_attach_rows tall, directly
+// Step 5: slivers 8-connected to an accepted component at least kMinAttachRows tall, directly
 // or through other slivers, are part of that object (a thin post on a robot, an arm's thin
 // gripper): accepted. Returns how
 // many. A flood fill over the sliver pixels of the band, seeded from the accepted components'
@@ -1120,7 +1107,7 @@ int BackgroundAttentionImpl::attach_slivers(const cv::Range& band) {
   };
   for (const ComponentRun& run : labeller_.runs()) {
     const auto c = static_cast<std::size_t>(run.component);
-    if (component_label_[c] != kAccepted || component_stats_[c].height < config_.min_attach_rows) {
+    if (component_label_[c] != kAccepted || component_stats_[c].height < kMinAttachRows) {
       continue;
     }
     visit_rows(band.start + run.row, run.begin - 1, run.end);
@@ -1139,14 +1126,14 @@ int BackgroundAttentionImpl::attach_slivers(const cv::Range& band) {
 // gives, mean += a (r - mean) and variance += a ((r - mean)^2 - variance), r - mean taken
 // before the update (as MOG2 does), and one more sample where a > 0 (saturating at the history,
 // which is all the default rate needs). Rates: default 1 / min(n, history) for matches and noise
-// components, n counting this sample; 0 for accepted foreground when closer/farther halts it
-// (default otherwise); farther_rate, fast_relearn_rate, scene_relearn_rate (every valid
+// components, n counting this sample; 0 for accepted foreground with the heuristics on
+// (default otherwise); kFartherRate, kFastRelearnRate, kSceneRelearnRate (every valid
 // modelled pixel on a scene-motion frame, step 4) and 1 (odometry-explained, mean := r) where a
 // heuristic relearns. Where a heuristic relearns or halts, the variance is left alone: the
 // deviation there is a change of surface, not range noise, and feeding it into the variance
 // would blind the pixel for many frames (a 1 m jump at rate 0.5 makes sigma 0.7 m). The same
 // holds for noise components (a too small group of candidates: mean at the default rate,
-// variance only with noise_teaches_variance) and for kCarried matches (see classify). This
+// variance not) and for kCarried matches (see classify). This
 // departs from the plain update on purpose; without heuristics every candidate updates both.
 // A learnt pixel starts at mean = r, variance = initial_sigma_m^2, one sample.
 //
@@ -1197,8 +1184,8 @@ void BackgroundAttentionImpl::process_into(const Frame& frame, SaliencyMap& out)
   KernelParams p = kernel_params();
   BackgroundFrameCounts counts;
   const bool compensating =
-      motion && config_.heuristics && config_.use_odometry && config_.motion_compensation;
-  min_rows_ = config_.min_component_rows;
+      motion && config_.heuristics && config_.motion_compensation;
+  min_rows_ = 1;
   min_cols_ = config_.min_component_cols;
   if (compensating && compensate(frame, *motion, counts)) {
     // The model now looks from this frame's viewpoint: step 2 with the identity motion (the
@@ -1211,19 +1198,8 @@ void BackgroundAttentionImpl::process_into(const Frame& frame, SaliencyMap& out)
     classify<true>(frame, p, still, counts);
     counts.odometry_used = true;
     if (counts.warped) {
-      min_rows_ = std::max(min_rows_, config_.motion_compensation_min_rows);
-      min_cols_ = std::max(min_cols_, config_.motion_compensation_min_cols);
-    }
-    const int cols = config_.motion_compensation_search_cols;
-    const int rows = config_.motion_compensation_search_rows;
-    if (config_.odometry_search && (cols > 0 || rows > 0) &&
-        counts.foreground + counts.farther > 0) {
-      SearchParams s = search_params(Pose::Identity());
-      s.min_cols = cols;
-      s.min_rows = rows;
-      s.max_cols = std::max(s.max_cols, cols);
-      s.max_rows = std::max(s.max_rows, rows);
-      search_neighbourhood(frame, p, still, s, counts);
+      min_rows_ = std::max(min_rows_, kWarpedMinRows);
+      min_cols_ = std::max(min_cols_, kWarpedMinCols);
     }
   } else if (compensating) {
     // The odometry is unusable for this frame (rejected by the image, or a grid the warp
@@ -1233,7 +1209,7 @@ void BackgroundAttentionImpl::process_into(const Frame& frame, SaliencyMap& out)
     std::copy(col_sin_.begin(), col_sin_.end(), ray_y_.begin());
     std::fill(ray_z_.begin(), ray_z_.end(), 0.0f);
     classify<true>(frame, p, MotionParams{0.0f, 0.0f, 1.0f, 0.0f, 0.0f, 0.0f}, counts);
-  } else if (motion && config_.heuristics && config_.use_odometry) {
+  } else if (motion && config_.heuristics) {
     const Eigen::Matrix3f r = motion->linear().cast<float>();
     const Eigen::Vector3f t = motion->translation().cast<float>();
     for (std::size_t j = 0; j < col_cos_.size(); ++j) {
@@ -1244,7 +1220,7 @@ void BackgroundAttentionImpl::process_into(const Frame& frame, SaliencyMap& out)
     const MotionParams m{r(0, 2), r(1, 2), r(2, 2), t.x(), t.y(), t.z()};
     classify<true>(frame, p, m, counts);
     counts.odometry_used = true;
-    if (config_.odometry_search && counts.foreground + counts.farther > 0) {
+    if (counts.foreground + counts.farther > 0) {
       search_neighbourhood(frame, p, m, search_params(*motion), counts);
     }
   } else {
@@ -1255,7 +1231,7 @@ void BackgroundAttentionImpl::process_into(const Frame& frame, SaliencyMap& out)
   // model that are still candidates after step 2.
   const int moving = counts.foreground + counts.farther;
   const int modelled = counts.valid - counts.learnt;
-  if (config_.heuristics && config_.scene_motion && modelled > 0 &&
+  if (config_.heuristics && modelled > 0 &&
       moving > config_.scene_motion_share * modelled) {
     p.scene = true;
     counts.scene_motion = true;
@@ -1273,7 +1249,7 @@ void BackgroundAttentionImpl::process_into(const Frame& frame, SaliencyMap& out)
 
 // Motion compensation: warps the model (and the previous labels, which the neighbourhood test
 // reads) to this frame's viewpoint, unless the image contradicts the odometry
-// (motion_compensation_check: fewer valid pixels match the warped model than the unwarped
+// (fewer valid pixels match the warped model than the unwarped
 // one). Returns whether the warped model is now the model.
 bool BackgroundAttentionImpl::compensate(const Frame& frame, const Pose& motion,
                                          BackgroundFrameCounts& counts) {
@@ -1293,7 +1269,7 @@ bool BackgroundAttentionImpl::compensate(const Frame& frame, const Pose& motion,
       warp_.warp(motion, mean(), variance(), samples(), previous_label_.data());
   counts.warp_uncovered = w.uncovered;
   counts.warp_cracks = w.cracks;
-  if (config_.motion_compensation_check) {
+  {
     const std::vector<float>& warped = warp_.model();
     counts.matches_warped =
         count_matches(frame, warped.data(), warped.data() + pixels(), warped.data() + 2 * pixels());

@@ -244,9 +244,8 @@ TEST_F(Background, OdometryExplainedMotionIsNotSalientWithHeuristicsOnly) {
 // towards the wall at 0.05 m per frame, inside the young model's match band (3 x 0.1 m).
 TEST_F(Background, OdometryCarriesMatchesWithoutInflatingTheVariance) {
   const cv::Rect box(200, 30, 40, 20);
-  for (bool carry : {true, false}) {
+  for (bool carry : {true}) {
     BackgroundModelConfig c;
-    c.odometry_carries_model = carry;
     auto a = make(c);
     for (int k = 0; k < 30; ++k) {
       const Pose pose = translation(0.05 * k);
@@ -278,9 +277,8 @@ TEST_F(Background, OdometryCarriesMatchesWithoutInflatingTheVariance) {
 // both at 0.1 m per frame (odometry correct): the background kept behind the halted panel has
 // to move with the sensor, or the panel leaves a trail of "closer" wall behind it.
 TEST_F(Background, HaltedBackgroundFollowsTheSensor) {
-  for (bool carry : {true, false}) {
+  for (bool carry : {true}) {
     BackgroundModelConfig c;
-    c.odometry_carries_model = carry;
     auto a = make(c);
     warm_up(*a, 30, true);
     double trail = 0.0, object = 0.0;
@@ -304,21 +302,6 @@ TEST_F(Background, HaltedBackgroundFollowsTheSensor) {
   }
 }
 
-TEST_F(Background, WithoutOdometryTheApproachIsSceneMotion) {
-  BackgroundModelConfig c;
-  c.use_odometry = false;
-  auto a = make(c);
-  warm_up(*a, 30, true);
-  for (int k = 1; k <= 5; ++k) {
-    const Pose pose = translation(0.1 * k);
-    const SaliencyMap s = a->process(frame(wall(pose), pose));
-    EXPECT_EQ(cv::countNonZero(s.saliency), 0);
-    EXPECT_FALSE(a->stats().last.odometry_used);
-    EXPECT_TRUE(a->stats().last.scene_motion);
-  }
-  EXPECT_EQ(a->stats().scene_motion_events, 5u);
-}
-
 TEST_F(Background, JoltIsSceneMotionCountedOnce) {
   auto a = make();
   warm_up(*a, 30);
@@ -338,17 +321,6 @@ TEST_F(Background, JoltIsSceneMotionCountedOnce) {
   const cv::Rect box(200, 30, 30, 20);
   r(box).setTo(2.0f);
   EXPECT_GT(mean_in(a->process(frame(r)).saliency, rect_mask(size(), box)), 0.99);
-}
-
-TEST_F(Background, LargeComponentIsMisclassifiedWhenSceneMotionIsOff) {
-  BackgroundModelConfig c;
-  c.scene_motion = false;
-  auto a = make(c);
-  warm_up(*a, 30);
-  const SaliencyMap s = a->process(frame(wall(translation(0.5))));
-  EXPECT_EQ(cv::countNonZero(s.saliency), 0);
-  EXPECT_EQ(a->stats().scene_motion_events, 0u);
-  EXPECT_GT(a->stats().last.misclassified, 0.95 * pixels());
 }
 
 TEST_F(Background, BoxOverAQuarterOfTheImageIsNotSalient) {
@@ -398,45 +370,6 @@ TEST_F(Background, TinyComponentsAreNoise) {
       EXPECT_NEAR(in_twelve, 0.796, 0.005);
       EXPECT_NEAR(in_eleven, 0.796, 0.005);
       EXPECT_NEAR(in_specks, 40.0 * 0.796 / (150 * 32), 0.0001);
-    }
-  }
-}
-
-// min_persistent_pixels: a component too small for min_component_pixels is kept when it
-// overlaps (8-neighbourhood) the previous frame's salient or noise pixels; a new small one, one
-// far from the last, and one below min_persistent_pixels stay noise.
-TEST_F(Background, SmallComponentsThatPersistAreKept) {
-  for (int min_persistent : {0, 6}) {
-    BackgroundModelConfig c;
-    c.min_persistent_pixels = min_persistent;
-    auto a = make(c);
-    warm_up(*a, 30);
-    const cv::Rect small(100, 20, 4, 2);      // 8 pixels: below min_component_pixels (12)
-    const cv::Rect tiny(300, 50, 5, 1);       // 5 pixels: below min_persistent_pixels too
-    const cv::Rect elsewhere(200, 60, 4, 2);  // appears only in the second frame
-    cv::Mat1f r = wall();
-    r(small).setTo(3.0f);
-    r(tiny).setTo(3.0f);
-    const SaliencyMap first = a->process(frame(r));
-    EXPECT_EQ(cv::countNonZero(first.saliency), 0) << min_persistent;  // new: noise
-    EXPECT_EQ(a->stats().last.noise, 13);
-
-    r = wall();
-    r(small + cv::Point(1, 1)).setTo(3.0f);  // moved by a pixel: overlaps the last one
-    r(tiny + cv::Point(1, 0)).setTo(3.0f);
-    r(elsewhere).setTo(3.0f);
-    const SaliencyMap second = a->process(frame(r));
-    const double in_small = mean_in(second.saliency, rect_mask(size(), small + cv::Point(1, 1)));
-    EXPECT_EQ(mean_in(second.saliency, rect_mask(size(), elsewhere)), 0.0);
-    EXPECT_EQ(mean_in(second.saliency, rect_mask(size(), tiny + cv::Point(1, 0))), 0.0);
-    if (min_persistent == 0) {
-      EXPECT_EQ(in_small, 0.0);  // the paper's size test
-      EXPECT_EQ(a->stats().last.accepted, 0);
-    } else {
-      EXPECT_GT(in_small, 0.99);
-      EXPECT_EQ(a->stats().last.accepted_components, 1);
-      EXPECT_EQ(a->stats().last.accepted, 8);
-      EXPECT_EQ(a->stats().last.noise, 13);
     }
   }
 }
@@ -610,45 +543,6 @@ TEST_F(Background, MalformedFramesAreRejectedWithoutTouchingTheState) {
   EXPECT_EQ(a->stats().frames, 30u);
   EXPECT_EQ(a->stats().model_resets, 0u);
   EXPECT_EQ(cv::norm(a->background_range_m(), before, cv::NORM_INF), 0.0);
-}
-
-TEST_F(Background, AllHeuristicStepsOffIsThePlainModel) {
-  BackgroundModelConfig plain;
-  plain.heuristics = false;
-  BackgroundModelConfig off;
-  off.use_odometry = false;
-  off.closer_farther = false;
-  off.scene_motion = false;
-  off.component_filter = false;
-  auto a = make(plain);
-  auto b = make(off);
-  for (int k = 0; k < 40; ++k) {
-    const Pose pose = translation(k < 30 ? 0.0 : 0.05 * (k - 29));
-    cv::Mat1f r = wall(pose);
-    if (k >= 25) r(cv::Rect(100 + 3 * k, 20, 40, 30)).setTo(3.0f);
-    const Frame f = frame(r, pose);
-    const SaliencyMap sa = a->process(f);
-    const SaliencyMap sb = b->process(f);
-    ASSERT_EQ(cv::norm(sa.saliency, sb.saliency, cv::NORM_INF), 0.0) << "frame " << k;
-  }
-  EXPECT_EQ(cv::norm(a->background_range_m(), b->background_range_m(), cv::NORM_INF), 0.0);
-}
-
-TEST_F(Background, WithoutCloserFartherBothSidesAreForeground) {
-  BackgroundModelConfig c;
-  c.closer_farther = false;
-  auto a = make(c);
-  warm_up(*a, 30);
-  cv::Mat1f r = wall();
-  const cv::Rect away(100, 20, 40, 30);
-  cv::Mat1f part = r(away);
-  part += 1.0f;  // a hole: 1 m farther
-  const SaliencyMap s = a->process(frame(r));
-  // Accepted but not halted: it learns at a = 1 / 31 like the plain model. e = (30 / 31) m,
-  // variance 0.0005 + 1 / 31 (sigma 0.181 m): z = 5.35, saliency (5.35 - 3) / 3 = 0.783.
-  EXPECT_NEAR(mean_in(s.saliency, rect_mask(size(), away)), 0.783, 0.005);
-  EXPECT_EQ(a->stats().last.farther, 0);
-  EXPECT_EQ(a->stats().last.foreground, 1200);
 }
 
 }  // namespace

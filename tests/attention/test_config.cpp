@@ -52,9 +52,8 @@ TEST(AttentionFactory, BackgroundMcIsTheBackgroundModelWithCompensation) {
   // "background" keeps the paper's algorithm: compensation off by default.
   EXPECT_FALSE(BackgroundModelConfig{}.motion_compensation);
   // Its parameters are the background section's.
-  c.background.motion_compensation_search_cols = 65;
-  EXPECT_EQ(thrown_field([&] { make_attention(c); }),
-            "attention.background.motion_compensation_search_cols");
+  c.background.min_component_cols = 0;
+  EXPECT_EQ(thrown_field([&] { make_attention(c); }), "attention.background.min_component_cols");
 }
 
 TEST(TaskAttentionConfig, EveryOutOfRangeFieldIsNamed) {
@@ -133,66 +132,6 @@ TEST(AttentionFactory, BadParameterIsRejectedByTheFactory) {
 TEST(BackgroundModelConfig, DefaultsAreValid) {
   EXPECT_NO_THROW(BackgroundModelConfig{}.validate());
   EXPECT_NO_THROW(AttentionConfig{}.validate());
-}
-
-struct BadValue {
-  std::string field;
-  std::function<void(BackgroundModelConfig&)> set;
-};
-
-TEST(BackgroundModelConfig, EveryOutOfRangeFieldIsNamed) {
-  const double nan = std::numeric_limits<double>::quiet_NaN();
-  const std::vector<BadValue> cases = {
-      {"match_sigmas", [](auto& c) { c.match_sigmas = -1.0; }},
-      {"match_sigmas", [&](auto& c) { c.match_sigmas = nan; }},
-      {"min_sigma_m", [](auto& c) { c.min_sigma_m = 0.0; }},
-      {"initial_sigma_m", [](auto& c) { c.initial_sigma_m = -0.1; }},
-      {"history_frames", [](auto& c) { c.history_frames = 0.5; }},
-      {"saliency_scale_sigmas", [](auto& c) { c.saliency_scale_sigmas = 0.0; }},
-      {"odometry_tolerance_m", [](auto& c) { c.odometry_tolerance_m = -0.01; }},
-      {"farther_rate", [](auto& c) { c.farther_rate = 0.0; }},
-      {"farther_rate", [](auto& c) { c.farther_rate = 1.5; }},
-      {"scene_motion_share", [](auto& c) { c.scene_motion_share = 0.0; }},
-      {"scene_relearn_rate", [](auto& c) { c.scene_relearn_rate = 2.0; }},
-      {"min_component_pixels", [](auto& c) { c.min_component_pixels = 0; }},
-      {"max_component_share", [](auto& c) { c.max_component_share = 1.01; }},
-      {"min_fill", [](auto& c) { c.min_fill = -0.1; }},
-      {"fast_relearn_rate", [](auto& c) { c.fast_relearn_rate = 0.0; }},
-      {"odometry_search_max_cols", [](auto& c) { c.odometry_search_max_cols = -1; }},
-      {"odometry_search_max_cols", [](auto& c) { c.odometry_search_max_cols = 65; }},
-      {"odometry_search_max_rows", [](auto& c) { c.odometry_search_max_rows = -1; }},
-      {"odometry_search_max_rows", [](auto& c) { c.odometry_search_max_rows = 65; }},
-      {"min_component_cols", [](auto& c) { c.min_component_cols = 0; }},
-      {"min_component_rows", [](auto& c) { c.min_component_rows = 0; }},
-      {"min_attach_rows", [](auto& c) { c.min_attach_rows = 0; }},
-      {"min_persistent_pixels", [](auto& c) { c.min_persistent_pixels = -1; }},
-      {"motion_compensation_search_cols", [](auto& c) { c.motion_compensation_search_cols = -1; }},
-      {"motion_compensation_search_rows", [](auto& c) { c.motion_compensation_search_rows = 65; }},
-      {"motion_compensation_min_cols", [](auto& c) { c.motion_compensation_min_cols = 0; }},
-  };
-  for (const BadValue& bad : cases) {
-    BackgroundModelConfig c;
-    bad.set(c);
-    std::string message;
-    EXPECT_EQ(thrown_field([&] { c.validate(); }, &message), "attention.background." + bad.field);
-    EXPECT_NE(message.find("allowed range"), std::string::npos) << message;
-  }
-}
-
-TEST(BackgroundModelConfig, BoundariesAreAccepted) {
-  BackgroundModelConfig c;
-  c.history_frames = 1.0;
-  c.odometry_tolerance_m = 0.0;
-  c.farther_rate = 1.0;
-  c.scene_motion_share = 1.0;
-  c.min_component_pixels = 1;
-  c.min_fill = 0.0;
-  c.max_component_share = 1.0;
-  c.odometry_search_max_cols = 0;
-  c.odometry_search_max_rows = 64;
-  c.min_component_cols = 1;
-  c.min_component_rows = 1;
-  EXPECT_NO_THROW(c.validate());
 }
 
 TEST(BackgroundModelConfig, EveryTableRowIsValidatedAndSettable) {

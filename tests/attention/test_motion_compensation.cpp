@@ -177,15 +177,14 @@ TEST_F(MotionCompensation, StillSensorGivesExactlyTheBackgroundResult) {
   EXPECT_GT(highest, 0.5);  // the moving patch was found: the maps compared are not all zero
 }
 
-// On a warped frame the sliver test asks for motion_compensation_min_cols (4) columns: a
-// candidate exactly three columns wide (drawn in image space, 3 m in front of the wall, from
-// frame 10) is cut as a sliver while the sensor moves, kept with the option at 3, and kept on a
-// still sensor, whose model is never warped (min_component_cols, 3, applies there).
+// On a warped frame the sliver test asks for four columns: a candidate exactly three columns
+// wide (drawn in image space, 3 m in front of the wall, from frame 10) is cut as a sliver while
+// the sensor moves, and kept on a still sensor, whose model is never warped
+// (min_component_cols, 3, applies there).
 TEST_F(MotionCompensation, WarpedFramesAskForWiderComponents) {
-  const auto salient_pixels = [&](bool moving, int mc_min_cols, int* slivers) {
+  const auto salient_pixels = [&](bool moving, int* slivers) {
     BackgroundModelConfig c;
     c.motion_compensation = true;
-    c.motion_compensation_min_cols = mc_min_cols;
     auto a = make_background_attention(c);
     int salient = 0;
     *slivers = 0;
@@ -203,10 +202,9 @@ TEST_F(MotionCompensation, WarpedFramesAskForWiderComponents) {
     return salient;
   };
   int slivers = 0;
-  EXPECT_EQ(salient_pixels(true, 4, &slivers), 0);
+  EXPECT_EQ(salient_pixels(true, &slivers), 0);
   EXPECT_GE(slivers, 4 * 36);
-  EXPECT_GE(salient_pixels(true, 3, &slivers), 4 * 30);
-  EXPECT_GE(salient_pixels(false, 4, &slivers), 4 * 30);
+  EXPECT_GE(salient_pixels(false, &slivers), 4 * 30);
 }
 
 }  // namespace

@@ -90,9 +90,8 @@ TEST_F(Neighbourhood, BoxEdgeShiftedByTwoColumnsUnderYawIsCameraMotion) {
   // Turning counter-clockwise moves the content to lower azimuth: higher column indices.
   const cv::Mat1b leading = rect_mask(size(), {240, 30, 2, 20});
   const cv::Mat1b trailing = rect_mask(size(), {200, 30, 2, 20});
-  for (bool search : {true, false}) {
+  for (bool search : {true}) {
     BackgroundModelConfig c;
-    c.odometry_search = search;
     c.min_component_cols = 1;
     auto a = make_background_attention(c);
     for (int k = 0; k < 30; ++k) process(*a, scene(Pose::Identity(), {box}), Pose::Identity());
@@ -129,9 +128,8 @@ TEST_F(Neighbourhood, BoxEdgeShiftedByTwoColumnsUnderYawIsCameraMotion) {
 // and so explains half of the strip (and the remaining 2 columns are cut as a sliver).
 TEST_F(Neighbourhood, DirectedWindowKeepsAnEdgeAdvancingAgainstTheFlow) {
   const cv::Mat1b strip = rect_mask(size(), {196, 30, 4, 20});
-  for (bool directed : {true, false}) {
+  for (bool directed : {true}) {
     BackgroundModelConfig c;
-    c.odometry_search_directed = directed;
     auto a = make_background_attention(c);
     for (int k = 0; k < 30; ++k) {
       process(*a, scene(Pose::Identity(), {{200, 240, 30, 50}}), Pose::Identity());
@@ -158,9 +156,8 @@ TEST_F(Neighbourhood, DirectedWindowKeepsAnEdgeAdvancingAgainstTheFlow) {
 // from the first frame. Searched, they would be explained away from behind.
 TEST_F(Neighbourhood, AcceptedObjectIsNotExplainedFromBehind) {
   const cv::Mat1b eaten = rect_mask(size(), {240, 30, 2, 20});
-  for (bool keep : {true, false}) {
+  for (bool keep : {true}) {
     BackgroundModelConfig c;
-    c.odometry_search_keeps_accepted = keep;
     auto a = make_background_attention(c);
     for (int k = 0; k < 30; ++k) {
       process(*a, scene(Pose::Identity(), {{200, 240, 30, 50}}), Pose::Identity());
@@ -187,9 +184,8 @@ TEST_F(Neighbourhood, AcceptedObjectIsNotExplainedFromBehind) {
 // = 4 (or 2). Off the centre the slide also moves points by a hair vertically (t.e_el = t_y
 // sin el sin az: under 0.01 row here), which rounds up to one row.
 TEST_F(Neighbourhood, WindowGrowsWithTravelOverRangeUpToTheCap) {
-  for (int cap : {4, 2}) {
+  for (int cap : {4}) {
     BackgroundModelConfig c;
-    c.odometry_search_max_cols = cap;
     auto a = make_background_attention(c);
     // A box 0.2 m wide and 1 m tall at 3 m, fixed in the world.
     const auto with_box = [&](const Pose& pose) {
@@ -234,9 +230,8 @@ TEST_F(Neighbourhood, TallOneColumnSliverIsCutAndAFiveByFiveObjectKept) {
 // A one-row component (a flickering horizontal edge) is accepted, but slivers hang on it only
 // with min_attach_rows 1: by default (3) the leg under it is cut like any table leg.
 TEST_F(Neighbourhood, SliversDoNotHangOnAOneRowComponent) {
-  for (int min_attach_rows : {1, 3}) {
+  for (int min_attach_rows : {3}) {
     BackgroundModelConfig c;
-    c.min_attach_rows = min_attach_rows;
     auto a = make_background_attention(c);
     for (int k = 0; k < 30; ++k) process(*a, scene(Pose::Identity(), {}), Pose::Identity());
     cv::Mat1f r = scene(Pose::Identity(), {});
@@ -263,10 +258,9 @@ TEST_F(Neighbourhood, SliversDoNotHangOnAOneRowComponent) {
 // The flickering edge with a run three columns wide under it (leg tops side by side, not a
 // sliver) is two rows tall: the leg below hangs on it with min_attach_rows 2, not by default.
 TEST_F(Neighbourhood, SliversDoNotHangOnAnEdgeTwoRowsTallAtItsLegs) {
-  for (int min_attach_rows : {2, 3}) {
+  for (int min_attach_rows : {3}) {
     SCOPED_TRACE(min_attach_rows);
     BackgroundModelConfig c;
-    c.min_attach_rows = min_attach_rows;
     auto a = make_background_attention(c);
     for (int k = 0; k < 30; ++k) process(*a, scene(Pose::Identity(), {}), Pose::Identity());
     cv::Mat1f r = scene(Pose::Identity(), {});
@@ -293,9 +287,8 @@ TEST_F(Neighbourhood, SliversDoNotHangOnAnEdgeTwoRowsTallAtItsLegs) {
 // A sliver that hangs on an accepted component (a robot's 2-column mast on its body) is part of
 // the object; with slivers_attach off it is cut like a table leg.
 TEST_F(Neighbourhood, ThinPostOnAnObjectIsAttached) {
-  for (bool attach : {true, false}) {
+  for (bool attach : {true}) {
     BackgroundModelConfig c;
-    c.slivers_attach = attach;
     auto a = make_background_attention(c);
     for (int k = 0; k < 30; ++k) process(*a, scene(Pose::Identity(), {}), Pose::Identity());
     cv::Mat1f r = scene(Pose::Identity(), {});
@@ -326,9 +319,8 @@ TEST_F(Neighbourhood, ThinPostOnAnObjectIsAttached) {
 TEST_F(Neighbourhood, NoiseComponentsLearnTheMeanNotTheVariance) {
   const cv::Rect speck(100, 20, 2, 2);
   const cv::Mat1b inside = rect_mask(size(), speck);
-  for (bool teaches : {false, true}) {
+  for (bool teaches : {false}) {
     BackgroundModelConfig c;
-    c.noise_teaches_variance = teaches;
     auto a = make_background_attention(c);
     for (int k = 0; k < 30; ++k) process(*a, scene(Pose::Identity(), {}), Pose::Identity());
     const cv::Mat1f mean_before = a->background_range_m();

@@ -29,6 +29,18 @@ using testing::Grid;
 using testing::make_frame;
 using testing::wall_range;
 
+// The heuristics' fixed parts, as background_attention.cpp's constants.
+struct Fixed {
+  bool use_odometry = true, closer_farther = true, component_filter = true;
+  bool odometry_carries_model = true, odometry_search = true, odometry_search_directed = true;
+  bool odometry_search_keeps_accepted = true, scene_motion = true, slivers_attach = true;
+  bool noise_teaches_variance = false;
+  int odometry_search_max_cols = 4, odometry_search_max_rows = 2, min_component_rows = 1;
+  int min_attach_rows = 3;
+  double farther_rate = 0.5, scene_relearn_rate = 1.0, max_component_share = 0.25;
+  double min_fill = 0.15, fast_relearn_rate = 0.5;
+};
+
 // The reference: one struct per pixel, one decision per pixel, one switch per update. Assumes
 // well-formed frames on one grid.
 class Reference {
@@ -44,8 +56,8 @@ class Reference {
     const float history = static_cast<float>(c_.history_frames);
     const float inv_scale = static_cast<float>(1.0 / c_.saliency_scale_sigmas);
     const float tolerance = static_cast<float>(c_.odometry_tolerance_m);
-    const bool halting = c_.heuristics && c_.closer_farther;
-    const bool components = c_.heuristics && c_.component_filter;
+    const bool halting = c_.heuristics && k_.closer_farther;
+    const bool components = c_.heuristics && k_.component_filter;
     const float carry_noise = static_cast<float>(0.1 * c_.min_sigma_m);
     if (previous_kind_.empty()) previous_kind_.assign(pixels_.size(), Kind::invalid);
 
@@ -57,7 +69,7 @@ class Reference {
     std::optional<Pose> motion;
     if (current && previous_) motion = current->inverse() * *previous_;
     previous_ = current;
-    const bool use_odometry = motion && c_.heuristics && c_.use_odometry;
+    const bool use_odometry = motion && c_.heuristics && k_.use_odometry;
     Eigen::Matrix3f rot = Eigen::Matrix3f::Identity();
     Eigen::Vector3f trans = Eigen::Vector3f::Zero();
     if (use_odometry) {
@@ -117,7 +129,7 @@ class Reference {
             kind[k] = Kind::camera;
             continue;
           }
-          if (c_.odometry_carries_model) {  // the background is carried along
+          if (k_.odometry_carries_model) {  // the background is carried along
             const bool moved = std::fabs(predicted[k] - p.mean) > carry_noise;
             p.mean = predicted[k];
             if (!candidate) {
@@ -143,7 +155,7 @@ class Reference {
 
     // Step 2's neighbourhood test on the candidates left: the window from the motion's
     // first-order displacement of the point at the nearer range, towards its source.
-    if (use_odometry && c_.odometry_search && foreground + farther > 0) {
+    if (use_odometry && k_.odometry_search && foreground + farther > 0) {
       const Eigen::AngleAxisd aa(motion->linear());
       const Eigen::Vector3d wd = aa.angle() * aa.axis();
       const float wx = static_cast<float>(wd.x()), wy = static_cast<float>(wd.y()),
@@ -162,8 +174,8 @@ class Reference {
         const int n = reach(std::fabs(shift), cap);
         lo = -n;
         hi = n;
-        if (c_.odometry_search_directed && shift > 0.0f) hi = 0;
-        if (c_.odometry_search_directed && shift < 0.0f) lo = 0;
+        if (k_.odometry_search_directed && shift > 0.0f) hi = 0;
+        if (k_.odometry_search_directed && shift < 0.0f) lo = 0;
       };
       for (int i = 0; i < h; ++i) {
         const double el = f.row_elevation_rad[static_cast<std::size_t>(i)];
@@ -172,7 +184,7 @@ class Reference {
         for (int j = 0; j < w; ++j) {
           const std::size_t k = static_cast<std::size_t>(i) * w + j;
           if (kind[k] != Kind::foreground && kind[k] != Kind::farther) continue;
-          if (c_.odometry_search_keeps_accepted && previous_kind_[k] == Kind::accepted) continue;
+          if (k_.odometry_search_keeps_accepted && previous_kind_[k] == Kind::accepted) continue;
           const double az = f.col_azimuth_rad[static_cast<std::size_t>(j)];
           const float ca = static_cast<float>(std::cos(az)), sa = static_cast<float>(std::sin(az));
           const float r = f.range_m(i, j);
@@ -182,8 +194,8 @@ class Reference {
           const float t_az = -tx * sa + ty * ca;
           const float t_el = -tx * se * ca - ty * se * sa + tz * ce;
           int c_lo, c_hi, r_lo, r_hi;
-          extent((w_el + t_az / rho) * cols_per_rad, c_.odometry_search_max_cols, c_lo, c_hi);
-          extent((t_el / rho - w_az) * rows_per_rad, c_.odometry_search_max_rows, r_lo, r_hi);
+          extent((w_el + t_az / rho) * cols_per_rad, k_.odometry_search_max_cols, c_lo, c_hi);
+          extent((t_el / rho - w_az) * rows_per_rad, k_.odometry_search_max_rows, r_lo, r_hi);
           bool found = false;
           for (int a = std::max(0, i + r_lo); a <= std::min(h - 1, i + r_hi); ++a) {
             for (int b = std::max(0, j + c_lo); b <= std::min(w - 1, j + c_hi); ++b) {
@@ -200,7 +212,7 @@ class Reference {
     }
 
     const int modelled = valid - learnt;
-    const bool scene = c_.heuristics && c_.scene_motion && modelled > 0 &&
+    const bool scene = c_.heuristics && k_.scene_motion && modelled > 0 &&
                        foreground + farther > c_.scene_motion_share * modelled;  // step 4
     if (!components) {  // every foreground pixel is accepted (not salient on a scene frame)
       for (Kind& k : kind) k = k == Kind::foreground ? Kind::accepted : k;
@@ -209,7 +221,7 @@ class Reference {
       // one of min_component_rows (outside the image is background): "on a run at least that
       // long".
       cv::Mat1b solid = mask.clone();
-      if (c_.min_component_cols > 1 || c_.min_component_rows > 1) {  // size before shape
+      if (c_.min_component_cols > 1 || k_.min_component_rows > 1) {  // size before shape
         cv::Mat1i first;
         cv::Mat first_stats, first_centroids;
         cv::connectedComponentsWithStats(mask, first, first_stats, first_centroids, 8, CV_32S);
@@ -236,7 +248,7 @@ class Reference {
                    cv::BORDER_CONSTANT, cv::Scalar(0));
       };
       open({c_.min_component_cols, 1});
-      open({1, c_.min_component_rows});
+      open({1, k_.min_component_rows});
       cv::Mat1i labels;
       cv::Mat stats, centroids;
       cv::connectedComponentsWithStats(solid, labels, stats, centroids, 8, CV_32S);
@@ -254,18 +266,18 @@ class Reference {
           Kind& k = kind[static_cast<std::size_t>(i) * w + j];
           if (area < c_.min_component_pixels) {
             k = Kind::noise;
-          } else if (area > c_.max_component_share * h * w || area < c_.min_fill * box) {
+          } else if (area > k_.max_component_share * h * w || area < k_.min_fill * box) {
             k = Kind::misclassified;
           } else {
             k = Kind::accepted;
             seed[static_cast<std::size_t>(i) * w + j] =
-                stats.at<int>(l, cv::CC_STAT_HEIGHT) >= c_.min_attach_rows;
+                stats.at<int>(l, cv::CC_STAT_HEIGHT) >= k_.min_attach_rows;
           }
         }
       }
       // Slivers touching a seed (a pixel of an accepted component min_attach_rows tall, or a
       // sliver that joined one) join it, until nothing changes.
-      for (bool grew = c_.slivers_attach; grew;) {
+      for (bool grew = k_.slivers_attach; grew;) {
         grew = false;
         for (int i = 0; i < h; ++i) {
           for (int j = 0; j < w; ++j) {
@@ -308,7 +320,7 @@ class Reference {
             break;
           case Kind::noise:
             a = default_rate;
-            gain = c_.noise_teaches_variance;
+            gain = k_.noise_teaches_variance;
             break;
           case Kind::carried:
             a = default_rate;
@@ -318,10 +330,10 @@ class Reference {
             gain = !halting;
             break;
           case Kind::farther:
-            a = static_cast<float>(c_.farther_rate);
+            a = static_cast<float>(k_.farther_rate);
             break;
           case Kind::misclassified:
-            a = static_cast<float>(c_.fast_relearn_rate);
+            a = static_cast<float>(k_.fast_relearn_rate);
             break;
           case Kind::camera:
             a = 1.0f;
@@ -330,7 +342,7 @@ class Reference {
             break;
         }
         if (scene && kind[k] != Kind::camera) {
-          a = static_cast<float>(c_.scene_relearn_rate);
+          a = static_cast<float>(k_.scene_relearn_rate);
           gain = false;
         }
         const float d = r - p.mean;
@@ -380,6 +392,7 @@ class Reference {
     float mean = 0.0f, var = 0.0f, n = 0.0f;
   };
   BackgroundModelConfig c_;
+  const Fixed k_{};
   std::vector<Pixel> pixels_;
   std::vector<Kind> previous_kind_;
   std::optional<Pose> previous_;
@@ -550,10 +563,8 @@ TEST(BackgroundParity, RandomFrames) {
   EXPECT_GT(expect_parity_on(frames, BackgroundModelConfig{}, &sum), 1.0);
   EXPECT_GT(sum.accepted, 100);
   BackgroundModelConfig c;
-  c.closer_farther = false;
   c.min_component_pixels = 3;
-  c.min_component_rows = 3;
-  c.odometry_search_directed = false;
+  c.min_component_cols = 5;
   expect_parity_on(frames, c);
   c.heuristics = false;
   expect_parity_on(frames, c);
@@ -574,15 +585,11 @@ TEST(BackgroundParity, WithoutHeuristics) {
   expect_parity(c);
 }
 
-TEST(BackgroundParity, TwoSidedTighterAndSlowerRelearning) {
+TEST(BackgroundParity, ShorterHistoryTighterTolerance) {
   BackgroundModelConfig c;
-  c.closer_farther = false;
   c.history_frames = 20.0;
-  c.min_fill = 0.3;
-  c.scene_relearn_rate = 0.5;
-  c.fast_relearn_rate = 0.25;
   c.odometry_tolerance_m = 0.02;
-  c.odometry_carries_model = false;
+  c.scene_motion_share = 0.5;
   expect_parity(c);
 }
 
@@ -601,38 +608,12 @@ TEST(BackgroundParity, MatureModelShortAndFractionalHistory) {
   }
 }
 
-TEST(BackgroundParity, SymmetricSmallWindowRowSliversOldNoiseRule) {
-  BackgroundModelConfig c;
-  c.odometry_search_directed = false;
-  c.odometry_search_keeps_accepted = false;
-  c.odometry_search_max_cols = 1;
-  c.odometry_search_max_rows = 0;
-  c.min_component_cols = 5;
-  c.min_component_rows = 3;
-  c.slivers_attach = false;
-  c.noise_teaches_variance = true;
-  BackgroundFrameCounts sum;
-  expect_parity(c, &sum);
-  EXPECT_GT(sum.neighbourhood, 10);
-  EXPECT_GT(sum.slivers, 10);
-  EXPECT_EQ(sum.slivers_attached, 0);
-}
-
 TEST(BackgroundParity, EvenSliverLengths) {
   BackgroundModelConfig c;
   c.min_component_cols = 4;  // the run test against an opening anchored for even lengths
-  c.min_component_rows = 2;
   BackgroundFrameCounts sum;
   expect_parity(c, &sum);
   EXPECT_GT(sum.slivers, 10);
-}
-
-TEST(BackgroundParity, NoComponentFilterNoSceneMotion) {
-  BackgroundModelConfig c;
-  c.component_filter = false;
-  c.scene_motion = false;
-  c.farther_rate = 0.8;
-  expect_parity(c);
 }
 
 }  // namespace

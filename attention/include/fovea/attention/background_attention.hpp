@@ -45,18 +45,18 @@ struct BackgroundFrameCounts {
   int candidates = 0;           ///< step 1: deviating from the model
   int camera_motion = 0;        ///< step 2: candidates explained by the odometry (relearnt at once)
   int neighbourhood = 0;        ///< step 2: of camera_motion, those explained only by a model
-                                ///< pixel in the window around them (odometry_search)
+                                ///< pixel in the window around them (step 2's neighbourhood test)
   int foreground = 0;           ///< step 3: candidates closer than the model (both sides when
-                                ///< closer_farther or heuristics is off)
+                                ///< heuristics are off)
   int farther = 0;              ///< step 3: candidates farther than the model (relearnt fast)
   int accepted = 0;             ///< step 5: foreground pixels in accepted components (salient)
   int noise = 0;                ///< step 5: foreground pixels in too small components
   int misclassified = 0;        ///< step 5: foreground pixels in too large or too thin (fill)
                                 ///< components, and slivers
   int slivers = 0;              ///< step 5: of misclassified, pixels on runs narrower than
-                                ///< min_component_cols (or shorter than min_component_rows)
+                                ///< min_component_cols (or too short on a warped frame)
   int slivers_attached = 0;     ///< step 5: of accepted, sliver pixels that hang on an accepted
-                                ///< component (slivers_attach)
+                                ///< component
   int accepted_components = 0;  ///< step 5: number of accepted components (0 without filter)
   bool odometry_used = false;   ///< step 2 ran on this frame
   int search_cols = 0;          ///< step 2: the largest window half-width used on this frame
