@@ -37,10 +37,6 @@ void add_loop_options(CLI::App* command, LoopOptions& options) {
       ->add_option("--refine-margin-deg", c.refine.margin_deg,
                    "zoom refinement: band grown by this beyond the first line off the object")
       ->capture_default_str();
-  command->add_flag_callback(
-      "--refine-centred", [&c] { c.refine.widen_along_object = false; },
-      "zoom refinement: widen a band too short for the optical resolution about "
-      "its centre only, not first along the object's unsalient rest");
   command
       ->add_option("--refine-tolerance-m", c.refine.range_tolerance_m,
                    "zoom refinement: a zoomed sample this close to the object's range sees it")
@@ -48,7 +44,7 @@ void add_loop_options(CLI::App* command, LoopOptions& options) {
   command
       ->add_option("--set", options.set,
                    "NAME=VALUE: any steering parameter (docs/protocol.md, user_input), "
-                   "e.g. attention.background.min_component_rows=2; repeatable")
+                   "e.g. attention.background.min_component_cols=4; repeatable")
       ->allow_extra_args(false);
 }
 

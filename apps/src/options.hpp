@@ -22,7 +22,7 @@ struct LoopOptions {
 /// Registers --attention, --planner, --no-heuristics, --pipeline-depth, --outside-share,
 /// --margin-deg, --threshold, --refine (zoom refinement; --refine-margin-deg,
 /// --refine-tolerance-m) and --set NAME=VALUE (any steering parameter, e.g.
-/// attention.background.min_component_rows=2; repeatable) on `command`, writing into `options`.
+/// attention.background.min_component_cols=4; repeatable) on `command`, writing into `options`.
 void add_loop_options(CLI::App* command, LoopOptions& options);
 
 /// The validated config: --set applied in order, then --no-heuristics (throws ConfigError

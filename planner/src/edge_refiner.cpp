@@ -29,16 +29,9 @@ ParamTable<RefineConfig> RefineConfig::params() {
            "share of the end row's salient columns a line must see"),
       real("margin_deg", &C::margin_deg, closed(0, 5),
            "added beyond the first line off the object, degrees"),
-      flag("widen_along_object", &C::widen_along_object,
-           "a short band grows along the object first"),
-      flag("start_inwards", &C::start_inwards, "a grazed end row starts the walk inwards"),
-      flag("lead_inwards", &C::lead_inwards, "a bound moving inwards gets a negative rate"),
       real("inward_min_rows", &C::inward_min_rows, closed(0, 10),
            "inward moves smaller than this are jitter, map rows"),
-      flag("probe_out_of_lines", &C::probe_out_of_lines,
-           "a walk out of lines hints a probe beyond the band"),
       real("probe_lines", &C::probe_lines, closed(0, 20), "the probe's reach, line spacings"),
-      flag("walk_top_reaches", &C::walk_top_reaches, "a top end with a reach is walked too"),
   };
   return table;
 }
@@ -110,7 +103,6 @@ void EdgeRefiner::observe_uniform(const Frame& uniform, const SaliencyMap& map) 
     // object (a depth step; the floor under a robot's wheels does not make one). Where it does,
     // the object goes on there unsalient: how far, row by row, is the end's reach.
     if (count_object(uniform, outer, end) >= end.need) {
-      if (!config_.widen_along_object) return;
       const int step = top ? -1 : 1;
       int seen = outer;
       while (seen + step >= 0 && seen + step < rows &&
@@ -120,8 +112,9 @@ void EdgeRefiner::observe_uniform(const Frame& uniform, const SaliencyMap& map) 
       const double cell = top ? 0.5 * ref.row_spacing_rad : -0.5 * ref.row_spacing_rad;
       reaches_.push_back(EdgeHint{end.inner_row_rad, end.outer_row_rad,
                                   el[static_cast<std::size_t>(seen)] + cell});
-      // A top reach is walked on to its depth step (RefineConfig::walk_top_reaches).
-      if (!top || !config_.walk_top_reaches) return;
+      // A top reach is walked on to its depth step; a bottom one is not (below a robot the
+      // floor goes on at its range).
+      if (!top) return;
       end.seen_row_rad = el[static_cast<std::size_t>(seen)];
       end.limit_rad = el[static_cast<std::size_t>(seen)] + cell;
     }
@@ -193,7 +186,7 @@ void EdgeRefiner::observe_zoomed(const Frame& zoomed) {
     const double beyond_row = end.top ? el[static_cast<std::size_t>(j)] - end.inner_row_rad
                                       : end.inner_row_rad - el[static_cast<std::size_t>(j)];
     bool sees = count_object(zoomed, j, end) >= end.need;
-    if (!sees && config_.start_inwards && beyond_row > deg_to_rad(kAtRowDeg)) {
+    if (!sees && beyond_row > deg_to_rad(kAtRowDeg)) {
       for (int k = j - step; k >= 0 && k < lines &&
                              std::abs(el[static_cast<std::size_t>(k)] - end.inner_row_rad) <= near;
            k -= step) {
@@ -226,7 +219,7 @@ void EdgeRefiner::observe_zoomed(const Frame& zoomed) {
     // Out of lines with the object still seen beyond the end row: its edge lies further out.
     // A probe a little beyond the last line lets the next band's walk find it.
     const int last_line = next - step;
-    if ((next < 0 || next >= lines) && config_.probe_out_of_lines) {
+    if (next < 0 || next >= lines) {
       const double e_last = el[static_cast<std::size_t>(last_line)];
       const double beyond = end.top ? e_last - end.inner_row_rad : end.inner_row_rad - e_last;
       if (beyond > 0.0 && last_line - step >= 0 && last_line - step < lines) {
@@ -262,8 +255,8 @@ void EdgeRefiner::publish() {
     }
     if (before) {
       double outwards = top ? m.bound_rad - before->bound_rad : before->bound_rad - m.bound_rad;
-      // Inwards only by more than the lines' jitter, and only when leading inwards.
-      if (outwards < 0.0 && (!config_.lead_inwards || -outwards < config_.inward_min_rows * row)) {
+      // Inwards only by more than the lines' jitter.
+      if (outwards < 0.0 && -outwards < config_.inward_min_rows * row) {
         outwards = 0.0;
       }
       m.rate_rad_s = outwards / (m.time_s - before->time_s);

@@ -18,11 +18,8 @@ ParamTable<WtaConfig> WtaConfig::params() {
            "Gaussian smoothing of the per-row maximum, degrees (0: none)"),
       real("threshold", &C::threshold, above(0, 1), "a row scoring below this is not salient"),
       real("margin_deg", &C::margin_deg, closed(0, 30), "band grown by this at each end, degrees"),
-      flag("trim_to_raw", &C::trim_to_raw, "step 4: the band trimmed to the unsmoothed rows"),
       real("outside_share", &C::outside_share, closed(0, 0.9),
            "share of lines spread evenly outside the band"),
-      flag("winner_by_mass", &C::winner_by_mass,
-           "step 3: the run holding the most saliency wins (0: the paper's)"),
   };
   return table;
 }

@@ -241,7 +241,7 @@ void WtaPlanner::plan_into(const SaliencyMap& map, const ScanGeometry& geometry,
       band_reach_.clear();
       weights_.clear();
       for (Run& run : runs_) {
-        if (config_.trim_to_raw) trim_to_raw(run);
+        trim_to_raw(run);
         HintedEnds hinted;
         bands_.push_back(band_of(run, el, margin, half, context.edge_hints, context.target_time_s,
                                  result.refined_ends, hinted));
@@ -252,7 +252,7 @@ void WtaPlanner::plan_into(const SaliencyMap& map, const ScanGeometry& geometry,
     }
   } else if (std::optional<Run> run = winning_run()) {
     // Steps 3-5: the winning run, its band, the lines.
-    if (config_.trim_to_raw) trim_to_raw(*run);
+    trim_to_raw(*run);
     const double half = 0.5 * geometry.fov_v_rad();
     const double margin = deg_to_rad(config_.margin_deg);
     HintedEnds hinted;
@@ -290,7 +290,6 @@ void WtaPlanner::row_bounds(const std::vector<double>& el, double fov_v_rad) {
 
 void WtaPlanner::row_maxima(const cv::Mat1f& saliency) {
   row_max_.resize(static_cast<std::size_t>(saliency.rows));
-  row_sum_.resize(static_cast<std::size_t>(saliency.rows));
   for (int r = 0; r < saliency.rows; ++r) {
     const float* p = saliency[r];
     // `v > m` is false for NaN, so NaN (and anything below 0) counts as 0.
@@ -299,13 +298,6 @@ void WtaPlanner::row_maxima(const cv::Mat1f& saliency) {
       if (p[c] > m) m = p[c];
     }
     row_max_[static_cast<std::size_t>(r)] = std::min(static_cast<double>(m), 1.0);
-    if (config_.winner_by_mass) {
-      double sum = 0.0;
-      for (int c = 0; c < saliency.cols; ++c) {
-        sum += p[c] > 0.0f ? std::min(static_cast<double>(p[c]), 1.0) : 0.0;
-      }
-      row_sum_[static_cast<std::size_t>(r)] = sum;
-    }
   }
 }
 
@@ -345,7 +337,7 @@ std::optional<WtaPlanner::Run> WtaPlanner::winning_run() {
   std::optional<Run> best;
   for (const Run& run : runs_) {
     // Ties: the earlier (upper) run.
-    if (!best || (config_.winner_by_mass ? run.mass > best->mass : run.total > best->total)) {
+    if (!best || run.total > best->total) {
       best = run;
     }
   }
@@ -360,11 +352,10 @@ void WtaPlanner::all_runs(std::vector<Run>& runs) const {
   for (int i = 0; i < static_cast<int>(score_.size()); ++i) {
     const double s = score_[static_cast<std::size_t>(i)];
     if (s >= config_.threshold) {
-      if (!inside) current = Run{i, i, 0.0, 0.0};
+      if (!inside) current = Run{i, i, 0.0};
       inside = true;
       current.last = i;
       current.total += s;
-      if (config_.winner_by_mass) current.mass += row_sum_[static_cast<std::size_t>(i)];
     } else if (inside) {
       runs.push_back(current);
       inside = false;

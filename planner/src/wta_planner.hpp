@@ -31,7 +31,6 @@ class WtaPlanner final : public Planner {
   struct Run {
     int first = 0, last = 0;
     double total = 0.0;  ///< sum of the smoothed row scores
-    double mass = 0.0;   ///< sum of every pixel's saliency over the run's rows
   };
 
   void row_bounds(const std::vector<double>& elevation_rad, double fov_v_rad);
@@ -76,7 +75,7 @@ class WtaPlanner final : public Planner {
   std::vector<int> gap_lines_, band_lines_;
   // Scratch, one entry per map row unless noted.
   std::vector<double> bound_rad_;  // rows + 1 cell boundaries: row i covers [b[i+1], b[i]]
-  std::vector<double> row_max_, row_sum_, score_;
+  std::vector<double> row_max_, score_;
   std::vector<double> padded_;       // rows + 2 radius, reflected border
   std::vector<double> kernel_;       // Gaussian taps, 2 radius + 1
   double kernel_sigma_rows_ = -1.0;  // sigma kernel_ was made for

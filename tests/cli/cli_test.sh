@@ -29,14 +29,14 @@ expect_error "bad frame list" 105 "--frames" "$fovea" preview 0 --frames 0,x
 expect_error "figure frame beyond the sequence" 2 "figure-frame: 40 is beyond robot-crossing's 12 frames" "$fovea" eval 0 --frames 12 --figures "$work/fig" --figure-frame 40
 expect_ok "eval with zoom refinement" "$fovea" eval 0 --frames 12 --refine --flyback-ms 2
 expect_ok "run with zoom refinement" bash -c "'$fovea' run 0 --frames 12 --refine --quiet | grep -q 'zoomed frames with the object'"
-expect_ok "eval with refinement widening about the centre only" "$fovea" eval 4 --frames 12 --refine --refine-centred --flyback-ms 2
+expect_ok "eval with refinement and its margin" "$fovea" eval 4 --frames 12 --refine --refine-margin-deg 0.1 --flyback-ms 2
 expect_error "refinement tolerance out of range" 2 "loop.refine.range_tolerance_m" "$fovea" eval 0 --frames 4 --refine-tolerance-m 0
 expect_ok "eval with surface completion" bash -c "'$fovea' eval 4 --frames 14 --complete --json '$work/complete.json' >/dev/null && grep -q object_saliency '$work/complete.json'"
 expect_error "completion parameter out of range" 2 "attention.completion.max_slope" "$fovea" eval 0 --frames 4 --complete --set attention.completion.max_slope=-1
 expect_error "figure frame without figures" 107 "figure-frame requires --figures" "$fovea" eval 0 --frames 12 --figure-frame 4
-expect_ok "--set before the sources, twice" "$fovea" eval --set attention.background.min_persistent_pixels=6 --set planner.multi.min_outside_share=0.02 0 --frames 12
+expect_ok "--set before the sources, twice" "$fovea" eval --set attention.background.min_component_pixels=10 --set planner.multi.min_outside_share=0.02 0 --frames 12
 expect_error "--set unknown name" 105 "unknown parameter \"no.such\"" "$fovea" eval 0 --frames 12 --set no.such=1
-expect_error "--set out of range" 2 "min_component_rows" "$fovea" run 0 --set attention.background.min_component_rows=0
+expect_error "--set out of range" 2 "min_component_cols" "$fovea" run 0 --set attention.background.min_component_cols=0
 
 echo "$passes passed, $failures failed"
 [[ $failures -eq 0 ]]

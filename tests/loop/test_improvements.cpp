@@ -1,4 +1,4 @@
-// End to end (issue 6): each of fovea's planning improvements beats the paper's method on a
+// End to end: each of fovea's planning improvements beats the paper's method on a
 // built-in scene made for it, measured as the evaluation measures it.
 
 #include <gtest/gtest.h>
@@ -23,18 +23,6 @@ void print_share_and_guaranteed(const eval::RunSummary& base, const eval::RunSum
   std::printf("share %.4f -> %.4f, guaranteed %.3f -> %.3f\n", *base.share_of_potential.mean,
               *better.share_of_potential.mean, base.guaranteed_increase.mean.value_or(0.0),
               better.guaranteed_increase.mean.value_or(0.0));
-}
-
-// Zoom refinement as it was before probes, inward leads, walked top reaches and the lower
-// column share (what the tests of the earlier mechanisms compare on).
-LoopConfig refinement_before_probes() {
-  LoopConfig config;
-  config.refine.enabled = true;
-  config.refine.probe_out_of_lines = false;
-  config.refine.lead_inwards = false;
-  config.refine.walk_top_reaches = false;
-  config.refine.min_column_share = 0.5;
-  return config;
 }
 
 // Two objects at different heights: the paper's planner serves one of them, so the smaller
@@ -98,47 +86,6 @@ TEST(Improvements, ZoomRefinementPutsMoreLinesOnTheCrossingRobot) {
   print_share_and_guaranteed(base, better);
   EXPECT_GT(*better.share_of_potential.mean, *base.share_of_potential.mean + 0.005);
   EXPECT_GE(*better.guaranteed_increase.mean, *base.guaranteed_increase.mean - 0.1);
-}
-
-// The manipulator's moving arm (2-3 deg) is too short for 76 lines at the optical resolution;
-// its turret below, at the same range, is part of the object but does not move in range. With
-// reaches the band grows down the turret instead of half of it into the wall above the arm.
-// (Without reaches, a band whose top an edge hint placed grows down too: the gain is in the
-// frames whose top no hint placed; measured, 45 frames, 0.886 -> 0.905.) On the refinement as it
-// was when widening came: probes, inward leads, top-reach walks and the lower column share
-// place the arm's top on most frames, and pipelined widening then gains 0.2 points (3.3 with
-// immediate steering and a 2 ms flyback, whose timing the sanitizer passes cannot keep).
-TEST(Improvements, WideningAlongTheObjectPutsTheManipulatorsLinesOnItsTurret) {
-  SourceSpec spec = resolve_source("manipulator");
-  spec.scanner.flyback_s = 0.002;
-  LoopConfig centred = refinement_before_probes();
-  centred.refine.widen_along_object = false;
-  LoopConfig along = centred;
-  along.refine.widen_along_object = true;
-  const eval::RunSummary base = run(spec, centred, 45);
-  const eval::RunSummary better = run(spec, along, 45);
-  ASSERT_TRUE(base.share_of_potential.mean && better.share_of_potential.mean);
-  print_share_and_guaranteed(base, better);
-  EXPECT_GT(*better.share_of_potential.mean, *base.share_of_potential.mean + 0.01);
-  EXPECT_GE(*better.guaranteed_increase.mean, *base.guaranteed_increase.mean - 0.05);
-}
-
-// The manipulator's arm rises and falls 3-6 deg/s, faster than an edge hint measured a zoomed
-// frame earlier: a band ended at the arm's last bound ran out of lines as the arm rose (and
-// then fell back to the cell boundary plus 0.4 deg), and stayed above it as it lowered. Probes,
-// inward leads, the lower column share (the tip is narrow) and walking the top past a grazed
-// row follow it.
-TEST(Improvements, ProbesAndInwardLeadsFollowTheManipulatorsArm) {
-  SourceSpec spec = resolve_source("manipulator");
-  spec.scanner.flyback_s = 0.002;
-  const LoopConfig before = refinement_before_probes();
-  LoopConfig now;
-  now.refine.enabled = true;
-  const eval::RunSummary base = run(spec, before, 75);
-  const eval::RunSummary better = run(spec, now, 75);
-  ASSERT_TRUE(base.share_of_potential.mean && better.share_of_potential.mean);
-  print_share_and_guaranteed(base, better);
-  EXPECT_GT(*better.share_of_potential.mean, *base.share_of_potential.mean + 0.003);
 }
 
 // About 39% of the manipulator's ground-truth pixels are its turret, which turns about its own

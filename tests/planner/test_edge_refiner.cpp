@@ -1,4 +1,4 @@
-// Zoom refinement (issue 6): edge hints in the planner, and the EdgeRefiner that measures them
+// Zoom refinement: edge hints in the planner, and the EdgeRefiner that measures them
 // in a zoomed frame; reaches (widening along the object) on both sides. Synthetic frames on the
 // default scanner's uniform grid (80 rows, 0.78125 deg apart): a wall at 10 m, an object at 5 m on
 // rows 30..39, columns 20..50.
@@ -262,16 +262,6 @@ TEST(EdgeRefiner, NoHintsWhenTheZoomedFrameCannotTell) {
   sparse.plan.source_uniform_frame = 6;
   refiner.observe_zoomed(sparse);
   EXPECT_TRUE(refiner.hints().empty()) << "lines too sparse";
-
-  // The walk runs out of lines (the zoomed frame does not reach beyond the top edge) and
-  // probing is off: only the bottom edge.
-  RefineConfig no_probe;
-  no_probe.probe_out_of_lines = false;
-  const EdgeRefiner plain =
-      observed(no_probe, uniform_frame(g, e.top, e.bottom),
-               zoomed_frame(el[30] + deg_to_rad(0.2), e.to, e.top, e.bottom, 0));
-  ASSERT_EQ(plain.hints().size(), 1u) << "only the bottom edge was seen past";
-  EXPECT_NE(find_hint(plain.hints(), el[39], el[40]), nullptr);
 }
 
 TEST(EdgeRefiner, AWalkThatRunsOutOfLinesProbesBeyondTheLastLine) {
@@ -314,10 +304,8 @@ TEST(EdgeRefiner, AnEdgeThatMovesInwardsFarEnoughIsLedInwards) {
   const std::vector<double> el = uniform_rows(g);
   const Edges e = edges(g);
   const double risen = e.bottom + deg_to_rad(0.5);
-  for (const bool inwards : {true, false}) {
-    SCOPED_TRACE(inwards ? "leading inwards" : "not leading inwards");
+  {
     RefineConfig config;
-    config.lead_inwards = inwards;
     EdgeRefiner refiner(config, 0.3);
     refiner.observe_uniform(uniform_frame(g, e.top, e.bottom), object_map(g));
     refiner.observe_zoomed(at_time(zoomed_frame(e.from, e.to, e.top, e.bottom, 0), 1.0));
@@ -327,13 +315,9 @@ TEST(EdgeRefiner, AnEdgeThatMovesInwardsFarEnoughIsLedInwards) {
     refiner.observe_zoomed(at_time(zoomed_frame(e.from, e.to, e.top, risen, 0), 1.08));
     const EdgeHint* second = find_hint(refiner.hints(), el[39], el[40]);
     ASSERT_NE(second, nullptr);
-    if (inwards) {
-      EXPECT_LT(second->rate_rad_s, 0.0);
-      // Outwards for a bottom edge is down: the bound rose, so the rate is its rise, negated.
-      EXPECT_NEAR(second->rate_rad_s, -(second->bound_rad - first_bound) / 0.08, 1e-9);
-    } else {
-      EXPECT_EQ(second->rate_rad_s, 0.0);
-    }
+    EXPECT_LT(second->rate_rad_s, 0.0);
+    // Outwards for a bottom edge is down: the bound rose, so the rate is its rise, negated.
+    EXPECT_NEAR(second->rate_rad_s, -(second->bound_rad - first_bound) / 0.08, 1e-9);
   }
 }
 
@@ -357,10 +341,6 @@ TEST(EdgeRefiner, ATopEndWhoseNextRowGrazesTheObjectIsWalkedPastIt) {
   ASSERT_NE(hint, nullptr);
   EXPECT_GE(hint->bound_rad, top + deg_to_rad(config.margin_deg));
   EXPECT_LE(hint->bound_rad, top + line_step + deg_to_rad(config.margin_deg) + 1e-12);
-
-  config.walk_top_reaches = false;
-  const EdgeRefiner off = observed(config, uniform_frame(g, top, e.bottom), z);
-  EXPECT_EQ(find_hint(off.hints(), el[30], el[29]), nullptr) << "the option off";
 }
 
 // Zoomed lines `spacing_deg` apart, the line nearest row 30 lying `above` degrees above it.
@@ -385,12 +365,6 @@ TEST(EdgeRefiner, AGrazedEndRowStartsTheWalkAtTheLineInwards) {
   ASSERT_NE(hint, nullptr) << "the walk started at the line inwards";
   EXPECT_NEAR(hint->bound_rad, el[30] + deg_to_rad(0.04 + config.margin_deg), 1e-9)
       << "the first line off the object, plus the margin";
-
-  RefineConfig off;
-  off.start_inwards = false;
-  const EdgeRefiner without =
-      observed(off, uniform_frame(g, top, e.bottom), zoomed_about_row_30(g, 0.04, top, e.bottom));
-  EXPECT_EQ(find_hint(without.hints(), el[30], el[29]), nullptr) << "the option off";
 
   // A nearest line at the row (0.008 deg above it) that does not see the object says the
   // row's evidence does not hold there: no hint.
@@ -492,12 +466,6 @@ TEST(EdgeRefiner, AReachFollowsTheUnsalientRestOfTheObject) {
   // Each uniform frame replaces the reaches: the whole object salient leaves none.
   refiner.observe_uniform(uniform_frame(g, e.top, e.bottom), object_map(g));
   EXPECT_TRUE(refiner.reaches().empty());
-
-  RefineConfig off;
-  off.widen_along_object = false;
-  EdgeRefiner plain(off, 0.3);
-  plain.observe_uniform(uniform_frame(g, e.top, e.bottom), map);
-  EXPECT_TRUE(plain.reaches().empty());
 }
 
 // The planner side of the reach: a band too short for its lines grows into it first.

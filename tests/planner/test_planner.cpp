@@ -2,7 +2,7 @@
 // the comments from the default scanner: V = 62.5 deg, N = 80 lines, uniform spacing
 // 0.78125 deg, optical resolution 0.082 deg; the worked examples' WtaConfig (example_config()):
 // sigma 0.8 deg (1.024 rows), threshold 0.3, margin 1.5 deg (wider than the default 0.4 so
-// that margins show clearly in the numbers), trim_to_raw on (a no-op for the flat blobs below).
+// that margins show clearly in the numbers), the trim to unsmoothed rows a no-op for the flat blobs below.
 //
 // The smoothing kernel at sigma 1.024 rows has centre tap w0 ~ 0.386 and sum over one side
 // (1 - w0) / 2 ~ 0.307, next tap w1 ~ 0.24. A blob of value v spanning many rows thus scores
@@ -225,34 +225,6 @@ TEST(WtaPlanner, LargestTotalWinsNotLargestPeak) {
   EXPECT_EQ(r2[1].first.first, 54);
   EXPECT_EQ(r2[1].first.second, 60);
   expect_rows_with_margin(small_wins.regions[0], 55, 59);
-}
-
-TEST(WtaPlanner, WinnerByMassPrefersTheWiderObjectToATallerSliver) {
-  // A sliver one column wide over rows 50..57 at 1.0 (a thin structure the model misregisters)
-  // and an object seven columns wide over rows 20..25 at 1.0. The paper's rule sums the
-  // smoothed row maxima: the sliver's run (about 8 rows of score ~1, plus the leak) beats the
-  // object's (6 rows). By mass the object holds 42 pixels of saliency to the sliver's 8.
-  const ScanGeometry g;
-  SaliencyMap map = uniform_map(g);
-  paint(map, 50, 57, 60, 60, 1.0f);
-  paint(map, 20, 25, 10, 16, 1.0f);
-  const PlanResult paper = wta()->plan(map, g, 1);
-  ASSERT_TRUE(paper.salient);
-  ASSERT_EQ(paper.regions.size(), 1u);
-  EXPECT_NEAR(rad_to_deg(paper.regions[0].top_rad), row_top_deg(50) + 1.5, 1e-9);
-  WtaConfig c = example_config();
-  c.winner_by_mass = true;
-  const PlanResult by_mass = wta(c)->plan(map, g, 2);
-  expect_valid(by_mass, g);
-  ASSERT_EQ(by_mass.regions.size(), 1u);
-  expect_rows_with_margin(by_mass.regions[0], 20, 25);
-  // With the object as tall as the sliver and one column wide too, the topmost wins the tie.
-  map.saliency.setTo(0.0f);
-  paint(map, 50, 57, 60, 60, 1.0f);
-  paint(map, 20, 27, 10, 10, 1.0f);
-  const PlanResult tie = wta(c)->plan(map, g, 3);
-  ASSERT_EQ(tie.regions.size(), 1u);
-  EXPECT_NEAR(rad_to_deg(tie.regions[0].top_rad), row_top_deg(20) + 1.5, 1e-9);
 }
 
 TEST(WtaPlanner, BlobAtTheTopOrBottomStaysInTheField) {
@@ -644,10 +616,6 @@ TEST(WtaPlanner, TrimsTheSmoothedRunToRowsTheObjectReaches) {
   ASSERT_TRUE(trimmed.salient);
   EXPECT_NEAR(rad_to_deg(trimmed.regions[0].top_rad), row_top_deg(30) + 0.4, 1e-9);
   EXPECT_NEAR(rad_to_deg(trimmed.regions[0].bottom_rad), row_bottom_deg(39) - 0.4, 1e-9);
-  c.trim_to_raw = false;
-  const PlanResult untrimmed = wta(c)->plan(map, g, 1);
-  EXPECT_NEAR(rad_to_deg(untrimmed.regions[0].top_rad), row_top_deg(29) + 0.4, 1e-9);
-  EXPECT_NEAR(rad_to_deg(untrimmed.regions[0].bottom_rad), row_bottom_deg(40) - 0.4, 1e-9);
 }
 
 TEST(WtaPlanner, DefaultMarginIsAboutHalfAUniformSpacing) {

@@ -77,12 +77,12 @@ TEST(RuntimeSteering, AttentionParametersAreValidated) {
   in.algorithm = "background";
   in.parameters = {{"attention.background.match_sigmas", 2.5},
                    {"planner.wta.threshold", 0.4},
-                   {"attention.background.component_filter", 0.0}};
+                   {"attention.background.motion_compensation", 1.0}};
   SteeringDecision d = decide_steering(startup, startup, in, g);
   ASSERT_TRUE(d.accepted) << d.reason;
   EXPECT_EQ(d.settings.attention.background.match_sigmas, 2.5);
   EXPECT_EQ(d.settings.planner.wta.threshold, 0.4);
-  EXPECT_FALSE(d.settings.attention.background.component_filter);
+  EXPECT_TRUE(d.settings.attention.background.motion_compensation);
 
   in.parameters = {{"planner.wta.threshold", 1.5}};  // (0, 1]
   d = decide_steering(startup, startup, in, g);
@@ -129,25 +129,25 @@ TEST(RuntimeSteering, AttentionParametersAreValidated) {
 
 TEST(RuntimeSteering, SetParameterSetsOneFieldOrSaysWhyNot) {
   SteeringSettings s;
-  EXPECT_EQ(set_parameter(s, "attention.background.min_persistent_pixels", 6.0), "");
-  EXPECT_EQ(s.attention.background.min_persistent_pixels, 6);
+  EXPECT_EQ(set_parameter(s, "attention.background.min_component_pixels", 6.0), "");
+  EXPECT_EQ(s.attention.background.min_component_pixels, 6);
   EXPECT_EQ(set_parameter(s, "planner.multi.min_outside_share", 0.02), "");
   EXPECT_EQ(s.planner.multi.min_outside_share, 0.02);
-  EXPECT_EQ(set_parameter(s, "attention.background.slivers_attach", 0.0), "");
-  EXPECT_FALSE(s.attention.background.slivers_attach);
-  EXPECT_EQ(set_parameter(s, "planner.wta.winner_by_mass", 1.0), "");
-  EXPECT_TRUE(s.planner.wta.winner_by_mass);
-  EXPECT_EQ(set_parameter(s, "planner.wta.winner_by_mass", 0.5),
-            "planner.wta.winner_by_mass must be 0 or 1");
+  EXPECT_EQ(set_parameter(s, "attention.background.heuristics", 0.0), "");
+  EXPECT_FALSE(s.attention.background.heuristics);
+  EXPECT_EQ(set_parameter(s, "attention.completion.enabled", 1.0), "");
+  EXPECT_TRUE(s.attention.completion.enabled);
+  EXPECT_EQ(set_parameter(s, "attention.completion.enabled", 0.5),
+            "attention.completion.enabled must be 0 or 1");
   const SteeringSettings before = s;
-  EXPECT_EQ(set_parameter(s, "attention.background.min_component_rows", 1.5),
-            "attention.background.min_component_rows must be an integer");
+  EXPECT_EQ(set_parameter(s, "attention.background.min_component_cols", 1.5),
+            "attention.background.min_component_cols must be an integer");
   EXPECT_NE(set_parameter(s, "planner.wta.threshold", std::nan("")).find("not finite"),
             std::string::npos);
   EXPECT_NE(set_parameter(s, "no.such.name", 1.0).find("unknown parameter \"no.such.name\""),
             std::string::npos);
-  EXPECT_EQ(s.attention.background.min_component_rows,
-            before.attention.background.min_component_rows);
+  EXPECT_EQ(s.attention.background.min_component_cols,
+            before.attention.background.min_component_cols);
 }
 
 TEST(RuntimeSteering, TheDocsListIsTheParameterTables) {

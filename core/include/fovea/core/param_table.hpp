@@ -128,7 +128,7 @@ std::string set_by_name(ParamTable<Config> table, Config& config, std::string_vi
 /// default-constructed Config) | meaning. The docs list is this text.
 template <typename Config>
 std::string param_markdown_rows(ParamTable<Config> table, std::string_view prefix) {
-  const Config defaults{};
+  static const Config defaults{};
   std::ostringstream out;
   for (const Param<Config>& p : table) {
     out << "| `" << prefix << p.name << "` | ";

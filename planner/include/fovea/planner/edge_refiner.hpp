@@ -35,11 +35,11 @@
 // step of more than half a row (the lines there are too sparse to locate the edge better than
 // the uniform rows), or goes more than half a row beyond the next row (beyond the reach's last
 // row, for a walked top reach). A walk that runs out of lines beyond the end row makes a probe
-// (RefineConfig::probe_out_of_lines).
+// hint (probe_lines beyond the last line).
 //
 // Widening along the object: an end whose next row beyond does see the object (no depth step:
 // the object goes on there, unsalient, as a manipulator's turret does under its moving arm)
-// is not refined (a top end is walked past its reach, RefineConfig::walk_top_reaches); the rows
+// is not refined (a top end is walked past its reach); the rows
 // on from it that see the object are its reach (reaches(), PlanContext::reach_hints). When the band
 // is too short for its lines at the optical resolution, it grows into the reach first rather than
 // about its centre.
@@ -70,33 +70,15 @@ struct RefineConfig {
   /// left as well as those it reached, and an arm narrows towards its tip.
   double min_column_share = 0.1;
   double margin_deg = 0.05;  ///< added beyond the first line off the object, [0, 5]
-  /// Widening along the object: where the row beyond a run end still sees the object (no
-  /// depth step), the rows on from there that see it are the end's reach (reaches()), which a
-  /// band too short for the optical resolution grows into first. false: no reaches.
-  bool widen_along_object = true;
-  /// When the line nearest an end row lies beyond the row (by more than 0.01 deg) and does not
-  /// see the object (the row's beam grazed the edge), the walk starts at the nearest line
-  /// inwards that does, within a quarter row of the end row. false: no hint then.
-  bool start_inwards = true;
-  /// Leading inwards: a bound that moved inwards since the zoomed frame before by at least
-  /// inward_min_rows map rows gets a negative rate (a lowering arm's top), and the planner moves
-  /// it inwards as it moves others outwards; a smaller inward change is the lines' own jitter
-  /// (rate 0). false: rates are never negative.
-  bool lead_inwards = true;
+  /// A bound that moved inwards since the zoomed frame before by at least this many map rows
+  /// gets a negative rate (a lowering arm's top); a smaller inward change is the lines' jitter.
   double inward_min_rows = 0.3;  ///< [0, 10]
-  /// Probing: when the walk runs out of lines (the object seen up to the band's last line,
-  /// beyond the end row, so its edge lies further out), the hint is that line plus probe_lines
-  /// of the frame's line spacings plus margin_deg, so that the next band has lines beyond where
-  /// the object was last seen and its walk can find the edge. false: no hint then.
-  bool probe_out_of_lines = true;
+  /// When the walk runs out of lines (the object seen up to the band's last line), the hint is
+  /// that line plus this many of the frame's line spacings plus margin_deg: a probe beyond.
   double probe_lines = 1.0;  ///< [0, 20]
-  /// A top end with a reach (its next row still sees the object: a robot's top just above a
-  /// row, which the row's beam grazed) is walked too, up to half a row beyond the reach's last
-  /// row, and a first line off the object counts only beyond that row. Bottom ends with a
-  /// reach are not: below a robot the floor continues at its range, and a robot's lower body
-  /// steps in range above its wheels (measured on a trial build: robot-approach's guaranteed
-  /// increase 5.3 -> 4.4). false: no top reach is walked.
-  bool walk_top_reaches = true;
+  // Always on: a band too short for the optical resolution grows along the object first
+  // (reaches()); a grazed end row starts the walk at the nearest inward line that sees the
+  // object; a top end with a reach is walked up to half a row beyond the reach's last row.
   /// The parameters: names, ranges and meanings (validate(), --set and the docs list).
   static ParamTable<RefineConfig> params();
   void validate() const;  ///< throws ConfigError("loop.refine.<field>", ...)

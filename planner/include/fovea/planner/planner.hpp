@@ -31,7 +31,7 @@ namespace fovea::planner {
 ///     and the one with the largest sum of smoothed scores wins (ties: the topmost);
 ///  4. the band is the winning rows' span (each row covers half the distance to its neighbours
 ///     above and below), trimmed at both ends to the first and last rows whose UNSMOOTHED
-///     maximum reaches the threshold (trim_to_raw: smoothing decides which region wins, but it
+///     maximum reaches the threshold (smoothing decides which region wins, but it
 ///     spreads the score onto neighbouring rows the object does not reach), then grown by
 ///     margin_deg at both ends and clipped to the field;
 ///  5. round((1 - outside_share) N) lines go uniformly into the band, the rest uniformly into
@@ -58,14 +58,7 @@ struct WtaConfig {
   /// line spacing (0.78 deg / 2), so that an object edge anywhere between the last salient row
   /// and the first non-salient one is still covered.
   double margin_deg = 0.4;
-  bool trim_to_raw = true;            ///< step 4's trim (false: the smoothed run's span)
-  double outside_share = 0.0;         ///< share of lines spread evenly outside the band, [0, 0.9]
-  /// Step 3's winner (fovea's option; false: the paper's). true: the candidate run holding the
-  /// most saliency, every pixel's saliency summed over the run's rows, so that a thin tall
-  /// sliver (a row maximum of 1 on every row, one pixel wide) does not beat a wider object.
-  /// The runs themselves are found as the paper's; ties go to the topmost. The multi planner's
-  /// weights stay the smoothed totals.
-  bool winner_by_mass = false;
+  double outside_share = 0.0;  ///< share of lines spread evenly outside the band, [0, 0.9]
   /// The parameters: names, ranges and meanings (validate(), --set and the docs list).
   static ParamTable<WtaConfig> params();
   void validate() const;  ///< throws ConfigError("planner.wta.<field>", ...)
