@@ -1,4 +1,4 @@
-// Issue 5's benchmarks: receiver, attention (heuristics on / off) at three sizes, planner, the
+// The benchmarks: receiver, attention (heuristics on / off) at three sizes, planner, the
 // in-process loop with and without ray casting, and OpenCV's subtractors on the same frames.
 // Single thread (cv::setNumThreads(1)). Run in a Release build, e.g.
 //   build/benchmarks/bench_fovea --benchmark_repetitions=5 --benchmark_report_aggregates_only

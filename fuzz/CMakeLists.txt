@@ -1,4 +1,4 @@
-# libFuzzer targets (issue 8). Built only with -DFOVEA_BUILD_FUZZERS=ON and clang, in a build
+# libFuzzer targets. Built only with -DFOVEA_BUILD_FUZZERS=ON and clang, in a build
 # whose CMAKE_CXX_FLAGS instrument the libraries for coverage and the sanitizers, e.g.
 #   -DCMAKE_CXX_COMPILER=clang++-14
 #   -DCMAKE_CXX_FLAGS="-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=all"

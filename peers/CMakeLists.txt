@@ -1,4 +1,4 @@
-# OpenCV's background subtractors behind fovea's Attention interface (issue 5's peers).
+# OpenCV's background subtractors behind fovea's Attention interface.
 # bgsegm (MOG, CNT, GSOC) comes from libopencv-contrib-dev; without it only MOG2 and KNN exist.
 # workload.hpp: the benchmark workload (recorded scenes, replay, upscaled frames).
 fovea_add_module(NAME peers PUBLIC_DEPS fovea::attention fovea::loop PRIVATE_DEPS opencv_video opencv_imgproc)

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Sanitizer passes of the test suite (issue 8):
+# Sanitizer passes of the test suite:
 #   1. AddressSanitizer + UndefinedBehaviorSanitizer: the whole suite (every CTest test,
 #      the CLI end-to-end test included), in build-asan/;
 #   2. ThreadSanitizer: the runtime's and the protocol's tests, in build-tsan/.

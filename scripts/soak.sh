@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Soak run (issue 8): sensor, node and two robot clients on loopback for a bounded time at an
+# Soak run: sensor, node and two robot clients on loopback for a bounded time at an
 # accelerated clock; one client is slow (SIGSTOPped for 1.5 s of every 2 s, so it reads in
 # bursts, more than its queue and the socket buffers hold, and the node must drop frames for it). Samples each program's resident memory
 # (VmRSS in /proc/<pid>/status) every few seconds, prints the figures, and fails when

@@ -1,4 +1,4 @@
-# The live viewer (issue 7): HTTP + WebSocket server on Boost.Beast (header-only; Boost.Asio),
+# The live viewer: HTTP + WebSocket server on Boost.Beast (header-only; Boost.Asio),
 # the page embedded into the library at build time.
 find_package(Boost 1.74 REQUIRED)
 fovea_add_module(NAME viewer

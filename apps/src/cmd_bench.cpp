@@ -1,4 +1,4 @@
-// `fovea bench`: issue 5's figures in one run. Every stage's time per frame (median, p99) for
+// `fovea bench`: the benchmark figures in one run. Every stage's time per frame (median, p99) for
 // fovea and, for attention, OpenCV's subtractors on the same frames, the machine, and the
 // peers' quality on the built-in scenes' uniform frames with ground truth. One thread
 // (cv::setNumThreads(1)). docs/benchmarks.md explains the workload.
@@ -459,7 +459,7 @@ void run_bench(const BenchOptions& o) {
                               {"frames", q.object.size()}};
   }
 
-  // Targets (issue 5).
+  // Targets.
   const Row& att = rows[1];
   const Row& recv = rows[0];
   const Row* plan_row = nullptr;
@@ -512,7 +512,7 @@ void run_bench(const BenchOptions& o) {
                        m + " ns/px (" + fmt(growth, "%.2f") + "x)"});
   }
   std::printf(
-      "\nTargets (issue 5), judged on the thread's CPU time (a loaded shared machine "
+      "\nTargets, judged on the thread's CPU time (a loaded shared machine "
       "preempts the wall clock; on a quiet one they agree)\n\n| target | met | "
       "measured |\n|---|---|---|\n");
   nlohmann::json jt = nlohmann::json::array();
@@ -555,7 +555,7 @@ void run_bench(const BenchOptions& o) {
 void add_bench_command(CLI::App& app) {
   auto options = std::make_shared<BenchOptions>();
   auto* cmd = app.add_subcommand(
-      "bench", "time every stage against OpenCV's background subtractors (issue 5's table)");
+      "bench", "time every stage against OpenCV's background subtractors (the benchmark table)");
   cmd->add_flag("--quick", options->quick,
                 "scene 0, 24 frames, one repetition, no 1 Mpx size (a smoke test)");
   cmd->add_option("--repeat", options->repeat, "repetitions (default 5, 1 with --quick)")

@@ -91,7 +91,7 @@ void run_demo(const DemoOptions& o) {
   const std::string table = eval::table2_markdown(results);
   const std::string timing = eval::timing_markdown(results);
 
-  // The ablation (issue 6): the paper's method, each improvement alone, all together, on the
+  // The ablation: the paper's method, each improvement alone, all together, on the
   // five paper scenes and two-robots, with a flyback on every row's scanner (the window that
   // immediate steering needs; the same scanner for every row).
   std::string ablation;

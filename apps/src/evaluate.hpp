@@ -52,7 +52,7 @@ void add_improvement_options(CLI::App* command, loop::LoopConfig& config,
 /// steering name).
 void apply_improvement_options(const ImprovementOptions& options, loop::LoopConfig& config);
 
-/// One row of the ablation (issue 6): a named loop configuration.
+/// One row of the ablation: a named loop configuration.
 struct AblationVariant {
   std::string name;         ///< e.g. "paper", "+prediction", "all"
   std::string description;  ///< what differs from the paper's method

@@ -225,7 +225,7 @@ std::optional<std::vector<ElevationInterval>> Scene::moving_extent(double time_s
                    [](const CompiledObject& o) { return o.moving; });
 }
 
-// Added with issue 6 (per-object evaluation): moving_extent per ground-truth id.
+// Per-object evaluation: moving_extent per ground-truth id.
 std::optional<std::vector<ObjectExtent>> Scene::moving_extents_by_object(double time_s,
                                                                          std::uint32_t /*frame*/,
                                                                          double fov_h_rad,

@@ -1,4 +1,4 @@
-// The three programs as separate processes (issue 4's integration test): `fovea sensor`,
+// The three programs as separate processes: `fovea sensor`,
 // `fovea node` and `fovea client` on ephemeral loopback ports, 240 frames at an accelerated
 // clock. Checks what the in-process integration test checks, through the programs' own exit
 // codes, output and --stats-json files: plans reach the sensor before their slots (every plan

@@ -85,7 +85,7 @@ TEST(EndToEnd, ZoomedFramesPutMostLinesOnTheObject) {
 namespace fovea::loop {
 namespace {
 
-// Immediate steering (issue 6). The window is the flyback plus the idle end of the frame:
+// Immediate steering. The window is the flyback plus the idle end of the frame:
 // flyback 2 ms -> 76 lines of 0.5 ms in 40 ms, window 40 - 38 = 2 ms; flyback 30 ms -> 20
 // lines, window 30 ms.
 TEST(ImmediateSteering, WindowIsTheFlybackAndTheIdleEndOfTheFrame) {

@@ -1,4 +1,4 @@
-// Fault injection on the robot link (issue 8): a FaultProxy between the node's client port and
+// Fault injection on the robot link: a FaultProxy between the node's client port and
 // a robot client corrupts, truncates and duplicates range frames, stalls the client's reader,
 // and cuts the connection in the middle of a frame. For each: the client counts and names what
 // it rejected, the node's books balance (offered = delivered + dropped + discarded), and the

@@ -1,5 +1,5 @@
 #pragma once
-// A fault-injecting TCP proxy for the runtime tests (issue 8): it sits between a server (the
+// A fault-injecting TCP proxy for the runtime tests: it sits between a server (the
 // sensor, or the node's client port) and the peer that connects to it (the node, or a robot
 // client), on loopback, and tampers with the messages the server sends, one framed message at a
 // time: corrupts, truncates, drops, duplicates, reorders (swaps with the next) or rewrites them

@@ -1,4 +1,4 @@
-// Security basics (issue 8): every listener binds 127.0.0.1 unless told otherwise (checked in
+// Security basics: every listener binds 127.0.0.1 unless told otherwise (checked in
 // the kernel's socket table, not only in the config), every message has a size limit that
 // closes the connection, a second controller is refused, and names that arrive from the network
 // are data, never a format string. Loopback only, bounded waits.

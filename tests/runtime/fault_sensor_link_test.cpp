@@ -1,4 +1,4 @@
-// Fault injection on the sensor link (issue 8): a FaultProxy between the sensor and the node
+// Fault injection on the sensor link: a FaultProxy between the sensor and the node
 // truncates, duplicates and reorders sample batches, delays and stalls the stream, cuts the
 // connection in the middle of a message, and rewrites messages with NaN / infinite poses and
 // timestamps that go backwards or jump. For each: no crash, no hang, the error is counted and

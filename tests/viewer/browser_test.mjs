@@ -1,4 +1,4 @@
-// Browser test of the live viewer (issue 7): starts `fovea run --http 127.0.0.1:0` on a built-in
+// Browser test of the live viewer: starts `fovea run --http 127.0.0.1:0` on a built-in
 // scene, opens the page in headless Debian chromium (playwright-core, system browser), checks
 // that images and plots update, pauses, changes controls and sees them acknowledged and in
 // effect, steps, resumes, and saves a screenshot. Every wait is bounded.

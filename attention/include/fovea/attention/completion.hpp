@@ -1,5 +1,5 @@
 #pragma once
-// Surface completion (issue 6): a salient region grown over the surface it belongs to.
+// Surface completion: a salient region grown over the surface it belongs to.
 //
 // Motion attention marks the pixels whose range changed. Parts of a moving object whose range
 // does not change are not marked: a cylinder turning about its own axis (the manipulator's
@@ -52,16 +52,14 @@ struct CompletionConfig {
   /// (surfaces inclined more than 45 deg to the line of sight stop the growth), allowed
   /// [0, 100].
   double max_slope = 1.0;
-  /// Range noise allowance of a step between neighbours, metres, default 0.03 (1.8 sigma of
-  /// the difference of two readings with the scenes' 12 mm noise; measured, 0.05 gave 0.7-0.9
-  /// points less share of potential on robot-approach and two-robots), allowed [0, 10].
+  /// Range noise allowance of a step between neighbours, metres, default 0.03 (about 1.8
+  /// sigma of the difference of two readings with the scenes' 12 mm noise), allowed [0, 10].
   double step_noise_m = 0.03;
   /// A grown pixel's range is within this of its seed's, metres, default 0.5, allowed
   /// (0, 100].
   double max_range_spread_m = 0.5;
   /// Pixels grown at most, as a multiple of the seeds' count. Unitless, default 2 (an object
-  /// two thirds of which did not move; measured on the six built-in scenes, 1 and 3 give the
-  /// same shares within 0.2 points: the other tests bind first), allowed [0, 100].
+  /// two thirds of which did not move), allowed [0, 100].
   double max_growth = 2.0;
   /// Seeds come from 8-connected salient components at least this many rows tall. Rows,
   /// default 2, allowed [1, 1e6].

@@ -1,5 +1,5 @@
 #pragma once
-// Motion compensation of a per-pixel range model (issue 6): carries a model learnt on a frame's
+// Motion compensation of a per-pixel range model: carries a model learnt on a frame's
 // grid into the viewpoint of the next frame, given the sensor's motion between them
 // (current_from_previous, from odometry). Used by the "background" algorithm when
 // BackgroundModelConfig::motion_compensation is on ("background-mc"); public so that its

@@ -1,5 +1,5 @@
 #pragma once
-// Task-driven attention (paper Section 1.1.3, issue 6): saliency from the geometry of a single
+// Task-driven attention (paper Section 1.1.3): saliency from the geometry of a single
 // frame rather than from motion, and a fusion of several attention maps. Each is an Attention
 // chosen by name through make_attention ("depth-edges", "normals", "fusion"); docs/attention.md
 // says when to use which and what each costs against the 50 ms budget.

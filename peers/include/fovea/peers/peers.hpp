@@ -1,7 +1,7 @@
 #pragma once
 // Peers: OpenCV's background subtractors behind fovea's Attention interface, so that they run
-// on the same range frames as fovea's background model and are scored by the same metrics
-// (issue 5). A peer's foreground mask is its saliency: 1 where the subtractor says foreground
+// on the same range frames as fovea's background model and are scored by the same metrics.
+// A peer's foreground mask is its saliency: 1 where the subtractor says foreground
 // (mask value 255), 0 elsewhere, shadows (MOG2 / KNN mask value 127) counted as not moving.
 //
 // Algorithms (peer_algorithms() lists those built in):

@@ -1,5 +1,5 @@
 #pragma once
-// The benchmark workload of issue 5: the same frames for fovea and for every peer. Used by
+// The benchmark workload: the same frames for fovea and for every peer. Used by
 // benchmarks/bench_fovea.cpp and `fovea bench`; pure (no files, no threads).
 //
 //  - record_scene(): runs the shipped loop (loop::FoveationLoop with the given config, the

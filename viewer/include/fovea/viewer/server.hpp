@@ -1,5 +1,5 @@
 #pragma once
-// The live viewer's server (issue 7): HTTP for the page's own files and a WebSocket at /ws that
+// The live viewer's server: HTTP for the page's own files and a WebSocket at /ws that
 // sends the latest Snapshot (binary, snapshot.hpp) and receives control requests (small JSON
 // text messages, docs/viewer.md "Controls"). Built on Boost.Beast; its one I/O thread is
 // private to the server.
