@@ -13,15 +13,20 @@ endfunction()
 # headers in <m>/include/fovea/<m>/.
 function(fovea_add_module)
   cmake_parse_arguments(ARG "" "NAME" "PUBLIC_DEPS;PRIVATE_DEPS" ${ARGN})
+  if(NOT ARG_NAME)
+    message(FATAL_ERROR "fovea_add_module: NAME is missing (in ${CMAKE_CURRENT_SOURCE_DIR})")
+  endif()
   file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
   if(NOT sources)
-    message(STATUS "fovea: module ${ARG_NAME} has no sources yet, skipped")
-    return()
+    message(FATAL_ERROR "fovea: module ${ARG_NAME} has no sources in "
+                        "${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp")
   endif()
+  # A fovea dependency must be defined first: add_subdirectory order in CMakeLists.txt is the
+  # layering, lower modules before the ones that use them.
   foreach(dep ${ARG_PUBLIC_DEPS} ${ARG_PRIVATE_DEPS})
     if(dep MATCHES "^fovea::" AND NOT TARGET ${dep})
-      message(STATUS "fovea: module ${ARG_NAME} skipped, ${dep} is not built yet")
-      return()
+      message(FATAL_ERROR "fovea: module ${ARG_NAME} depends on ${dep}, which is not defined "
+                          "yet; add its add_subdirectory() before ${ARG_NAME}'s")
     endif()
   endforeach()
   add_library(fovea_${ARG_NAME} ${sources})

@@ -1,19 +1,28 @@
-# One GoogleTest binary per module folder: tests/<module>/*.cpp -> test_<module>.
-# Tests link every fovea library that exists (they use public headers only) and may use the
-# fixture helpers in tests/support/.
+# One GoogleTest binary per module folder: tests/<module>/*.cpp -> test_<module>, linking only
+# its module's library (and so what that library itself links publicly) plus the fixture modules
+# listed below, so a test that reaches into a module its own does not depend on fails to link.
+# Tests may use the header-only helpers in tests/support/.
 set(fovea_modules core io sensor replay receiver viz attention planner eval loop protocol runtime peers)
-set(fovea_libs "")
-foreach(m ${fovea_modules})
-  if(TARGET fovea_${m})
-    list(APPEND fovea_libs fovea::${m})
-  endif()
-endforeach()
+# Modules a test folder uses to make its data, beyond its own module's dependencies.
+set(fovea_test_fixtures_io nlohmann_json::nlohmann_json)  # writes malformed sequence.json files
+set(fovea_test_fixtures_replay fovea::io)  # records the sequences it replays
+set(fovea_test_fixtures_attention fovea::sensor fovea::receiver)
+# tests/apps drive the fovea binary and read what it writes.
+set(fovea_test_fixtures_apps fovea::io nlohmann_json::nlohmann_json)
 foreach(m ${fovea_modules} apps)
   file(GLOB srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${m}/*.cpp)
-  if(srcs)
-    fovea_add_test(NAME ${m} SOURCES ${srcs} LIBS ${fovea_libs} opencv_imgcodecs)
-    target_compile_definitions(test_${m} PRIVATE FOVEA_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  if(NOT srcs)
+    continue()
   endif()
+  set(libs ${fovea_test_fixtures_${m}})
+  if(NOT m STREQUAL "apps")
+    if(NOT TARGET fovea_${m})
+      message(FATAL_ERROR "tests/${m}: module ${m} is not defined")
+    endif()
+    list(APPEND libs fovea::${m})
+  endif()
+  fovea_add_test(NAME ${m} SOURCES ${srcs} LIBS ${libs} opencv_imgcodecs opencv_imgproc)
+  target_compile_definitions(test_${m} PRIVATE FOVEA_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 endforeach()
 
 # The viewer: its server's GoogleTest binary and the browser test (tests/viewer/).
