@@ -1,9 +1,11 @@
 #include "options.hpp"
 
+#include <algorithm>
 #include <charconv>
 #include <cstdlib>
 #include <sstream>
 
+#include "fovea/core/errors.hpp"
 #include "fovea/runtime/user_input.hpp"
 
 namespace fovea::app {
@@ -63,7 +65,13 @@ loop::LoopConfig loop_config(const LoopOptions& options) {
       throw CLI::ValidationError("--set", "'" + item + "' is not NAME=VALUE with a number");
     }
     const std::string problem = runtime::set_parameter(settings, name, value);
-    if (!problem.empty()) throw CLI::ValidationError("--set", problem);
+    if (problem.empty()) continue;
+    // A known parameter with a bad value is a configuration error; an unknown name is usage.
+    const std::vector<std::string> names = runtime::steering_parameter_names();
+    if (std::find(names.begin(), names.end(), name) != names.end()) {
+      throw ConfigError(name, problem.substr(name.size() + 1));  // problem is "name why"
+    }
+    throw CLI::ValidationError("--set", problem);
   }
   config.attention = settings.attention;
   config.planner = settings.planner;
