@@ -122,7 +122,7 @@ void run_demo(const DemoOptions& o) {
   }
   const std::string method_title = "## Table 2, fovea, method `" + o.loop.method + "`";
 
-  // The ablation (issue 6): the paper's method, each improvement alone, all together, on the
+  // The ablation: the paper's method, each improvement alone, all together, on the
   // five paper scenes and two-robots, with a flyback on every row's scanner (the window that
   // immediate steering needs; the same scanner for every row).
   std::string ablation;

@@ -50,7 +50,7 @@ void add_improvement_options(CLI::App* command, loop::LoopConfig& config,
 /// Applies the options to `config` and validates it (ConfigError).
 void apply_improvement_options(const ImprovementOptions& options, loop::LoopConfig& config);
 
-/// One row of the ablation (issue 6): a named loop configuration.
+/// One row of the ablation: a named loop configuration.
 struct AblationVariant {
   std::string name;         ///< e.g. "paper", "+prediction", "all"
   std::string description;  ///< what differs from the paper's method

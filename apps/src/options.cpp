@@ -1,5 +1,6 @@
 #include "options.hpp"
 
+#include <algorithm>
 #include <charconv>
 #include <cstdlib>
 #include <sstream>
@@ -66,10 +67,6 @@ void add_loop_options(CLI::App* command, LoopOptions& options) {
       ->add_option("--refine-margin-deg", c.refine.margin_deg,
                    "zoom refinement: band grown by this beyond the first line off the object")
       ->capture_default_str();
-  command->add_flag_callback(
-      "--refine-centred", [&c] { c.refine.widen_along_object = false; },
-      "zoom refinement: widen a band too short for the optical resolution about "
-      "its centre only, not first along the object's unsalient rest");
   command
       ->add_option("--refine-tolerance-m", c.refine.range_tolerance_m,
                    "zoom refinement: a zoomed sample this close to the object's range sees it")
@@ -83,7 +80,7 @@ void add_loop_options(CLI::App* command, LoopOptions& options) {
   command
       ->add_option("--set", options.set,
                    "NAME=VALUE: any steering parameter (docs/protocol.md, user_input), "
-                   "e.g. attention.background.min_component_rows=2; repeatable")
+                   "e.g. attention.background.min_component_cols=4; repeatable")
       ->allow_extra_args(false);
 }
 
@@ -120,7 +117,13 @@ loop::LoopConfig loop_config(const LoopOptions& options) {
       throw CLI::ValidationError("--set", "'" + item + "' is not NAME=VALUE with a number");
     }
     const std::string problem = runtime::set_parameter(settings, name, value);
-    if (!problem.empty()) throw CLI::ValidationError("--set", problem);
+    if (problem.empty()) continue;
+    // A known parameter with a bad value is a configuration error; an unknown name is usage.
+    const std::vector<std::string> names = runtime::steering_parameter_names();
+    if (std::find(names.begin(), names.end(), name) != names.end()) {
+      throw ConfigError(name, problem.substr(name.size() + 1));  // problem is "name why"
+    }
+    throw CLI::ValidationError("--set", problem);
   }
   config.attention = settings.attention;
   config.planner = settings.planner;

@@ -41,7 +41,7 @@ struct LoopOptions {
 /// Registers --method, --attention, --planner, --steering, --no-heuristics, --pipeline-depth,
 /// --outside-share, --margin-deg, --threshold, --refine/--no-refine (zoom refinement;
 /// --refine-margin-deg, --refine-tolerance-m), --ego-motion off|auto|scan|refine and --set NAME=VALUE (any steering parameter,
-/// e.g. attention.background.min_component_rows=2; repeatable) on `command`, writing into
+/// e.g. attention.background.min_component_cols=4; repeatable) on `command`, writing into
 /// `options`.
 void add_loop_options(CLI::App* command, LoopOptions& options);
 
