@@ -137,7 +137,7 @@ void run_loop(const RunOptions& o) {
     } else {
       const double mid = 0.5 * (frame.start_time_s + frame.end_time_s);
       const auto extent = spec.world->moving_extent(mid, static_cast<std::uint32_t>(f),
-                                                    g.fov_h_rad(), g.fov_v_rad());
+                                                    g.field());
       char buf[200];
       if (frame.plan_fallback) {
         std::snprintf(buf, sizeof buf, "no plan in time: scanned uniform");
@@ -149,7 +149,7 @@ void run_loop(const RunOptions& o) {
       line = buf;
       if (extent && !extent->empty()) {
         if (const auto inc =
-                eval::frame_rate_increase(frame.row_elevation_rad, *extent, g.fov_v_rad())) {
+                eval::frame_rate_increase(frame.row_elevation_rad, *extent, g.field_band())) {
           char s[160];
           std::snprintf(s, sizeof s, ", increase %.2f of %.2f possible (%.0f%%)", inc->achieved,
                         inc->maximum, 100 * inc->share);

@@ -29,16 +29,16 @@ std::optional<std::string> check_plan(const MirrorPlan& plan, const ScanGeometry
     why << "plan has " << el.size() << " lines, the scanner needs " << geometry.lines_per_frame();
     return why.str();
   }
-  const double half = 0.5 * geometry.fov_v_rad() + 1e-12;
+  const ElevationInterval field = geometry.field_band();
   const double max_step = deg_to_rad(geometry.config().max_line_step_deg);
   for (std::size_t i = 0; i < el.size(); ++i) {
     if (!std::isfinite(el[i])) {
       why << "line " << i << " elevation is not finite";
       return why.str();
     }
-    if (std::abs(el[i]) > half) {
-      why << "line " << i << " elevation " << rad_to_deg(el[i]) << " deg is outside the field +-"
-          << rad_to_deg(0.5 * geometry.fov_v_rad()) << " deg";
+    if (el[i] > field.top_rad + 1e-12 || el[i] < field.bottom_rad - 1e-12) {
+      why << "line " << i << " elevation " << rad_to_deg(el[i]) << " deg is outside the field "
+          << rad_to_deg(field.bottom_rad) << " .. " << rad_to_deg(field.top_rad) << " deg";
       return why.str();
     }
     if (i > 0 && el[i] > el[i - 1]) {

@@ -20,8 +20,8 @@ int whole_ratio(const std::string& field, double numerator, double denominator) 
                                  std::to_string(std::numeric_limits<int>::max()));
   }
   if (rounded < 1.0 || std::abs(ratio - rounded) > 1e-6 * std::max(1.0, ratio)) {
-    throw ConfigError(field, "gives " + std::to_string(ratio) +
-                                 " samples, which must be a whole number >= 1");
+    throw ConfigError(
+        field, "gives " + std::to_string(ratio) + " samples, which must be a whole number >= 1");
   }
   return static_cast<int>(rounded);
 }
@@ -38,6 +38,18 @@ void ScannerConfig::validate() const {
   require_in_half_open("scanner.optical_resolution_deg", optical_resolution_deg, 0.0, 10.0);
   require_in_range("scanner.max_line_step_deg", max_line_step_deg, 0.0, 180.0);
   require_in_range("scanner.flyback_s", flyback_s, 0.0, 1.0);
+  require_in_range("scanner.az_center_deg", az_center_deg, -90.0, 90.0);
+  if (std::abs(az_center_deg) + 0.5 * fov_h_deg > 180.0) {
+    throw ConfigError("scanner.az_center_deg", std::to_string(az_center_deg) +
+                                                   " puts the field (+-fov_h_deg / 2 around it) "
+                                                   "beyond +-180 deg");
+  }
+  require_in_range("scanner.el_center_deg", el_center_deg, -89.0, 89.0);
+  if (std::abs(el_center_deg) + 0.5 * fov_v_deg > 90.0) {
+    throw ConfigError("scanner.el_center_deg", std::to_string(el_center_deg) +
+                                                   " puts the field (+-fov_v_deg / 2 around it) "
+                                                   "beyond +-90 deg");
+  }
   if (flyback_s >= 1.0 / frame_rate_hz) {
     throw ConfigError("scanner.flyback_s", "must be shorter than the frame period");
   }
@@ -75,15 +87,17 @@ ScanGeometry::ScanGeometry(const ScannerConfig& config) : config_(config) {
   config_.validate();
   fov_h_rad_ = deg_to_rad(config_.fov_h_deg);
   fov_v_rad_ = deg_to_rad(config_.fov_v_deg);
+  az_center_rad_ = deg_to_rad(config_.az_center_deg);
+  el_center_rad_ = deg_to_rad(config_.el_center_deg);
   samples_per_frame_ = static_cast<int>(std::round(config_.sample_rate_hz / config_.frame_rate_hz));
   samples_per_line_ =
       static_cast<int>(std::round(config_.sample_rate_hz / (2.0 * config_.mirror_frequency_hz)));
   const int blanked = static_cast<int>(std::round(samples_per_line_ * config_.blanking_share));
   active_samples_ = samples_per_line_ - blanked;
   first_active_ = blanked / 2;
-  lines_per_frame_ = static_cast<int>(std::floor(
-      (1.0 / config_.frame_rate_hz - config_.flyback_s) * 2.0 * config_.mirror_frequency_hz +
-      1e-9));
+  lines_per_frame_ = static_cast<int>(std::floor((1.0 / config_.frame_rate_hz - config_.flyback_s) *
+                                                     2.0 * config_.mirror_frequency_hz +
+                                                 1e-9));
   const double phi_max = 0.5 * kPi * active_samples_ / samples_per_line_;
   amplitude_rad_ = 0.5 * fov_h_rad_ / std::sin(phi_max);
 }
@@ -108,11 +122,11 @@ bool ScanGeometry::sweeps_left_to_right(std::uint64_t frame, int line) const noe
 double ScanGeometry::sample_azimuth_rad(int sample, bool left_to_right) const noexcept {
   const double phi = kPi * (sample + 0.5) / samples_per_line_ - 0.5 * kPi;
   const double s = amplitude_rad_ * std::sin(phi);
-  return left_to_right ? -s : s;
+  return az_center_rad_ + (left_to_right ? -s : s);
 }
 
 double ScanGeometry::uniform_elevation_rad(int row, int rows) const noexcept {
-  return 0.5 * fov_v_rad_ - (row + 0.5) * fov_v_rad_ / rows;
+  return el_center_rad_ + 0.5 * fov_v_rad_ - (row + 0.5) * fov_v_rad_ / rows;
 }
 
 }  // namespace fovea

@@ -64,8 +64,11 @@ void write_figure4(const std::filesystem::path& png, const Figure4Input& in,
   const cv::Mat3b z_int = frame_panel(viz::colorize_intensity(z.intensity, z.valid), z, g);
   const cv::Mat3b z_rng =
       frame_panel(viz::colorize_range(z.range_m, z.valid, in.max_range_m), z, g);
+  // The in-field view is laid out about the field's centre (an off-centre field included).
+  std::vector<double> z_rows_rel = z.row_elevation_rad;
+  for (double& e : z_rows_rel) e -= g.el_center_rad();
   cv::Mat3b z_field = viz::upscale(
-      viz::in_field(viz::colorize_range(z.range_m, z.valid, in.max_range_m), z.row_elevation_rad,
+      viz::in_field(viz::colorize_range(z.range_m, z.valid, in.max_range_m), z_rows_rel,
                     g.fov_v_rad(), u_rng.rows),
       kColFactor, 1);
   // Output rows further than half a uniform spacing from every scanned line were not scanned:
@@ -73,7 +76,7 @@ void write_figure4(const std::filesystem::path& png, const Figure4Input& in,
   const std::vector<double> field_el = viz::field_row_elevations(g.fov_v_rad(), z_field.rows);
   for (int r = 0; r < z_field.rows; ++r) {
     double nearest = g.fov_v_rad();
-    for (double e : z.row_elevation_rad) nearest = std::min(nearest, std::abs(e - field_el[r]));
+    for (double e : z_rows_rel) nearest = std::min(nearest, std::abs(e - field_el[r]));
     if (nearest > 0.5 * g.uniform_spacing_rad()) z_field.row(r).setTo(viz::kBackground);
   }
 

@@ -70,8 +70,17 @@ SegmentationScores segmentation_scores(const cv::Mat1f& saliency, const cv::Mat1
 std::optional<IncreaseScores> frame_rate_increase(const std::vector<double>& line_elevation_rad,
                                                   const std::vector<ElevationInterval>& extent,
                                                   double fov_v_rad) {
-  if (!(std::isfinite(fov_v_rad) && fov_v_rad > 0.0)) {
-    throw std::invalid_argument("frame_rate_increase: fov_v_rad must be finite and > 0");
+  return frame_rate_increase(line_elevation_rad, extent,
+                             ElevationInterval{0.5 * fov_v_rad, -0.5 * fov_v_rad});
+}
+
+std::optional<IncreaseScores> frame_rate_increase(const std::vector<double>& line_elevation_rad,
+                                                  const std::vector<ElevationInterval>& extent,
+                                                  const ElevationInterval& field) {
+  const double fov_v_rad = field.extent_rad();
+  if (!(std::isfinite(field.top_rad) && std::isfinite(field.bottom_rad) && fov_v_rad > 0.0)) {
+    throw std::invalid_argument(
+        "frame_rate_increase: the field must be finite with top above bottom");
   }
   if (line_elevation_rad.empty()) {
     throw std::invalid_argument("frame_rate_increase: the plan has no lines");
@@ -82,7 +91,6 @@ std::optional<IncreaseScores> frame_rate_increase(const std::vector<double>& lin
                                   " elevation is not finite");
     }
   }
-  const double half = 0.5 * fov_v_rad;
   std::vector<ElevationInterval> clipped;
   clipped.reserve(extent.size());
   for (std::size_t i = 0; i < extent.size(); ++i) {
@@ -91,7 +99,8 @@ std::optional<IncreaseScores> frame_rate_increase(const std::vector<double>& lin
       throw std::invalid_argument("frame_rate_increase: extent interval " + std::to_string(i) +
                                   " is not finite or has top < bottom");
     }
-    const ElevationInterval c{std::min(iv.top_rad, half), std::max(iv.bottom_rad, -half)};
+    const ElevationInterval c{std::min(iv.top_rad, field.top_rad),
+                              std::max(iv.bottom_rad, field.bottom_rad)};
     if (c.top_rad > c.bottom_rad) clipped.push_back(c);
   }
   const std::vector<ElevationInterval> e = merge_intervals(std::move(clipped));

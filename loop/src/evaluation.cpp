@@ -26,15 +26,14 @@ SourceSpec resolve_source(const std::string& scene_or_folder) {
     spec.odometry.rotation_sigma_deg = 0.0;
     return spec;
   }
-  if (scene_or_folder.find('/') != std::string::npos ||
-      std::filesystem::exists(scene_or_folder)) {
+  if (scene_or_folder.find('/') != std::string::npos || std::filesystem::exists(scene_or_folder)) {
     throw FormatError(scene_or_folder, "is not a range-sequence folder (nor a built-in scene)");
   }
   sensor::SceneSpec scene = sensor::make_builtin_scene(scene_or_folder);
   spec.world = scene.world;
   spec.noise = scene.noise;
   spec.odometry = scene.odometry;
-  spec.scanner = ScannerConfig{};
+  spec.scanner = scene.scanner;
   spec.name = spec.world->info().name;
   return spec;
 }
@@ -73,22 +72,21 @@ eval::RunScores run_and_score(const SourceSpec& spec, const LoopConfig& config,
     if (f >= warmup && frame.kind == FrameKind::zoomed) {
       ++run.zoomed_frames_total;
       const double mid_s = 0.5 * (frame.start_time_s + frame.end_time_s);
-      const auto extent = spec.world->moving_extent(mid_s, static_cast<std::uint32_t>(f),
-                                                    geometry.fov_h_rad(), geometry.fov_v_rad());
+      const auto extent =
+          spec.world->moving_extent(mid_s, static_cast<std::uint32_t>(f), geometry.field());
       if (extent && !extent->empty()) {
         if (const auto inc = eval::frame_rate_increase(frame.row_elevation_rad, *extent,
-                                                       geometry.fov_v_rad())) {
+                                                       geometry.field_band())) {
           eval::ZoomedFrameScore z;
           z.frame = frame.number;
           z.plan_fallback = frame.plan_fallback;
           z.source_uniform_frame = frame.plan.source_uniform_frame;
           z.increase = *inc;
           if (const auto objects = spec.world->moving_extents_by_object(
-                  mid_s, static_cast<std::uint32_t>(f), geometry.fov_h_rad(),
-                  geometry.fov_v_rad())) {
+                  mid_s, static_cast<std::uint32_t>(f), geometry.field())) {
             for (const sensor::ObjectExtent& o : *objects) {
               if (const auto oi = eval::frame_rate_increase(frame.row_elevation_rad, o.extent,
-                                                            geometry.fov_v_rad())) {
+                                                            geometry.field_band())) {
                 z.objects.push_back(eval::ObjectIncrease{o.name, *oi});
               }
             }

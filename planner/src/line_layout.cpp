@@ -10,30 +10,32 @@ namespace {
 // few ulps short after the centre arithmetic; without the slack it would be widened forever.
 constexpr double kShortSlack = 1e-12;
 
-// Widens `s` to `needed` about its centre, kept inside [-half, half]. Returns true if changed.
+// Widens `s` to `needed` about its centre, kept inside the field. Returns true if changed.
 // A segment needing more than the whole field gets the whole field.
-bool widen(Segment& s, double needed, double half) {
-  needed = std::min(needed, 2.0 * half);
+bool widen(Segment& s, double needed, const ElevationInterval& field) {
+  const double top_limit = field.top_rad, bottom_limit = field.bottom_rad;
+  needed = std::min(needed, field.extent_rad());
   if (s.top_rad - s.bottom_rad >= needed * (1.0 - kShortSlack)) return false;
   const double centre = 0.5 * (s.top_rad + s.bottom_rad);
   double top = centre + 0.5 * needed;
   double bottom = centre - 0.5 * needed;
-  if (top > half) {
-    bottom -= top - half;
-    top = half;
+  if (top > top_limit) {
+    bottom -= top - top_limit;
+    top = top_limit;
   }
-  if (bottom < -half) {
-    top += -half - bottom;
-    bottom = -half;
+  if (bottom < bottom_limit) {
+    top += bottom_limit - bottom;
+    bottom = bottom_limit;
   }
-  s.top_rad = std::min(top, half);
-  s.bottom_rad = std::max(bottom, -half);
+  s.top_rad = std::min(top, top_limit);
+  s.bottom_rad = std::max(bottom, bottom_limit);
   return true;
 }
 
 }  // namespace
 
-void fit_segments(std::vector<Segment>& segments, double min_spacing_rad, double half_fov_rad) {
+void fit_segments(std::vector<Segment>& segments, double min_spacing_rad,
+                  const ElevationInterval& field) {
   std::erase_if(segments, [](const Segment& s) { return s.lines <= 0; });
   std::sort(segments.begin(), segments.end(),
             [](const Segment& a, const Segment& b) { return a.top_rad > b.top_rad; });
@@ -41,7 +43,7 @@ void fit_segments(std::vector<Segment>& segments, double min_spacing_rad, double
   while (changed) {
     changed = false;
     for (Segment& s : segments) {
-      changed |= widen(s, s.lines * std::max(min_spacing_rad, 0.0), half_fov_rad);
+      changed |= widen(s, s.lines * std::max(min_spacing_rad, 0.0), field);
     }
     // Merge overlaps in one sweep (widening keeps each segment's centre, so the order by top
     // can change only where two segments overlap, and those are merged here).

@@ -4,6 +4,8 @@
 
 #include <vector>
 
+#include "fovea/core/field.hpp"
+
 namespace fovea::planner::detail {
 
 /// An elevation segment (radians, top >= bottom) that receives `lines` lines.
@@ -16,13 +18,14 @@ struct Segment {
 
 /// Makes every segment long enough for its lines at `min_spacing_rad` and keeps them disjoint:
 /// segments without lines are dropped; a segment shorter than lines * min_spacing is widened
-/// symmetrically about its centre (shifted inward where it would leave [-half_fov, half_fov];
+/// symmetrically about its centre (shifted inward where it would leave `field`;
 /// capped at the whole field); a marked segment overlapping an unmarked one (a region widened
 /// into the gap beside it) shortens the unmarked one to the rest when that still holds its
 /// lines; other overlapping segments are merged (lines pooled, marks OR-ed);
 /// repeated until nothing changes. Input: segments top first, possibly touching or
 /// overlapping. Output: disjoint (possibly touching) segments, top first.
-void fit_segments(std::vector<Segment>& segments, double min_spacing_rad, double half_fov_rad);
+void fit_segments(std::vector<Segment>& segments, double min_spacing_rad,
+                  const ElevationInterval& field);
 
 /// Grows [bottom_rad, top_rad] by up to `shortfall` (<= 0: nothing) towards top_limit (>= top)
 /// and bottom_limit (<= bottom): half of it at each end, what one end cannot take going to the

@@ -84,19 +84,26 @@ std::unique_ptr<Planner> make_planner(const PlannerConfig& config) {
 
 std::vector<double> spread_lines(const std::vector<ElevationInterval>& intervals, int lines,
                                  double min_spacing_rad, double half_fov_rad) {
+  return spread_lines(intervals, lines, min_spacing_rad,
+                      ElevationInterval{half_fov_rad, -half_fov_rad});
+}
+
+std::vector<double> spread_lines(const std::vector<ElevationInterval>& intervals, int lines,
+                                 double min_spacing_rad, const ElevationInterval& field) {
   std::vector<double> elevation_rad;
-  if (lines <= 0 || !(half_fov_rad > 0.0)) return elevation_rad;
+  if (lines <= 0 || !(field.top_rad > field.bottom_rad)) return elevation_rad;
   std::vector<ElevationInterval> clipped;
   clipped.reserve(intervals.size());
   for (const ElevationInterval& iv : intervals) {
     if (!std::isfinite(iv.top_rad) || !std::isfinite(iv.bottom_rad)) continue;
-    const double top = std::clamp(std::max(iv.top_rad, iv.bottom_rad), -half_fov_rad, half_fov_rad);
+    const double top =
+        std::clamp(std::max(iv.top_rad, iv.bottom_rad), field.bottom_rad, field.top_rad);
     const double bottom =
-        std::clamp(std::min(iv.top_rad, iv.bottom_rad), -half_fov_rad, half_fov_rad);
+        std::clamp(std::min(iv.top_rad, iv.bottom_rad), field.bottom_rad, field.top_rad);
     clipped.push_back(ElevationInterval{top, bottom});
   }
   clipped = merge_intervals(std::move(clipped));
-  if (clipped.empty()) clipped.push_back(ElevationInterval{half_fov_rad, -half_fov_rad});
+  if (clipped.empty()) clipped.push_back(field);
 
   std::vector<double> lengths;
   lengths.reserve(clipped.size());
@@ -110,8 +117,8 @@ std::vector<double> spread_lines(const std::vector<ElevationInterval>& intervals
     segments.push_back(
         detail::Segment{clipped[i].top_rad, clipped[i].bottom_rad, counts[i], false});
   }
-  const double spacing = std::min(std::max(min_spacing_rad, 0.0), 2.0 * half_fov_rad / lines);
-  detail::fit_segments(segments, spacing, half_fov_rad);
+  const double spacing = std::min(std::max(min_spacing_rad, 0.0), field.extent_rad() / lines);
+  detail::fit_segments(segments, spacing, field);
   elevation_rad.reserve(static_cast<std::size_t>(lines));
   detail::place_lines(segments, elevation_rad);
   return elevation_rad;

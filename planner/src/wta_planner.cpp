@@ -106,7 +106,8 @@ PlanResult WtaPlanner::plan(const SaliencyMap& map, const ScanGeometry& geometry
 // rows, else one for the same side whose bound the map agrees with (beyond the end row, inside
 // the default end).
 ElevationInterval WtaPlanner::band_of(const Run& run, const std::vector<double>& el, double margin,
-                                      double half, const std::vector<EdgeHint>& hints,
+                                      const ElevationInterval& field,
+                                      const std::vector<EdgeHint>& hints,
                                       std::optional<double> target_time_s, int& refined,
                                       HintedEnds& hinted) const {
   const auto first = static_cast<std::size_t>(run.first);
@@ -152,8 +153,8 @@ ElevationInterval WtaPlanner::band_of(const Run& run, const std::vector<double>&
     hinted.bottom = true;
   }
   refined += static_cast<int>(hinted.top) + static_cast<int>(hinted.bottom);
-  band.top_rad = std::clamp(band.top_rad, -half, half);
-  band.bottom_rad = std::clamp(band.bottom_rad, -half, half);
+  band.top_rad = std::clamp(band.top_rad, field.bottom_rad, field.top_rad);
+  band.bottom_rad = std::clamp(band.bottom_rad, field.bottom_rad, field.top_rad);
   return band;
 }
 
@@ -235,7 +236,7 @@ void WtaPlanner::plan_into(const SaliencyMap& map, const ScanGeometry& geometry,
     } else {
       std::sort(runs_.begin(), runs_.end(),
                 [](const Run& a, const Run& b) { return a.first < b.first; });  // top first
-      const double half = 0.5 * geometry.fov_v_rad();
+      const ElevationInterval field = geometry.field_band();
       const double margin = deg_to_rad(config_.margin_deg);
       bands_.clear();
       band_reach_.clear();
@@ -243,7 +244,7 @@ void WtaPlanner::plan_into(const SaliencyMap& map, const ScanGeometry& geometry,
       for (Run& run : runs_) {
         if (config_.trim_to_raw) trim_to_raw(run);
         HintedEnds hinted;
-        bands_.push_back(band_of(run, el, margin, half, context.edge_hints, context.target_time_s,
+        bands_.push_back(band_of(run, el, margin, field, context.edge_hints, context.target_time_s,
                                  result.refined_ends, hinted));
         band_reach_.push_back(reach_of(run, el, bands_.back(), context.reach_hints));
         weights_.push_back(run.total);
@@ -253,10 +254,10 @@ void WtaPlanner::plan_into(const SaliencyMap& map, const ScanGeometry& geometry,
   } else if (std::optional<Run> run = winning_run()) {
     // Steps 3-5: the winning run, its band, the lines.
     if (config_.trim_to_raw) trim_to_raw(*run);
-    const double half = 0.5 * geometry.fov_v_rad();
+    const ElevationInterval field = geometry.field_band();
     const double margin = deg_to_rad(config_.margin_deg);
     HintedEnds hinted;
-    const ElevationInterval band = band_of(*run, el, margin, half, context.edge_hints,
+    const ElevationInterval band = band_of(*run, el, margin, field, context.edge_hints,
                                            context.target_time_s, result.refined_ends, hinted);
     lay_out_lines(band, reach_of(*run, el, band, context.reach_hints), hinted, geometry, result);
   } else {
@@ -381,7 +382,8 @@ void WtaPlanner::lay_out_multi(const std::vector<ElevationInterval>& bands_in,
                                PlanResult& result) {
   const int n_lines = geometry.lines_per_frame();
   const double fov = geometry.fov_v_rad();
-  const double half = 0.5 * fov;
+  const ElevationInterval field = geometry.field_band();
+  const double top_limit = field.top_rad, bottom_limit = field.bottom_rad;
   const double min_spacing =
       std::min(deg_to_rad(geometry.config().optical_resolution_deg), fov / n_lines);
   const double step = deg_to_rad(geometry.config().max_line_step_deg);
@@ -409,11 +411,11 @@ void WtaPlanner::lay_out_multi(const std::vector<ElevationInterval>& bands_in,
   // Gaps: above the first band, between bands, below the last (length may be 0).
   std::vector<double>& gap_length = gap_length_;
   gap_length.clear();
-  gap_length.push_back(half - bands.front().top_rad);
+  gap_length.push_back(top_limit - bands.front().top_rad);
   for (std::size_t i = 1; i < bands.size(); ++i) {
     gap_length.push_back(bands[i - 1].bottom_rad - bands[i].top_rad);
   }
-  gap_length.push_back(bands.back().bottom_rad + half);
+  gap_length.push_back(bands.back().bottom_rad - bottom_limit);
   double gaps_total = 0.0;
   for (double& g : gap_length) {
     g = std::max(g, 0.0);
@@ -421,9 +423,7 @@ void WtaPlanner::lay_out_multi(const std::vector<ElevationInterval>& bands_in,
   }
 
   const double share = std::max(multi_->min_outside_share, config_.outside_share);
-  int outside = gaps_total > 1e-12 * fov
-                    ? static_cast<int>(std::lround(share * n_lines))
-                    : 0;
+  int outside = gaps_total > 1e-12 * fov ? static_cast<int>(std::lround(share * n_lines)) : 0;
   outside = std::clamp(outside, 0, n_lines - static_cast<int>(bands.size()));
   std::vector<int>& gap_lines = gap_lines_;
   gap_lines.clear();
@@ -447,8 +447,7 @@ void WtaPlanner::lay_out_multi(const std::vector<ElevationInterval>& bands_in,
     split_by_weight(weights, inside, band_lines);
     for (std::size_t i = 0; i < bands.size(); ++i) {
       if (band_lines[i] < 1) fallback = true;  // every region keeps a line
-      if (step > 0.0 && band_lines[i] > 0 &&
-          bands[i].extent_rad() / band_lines[i] > step) {
+      if (step > 0.0 && band_lines[i] > 0 && bands[i].extent_rad() / band_lines[i] > step) {
         fallback = true;
       }
     }
@@ -460,9 +459,9 @@ void WtaPlanner::lay_out_multi(const std::vector<ElevationInterval>& bands_in,
   if (!fallback) {
     for (std::size_t i = 0; i < bands.size(); ++i) {
       const double top_limit =
-          (i == 0 ? half : bands[i - 1].bottom_rad) - gap_lines[i] * min_spacing;
-      const double bottom_limit =
-          (i + 1 == bands.size() ? -half : bands[i + 1].top_rad) + gap_lines[i + 1] * min_spacing;
+          (i == 0 ? top_limit : bands[i - 1].bottom_rad) - gap_lines[i] * min_spacing;
+      const double bottom_limit = (i + 1 == bands.size() ? bottom_limit : bands[i + 1].top_rad) +
+                                  gap_lines[i + 1] * min_spacing;
       grow_towards(bands[i].top_rad, bands[i].bottom_rad,
                    std::min(band_lines[i] * min_spacing, fov) - bands[i].extent_rad(),
                    std::min(reaches[i].top_rad, top_limit),
@@ -473,8 +472,8 @@ void WtaPlanner::lay_out_multi(const std::vector<ElevationInterval>& bands_in,
   const auto lay_out = [&] {
     segments_.clear();
     for (std::size_t i = 0; i <= bands.size(); ++i) {
-      const double top = i == 0 ? half : bands[i - 1].bottom_rad;
-      const double bottom = i == bands.size() ? -half : bands[i].top_rad;
+      const double top = i == 0 ? top_limit : bands[i - 1].bottom_rad;
+      const double bottom = i == bands.size() ? bottom_limit : bands[i].top_rad;
       if (gap_lines[i] > 0 && top > bottom) {
         segments_.push_back(Segment{top, bottom, gap_lines[i], false});
       }
@@ -482,7 +481,7 @@ void WtaPlanner::lay_out_multi(const std::vector<ElevationInterval>& bands_in,
         segments_.push_back(Segment{bands[i].top_rad, bands[i].bottom_rad, band_lines[i], true});
       }
     }
-    fit_segments(segments_, min_spacing, half);
+    fit_segments(segments_, min_spacing, field);
     result.plan.kind = FrameKind::zoomed;
     result.plan.elevation_rad.clear();
     result.plan.elevation_rad.reserve(static_cast<std::size_t>(n_lines));
@@ -537,7 +536,8 @@ void WtaPlanner::lay_out_lines(ElevationInterval band, const ElevationInterval& 
                                PlanResult& result) {
   const int n_lines = geometry.lines_per_frame();
   const double fov = geometry.fov_v_rad();
-  const double half = 0.5 * fov;
+  const ElevationInterval field = geometry.field_band();
+  const double top_limit = field.top_rad, bottom_limit = field.bottom_rad;
   const double min_spacing =
       std::min(deg_to_rad(geometry.config().optical_resolution_deg), fov / n_lines);
   const double step = deg_to_rad(geometry.config().max_line_step_deg);
@@ -558,20 +558,21 @@ void WtaPlanner::lay_out_lines(ElevationInterval band, const ElevationInterval& 
   // fit_segments widens what is still missing about the centre.
   const double needed = std::min(inside * min_spacing, fov);
   grow_towards(band.top_rad, band.bottom_rad, needed - band.extent_rad(),
-               std::min(reach.top_rad, half), std::max(reach.bottom_rad, -half));
+               std::min(reach.top_rad, top_limit), std::max(reach.bottom_rad, bottom_limit));
   // An end an edge hint placed is where the object ends: what is still missing goes to the
   // other end, up to the field's edge (both ends or neither placed: about the centre, below).
   if (hinted.top != hinted.bottom) {
     grow_towards(band.top_rad, band.bottom_rad, needed - band.extent_rad(),
-                 hinted.top ? band.top_rad : half, hinted.bottom ? band.bottom_rad : -half);
+                 hinted.top ? band.top_rad : top_limit,
+                 hinted.bottom ? band.bottom_rad : bottom_limit);
   }
   segments_.assign(1, Segment{band.top_rad, band.bottom_rad, inside, true});
-  fit_segments(segments_, min_spacing, half);
+  fit_segments(segments_, min_spacing, field);
   const double top = segments_.front().top_rad;
   const double bottom = segments_.front().bottom_rad;
 
-  const double above = half - top;
-  const double below = bottom + half;
+  const double above = top_limit - top;
+  const double below = bottom - bottom_limit;
   int outside = n_lines - inside;
   if (above + below <= 1e-12 * fov) outside = 0;  // the band is the whole field
   int n_above = outside > 0 ? static_cast<int>(std::lround(outside * above / (above + below))) : 0;
@@ -589,10 +590,10 @@ void WtaPlanner::lay_out_lines(ElevationInterval band, const ElevationInterval& 
   inside = n_lines - n_above - n_below;
 
   segments_.clear();
-  if (n_above > 0) segments_.push_back(Segment{half, top, n_above, false});
+  if (n_above > 0) segments_.push_back(Segment{top_limit, top, n_above, false});
   segments_.push_back(Segment{top, bottom, inside, true});
-  if (n_below > 0) segments_.push_back(Segment{bottom, -half, n_below, false});
-  fit_segments(segments_, min_spacing, half);  // the band again if it gained lines
+  if (n_below > 0) segments_.push_back(Segment{bottom, bottom_limit, n_below, false});
+  fit_segments(segments_, min_spacing, field);  // the band again if it gained lines
 
   result.plan.kind = FrameKind::zoomed;
   result.plan.elevation_rad.clear();

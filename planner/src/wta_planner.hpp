@@ -52,7 +52,7 @@ class WtaPlanner final : public Planner {
   /// on to target_time_s) where they match; `refined` counts the ends a hint placed, `hinted`
   /// says which.
   ElevationInterval band_of(const Run& run, const std::vector<double>& el, double margin,
-                            double half, const std::vector<EdgeHint>& hints,
+                            const ElevationInterval& field, const std::vector<EdgeHint>& hints,
                             std::optional<double> target_time_s, int& refined,
                             HintedEnds& hinted) const;
   /// How far a run's ends may grow along the object when the band is widened

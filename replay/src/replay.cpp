@@ -49,6 +49,8 @@ class ReplayWorld final : public sensor::World {
     info_.frame_rate_hz = m.frame_rate_hz;
     info_.fov_h_deg = m.fov_h_deg;
     info_.fov_v_deg = m.fov_v_deg;
+    info_.az_center_deg = m.az_center_deg;
+    info_.el_center_deg = m.el_center_deg;
     info_.max_range_m = m.max_range_m;
     info_.has_truth = reader_.frames_with_truth() > 0;
     info_.camera_moving = m.camera_motion == "moving";
@@ -130,18 +132,18 @@ class ReplayWorld final : public sensor::World {
   }
 
   std::optional<std::vector<ElevationInterval>> moving_extent(double /*time_s*/,
-                                                              std::uint32_t frame, double fov_h_rad,
-                                                              double fov_v_rad) const override {
+                                                              std::uint32_t frame,
+                                                              const Field& field) const override {
     const auto f = decoded(frame);
     if (f->truth.empty()) return std::nullopt;
     const int rows = f->truth.rows, cols = f->truth.cols;
-    const double half_h = 0.5 * fov_h_rad, half_v = 0.5 * fov_v_rad;
+    const double half_h = 0.5 * field.fov_h_rad;
     const std::span<const double> lines = f->row_elevation_rad;
     // A column's azimuth does not depend on the row in either projection.
     std::vector<char> in_field(cols);
     for (int j = 0; j < cols; ++j) {
-      in_field[j] =
-          std::abs(direction_angles(reader_.pixel_ray(0.0, j, lines)).azimuth_rad) <= half_h;
+      in_field[j] = std::abs(direction_angles(reader_.pixel_ray(0.0, j, lines)).azimuth_rad -
+                             field.az_center_rad) <= half_h;
     }
     const bool per_pixel = reader_.meta().projection == io::Projection::pinhole;
     std::vector<ElevationInterval> spans;
@@ -151,7 +153,8 @@ class ReplayWorld final : public sensor::World {
         if (t[j] != kTruthMoving || !in_field[j]) continue;
         const double top = direction_angles(reader_.pixel_ray(i - 0.5, j, lines)).elevation_rad;
         const double bottom = direction_angles(reader_.pixel_ray(i + 0.5, j, lines)).elevation_rad;
-        ElevationInterval span{std::min(top, half_v), std::max(bottom, -half_v)};
+        ElevationInterval span{std::min(top, field.top_rad()),
+                               std::max(bottom, field.bottom_rad())};
         if (span.top_rad > span.bottom_rad) spans.push_back(span);
         if (!per_pixel) break;  // spherical: every pixel of a row spans the same elevations
       }
@@ -214,6 +217,8 @@ std::shared_ptr<const sensor::World> make_replay_world(const std::filesystem::pa
 ScannerConfig scanner_for_world(const sensor::WorldInfo& info, ScannerConfig base) {
   base.fov_h_deg = info.fov_h_deg;
   base.fov_v_deg = info.fov_v_deg;
+  base.az_center_deg = info.az_center_deg;
+  base.el_center_deg = info.el_center_deg;
   base.frame_rate_hz = info.frame_rate_hz;
   base.validate();
   return base;

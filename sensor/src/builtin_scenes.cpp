@@ -5,7 +5,9 @@
 // World frame: z up, floor at z = 0, the sensor's start position above the origin looking along
 // +x; +y is to the sensor's left. The room spans x in [-0.5, 8.5], y in [-3.5, 3.5].
 
+#include <array>
 #include <cmath>
+#include <random>
 #include <string>
 #include <utility>
 #include <vector>
@@ -16,6 +18,7 @@
 #include "fovea/core/units.hpp"
 #include "fovea/sensor/scene.hpp"
 #include "fovea/sensor/scenes.hpp"
+#include "scanner_random.hpp"
 
 namespace fovea::sensor {
 namespace {
@@ -413,6 +416,296 @@ SceneSpec two_robots() {
   return finish(std::move(d), 5);
 }
 
+// ---------------------------------------------------------------------------------------------
+// Scenes for real mounts and real streets: unreported vibration, a fast pan, withheld
+// odometry, street traffic at 10 Hz. Their objects and paths are placed for the situation
+// alone (distances and speeds of the real thing), not for any method's benefit.
+
+/// Unreported mount vibration (SceneDefinition::mount_vibration): keys every 5 ms over
+/// duration_s; yaw, pitch and roll each an AR(1) process with standard deviation sigma_deg and
+/// correlation time tau_s, each translation axis one with sigma_mm; started from the
+/// stationary distribution and seeded, so the scene is the same on every run.
+PoseTrack shaking_mount(double duration_s, double sigma_deg, double sigma_mm, double tau_s,
+                        std::uint64_t seed) {
+  constexpr double kStep = 0.005;
+  const double a = std::exp(-kStep / tau_s);
+  const double innovation = std::sqrt(1.0 - a * a);
+  detail::SplitMix64 rng(seed);
+  std::normal_distribution<double> gauss(0.0, 1.0);
+  std::array<double, 6> x{};  // yaw, pitch, roll (deg); x, y, z (mm)
+  const std::array<double, 6> sigma = {sigma_deg, sigma_deg, sigma_deg,
+                                       sigma_mm,  sigma_mm,  sigma_mm};
+  for (std::size_t i = 0; i < x.size(); ++i) x[i] = sigma[i] * gauss(rng);
+  std::vector<PoseKey> keys;
+  for (int k = 0; k * kStep <= duration_s + kStep; ++k) {
+    keys.push_back({k * kStep, pose_at(Vector3d(x[3], x[4], x[5]) * 1e-3, x[0], x[1], x[2])});
+    for (std::size_t i = 0; i < x.size(); ++i) {
+      x[i] = a * x[i] + innovation * sigma[i] * gauss(rng);
+    }
+  }
+  return PoseTrack(std::move(keys), "scene.mount_vibration");
+}
+
+/// A pedestrian 1.75 m tall in its own frame (x forward, origin on the ground): legs, torso,
+/// arms, head.
+SceneObject pedestrian(std::string name, std::int16_t id, PoseTrack motion) {
+  SceneObject o;
+  o.name = std::move(name);
+  o.id = id;
+  o.moving = true;
+  o.motion = std::move(motion);
+  o.primitives = {box({-0.08, 0.03, 0.0}, {0.08, 0.17, 0.85}, 0.25f),
+                  box({-0.08, -0.17, 0.0}, {0.08, -0.03, 0.85}, 0.25f),
+                  box({-0.12, -0.2, 0.85}, {0.12, 0.2, 1.45}, 0.45f),
+                  box({-0.06, 0.2, 0.8}, {0.06, 0.27, 1.42}, 0.45f),
+                  box({-0.06, -0.27, 0.8}, {0.06, -0.2, 1.42}, 0.45f),
+                  Primitive::sphere({0.0, 0.0, 1.6}, 0.12, 0.35f)};
+  return o;
+}
+
+/// A car 4.5 m long, 1.8 m wide, 1.45 m tall in its own frame (x forward, origin on the road
+/// at its centre): body, cabin, four wheels.
+std::vector<Primitive> car_shape(float paint) {
+  std::vector<Primitive> p = {box({-2.25, -0.9, 0.3}, {2.25, 0.9, 0.95}, paint),
+                              box({-1.3, -0.8, 0.95}, {0.9, 0.8, 1.45}, 0.15f)};
+  for (const double x : {-1.4, 1.4}) {
+    for (const double y : {-0.8, 0.8}) {
+      p.push_back(Primitive::cylinder_between({x, y - 0.1, 0.32}, {x, y + 0.1, 0.32}, 0.32, 0.05f));
+    }
+  }
+  return p;
+}
+
+SceneObject car(std::string name, std::int16_t id, bool moving, PoseTrack motion, float paint) {
+  SceneObject o;
+  o.name = std::move(name);
+  o.id = id;
+  o.moving = moving;
+  o.motion = std::move(motion);
+  o.primitives = car_shape(paint);
+  return o;
+}
+
+/// Straight motion at constant speed from (x0, y0) with heading heading_deg, keyed at both
+/// ends of [0, duration_s].
+PoseTrack straight(double x0, double y0, double heading_deg, double speed_mps, double duration_s,
+                   const std::string& field) {
+  const double h = deg_to_rad(heading_deg);
+  const Vector3d start(x0, y0, 0.0);
+  const Vector3d end = start + speed_mps * duration_s * Vector3d(std::cos(h), std::sin(h), 0.0);
+  return PoseTrack({{0.0, pose_at(start, heading_deg)}, {duration_s, pose_at(end, heading_deg)}},
+                   field);
+}
+
+SceneSpec shaky_mount() {
+  constexpr std::uint32_t kFrames = 80;
+  SceneDefinition d = room_scene("shaky-mount",
+                                 "A 0.7 m robot drives diagonally across the room, 6.1 m to 3.3 m "
+                                 "away, in front of a static sensor whose mount shakes by 0.2 deg "
+                                 "RMS per axis and 1.5 mm (AR(1), not in the poses).",
+                                 kFrames, false);
+  d.objects.push_back(robot("robot", 100, path({{0.0, 5.6, -2.4, 125.0}, {3.2, 3.0, 1.3, 125.0}})));
+  d.sensor = static_sensor(0.6);
+  d.mount_vibration = shaking_mount(kFrames / kFrameRateHz, 0.2, 1.5, 0.02, 601);
+  return finish(std::move(d), 6);
+}
+
+SceneSpec shaky_moving_base() {
+  constexpr std::uint32_t kFrames = 80;
+  SceneDefinition d = room_scene("shaky-moving-base",
+                                 "A 0.7 m robot crosses from right to left 4.5 m in front of a "
+                                 "robot base driving forward at 0.4 m/s while turning right at "
+                                 "2.5 deg/s; the sensor's mount shakes by 0.2 deg RMS per axis "
+                                 "and 1.5 mm (AR(1), not in the odometry).",
+                                 kFrames, false);
+  d.objects.push_back(robot("robot", 100, path({{0.0, 4.6, -1.6, 90.0}, {3.2, 4.5, 1.5, 92.0}})));
+  d.sensor = platform_sensor(kFrames / kFrameRateHz, 0.6, 0.4, -2.5);
+  d.mount_vibration = shaking_mount(kFrames / kFrameRateHz, 0.2, 1.5, 0.02, 701);
+  return finish(std::move(d), 7);
+}
+
+/// A yard 40 m across: ground, building fronts 17-18 m away on three sides, shipping
+/// containers, lamp posts, a fence and parked pallets between 7 and 15 m (ids 1-39).
+void add_yard(std::vector<SceneObject>& objects) {
+  const Vector3d ux = Vector3d::UnitX(), uy = Vector3d::UnitY(), uz = Vector3d::UnitZ();
+  objects.push_back(fixed("ground", 1, {wall({5.0, 0.0, 0.0}, uz, ux, 20.0, 20.0, 0.25f)}));
+  objects.push_back(fixed("building ahead", 2, {wall({17.5, 0.0, 4.0}, -ux, uy, 20.0, 4.0, 0.5f)}));
+  objects.push_back(fixed("building left", 3, {wall({5.0, 17.0, 4.0}, -uy, ux, 20.0, 4.0, 0.6f)}));
+  objects.push_back(
+      fixed("building right", 4, {wall({5.0, -17.0, 4.0}, uy, ux, 20.0, 4.0, 0.55f)}));
+  objects.push_back(
+      fixed("container a", 10, {floor_box(13.0, 6.0, 0.0, {3.0, 1.2, 1.3}, 20.0, 0.45f)}));
+  objects.push_back(
+      fixed("container b", 11, {floor_box(12.5, -7.5, 0.0, {1.2, 3.0, 1.3}, 10.0, 0.35f)}));
+  objects.push_back(fixed("container c", 12,
+                          {floor_box(8.0, 11.0, 0.0, {3.0, 1.2, 1.3}, -30.0, 0.5f),
+                           floor_box(8.0, 11.0, 2.6, {3.0, 1.2, 1.3}, -30.0, 0.4f)}));
+  objects.push_back(fixed("pallets", 13,
+                          {floor_box(7.5, -3.5, 0.0, {0.6, 0.5, 0.4}, 5.0, 0.55f),
+                           floor_box(7.6, -2.3, 0.0, {0.6, 0.5, 0.6}, -8.0, 0.6f)}));
+  std::vector<Primitive> posts;
+  for (const auto& [x, y] :
+       {std::pair{9.0, 2.5}, std::pair{10.0, -10.5}, std::pair{4.0, 8.0}, std::pair{15.0, -1.0}}) {
+    posts.push_back(vertical_cylinder(x, y, 0.0, 5.0, 0.08, 0.5f));
+  }
+  objects.push_back(fixed("lamp posts", 14, std::move(posts)));
+  std::vector<Primitive> fence;
+  for (int k = 0; k < 12; ++k) {
+    fence.push_back(vertical_cylinder(14.0 + 0.2 * k, -12.0, 0.0, 1.2, 0.03, 0.4f));
+  }
+  fence.push_back(box({14.0, -12.05, 1.15}, {16.3, -11.95, 1.2}, 0.4f));
+  objects.push_back(fixed("fence", 15, std::move(fence)));
+}
+
+SceneSpec fast_pan() {
+  constexpr std::uint32_t kFrames = 80;
+  const double duration = kFrames / kFrameRateHz;
+  SceneDefinition d;
+  d.name = "fast-pan";
+  d.description =
+      "A static sensor 1.2 m up pans left at 15 deg/s (exact odometry) over a yard while a "
+      "pedestrian walks 8-10 m away and a robot drives 11-13 m away.";
+  d.frames = kFrames;
+  d.frame_rate_hz = kFrameRateHz;
+  d.max_range_m = 20.0;
+  add_yard(d.objects);
+  d.objects.push_back(
+      pedestrian("pedestrian", 100, straight(8.5, -3.5, 60.0, 1.4, duration, "scene.pedestrian")));
+  d.objects.push_back(
+      robot("robot", 101, straight(12.3, 3.3, -150.0, 1.0, duration, "scene.robot")));
+  d.sensor = PoseTrack({{0.0, pose_at({0.0, 0.0, 1.2}, -24.0)},
+                        {duration, pose_at({0.0, 0.0, 1.2}, -24.0 + 15.0 * duration)}},
+                       "scene.sensor");
+  SceneSpec spec = finish(std::move(d), 8);
+  spec.odometry.translation_sigma_m = 0.0;  // exact odometry: the pan is fully reported
+  spec.odometry.rotation_sigma_deg = 0.0;
+  return spec;
+}
+
+SceneSpec odometry_withheld() {
+  constexpr std::uint32_t kFrames = 80;
+  SceneDefinition d = room_scene("odometry-withheld",
+                                 "A 0.7 m robot crosses from left to right 5.5 m in front of a "
+                                 "robot base driving forward at 0.5 m/s while turning left at "
+                                 "2 deg/s; the frames carry no odometry.",
+                                 kFrames, false);
+  d.objects.push_back(robot("robot", 100, path({{0.0, 5.6, 1.6, -90.0}, {3.2, 5.5, -1.5, -92.0}})));
+  d.sensor = platform_sensor(kFrames / kFrameRateHz, 0.6, 0.5, 2.0);
+  SceneSpec spec = finish(std::move(d), 9);
+  spec.odometry.enabled = false;
+  return spec;
+}
+
+/// A straight street along +x: road, kerbs, pavements, building fronts 9-10.5 m from the
+/// centre line, parked cars on both sides, street lamps and trees (ids 1-99).
+void add_street(std::vector<SceneObject>& objects) {
+  const Vector3d ux = Vector3d::UnitX(), uz = Vector3d::UnitZ();
+  objects.push_back(fixed("road", 1, {wall({60.0, 0.0, 0.0}, uz, ux, 90.0, 12.0, 0.12f)}));
+  objects.push_back(fixed("pavements", 2,
+                          {box({-30.0, 5.0, 0.0}, {150.0, 9.0, 0.12}, 0.35f),
+                           box({-30.0, -9.0, 0.0}, {150.0, -5.0, 0.12}, 0.35f)}));
+  // Buildings: blocks of varying length and set-back on both sides.
+  std::vector<Primitive> left, right;
+  double x = -30.0;
+  for (int k = 0; x < 150.0; ++k) {
+    const double length = 12.0 + 5.0 * ((k * 7) % 4);
+    const double back = 9.0 + 0.5 * ((k * 3) % 4);
+    const double height = 9.0 + 3.0 * ((k * 5) % 3);
+    left.push_back(box({x, back, 0.0}, {x + length - 0.6, back + 8.0, height},
+                       0.45f + 0.05f * static_cast<float>(k % 3)));
+    right.push_back(box({x + 3.0, -back - 8.0, 0.0}, {x + 3.0 + length - 0.6, -back, height},
+                        0.5f - 0.05f * static_cast<float>(k % 3)));
+    x += length;
+  }
+  objects.push_back(fixed("buildings left", 3, std::move(left)));
+  objects.push_back(fixed("buildings right", 4, std::move(right)));
+  std::vector<Primitive> furniture;
+  for (double lx = -20.0; lx < 150.0; lx += 25.0) {
+    furniture.push_back(vertical_cylinder(lx, 5.6, 0.12, 6.0, 0.09, 0.5f));
+    furniture.push_back(vertical_cylinder(lx + 12.0, -5.6, 0.12, 6.0, 0.09, 0.5f));
+    furniture.push_back(vertical_cylinder(lx + 6.0, 6.5, 0.12, 2.5, 0.15, 0.3f));
+    furniture.push_back(Primitive::sphere({lx + 6.0, 6.5, 3.6}, 1.4, 0.25f));
+  }
+  objects.push_back(fixed("lamps and trees", 5, std::move(furniture)));
+  // Parked cars along both kerbs, with gaps.
+  std::int16_t id = 10;
+  for (double px = -10.0; px < 140.0; px += 5.6) {
+    const int slot = static_cast<int>(std::lround((px + 10.0) / 5.6));
+    if (slot % 4 != 3) {
+      objects.push_back(car("parked car", id++, false,
+                            PoseTrack::constant(pose_at({px, -4.1, 0.0}, 0.0)),
+                            0.2f + 0.1f * static_cast<float>(slot % 5)));
+    }
+    if (slot % 3 != 1) {
+      objects.push_back(car("parked car", id++, false,
+                            PoseTrack::constant(pose_at({px + 2.0, 4.1, 0.0}, 180.0)),
+                            0.25f + 0.1f * static_cast<float>(slot % 4)));
+    }
+  }
+}
+
+/// A car-mounted sensor 1.9 m up driving along the right lane (y = -1.6) at speed_mps, with
+/// the pitch and roll of a car on a real road (about 0.15 deg) and 3 mm of heave, in the poses.
+PoseTrack car_sensor(double duration_s, double speed_mps) {
+  constexpr double kStep = 0.02;
+  constexpr double kTwoPi = 2.0 * kPi;
+  std::vector<PoseKey> keys;
+  for (int k = 0; k * kStep <= duration_s + kStep; ++k) {
+    const double t = k * kStep;
+    const double pitch = 0.15 * std::sin(kTwoPi * 1.3 * t + 0.4);
+    const double roll = 0.1 * std::sin(kTwoPi * 0.9 * t + 1.3);
+    const double z = 1.9 + 0.003 * std::sin(kTwoPi * 1.7 * t);
+    keys.push_back({t, pose_at({speed_mps * t, -1.6, z}, 0.0, pitch, roll)});
+  }
+  return PoseTrack(std::move(keys), "scene.sensor");
+}
+
+SceneSpec street_traffic() {
+  constexpr std::uint32_t kFrames = 60;
+  constexpr double kRateHz = 10.0;
+  const double duration = kFrames / kRateHz;
+  SceneDefinition d;
+  d.name = "street-traffic";
+  d.description =
+      "A car-mounted sensor drives along a street at 8 m/s, 10 Hz: a car ahead in its lane "
+      "pulls away, a cyclist ahead is overtaken, two vehicles come the other way, pedestrians "
+      "walk on both pavements; parked cars and buildings line the street.";
+  d.frames = kFrames;
+  d.frame_rate_hz = kRateHz;
+  d.fov_h_deg = 90.0;
+  d.fov_v_deg = 40.0;
+  d.max_range_m = 60.0;
+  add_street(d.objects);
+  d.objects.push_back(car("car ahead", 100, true,
+                          straight(14.0, -1.6, 0.0, 10.5, duration, "scene.car_ahead"), 0.6f));
+  d.objects.push_back(car("oncoming car", 101, true,
+                          straight(70.0, 1.7, 180.0, 9.0, duration, "scene.oncoming"), 0.5f));
+  SceneObject van =
+      car("oncoming van", 102, true, straight(110.0, 1.8, 180.0, 7.0, duration, "scene.van"), 0.7f);
+  van.primitives.push_back(box({-2.25, -0.95, 0.95}, {1.2, 0.95, 2.3}, 0.7f));
+  d.objects.push_back(std::move(van));
+  SceneObject cyclist =
+      pedestrian("cyclist", 103, straight(25.0, -2.85, 0.0, 5.0, duration, "scene.cyclist"));
+  cyclist.primitives.push_back(
+      Primitive::cylinder_between({-0.55, -0.03, 0.35}, {-0.55, 0.03, 0.35}, 0.35, 0.1f));
+  cyclist.primitives.push_back(
+      Primitive::cylinder_between({0.55, -0.03, 0.35}, {0.55, 0.03, 0.35}, 0.35, 0.1f));
+  d.objects.push_back(std::move(cyclist));
+  d.objects.push_back(pedestrian("pedestrian right", 104,
+                                 straight(20.0, -6.5, 0.0, 1.4, duration, "scene.pedestrian_r")));
+  d.objects.push_back(pedestrian("pedestrian left", 105,
+                                 straight(45.0, 6.8, 180.0, 1.3, duration, "scene.pedestrian_l")));
+  d.objects.push_back(pedestrian("pedestrian crossing", 106,
+                                 straight(56.4, 7.5, -90.0, 1.2, duration, "scene.pedestrian_x")));
+  d.sensor = car_sensor(duration, 8.0);
+  SceneSpec spec = finish(std::move(d), 10);
+  spec.noise.max_range_m = 60.0;
+  spec.scanner.frame_rate_hz = kRateHz;
+  spec.scanner.fov_v_deg = 40.0;
+  spec.scanner.el_center_deg = -5.0;  // a forward lidar on a car looks slightly down
+  return spec;
+}
+
 struct Entry {
   BuiltinSceneInfo info;
   SceneSpec (*make)();
@@ -432,6 +725,15 @@ const std::vector<Entry>& entries() {
        manipulator},
       {{"two-robots", -1, "a floor robot and a drone at different heights and distances"},
        two_robots},
+      {{"shaky-mount", -1, "robot crosses diagonally, static sensor on a shaking mount"},
+       shaky_mount},
+      {{"shaky-moving-base", -1, "robot crosses, sensor on a moving base with a shaking mount"},
+       shaky_moving_base},
+      {{"fast-pan", -1, "sensor pans at 15 deg/s over a yard, objects at 7-13 m"}, fast_pan},
+      {{"odometry-withheld", -1, "robot crosses, moving sensor whose frames carry no odometry"},
+       odometry_withheld},
+      {{"street-traffic", -1, "car-mounted sensor at 8 m/s, 10 Hz, traffic both ways"},
+       street_traffic},
   };
   return kEntries;
 }

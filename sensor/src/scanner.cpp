@@ -87,11 +87,13 @@ SimulatedScanner::SimulatedScanner(std::shared_ptr<const World> world, const Sca
   noise_.validate();
   odometry_.validate();
   uniform_ = uniform_plan(geometry_);
-  // sample_azimuth_rad(k, false) is exactly -sample_azimuth_rad(k, true): one table serves both.
+  // The sweep is symmetric about the field's centre azimuth: one table of left-to-right offsets
+  // from it serves both directions.
   azimuth_ltr_rad_.resize(static_cast<std::size_t>(geometry_.active_samples_per_line()));
   for (int i = 0; i < geometry_.active_samples_per_line(); ++i) {
     azimuth_ltr_rad_[static_cast<std::size_t>(i)] =
-        geometry_.sample_azimuth_rad(geometry_.first_active_sample() + i, true);
+        geometry_.sample_azimuth_rad(geometry_.first_active_sample() + i, true) -
+        geometry_.az_center_rad();
   }
   if (noise_.vibration_sigma_deg > 0.0) {
     SplitMix64 rng(derive_seed(noise_.seed, Stream::vibration, 0));
@@ -166,7 +168,7 @@ ScannedFrame SimulatedScanner::scan(std::uint64_t frame, const MirrorPlan* plan)
   // Odometry at the frame's mid time.
   if (odometry_.enabled) {
     const double mid_s = info.start_time_s + 0.5 * geometry_.frame_period_s();
-    const std::optional<Pose> truth = world_->true_pose(mid_s, frame32);
+    const std::optional<Pose> truth = world_->reported_pose(mid_s, frame32);
     if (truth && !is_valid_pose(*truth)) {
       ++invalid_poses_;
     } else if (truth) {
@@ -215,7 +217,7 @@ ScannedFrame SimulatedScanner::scan(std::uint64_t frame, const MirrorPlan* plan)
     for (int k = first; k < end; ++k) {
       const double t = geometry_.sample_time_s(frame, l, k);
       const double az_ltr = azimuth_ltr_rad_[static_cast<std::size_t>(k - first)];
-      const double az_cmd = left_to_right ? az_ltr : -az_ltr;
+      const double az_cmd = geometry_.az_center_rad() + (left_to_right ? az_ltr : -az_ltr);
       double az = az_cmd, el = el_cmd;
       if (vibrate) {
         for (int j = 0; j < kJitterTones; ++j) {

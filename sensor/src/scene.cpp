@@ -529,7 +529,7 @@ Scene::~Scene() = default;
 
 WorldHit Scene::cast(double time_s, std::uint32_t /*frame*/, double azimuth_rad,
                      double elevation_rad) const {
-  return cast_from(definition_.sensor.at(time_s), time_s, azimuth_rad, elevation_rad);
+  return cast_from(sensor_pose(time_s), time_s, azimuth_rad, elevation_rad);
 }
 
 WorldHit Scene::cast_from(const Pose& world_from_sensor, double time_s, double azimuth_rad,
@@ -552,7 +552,16 @@ WorldHit Scene::cast_from(const Pose& world_from_sensor, double time_s, double a
   return hit;
 }
 
+Pose Scene::sensor_pose(double time_s) const noexcept {
+  if (definition_.mount_vibration.keys().empty()) return definition_.sensor.at(time_s);
+  return definition_.sensor.at(time_s) * definition_.mount_vibration.at(time_s);
+}
+
 std::optional<Pose> Scene::true_pose(double time_s, std::uint32_t /*frame*/) const {
+  return sensor_pose(time_s);
+}
+
+std::optional<Pose> Scene::reported_pose(double time_s, std::uint32_t /*frame*/) const {
   return definition_.sensor.at(time_s);
 }
 

@@ -105,12 +105,14 @@ struct Row {
 /// Scans one window; appends the elevation intervals of its hit rows.
 // The angular window (sensor axes) that bounds one object's primitives at its pose: each
 // primitive's bounding box corners, clipped to the horizontal field; a plane is unbounded.
+// Azimuths are relative to the field's centre azimuth: `field_from_world` is sensor_from_world
+// turned by -az_center about z.
 Window object_window(const std::vector<CompiledPrimitive>& primitives, const CompiledObject& obj,
-                     const std::vector<Rigid>& poses, const Rigid& sensor_from_world,
+                     const std::vector<Rigid>& poses, const Rigid& field_from_world,
                      double az_half) {
   const Rigid world_from_object =
       obj.animated ? poses[static_cast<std::size_t>(obj.slot)] : Rigid::identity();
-  const Rigid sensor_from_object = sensor_from_world * world_from_object;
+  const Rigid sensor_from_object = field_from_world * world_from_object;
   Window window;
   for (std::uint32_t k = obj.first; k < obj.first + obj.count; ++k) {
     const CompiledPrimitive& p = primitives[k];
@@ -130,13 +132,16 @@ Window object_window(const std::vector<CompiledPrimitive>& primitives, const Com
   return window;
 }
 
-void scan_window(const Window& window, double az_half, double el_half,
+// `window` and `hits_moving` take azimuths relative to the field's centre azimuth.
+void scan_window(const Window& window, const Field& field,
                  const std::function<bool(double, double)>& hits_moving,
                  std::vector<ElevationInterval>& out) {
+  const double az_half = 0.5 * field.fov_h_rad;
+  const double el_top = field.top_rad(), el_bottom = field.bottom_rad();
   const double az_lo = std::max(-az_half, window.az_lo - kPaddingRad);
   const double az_hi = std::min(az_half, window.az_hi + kPaddingRad);
-  const double el_lo = std::max(-el_half, window.el_lo - kPaddingRad);
-  const double el_hi = std::min(el_half, window.el_hi + kPaddingRad);
+  const double el_lo = std::max(el_bottom, window.el_lo - kPaddingRad);
+  const double el_hi = std::min(el_top, window.el_hi + kPaddingRad);
   if (az_lo > az_hi || el_lo > el_hi) return;
 
   const int columns =
@@ -155,11 +160,11 @@ void scan_window(const Window& window, double az_half, double el_half,
   std::deque<Row> coarse;
   const int rows = std::max(2, static_cast<int>(std::ceil((el_hi - el_lo) / kCoarseStepRad)) + 1);
   for (int i = 0; i < rows; ++i) coarse.push_back(row(el_hi - (el_hi - el_lo) * i / (rows - 1)));
-  while (coarse.front().hit && coarse.front().el_rad < el_half) {
-    coarse.push_front(row(std::min(el_half, coarse.front().el_rad + kCoarseStepRad)));
+  while (coarse.front().hit && coarse.front().el_rad < el_top) {
+    coarse.push_front(row(std::min(el_top, coarse.front().el_rad + kCoarseStepRad)));
   }
-  while (coarse.back().hit && coarse.back().el_rad > -el_half) {
-    coarse.push_back(row(std::max(-el_half, coarse.back().el_rad - kCoarseStepRad)));
+  while (coarse.back().hit && coarse.back().el_rad > el_bottom) {
+    coarse.push_back(row(std::max(el_bottom, coarse.back().el_rad - kCoarseStepRad)));
   }
 
   std::vector<Row> all;
@@ -192,50 +197,57 @@ void scan_window(const Window& window, double az_half, double el_half,
 template <class CompiledScene, class Counts>
 std::vector<ElevationInterval> extent_of(const CompiledScene& c, const std::vector<Rigid>& poses,
                                          const FixedPoses& posed, const Rigid& world_from_sensor,
-                                         double fov_h_rad, double fov_v_rad, Counts counts) {
-  const Rigid sensor_from_world = world_from_sensor.inverse();
-  const double az_half = 0.5 * fov_h_rad, el_half = 0.5 * fov_v_rad;
+                                         const Field& field, Counts counts) {
+  Rigid field_from_sensor = Rigid::identity();
+  field_from_sensor.r = Eigen::AngleAxisd(-field.az_center_rad, Eigen::Vector3d::UnitZ());
+  const Rigid field_from_world = field_from_sensor * world_from_sensor.inverse();
+  const double az_half = 0.5 * field.fov_h_rad;
   const std::function<bool(double, double)> hits = [&](double az, double el) {
-    const Eigen::Vector3d d = world_from_sensor.r * ray_direction(az, el);
+    const Eigen::Vector3d d = world_from_sensor.r * ray_direction(az + field.az_center_rad, el);
     const TraceHit h = trace(c, world_from_sensor.t, d, posed);
     return h.object >= 0 && counts(c.objects[static_cast<std::size_t>(h.object)]);
   };
   std::vector<ElevationInterval> intervals;
   for (const CompiledObject& obj : c.objects) {
     if (!counts(obj)) continue;
-    const Window window = object_window(c.primitives, obj, poses, sensor_from_world, az_half);
-    if (!window.empty()) scan_window(window, az_half, el_half, hits, intervals);
+    const Window window = object_window(c.primitives, obj, poses, field_from_world, az_half);
+    if (!window.empty()) scan_window(window, field, hits, intervals);
   }
   return merge_intervals(std::move(intervals));
 }
 
 }  // namespace
 
+namespace {
+void validate_field(const Field& field) {
+  require_in_half_open("moving_extent.fov_h_rad", field.fov_h_rad, 0.0, kPi);
+  require_in_half_open("moving_extent.fov_v_rad", field.fov_v_rad, 0.0, kPi);
+  require_in_range("moving_extent.az_center_rad", field.az_center_rad, -0.5 * kPi, 0.5 * kPi);
+  require_in_range("moving_extent.el_center_rad", field.el_center_rad, -0.5 * kPi, 0.5 * kPi);
+}
+}  // namespace
+
 std::optional<std::vector<ElevationInterval>> Scene::moving_extent(double time_s,
                                                                    std::uint32_t /*frame*/,
-                                                                   double fov_h_rad,
-                                                                   double fov_v_rad) const {
-  require_in_half_open("moving_extent.fov_h_rad", fov_h_rad, 0.0, kPi);
-  require_in_half_open("moving_extent.fov_v_rad", fov_v_rad, 0.0, kPi);
+                                                                   const Field& field) const {
+  validate_field(field);
   const Compiled& c = *compiled_;
   const std::vector<Rigid> poses = c.all_poses(time_s);
   const FixedPoses posed(c, poses);
-  const Rigid world_from_sensor = Rigid::from(definition_.sensor.at(time_s));
-  return extent_of(c, poses, posed, world_from_sensor, fov_h_rad, fov_v_rad,
+  const Rigid world_from_sensor = Rigid::from(sensor_pose(time_s));
+  return extent_of(c, poses, posed, world_from_sensor, field,
                    [](const CompiledObject& o) { return o.moving; });
 }
 
 // Added with issue 6 (per-object evaluation): moving_extent per ground-truth id.
 std::optional<std::vector<ObjectExtent>> Scene::moving_extents_by_object(double time_s,
                                                                          std::uint32_t /*frame*/,
-                                                                         double fov_h_rad,
-                                                                         double fov_v_rad) const {
-  require_in_half_open("moving_extent.fov_h_rad", fov_h_rad, 0.0, kPi);
-  require_in_half_open("moving_extent.fov_v_rad", fov_v_rad, 0.0, kPi);
+                                                                         const Field& field) const {
+  validate_field(field);
   const Compiled& c = *compiled_;
   const std::vector<Rigid> poses = c.all_poses(time_s);
   const FixedPoses posed(c, poses);
-  const Rigid world_from_sensor = Rigid::from(definition_.sensor.at(time_s));
+  const Rigid world_from_sensor = Rigid::from(sensor_pose(time_s));
   std::vector<ObjectExtent> out;
   std::vector<std::int16_t> done;
   for (std::size_t i = 0; i < c.objects.size(); ++i) {
@@ -244,7 +256,7 @@ std::optional<std::vector<ObjectExtent>> Scene::moving_extents_by_object(double 
     done.push_back(first.id);
     const std::int16_t id = first.id;
     std::vector<ElevationInterval> intervals =
-        extent_of(c, poses, posed, world_from_sensor, fov_h_rad, fov_v_rad,
+        extent_of(c, poses, posed, world_from_sensor, field,
                   [id](const CompiledObject& o) { return o.moving && o.id == id; });
     if (intervals.empty()) continue;
     ObjectExtent e;

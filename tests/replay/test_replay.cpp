@@ -235,7 +235,8 @@ TEST(Replay, FramesBeyondTheEndHoldTheLast) {
     const auto pose = world->true_pose(frame / 25.0, frame);
     ASSERT_TRUE(pose.has_value());
     EXPECT_TRUE(pose->translation().isApprox(Eigen::Vector3d(0.2, 0.0, 1.0)));
-    EXPECT_FALSE(world->moving_extent(frame / 25.0, frame, 50 * kDeg, 40 * kDeg).has_value());
+    EXPECT_FALSE(
+        world->moving_extent(frame / 25.0, frame, Field{50 * kDeg, 40 * kDeg}).has_value());
   }
   const auto pose = world->true_pose(0.04, 1);
   ASSERT_TRUE(pose.has_value());
@@ -246,25 +247,25 @@ TEST(Replay, MovingExtentMatchesTheMaskRows) {
   TempDir dir;
   const auto world = make_replay_world(write_recording(dir));
   // Frame 0: box rows 2..4 span elevations 10 .. -5 deg.
-  auto extent = world->moving_extent(0.0, 0, 50 * kDeg, 40 * kDeg);
+  auto extent = world->moving_extent(0.0, 0, Field{50 * kDeg, 40 * kDeg});
   ASSERT_TRUE(extent.has_value());
   ASSERT_EQ(extent->size(), 1u);
   EXPECT_NEAR((*extent)[0].top_rad, 10 * kDeg, 1e-12);
   EXPECT_NEAR((*extent)[0].bottom_rad, -5 * kDeg, 1e-12);
   // Box columns 3..5 look at 7.5, 2.5, -2.5 deg: a +-2 deg field sees none of them, +-3 deg two.
-  extent = world->moving_extent(0.0, 0, 4 * kDeg, 40 * kDeg);
+  extent = world->moving_extent(0.0, 0, Field{4 * kDeg, 40 * kDeg});
   ASSERT_TRUE(extent.has_value());
   EXPECT_TRUE(extent->empty());
-  extent = world->moving_extent(0.0, 0, 6 * kDeg, 40 * kDeg);
+  extent = world->moving_extent(0.0, 0, Field{6 * kDeg, 40 * kDeg});
   ASSERT_EQ(extent->size(), 1u);
   EXPECT_NEAR((*extent)[0].top_rad, 10 * kDeg, 1e-12);
   // Clipped to the vertical field +-5 deg.
-  extent = world->moving_extent(0.0, 0, 50 * kDeg, 10 * kDeg);
+  extent = world->moving_extent(0.0, 0, Field{50 * kDeg, 10 * kDeg});
   ASSERT_EQ(extent->size(), 1u);
   EXPECT_NEAR((*extent)[0].top_rad, 5 * kDeg, 1e-12);
   EXPECT_NEAR((*extent)[0].bottom_rad, -5 * kDeg, 1e-12);
   // Frame 1: the box (rows 2..4) and a pixel at row 6 (-10 .. -15 deg), column 0 (22.5 deg).
-  extent = world->moving_extent(0.04, 1, 50 * kDeg, 40 * kDeg);
+  extent = world->moving_extent(0.04, 1, Field{50 * kDeg, 40 * kDeg});
   ASSERT_EQ(extent->size(), 2u);
   EXPECT_NEAR((*extent)[0].top_rad, 10 * kDeg, 1e-12);
   EXPECT_NEAR((*extent)[0].bottom_rad, -5 * kDeg, 1e-12);
@@ -272,15 +273,15 @@ TEST(Replay, MovingExtentMatchesTheMaskRows) {
   EXPECT_NEAR((*extent)[1].bottom_rad, -15 * kDeg, 1e-12);
   EXPECT_NEAR(total_extent_rad(*extent), 20 * kDeg, 1e-12);
   // The box's columns now look at -2.5 .. -12.5 deg, the lone pixel's at 22.5 deg.
-  extent = world->moving_extent(0.04, 1, 4 * kDeg, 40 * kDeg);
+  extent = world->moving_extent(0.04, 1, Field{4 * kDeg, 40 * kDeg});
   EXPECT_EQ(extent->size(), 0u);
-  extent = world->moving_extent(0.04, 1, 20 * kDeg, 40 * kDeg);
+  extent = world->moving_extent(0.04, 1, Field{20 * kDeg, 40 * kDeg});
   ASSERT_EQ(extent->size(), 1u);
   EXPECT_NEAR((*extent)[0].bottom_rad, -5 * kDeg, 1e-12);
-  extent = world->moving_extent(0.04, 1, 46 * kDeg, 40 * kDeg);
+  extent = world->moving_extent(0.04, 1, Field{46 * kDeg, 40 * kDeg});
   EXPECT_EQ(extent->size(), 2u);
   // Frame 2: no mask.
-  EXPECT_FALSE(world->moving_extent(0.08, 2, 50 * kDeg, 40 * kDeg).has_value());
+  EXPECT_FALSE(world->moving_extent(0.08, 2, Field{50 * kDeg, 40 * kDeg}).has_value());
 }
 
 // A zoomed frame saved as scanned: 4 x 4 pixels over 20 x 20 deg, rows at 9, 1, 0, -1 deg.
@@ -320,14 +321,14 @@ TEST(Replay, FramesWithLinesUseTheirRowElevations) {
   EXPECT_NEAR(world->cast(0.0, 1, az, 0.75 * kDeg).range_m, 2.135, 1e-6);
   // Moving rows: row 2 (0 deg) spans the midpoints 0.5 .. -0.5 deg; row 0 (9 deg) spans
   // 13 .. 5 deg (half its 8 deg spacing either side), clipped to the field's 10 deg.
-  auto extent = world->moving_extent(0.0, 0, 20 * kDeg, 20 * kDeg);
+  auto extent = world->moving_extent(0.0, 0, Field{20 * kDeg, 20 * kDeg});
   ASSERT_TRUE(extent.has_value());
   ASSERT_EQ(extent->size(), 2u);
   EXPECT_NEAR((*extent)[0].top_rad, 10 * kDeg, 1e-12);
   EXPECT_NEAR((*extent)[0].bottom_rad, 5 * kDeg, 1e-12);
   EXPECT_NEAR((*extent)[1].top_rad, 0.5 * kDeg, 1e-12);
   EXPECT_NEAR((*extent)[1].bottom_rad, -0.5 * kDeg, 1e-12);
-  extent = world->moving_extent(0.0, 1, 20 * kDeg, 20 * kDeg);
+  extent = world->moving_extent(0.0, 1, Field{20 * kDeg, 20 * kDeg});
   ASSERT_EQ(extent->size(), 2u);
   EXPECT_NEAR((*extent)[1].top_rad, 0.0, 1e-12);  // formula row 2: 0 .. -5 deg
   EXPECT_NEAR((*extent)[1].bottom_rad, -5 * kDeg, 1e-12);
@@ -367,7 +368,7 @@ TEST(Replay, PinholeRecording) {
   const Angles a = direction_angles(Eigen::Vector3d(1.0, -0.01, 0.05));
   hit = world->cast(0.0, 0, a.azimuth_rad, a.elevation_rad);
   EXPECT_TRUE(hit.moving);
-  const auto extent = world->moving_extent(0.0, 0, 9 * kDeg, 6.8 * kDeg);
+  const auto extent = world->moving_extent(0.0, 0, Field{9 * kDeg, 6.8 * kDeg});
   ASSERT_TRUE(extent.has_value());
   ASSERT_EQ(extent->size(), 1u);
   EXPECT_NEAR((*extent)[0].top_rad, 3.4 * kDeg, 1e-12);  // clipped: 3.43 deg > 3.4 deg
@@ -495,8 +496,8 @@ TEST(Replay, PreloadedAndCachedWorldsAnswerAlike) {
   }
   EXPECT_GT(hits, 1000);  // the sweep sees the recording, and its moving box
   EXPECT_GT(moving, 0);
-  const auto ea = preloaded->moving_extent(0.0, 1, 1.5, 1.0);
-  const auto eb = lazy->moving_extent(0.0, 1, 1.5, 1.0);
+  const auto ea = preloaded->moving_extent(0.0, 1, Field{1.5, 1.0});
+  const auto eb = lazy->moving_extent(0.0, 1, Field{1.5, 1.0});
   ASSERT_TRUE(ea && eb);
   ASSERT_EQ(ea->size(), eb->size());
   ASSERT_FALSE(ea->empty());

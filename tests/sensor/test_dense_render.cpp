@@ -47,8 +47,8 @@ class NoTruthWorld final : public World {
     return h;
   }
   std::optional<Pose> true_pose(double, std::uint32_t) const override { return std::nullopt; }
-  std::optional<std::vector<ElevationInterval>> moving_extent(double, std::uint32_t, double,
-                                                              double) const override {
+  std::optional<std::vector<ElevationInterval>> moving_extent(double, std::uint32_t,
+                                                              const Field&) const override {
     return std::nullopt;
   }
 

@@ -64,8 +64,8 @@ class WallWorld final : public World {
   std::optional<Pose> true_pose(double time_s, std::uint32_t) const override {
     return pose(time_s);
   }
-  std::optional<std::vector<ElevationInterval>> moving_extent(double, std::uint32_t, double,
-                                                              double) const override {
+  std::optional<std::vector<ElevationInterval>> moving_extent(double, std::uint32_t,
+                                                              const Field&) const override {
     return std::vector<ElevationInterval>{};
   }
 };
@@ -93,8 +93,8 @@ class EdgeWorld final : public World {
     return hit;
   }
   std::optional<Pose> true_pose(double, std::uint32_t) const override { return std::nullopt; }
-  std::optional<std::vector<ElevationInterval>> moving_extent(double, std::uint32_t, double,
-                                                              double) const override {
+  std::optional<std::vector<ElevationInterval>> moving_extent(double, std::uint32_t,
+                                                              const Field&) const override {
     return std::nullopt;
   }
   double expected_range_m(double az, double el) const {

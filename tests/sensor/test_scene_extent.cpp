@@ -23,7 +23,7 @@ std::vector<ElevationInterval> extent(const std::vector<SceneObject>& objects,
   d.objects = objects;
   d.sensor = PoseTrack::constant(sensor);
   const Scene s(std::move(d));
-  const auto e = s.moving_extent(0.0, 0, deg_to_rad(90.0), deg_to_rad(62.5));
+  const auto e = s.moving_extent(0.0, 0, Field{deg_to_rad(90.0), deg_to_rad(62.5)});
   EXPECT_TRUE(e.has_value());
   return e.value_or(std::vector<ElevationInterval>{});
 }
@@ -144,7 +144,7 @@ TEST(MovingExtent, MatchesABruteForceFineGrid) {
   d.objects = objects;
   const Scene s(std::move(d));
   const double fov = deg_to_rad(20.0);
-  const auto got = s.moving_extent(0.0, 0, fov, fov);
+  const auto got = s.moving_extent(0.0, 0, Field{fov, fov});
   ASSERT_TRUE(got.has_value());
 
   const double row_step = deg_to_rad(0.02), col_step = deg_to_rad(0.05);
@@ -175,8 +175,8 @@ TEST(MovingExtent, RejectsBadFields) {
   SceneDefinition d;
   d.objects = {object(1, {Primitive::sphere({5, 0, 0}, 0.5, 0.5f)}, true)};
   const Scene s(std::move(d));
-  EXPECT_THROW(s.moving_extent(0.0, 0, 0.0, 1.0), ConfigError);
-  EXPECT_THROW(s.moving_extent(0.0, 0, 1.0, std::nan("")), ConfigError);
+  EXPECT_THROW(s.moving_extent(0.0, 0, Field{0.0, 1.0}), ConfigError);
+  EXPECT_THROW(s.moving_extent(0.0, 0, Field{1.0, std::nan("")}), ConfigError);
 }
 
 }  // namespace

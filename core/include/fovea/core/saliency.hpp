@@ -6,22 +6,17 @@
 
 #include <opencv2/core.hpp>
 
+#include "fovea/core/field.hpp"
+
 namespace fovea {
 
 /// Saliency in [0, 1] on a frame's grid: the confidence that each pixel belongs to something the
 /// task cares about (for motion attention: a moving object). Paper Section 4, last step.
 struct SaliencyMap {
-  std::uint64_t frame = 0;                 ///< number of the uniform frame it was computed from
-  cv::Mat1f saliency;                      ///< height x width, [0, 1]
-  std::vector<double> row_elevation_rad;   ///< per row, as in the frame, top first
-  double compute_ms = 0.0;                 ///< the algorithm's own compute time for this frame
-};
-
-/// A closed elevation interval, radians, top >= bottom.
-struct ElevationInterval {
-  double top_rad = 0.0;
-  double bottom_rad = 0.0;
-  double extent_rad() const noexcept { return top_rad - bottom_rad; }
+  std::uint64_t frame = 0;                ///< number of the uniform frame it was computed from
+  cv::Mat1f saliency;                     ///< height x width, [0, 1]
+  std::vector<double> row_elevation_rad;  ///< per row, as in the frame, top first
+  double compute_ms = 0.0;                ///< the algorithm's own compute time for this frame
 };
 
 /// Sorts and merges overlapping intervals into a disjoint union (top first).

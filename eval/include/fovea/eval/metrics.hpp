@@ -44,12 +44,13 @@ SegmentationScores segmentation_scores(const cv::Mat1f& saliency, const cv::Mat1
 ///   share      = achieved / maximum  (= n / N)
 ///   guaranteed = (V / N) / (largest gap between neighbouring lines inside E, E's ends counted)
 /// nullopt when E is empty (no object in view).
-/// E is the union of `extent` clipped to [-V/2, V/2] (overlapping or touching intervals merged,
+/// E is the union of `extent` clipped to the field [bottom, top], V = top - bottom (overlapping or touching intervals merged,
 /// intervals of zero length after clipping dropped); a line lies in E when it is inside one of
 /// E's closed intervals. The largest gap is taken over every interval of E, from its top through
 /// its lines (sorted) to its bottom; an interval holding no line contributes its whole length.
 /// Radians throughout. Throws std::invalid_argument when there are no lines, a line elevation
-/// or an interval end is not finite, an interval has top < bottom, or fov_v_rad is not > 0.
+/// or an interval end is not finite, an interval has top < bottom, or the field is not finite
+/// with top > bottom. The overload taking fov_v_rad is the centred field +-fov_v_rad / 2.
 struct IncreaseScores {
   double achieved = 0.0;
   double maximum = 0.0;
@@ -57,6 +58,9 @@ struct IncreaseScores {
   double guaranteed = 0.0;
   int lines_on_object = 0;  ///< n
 };
+std::optional<IncreaseScores> frame_rate_increase(const std::vector<double>& line_elevation_rad,
+                                                  const std::vector<ElevationInterval>& extent,
+                                                  const ElevationInterval& field);
 std::optional<IncreaseScores> frame_rate_increase(const std::vector<double>& line_elevation_rad,
                                                   const std::vector<ElevationInterval>& extent,
                                                   double fov_v_rad);

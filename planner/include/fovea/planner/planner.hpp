@@ -245,7 +245,7 @@ std::unique_ptr<Planner> make_planner(const PlannerConfig& config);
 
 /// Spreads `lines` over the disjoint intervals (top first) so that the density is uniform inside
 /// them, keeping every pair of lines at least `min_spacing_rad` apart (an interval too short for
-/// its lines is widened about its centre, within [-half_fov, half_fov]). Returns elevations top
+/// its lines is widened about its centre, within `field`). Returns elevations top
 /// first. Shared by planners.
 /// Details: intervals are clipped to the field and merged first (non-finite ones dropped, an
 /// inverted one taken as the span between its ends); the lines are split between intervals in
@@ -255,6 +255,9 @@ std::unique_ptr<Planner> make_planner(const PlannerConfig& config);
 /// (their lines pooled) and the check repeated. When lines * min_spacing exceeds the field, the
 /// spacing is the field / lines instead. Returns an empty vector for lines <= 0 or a
 /// non-positive field. Does not throw (other than std::bad_alloc).
+std::vector<double> spread_lines(const std::vector<ElevationInterval>& intervals, int lines,
+                                 double min_spacing_rad, const ElevationInterval& field);
+/// spread_lines in the centred field +-half_fov_rad.
 std::vector<double> spread_lines(const std::vector<ElevationInterval>& intervals, int lines,
                                  double min_spacing_rad, double half_fov_rad);
 

@@ -24,14 +24,15 @@
 //    (object 0). A miss has object kNoObject and moving = false.
 //  - Pose: true_pose is poses.txt's pose of the recording frame (nullopt without poses.txt).
 //  - moving_extent: from the frame's mask. Every row holding a 255 pixel whose centre lies in
-//    the horizontal field (|azimuth| <= fov_h / 2) contributes its elevation span, from half a
-//    row above its centre to half a row below (with lines/: the midpoints to the neighbouring
-//    rows; pinhole: the span of that pixel's column), clipped to +-fov_v / 2 and merged.
+//    the horizontal field (|azimuth - az_center| <= fov_h / 2) contributes its elevation span,
+//    from half a row above its centre to half a row below (with lines/: the midpoints to the
+//    neighbouring rows; pinhole: the span of that pixel's column), clipped to the field's
+//    elevations (el_center +- fov_v / 2) and merged.
 //    nullopt for a frame without mask.
 //  - info(): fov_h_deg / fov_v_deg are the recording's field (pinhole: the one its intrinsics
-//    span, see io::SequenceMeta). The scanner's field is centred on the optical axis; a
-//    recording whose field is not (az_center_deg, el_center_deg, an off-centre principal
-//    point) is sampled where the two overlap.
+//    span, see io::SequenceMeta), az_center_deg / el_center_deg its centre (pinhole: from
+//    the principal point); scanner_for_world gives the scanner that field, so the scanner
+//    scans the recording where it lies.
 //  - Cost and threads: a sequence that fits preload_max_mb is decoded whole when the world is
 //    made; otherwise decoded frames are kept in a small LRU cache (cache_frames) behind a
 //    mutex and each recording frame is decoded once while the sensor scans it. Every const
@@ -74,8 +75,9 @@ struct ReplayConfig {
 std::shared_ptr<const sensor::World> make_replay_world(const std::filesystem::path& folder,
                                                        const ReplayConfig& config = {});
 
-/// The scanner defaults for a recording: its field of view and frame rate, everything else at
-/// `base` (TACO defaults): the sample budget per frame follows from the sample rate. Throws
+/// The scanner defaults for a recording: its field of view and centre and its frame rate,
+/// everything else at `base` (TACO defaults): the sample budget per frame follows from the
+/// sample rate. Throws
 /// ConfigError (from ScannerConfig::validate) when the recording's frame rate gives no whole
 /// number of samples per frame.
 ScannerConfig scanner_for_world(const sensor::WorldInfo& info, ScannerConfig base = {});

@@ -40,8 +40,9 @@
 //    is the same whatever was scanned before or in which order, and changing one threshold
 //    does not reshuffle the noise of other samples. (With range_sigma_m = 0 the Gaussian draw
 //    is skipped: the set is fixed per configuration; it costs a third of a replayed sample.)
-//  - Odometry. ScanInfo::odometry is world_from_sensor at the frame's mid time (start +
-//    period / 2): nullopt when odometry is disabled or the world has no true pose; nullopt and
+//  - Odometry. ScanInfo::odometry is the world's reported_pose (its true pose less any
+//    unreported mount vibration) at the frame's mid time (start + period / 2): nullopt when
+//    odometry is disabled or the world has no true pose; nullopt and
 //    counted in invalid_poses() when the world's pose fails is_valid_pose(). A world whose
 //    info().camera_moving is false reports its true pose exactly. Otherwise the report is
 //    true_pose * E(f), E(f) = D_0 D_1 ... D_f a random walk of per-frame increments D_i seeded
@@ -163,7 +164,7 @@ class SimulatedScanner final : public SampleSource {
   NoiseConfig noise_;
   OdometryConfig odometry_;
   MirrorPlan uniform_;                       ///< uniform_plan(geometry_), built once
-  std::vector<double> azimuth_ltr_rad_;      ///< active sample azimuths, left-to-right sweep
+  std::vector<double> azimuth_ltr_rad_;      ///< active azimuths left to right, from the centre
   std::vector<Tone> jitter_az_, jitter_el_;  ///< kJitterTones each when vibration is on
   std::uint64_t fallbacks_ = 0;
   std::uint64_t invalid_poses_ = 0;

@@ -154,7 +154,10 @@ struct SceneDefinition {
   double fov_v_deg = 62.5;      ///< (0, 180)
   double max_range_m = 20.0;    ///< no hit beyond, (0, 1000]
   std::vector<SceneObject> objects;
-  PoseTrack sensor;  ///< world_from_sensor keyframes (sensor axes REP 103)
+  PoseTrack sensor;  ///< world_from_sensor keyframes (sensor axes REP 103), as odometry knows it
+  /// Unreported mount vibration: mount_from_sensor keyframes (empty: none). The true pose is
+  /// sensor.at(t) * mount_vibration.at(t); odometry (reported_pose) sees sensor.at(t) only.
+  PoseTrack mount_vibration;
   void validate() const;
 };
 
@@ -180,24 +183,27 @@ class Scene final : public World {
   WorldHit cast(double time_s, std::uint32_t frame, double azimuth_rad,
                 double elevation_rad) const override;
   std::optional<Pose> true_pose(double time_s, std::uint32_t frame) const override;
+  /// definition().sensor at `time_s` (the mount's pose, without mount_vibration).
+  std::optional<Pose> reported_pose(double time_s, std::uint32_t frame) const override;
   /// Union of the elevation intervals in which a ray, cast at the single instant `time_s`,
-  /// hits a moving object (occlusion included), within |az| <= fov_h/2, |el| <= fov_v/2. Each
+  /// hits a moving object (occlusion included), within the field (|az - az_center| <= fov_h/2,
+  /// |el - el_center| <= fov_v/2). Each
   /// moving object's angular window is bounded exactly from its primitives' bounding boxes
   /// clipped to the field; inside it rays are cast on a 0.1 x 0.1 deg grid, and every change
   /// between hit and miss rows is refined at 0.02 deg, the boundary put half-way between the
   /// last hit and the first miss row (error <= 0.01 deg). Visible parts of a moving object
   /// thinner than 0.1 deg (either way) that no grid ray meets can be missed. Costs well under
   /// a millisecond for a robot-sized object. Never nullopt: a Scene always has ground truth.
-  /// Throws ConfigError unless 0 < fov_h_rad <= pi and 0 < fov_v_rad <= pi.
+  /// Throws ConfigError unless 0 < fov_h_rad <= pi, 0 < fov_v_rad <= pi and both centres
+  /// are within +-pi / 2.
   std::optional<std::vector<ElevationInterval>> moving_extent(double time_s, std::uint32_t frame,
-                                                              double fov_h_rad,
-                                                              double fov_v_rad) const override;
+                                                              const Field& field) const override;
 
   /// As moving_extent, per ground-truth id (each id's rays only: an object hidden behind
   /// another moving object is not in view where it is hidden). Never nullopt. Same cost per
   /// object as moving_extent. Throws ConfigError as moving_extent.
   std::optional<std::vector<ObjectExtent>> moving_extents_by_object(
-      double time_s, std::uint32_t frame, double fov_h_rad, double fov_v_rad) const override;
+      double time_s, std::uint32_t frame, const Field& field) const override;
 
   /// Casts from an explicit sensor pose (world_from_sensor) with objects at `time_s`.
   WorldHit cast_from(const Pose& world_from_sensor, double time_s, double azimuth_rad,
@@ -211,6 +217,8 @@ class Scene final : public World {
   struct Compiled;  ///< private precomputed representation (sensor/src/scene_internal.hpp)
 
  private:
+  /// The true world_from_sensor at `time_s`: sensor * mount_vibration.
+  Pose sensor_pose(double time_s) const noexcept;
   SceneDefinition definition_;
   WorldInfo info_;
   std::unique_ptr<const Compiled> compiled_;

@@ -24,6 +24,7 @@ struct SceneSpec {
   std::shared_ptr<const World> world;
   NoiseConfig noise;
   OdometryConfig odometry;
+  ScannerConfig scanner;  ///< the TACO defaults unless the situation needs another (10 Hz)
 };
 
 /// The built-in scenes in order (paper sequences 0..4 first).

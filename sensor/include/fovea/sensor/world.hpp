@@ -31,6 +31,8 @@ struct WorldInfo {
   double frame_rate_hz = 25.0;
   double fov_h_deg = 90.0;        ///< the field the world was made for (sensor default)
   double fov_v_deg = 62.5;
+  double az_center_deg = 0.0;     ///< the field's centre (a recording's may be off-centre)
+  double el_center_deg = 0.0;
   double max_range_m = 20.0;
   bool has_truth = false;         ///< per-ray truth and moving_extent are available
   bool camera_moving = false;
@@ -56,20 +58,25 @@ class World {
 
   /// The sensor's true pose (world_from_sensor) at `time_s`; nullopt when unknown.
   virtual std::optional<Pose> true_pose(double time_s, std::uint32_t frame) const = 0;
+  /// The pose odometry knows: true_pose without what the robot cannot sense (a Scene's mount
+  /// vibration). This default: true_pose.
+  virtual std::optional<Pose> reported_pose(double time_s, std::uint32_t frame) const {
+    return true_pose(time_s, frame);
+  }
 
   /// Union of the vertical extents (elevation, sensor axes) of every moving object visible in
-  /// the horizontal field of view `fov_h_rad` at `time_s`: exact for analytic scenes, from the
-  /// recording's mask for replay. Empty when no moving object is in view; nullopt when the
-  /// world has no ground truth for that frame.
+  /// `field` (ScanGeometry::field()) at `time_s`, clipped to it: exact for analytic scenes,
+  /// from the recording's mask for replay. Empty when no moving object is in view; nullopt
+  /// when the world has no ground truth for that frame.
   virtual std::optional<std::vector<ElevationInterval>> moving_extent(
-      double time_s, std::uint32_t frame, double fov_h_rad, double fov_v_rad) const = 0;
+      double time_s, std::uint32_t frame, const Field& field) const = 0;
 
   /// As moving_extent, one entry per moving object in view (grouped by ground-truth id, in the
   /// order of the world's objects); objects not in view are left out. nullopt when the world
   /// cannot tell its moving objects apart (this default; replay's masks cannot).
   virtual std::optional<std::vector<ObjectExtent>> moving_extents_by_object(
-      double time_s, std::uint32_t frame, double fov_h_rad, double fov_v_rad) const {
-    (void)time_s, (void)frame, (void)fov_h_rad, (void)fov_v_rad;
+      double time_s, std::uint32_t frame, const Field& field) const {
+    (void)time_s, (void)frame, (void)field;
     return std::nullopt;
   }
 };
