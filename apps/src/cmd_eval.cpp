@@ -42,7 +42,8 @@ void run_eval(const EvalCommandOptions& o) {
   std::cout << "\nTable 2 (attention " << options.config.attention.algorithm << ", planner "
             << options.config.planner.algorithm << ", warm-up " << o.warmup
             << " frames; mean (sd) over the sequence)\n\n"
-            << eval::table2_markdown(results) << "\nStage times per frame\n\n"
+            << eval::table2_markdown(results) << "\nWithout labels\n\n"
+            << eval::unlabelled_markdown(results) << "\nStage times per frame\n\n"
             << eval::timing_markdown(results);
   if (!o.json.empty()) {
     write_text_file(o.json, json.dump(2));

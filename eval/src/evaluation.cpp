@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <array>
 
+#include "fovea/core/units.hpp"
+
 namespace fovea::eval {
 namespace {
 
@@ -68,6 +70,19 @@ RunSummary summarize_run(const RunScores& run) {
     s.objects.push_back(ObjectSummary{names[i], summarize(per_object[i][0]),
                                       summarize(per_object[i][1]), summarize(per_object[i][2])});
   }
+  using U = UnlabelledFrameScore;
+  s.salient_share = summarize_field(run.unlabelled, [](const U& u) { return u.salient_share; });
+  s.plan_salient = summarize_field(
+      run.unlabelled, [](const U& u) { return std::optional(u.plan_salient ? 1.0 : 0.0); });
+  s.band_extent_deg = summarize_field(run.unlabelled, [](const U& u) {
+    return u.band ? std::optional(rad_to_deg(u.band->extent_rad)) : std::nullopt;
+  });
+  s.band_lines_per_deg = summarize_field(run.unlabelled, [](const U& u) {
+    return u.band ? std::optional(u.band->lines_per_rad * deg_to_rad(1.0)) : std::nullopt;
+  });
+  s.band_density_gain = summarize_field(run.unlabelled, [](const U& u) {
+    return u.band ? std::optional(u.band->density_gain) : std::nullopt;
+  });
   s.scan_ms = summarize_times(run.times.scan_ms);
   s.receiver_ms = summarize_times(run.times.receiver_ms);
   s.attention_ms = summarize_times(run.times.attention_ms);

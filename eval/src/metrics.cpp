@@ -161,4 +161,38 @@ TimeSummary summarize_times(std::vector<double> values) {
   return summary;
 }
 
+std::optional<double> salient_share(const cv::Mat1f& saliency, const cv::Mat1b& valid,
+                                    double threshold) {
+  if (saliency.size() != valid.size()) {
+    throw std::invalid_argument("salient_share: saliency and valid mask differ in size");
+  }
+  if (!std::isfinite(threshold)) throw std::invalid_argument("salient_share: threshold not finite");
+  std::size_t n_valid = 0, n_salient = 0;
+  for (int r = 0; r < valid.rows; ++r) {
+    const std::uint8_t* v = valid[r];
+    const float* s = saliency[r];
+    for (int c = 0; c < valid.cols; ++c) {
+      if (v[c] == 0) continue;
+      ++n_valid;
+      if (s[c] >= threshold) ++n_salient;  // false for NaN
+    }
+  }
+  if (n_valid == 0) return std::nullopt;
+  return static_cast<double>(n_salient) / static_cast<double>(n_valid);
+}
+
+std::optional<BandScores> band_scores(const std::vector<double>& line_elevation_rad,
+                                      const std::vector<ElevationInterval>& regions,
+                                      const ElevationInterval& field) {
+  const std::optional<IncreaseScores> inc =
+      frame_rate_increase(line_elevation_rad, regions, field);
+  if (!inc) return std::nullopt;
+  BandScores b;
+  b.extent_rad = field.extent_rad() / inc->maximum;  // maximum = V / |B|
+  b.lines_on_band = inc->lines_on_object;
+  b.lines_per_rad = inc->lines_on_object / b.extent_rad;
+  b.density_gain = inc->achieved;
+  return b;
+}
+
 }  // namespace fovea::eval

@@ -3,6 +3,7 @@
 #include <spawn.h>
 #include <sys/wait.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -73,6 +74,11 @@ nlohmann::json run_json(const RunScores& run, bool has_truth) {
                        {"guaranteed_increase", stat_json(o.guaranteed_increase)}});
   }
   j["objects"] = has_truth ? objects : nlohmann::json::array();
+  j["unlabelled"] = {{"salient_share", stat_json(s.salient_share)},
+                     {"plan_salient", stat_json(s.plan_salient)},
+                     {"band_extent_deg", stat_json(s.band_extent_deg)},
+                     {"band_lines_per_deg", stat_json(s.band_lines_per_deg)},
+                     {"band_density_gain", stat_json(s.band_density_gain)}};
   j["immediate_plans"] = run.immediate_plans;
   j["late_plans"] = run.late_plans;
   j["scored_uniform_frames"] = run.uniform.size();
@@ -133,6 +139,23 @@ std::string table2_markdown(const std::vector<SourceEvaluation>& sources) {
   return out.str();
 }
 
+std::string unlabelled_markdown(const std::vector<SourceEvaluation>& sources) {
+  std::ostringstream out;
+  out << "| Seq. | Truth | Salient share | Plans salient % | Band deg | Lines/deg on band "
+         "| Density gain | Fallbacks | Salient share wo | Plans salient % wo |\n"
+      << "|---|---|---|---|---|---|---|---|---|---|\n";
+  for (const auto& src : sources) {
+    const RunSummary w = summarize_run(src.with_heuristics);
+    const RunSummary wo = summarize_run(src.without_heuristics);
+    out << "| " << src.name << " | " << (src.has_truth ? "yes" : "no") << " | "
+        << mean_sd(w.salient_share, 3) << " | " << percent(w.plan_salient) << " | "
+        << mean_sd(w.band_extent_deg, 1) << " | " << mean_sd(w.band_lines_per_deg, 1) << " | "
+        << mean_sd(w.band_density_gain, 1) << " | " << src.with_heuristics.fallbacks << " | "
+        << mean_sd(wo.salient_share, 3) << " | " << percent(wo.plan_salient) << " |\n";
+  }
+  return out.str();
+}
+
 std::string timing_markdown(const std::vector<SourceEvaluation>& sources) {
   std::ostringstream out;
   out << "| Seq. | Receiver ms (med / p99) | Attention ms (med / p99) | Planner ms (med / p99) "
@@ -185,6 +208,20 @@ void write_figure5(const std::filesystem::path& png, const RunScores& run,
     }
     if (!out) throw FigureError("cannot write " + data.string());
   }
+  // The salient plans' bands, by the uniform frame they were planned from.
+  std::filesystem::path bands = png;
+  bands.replace_extension(".bands.dat");
+  {
+    std::ofstream out(bands);
+    out << "# uniform_frame density_gain band_extent_deg\n";
+    for (const auto& u : run.unlabelled) {
+      if (u.band) {
+        out << u.frame << ' ' << u.band->density_gain << ' ' << rad_to_deg(u.band->extent_rad)
+            << '\n';
+      }
+    }
+    if (!out) throw FigureError("cannot write " + bands.string());
+  }
   std::filesystem::path script = png;
   script.replace_extension(".gp");
   {
@@ -194,8 +231,22 @@ void write_figure5(const std::filesystem::path& png, const RunScores& run,
         << "set title " << quote_gnuplot(title) << "\n"
         << "set xlabel 'sensor frame'\nset ylabel 'frame-rate increase'\n"
         << "set yrange [0:*]\nset grid\nset key bottom right opaque box\n";
-    if (run.zoomed.empty()) {
-      out << "set label 1 'no zoomed frame showed a moving object' at graph 0.5,0.5 center\n"
+    const bool any_band =
+        std::any_of(run.unlabelled.begin(), run.unlabelled.end(),
+                    [](const UnlabelledFrameScore& u) { return u.band.has_value(); });
+    if (run.zoomed.empty() && any_band) {
+      // No labels: the planned line-density gain on each band and the band's extent.
+      out << "set ylabel 'line-density gain on the band'\nset y2label 'band extent (deg)'\n"
+          << "set y2range [0:*]\nset ytics nomirror\nset y2tics\n"
+          << "plot " << quote_gnuplot(bands.string())
+          << " using 1:2 with linespoints lc rgb '#00a000' pt 7 ps 0.6 "
+             "title 'density gain (planned)', \\\n"
+          << "     '' using 1:3 axes x1y2 with lines lc rgb '#6060ff' dt 2 "
+             "title 'band extent'\n";
+    } else if (run.zoomed.empty()) {
+      // Fixed ranges: gnuplot cannot autoscale a plot without points.
+      out << "set label 1 'no zoomed frame showed a moving object and no plan found a region' "
+             "at graph 0.5,0.5 center\nset yrange [0:1]\n"
           << "plot [0:1] NaN notitle\n";
     } else {
       out << "plot " << quote_gnuplot(data.string())
@@ -226,12 +277,13 @@ void write_plan_plot(const std::filesystem::path& png, const MirrorPlan& plan,
   script.replace_extension(".gp");
   {
     std::ofstream out(script);
-    const double half = 0.5 * geometry.config().fov_v_deg;
+    const double top = rad_to_deg(geometry.field_band().top_rad);
+    const double bottom = rad_to_deg(geometry.field_band().bottom_rad);
     out << "set terminal pngcairo size 420,300 font 'sans,9'\n"
         << "set output " << quote_gnuplot(png.string()) << "\n"
         << "set title " << quote_gnuplot(title) << "\n"
         << "set xlabel 'time in frame (ms)'\nset ylabel 'elevation (deg)'\n"
-        << "set yrange [" << -half << ":" << half << "]\nset xrange [0:"
+        << "set yrange [" << bottom << ":" << top << "]\nset xrange [0:"
         << 1e3 * geometry.frame_period_s() << "]\nset grid\n"
         << "plot " << quote_gnuplot(data.string())
         << " using 1:2 with lines lc rgb '#0060c0' lw 1.5 notitle\n";

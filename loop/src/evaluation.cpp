@@ -61,6 +61,17 @@ eval::RunScores run_and_score(const SourceSpec& spec, const LoopConfig& config,
       run.times.attention_ms.push_back(step.times.attention_ms);
       run.times.planner_ms.push_back(step.times.planner_ms);
     }
+    if (f >= warmup && frame.kind == FrameKind::uniform && step.saliency) {
+      eval::UnlabelledFrameScore u;
+      u.frame = frame.number;
+      u.salient_share = eval::salient_share(step.saliency->saliency, frame.valid);
+      if (step.plan && step.plan->salient) {
+        u.plan_salient = true;
+        u.band = eval::band_scores(step.plan->plan.elevation_rad, step.plan->regions,
+                                   geometry.field_band());
+      }
+      run.unlabelled.push_back(u);
+    }
     if (f >= warmup && frame.kind == FrameKind::uniform && frame.has_truth() && step.saliency &&
         cv::countNonZero(frame.truth == kTruthMoving) > 0) {
       eval::UniformFrameScore score;

@@ -35,6 +35,14 @@ struct ZoomedFrameScore {
   std::vector<ObjectIncrease> objects;
 };
 
+/// What one uniform frame and its plan show without labels (every source, truth or not).
+struct UnlabelledFrameScore {
+  std::uint64_t frame = 0;
+  std::optional<double> salient_share;  ///< salient_share() of the frame's valid pixels
+  bool plan_salient = false;            ///< the planner found a region of interest
+  std::optional<BandScores> band;       ///< band_scores() of the plan (salient plans only)
+};
+
 /// Wall-clock times per frame, milliseconds.
 struct StageSeries {
   std::vector<double> scan_ms;       ///< simulator (every frame)
@@ -53,6 +61,8 @@ struct RunScores {
   /// pipelined steering).
   std::uint64_t immediate_plans = 0;
   std::uint64_t late_plans = 0;
+  /// Every uniform frame after warm-up that attention ran on, truth or not.
+  std::vector<UnlabelledFrameScore> unlabelled;
   StageSeries times;
 };
 
@@ -69,6 +79,10 @@ struct RunSummary {
   /// object's achieved increase, share and guaranteed increase; summarised over the run.
   Summary min_object_increase, min_object_share, min_object_guaranteed;
   std::vector<ObjectSummary> objects;  ///< in order of first appearance
+  /// Without labels: salient share of valid pixels; share of plans that were salient (0/1 per
+  /// uniform frame); band extent (deg), lines per degree on the band and line-density gain
+  /// over the uniform frame, over the salient plans.
+  Summary salient_share, plan_salient, band_extent_deg, band_lines_per_deg, band_density_gain;
   TimeSummary scan_ms, receiver_ms, attention_ms, planner_ms;
 };
 RunSummary summarize_run(const RunScores& run);

@@ -65,6 +65,27 @@ std::optional<IncreaseScores> frame_rate_increase(const std::vector<double>& lin
                                                   const std::vector<ElevationInterval>& extent,
                                                   double fov_v_rad);
 
+/// Share of the valid pixels (valid != 0) whose saliency is >= threshold (NaN counts as 0):
+/// what attention marks, measurable without labels. nullopt when no pixel is valid. Throws
+/// std::invalid_argument when the sizes differ or threshold is not finite.
+std::optional<double> salient_share(const cv::Mat1f& saliency, const cv::Mat1b& valid,
+                                    double threshold = 0.5);
+
+/// A plan measured against its own band (the planner's chosen regions), without labels:
+/// extent_rad = |B| of the regions clipped to the field and merged, lines_on_band the plan's
+/// lines inside B, lines_per_rad = lines_on_band / |B|, density_gain = lines_per_rad / (N / V)
+/// (the uniform frame's density is N / V). frame_rate_increase with B as E; nullopt when B is
+/// empty. Throws as frame_rate_increase.
+struct BandScores {
+  double extent_rad = 0.0;
+  int lines_on_band = 0;
+  double lines_per_rad = 0.0;
+  double density_gain = 0.0;
+};
+std::optional<BandScores> band_scores(const std::vector<double>& line_elevation_rad,
+                                      const std::vector<ElevationInterval>& regions,
+                                      const ElevationInterval& field);
+
 /// Mean and sample standard deviation of a series (sd 0 for one value; both nullopt if empty).
 /// sd = sqrt(sum (x - mean)^2 / (count - 1)). Values are used as given (a NaN propagates).
 struct Summary {

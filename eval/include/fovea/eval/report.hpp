@@ -22,6 +22,11 @@ namespace fovea::eval {
 /// heuristics, plus IoU and guaranteed increase with heuristics.
 std::string table2_markdown(const std::vector<SourceEvaluation>& sources);
 
+/// What every source shows without labels (with heuristics, and the salient share and plan
+/// share without): salient share of valid pixels, share of plans salient, band extent, lines
+/// per degree on the band, line-density gain, plan fallbacks.
+std::string unlabelled_markdown(const std::vector<SourceEvaluation>& sources);
+
 /// Per-stage times (median / p99 / max, ms) of the with-heuristics runs, against the paper's
 /// Table 3 budgets.
 std::string timing_markdown(const std::vector<SourceEvaluation>& sources);
@@ -36,6 +41,8 @@ class FigureError : public std::runtime_error {
 };
 
 /// Figure 5: per zoomed frame, maximum possible (red) and achieved (green) frame-rate increase.
+/// Without scored zoomed frames (a source without labels): the planned line-density gain and
+/// the band extent per salient plan; with neither, an empty plot saying so.
 void write_figure5(const std::filesystem::path& png, const RunScores& run,
                    const std::string& title);
 
