@@ -33,6 +33,8 @@ void run_preview(const PreviewOptions& o) {
   grid.height = o.dense_height;
   grid.fov_h_deg = g.config().fov_h_deg;
   grid.fov_v_deg = g.config().fov_v_deg;
+  grid.az_center_deg = g.config().az_center_deg;
+  grid.el_center_deg = g.config().el_center_deg;
   grid.validate();
 
   for (std::uint64_t f : frames) {

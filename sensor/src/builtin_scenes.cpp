@@ -564,7 +564,7 @@ SceneSpec fast_pan() {
   d.name = "fast-pan";
   d.description =
       "A static sensor 1.2 m up pans left at 15 deg/s (exact odometry) over a yard while a "
-      "pedestrian walks 8-10 m away and a robot drives 11-13 m away.";
+      "pedestrian walks 9-11 m away and a robot drives from 13 m to 10 m.";
   d.frames = kFrames;
   d.frame_rate_hz = kFrameRateHz;
   d.max_range_m = 20.0;

@@ -1,5 +1,6 @@
 #include "fovea/sensor/dense_render.hpp"
 
+#include <cmath>
 #include <optional>
 #include <string>
 
@@ -17,6 +18,13 @@ void DenseGrid::validate() const {
     throw ConfigError("export.fov_v_deg",
                       std::to_string(fov_v_deg) + " is outside the allowed range (0, 180)");
   }
+  require_in_range("export.az_center_deg", az_center_deg, -90.0, 90.0);
+  require_in_range("export.el_center_deg", el_center_deg, -89.0, 89.0);
+  if (std::abs(el_center_deg) + 0.5 * fov_v_deg > 90.0) {
+    throw ConfigError("export.el_center_deg", std::to_string(el_center_deg) +
+                                                  " puts the grid (+-fov_v_deg / 2 around it) "
+                                                  "beyond +-90 deg");
+  }
 }
 
 Frame render_dense(const World& world, std::uint32_t frame, const DenseGrid& grid) {
@@ -24,6 +32,7 @@ Frame render_dense(const World& world, std::uint32_t frame, const DenseGrid& gri
   const WorldInfo& info = world.info();
   const double time_s = frame / info.frame_rate_hz;
   const double fov_h = deg_to_rad(grid.fov_h_deg), fov_v = deg_to_rad(grid.fov_v_deg);
+  const double az_c = deg_to_rad(grid.az_center_deg), el_c = deg_to_rad(grid.el_center_deg);
 
   Frame out;
   out.number = frame;
@@ -35,10 +44,11 @@ Frame render_dense(const World& world, std::uint32_t frame, const DenseGrid& gri
   out.col_azimuth_rad.resize(static_cast<std::size_t>(grid.width));
   for (int i = 0; i < grid.height; ++i) {
     out.row_elevation_rad[static_cast<std::size_t>(i)] =
-        0.5 * fov_v - (i + 0.5) * fov_v / grid.height;
+        el_c + 0.5 * fov_v - (i + 0.5) * fov_v / grid.height;
   }
   for (int j = 0; j < grid.width; ++j) {
-    out.col_azimuth_rad[static_cast<std::size_t>(j)] = 0.5 * fov_h - (j + 0.5) * fov_h / grid.width;
+    out.col_azimuth_rad[static_cast<std::size_t>(j)] =
+        az_c + 0.5 * fov_h - (j + 0.5) * fov_h / grid.width;
   }
   out.range_m = cv::Mat1f(grid.height, grid.width, 0.0f);
   out.intensity = cv::Mat1f(grid.height, grid.width, 0.0f);

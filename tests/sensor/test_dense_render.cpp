@@ -77,6 +77,28 @@ TEST(DenseRender, GridConvention) {
   EXPECT_DOUBLE_EQ(f.end_time_s, 3 / 25.0);
 }
 
+TEST(DenseRender, OffCentreGridIsCentredWhereAsked) {
+  DenseGrid grid;
+  grid.width = 8;
+  grid.height = 4;
+  grid.fov_h_deg = 80.0;
+  grid.fov_v_deg = 40.0;
+  grid.az_center_deg = 10.0;
+  grid.el_center_deg = -4.75;
+  const Frame f = render_dense(wall_scene(), 3, grid);
+  EXPECT_NEAR(f.col_azimuth_rad[0], deg_to_rad(45.0), 1e-12);
+  EXPECT_NEAR(f.col_azimuth_rad[7], deg_to_rad(-25.0), 1e-12);
+  EXPECT_NEAR(f.row_elevation_rad[0], deg_to_rad(10.25), 1e-12);
+  EXPECT_NEAR(f.row_elevation_rad[3], deg_to_rad(-19.75), 1e-12);
+  grid.el_center_deg = 75.0;  // top edge at 95 deg
+  try {
+    grid.validate();
+    ADD_FAILURE() << "accepted a grid beyond +90 deg";
+  } catch (const ConfigError& e) {
+    EXPECT_EQ(e.field(), "export.el_center_deg") << e.what();
+  }
+}
+
 TEST(DenseRender, RangeAndIntensityOfAWall) {
   DenseGrid grid;
   grid.width = 20;
