@@ -13,7 +13,8 @@
 #include <opencv2/core.hpp>
 
 #include "fovea/attention/model_warp.hpp"
-#include "fovea/loop/evaluation.hpp"
+#include "fovea/loop/foveation_loop.hpp"
+#include "fovea/loop/source.hpp"
 #include "fovea/peers/peers.hpp"
 #include "fovea/peers/workload.hpp"
 #include "fovea/protocol/codec.hpp"

@@ -1,5 +1,4 @@
-# metrics.cpp needs OpenCV core only (through fovea::core). The report code's public header
-# includes nlohmann/json; the figure writers draw with fovea::viz and write with imgcodecs.
-fovea_add_module(NAME eval
-  PUBLIC_DEPS fovea::core nlohmann_json::nlohmann_json
-  PRIVATE_DEPS fovea::viz opencv_imgcodecs)
+# Metrics and their summaries (metrics.cpp needs OpenCV core only, through fovea::core), and
+# the runner that runs the loop over a source and scores it (hence fovea::loop). The writers
+# of tables, JSON and figures are in report/.
+fovea_add_module(NAME eval PUBLIC_DEPS fovea::core fovea::loop)

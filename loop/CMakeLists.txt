@@ -1,1 +1,1 @@
-fovea_add_module(NAME loop PUBLIC_DEPS fovea::sensor fovea::replay fovea::receiver fovea::attention fovea::planner fovea::eval)
+fovea_add_module(NAME loop PUBLIC_DEPS fovea::sensor fovea::replay fovea::receiver fovea::attention fovea::planner)

@@ -1,7 +1,7 @@
 # One GoogleTest binary per module folder: tests/<module>/*.cpp -> test_<module>.
 # Tests link every fovea library that exists (they use public headers only) and may use the
 # fixture helpers in tests/support/.
-set(fovea_modules core io sensor replay receiver viz attention planner eval loop protocol runtime peers)
+set(fovea_modules core io sensor replay receiver viz attention planner loop eval reports protocol runtime peers)
 set(fovea_libs "")
 foreach(m ${fovea_modules})
   if(TARGET fovea_${m})

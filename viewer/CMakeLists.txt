@@ -2,7 +2,7 @@
 # the page embedded into the library at build time.
 find_package(Boost 1.74 REQUIRED)
 fovea_add_module(NAME viewer
-  PUBLIC_DEPS fovea::loop
+  PUBLIC_DEPS fovea::loop fovea::eval
   PRIVATE_DEPS Boost::headers Threads::Threads nlohmann_json::nlohmann_json opencv_imgproc)
 if(TARGET fovea_viewer)
   set(web_files

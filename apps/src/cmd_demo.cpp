@@ -7,7 +7,7 @@
 
 #include "commands.hpp"
 #include "evaluate.hpp"
-#include "fovea/eval/report.hpp"
+#include "fovea/reports/reports.hpp"
 #include "fovea/sensor/scenes.hpp"
 #include "fovea/viewer/loop_view.hpp"
 #include "fovea/viewer/server.hpp"
@@ -85,11 +85,11 @@ void run_demo(const DemoOptions& o) {
   for (const auto& scene : sensor::builtin_scenes()) {
     if (scene.paper_sequence < 0 && !o.all_scenes) continue;
     evaluated.push_back(evaluate_one(scene.name, options));
-    json.push_back(eval::to_json(evaluated.back().evaluation));
+    json.push_back(reports::to_json(evaluated.back().evaluation));
     results.push_back(evaluated.back().evaluation);
   }
-  const std::string table = eval::table2_markdown(results);
-  const std::string timing = eval::timing_markdown(results);
+  const std::string table = reports::table2_markdown(results);
+  const std::string timing = reports::timing_markdown(results);
 
   // The ablation (issue 6): the paper's method, each improvement alone, all together, on the
   // five paper scenes and two-robots, with a flyback on every row's scanner (the window that

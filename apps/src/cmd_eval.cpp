@@ -5,7 +5,7 @@
 
 #include "commands.hpp"
 #include "evaluate.hpp"
-#include "fovea/eval/report.hpp"
+#include "fovea/reports/reports.hpp"
 #include "options.hpp"
 
 namespace fovea::app {
@@ -36,15 +36,15 @@ void run_eval(const EvalCommandOptions& o) {
   nlohmann::json json = nlohmann::json::array();
   for (const auto& source : o.sources) {
     EvaluatedSource evaluated = evaluate_one(source, options);
-    json.push_back(eval::to_json(evaluated.evaluation));
+    json.push_back(reports::to_json(evaluated.evaluation));
     results.push_back(std::move(evaluated.evaluation));
   }
   std::cout << "\nTable 2 (attention " << options.config.attention.algorithm << ", planner "
             << options.config.planner.algorithm << ", warm-up " << o.warmup
             << " frames; mean (sd) over the sequence)\n\n"
-            << eval::table2_markdown(results) << "\nWithout labels\n\n"
-            << eval::unlabelled_markdown(results) << "\nStage times per frame\n\n"
-            << eval::timing_markdown(results);
+            << reports::table2_markdown(results) << "\nWithout labels\n\n"
+            << reports::unlabelled_markdown(results) << "\nStage times per frame\n\n"
+            << reports::timing_markdown(results);
   if (!o.json.empty()) {
     write_text_file(o.json, json.dump(2));
     std::cout << "\nwrote " << o.json << "\n";

@@ -3,7 +3,7 @@
 #include <memory>
 
 #include "commands.hpp"
-#include "fovea/loop/evaluation.hpp"
+#include "fovea/loop/source.hpp"
 #include "fovea/receiver/receiver.hpp"
 #include "fovea/sensor/dense_render.hpp"
 #include "fovea/viz/render.hpp"

@@ -8,7 +8,7 @@
 #include "commands.hpp"
 #include "options.hpp"
 #include "stats_output.hpp"
-#include "fovea/loop/evaluation.hpp"
+#include "fovea/loop/source.hpp"
 #include "fovea/runtime/run_control.hpp"
 #include "fovea/runtime/sensor_server.hpp"
 

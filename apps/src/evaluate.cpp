@@ -11,9 +11,10 @@
 
 #include "fovea/attention/attention.hpp"
 #include "fovea/core/errors.hpp"
+#include "fovea/eval/runner.hpp"
 #include "fovea/sensor/scenes.hpp"
 
-#include "fovea/eval/report.hpp"
+#include "fovea/reports/reports.hpp"
 #include "render.hpp"
 
 namespace fovea::app {
@@ -26,7 +27,7 @@ EvaluatedSource evaluate_one(const std::string& source, const EvaluateOptions& o
   }
   EvaluatedSource out;
 
-  loop::EvalOptions eo;
+  eval::EvalOptions eo;
   eo.warmup_frames = options.warmup_frames;
   eo.frames = options.frames;
   const std::uint64_t frames = options.frames.value_or(spec.world->info().frames);
@@ -39,7 +40,7 @@ EvaluatedSource evaluate_one(const std::string& source, const EvaluateOptions& o
   const std::uint64_t figure_zoomed =
       loop::plan_target_frame(figure_uniform, options.config.pipeline_depth);
 
-  std::optional<eval::Figure4Input> fig4;
+  std::optional<reports::Figure4Input> fig4;
   bool have_zoomed = false;
   if (options.figures) {
     eo.observer = [&](const loop::StepResult& step) {
@@ -68,18 +69,18 @@ EvaluatedSource evaluate_one(const std::string& source, const EvaluateOptions& o
     };
   }
   spdlog::info("evaluating {} ({} frames, with and without heuristics)", spec.name, frames);
-  out.evaluation = loop::evaluate_source(spec, options.config, eo);
+  out.evaluation = eval::evaluate_source(spec, options.config, eo);
 
   if (options.figures) {
     std::filesystem::create_directories(*options.figures);
     const auto fig5 = *options.figures / ("fig5_" + spec.name + ".png");
-    eval::write_figure5(fig5, out.evaluation.with_heuristics,
+    reports::write_figure5(fig5, out.evaluation.with_heuristics,
                         spec.name + ": maximum possible vs achieved frame-rate increase");
     out.figures.push_back(fig5);
     if (fig4 && have_zoomed) {
       const auto path = *options.figures / ("fig4_" + spec.name + ".png");
       const ScanGeometry geometry(spec.scanner);
-      eval::write_figure4(path, *fig4, geometry,
+      reports::write_figure4(path, *fig4, geometry,
                           spec.name + ": uniform frame " + std::to_string(figure_uniform) +
                               " -> zoomed frame " + std::to_string(figure_zoomed));
       out.figures.push_back(path);
@@ -300,14 +301,14 @@ std::vector<AblationCell> run_ablation(const std::vector<std::string>& sources,
       const loop::SourceSpec& spec = specs[i / variants.size()];
       const AblationVariant& variant = variants[i % variants.size()];
       try {
-        loop::EvalOptions eo;
+        eval::EvalOptions eo;
         eo.warmup_frames = warmup_frames;
         eo.frames = frames;
         cells[i].source = spec.name;
         cells[i].variant = variant.name;
         cells[i].has_truth = spec.world->info().has_truth;
         cells[i].camera_moving = spec.world->info().camera_moving;
-        cells[i].run = loop::run_and_score(spec, variant.config, eo);
+        cells[i].run = eval::run_and_score(spec, variant.config, eo);
       } catch (...) {
         std::lock_guard<std::mutex> lock(failure_mutex);
         if (!failure) failure = std::current_exception();

@@ -11,7 +11,8 @@
 #include <nlohmann/json.hpp>
 
 #include "fovea/eval/evaluation.hpp"
-#include "fovea/loop/evaluation.hpp"
+#include "fovea/loop/foveation_loop.hpp"
+#include "fovea/loop/source.hpp"
 
 namespace fovea::app {
 

@@ -5,7 +5,8 @@
 
 #include "fovea/core/frame.hpp"
 #include "fovea/core/scan_geometry.hpp"
-#include "fovea/loop/evaluation.hpp"
+#include "fovea/loop/foveation_loop.hpp"
+#include "fovea/loop/source.hpp"
 
 namespace fovea::app {
 

@@ -7,7 +7,8 @@
 
 #include <opencv2/imgproc.hpp>
 
-#include "fovea/loop/evaluation.hpp"
+#include "fovea/loop/foveation_loop.hpp"
+#include "fovea/loop/source.hpp"
 
 namespace fovea::peers {
 namespace {

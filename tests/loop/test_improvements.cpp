@@ -6,15 +6,17 @@
 #include <cstdio>
 
 #include "fovea/eval/evaluation.hpp"
-#include "fovea/loop/evaluation.hpp"
+#include "fovea/eval/runner.hpp"
+#include "fovea/loop/foveation_loop.hpp"
+#include "fovea/loop/source.hpp"
 
 namespace fovea::loop {
 namespace {
 
 eval::RunSummary run(const SourceSpec& spec, const LoopConfig& config, std::uint64_t frames) {
-  EvalOptions options;
+  eval::EvalOptions options;
   options.frames = frames;
-  return eval::summarize_run(run_and_score(spec, config, options));
+  return eval::summarize_run(eval::run_and_score(spec, config, options));
 }
 
 // Prints the share of potential and the guaranteed increase of both runs (the test's figures;
@@ -73,9 +75,9 @@ TEST(Improvements, ImmediateSteeringRaisesTheGuaranteedIncreaseOnTheApproachingR
   LoopConfig immediate;
   immediate.steering = Steering::immediate;
   immediate.transport_latency_ms = 0.5;
-  EvalOptions options;
+  eval::EvalOptions options;
   options.frames = 50;
-  const eval::RunScores fast = run_and_score(spec, immediate, options);
+  const eval::RunScores fast = eval::run_and_score(spec, immediate, options);
   EXPECT_GE(fast.immediate_plans, 20u);  // of 25 (a preempted step may be late)
   const eval::RunSummary better = eval::summarize_run(fast);
   const eval::RunSummary base = run(spec, LoopConfig{}, 50);

@@ -2,7 +2,8 @@
 
 #include "fovea/core/errors.hpp"
 #include "fovea/eval/evaluation.hpp"
-#include "fovea/loop/evaluation.hpp"
+#include "fovea/eval/runner.hpp"
+#include "fovea/loop/source.hpp"
 #include "fovea/loop/foveation_loop.hpp"
 
 namespace fovea::loop {
@@ -67,9 +68,9 @@ INSTANTIATE_TEST_SUITE_P(Depths, LoopOnScene, ::testing::Values(0, 1));
 
 TEST(EndToEnd, ZoomedFramesPutMostLinesOnTheObject) {
   const SourceSpec spec = resolve_source("robot-crossing");
-  EvalOptions options;
+  eval::EvalOptions options;
   options.frames = 40;
-  const eval::RunScores run = run_and_score(spec, LoopConfig{}, options);
+  const eval::RunScores run = eval::run_and_score(spec, LoopConfig{}, options);
   const eval::RunSummary s = eval::summarize_run(run);
   ASSERT_GE(run.zoomed.size(), 10u);
   ASSERT_TRUE(s.share_of_potential.mean.has_value());
@@ -152,11 +153,11 @@ TEST(ImmediateSteering, SteersTheNextZoomedFrameWhenOnTimeAndFallsBackWhenLate) 
 
 TEST(PerObjectScores, TwoRobotsGiveEachObjectItsOwnIncrease) {
   const SourceSpec spec = resolve_source("two-robots");
-  EvalOptions options;
+  eval::EvalOptions options;
   options.frames = 24;
   LoopConfig config;
   config.planner.algorithm = "multi";
-  const eval::RunScores run = run_and_score(spec, config, options);
+  const eval::RunScores run = eval::run_and_score(spec, config, options);
   ASSERT_GE(run.zoomed.size(), 5u);
   int both = 0;
   for (const eval::ZoomedFrameScore& z : run.zoomed) {

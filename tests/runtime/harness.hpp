@@ -26,7 +26,7 @@
 #include <vector>
 
 #include "fovea/attention/attention.hpp"
-#include "fovea/loop/evaluation.hpp"
+#include "fovea/loop/source.hpp"
 #include "fovea/planner/planner.hpp"
 #include "fovea/protocol/codec.hpp"
 #include "fovea/runtime/client.hpp"

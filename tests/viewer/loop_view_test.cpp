@@ -11,7 +11,8 @@
 #include <thread>
 
 #include "fovea/core/errors.hpp"
-#include "fovea/loop/evaluation.hpp"
+#include "fovea/loop/foveation_loop.hpp"
+#include "fovea/loop/source.hpp"
 
 namespace fovea::viewer {
 namespace {

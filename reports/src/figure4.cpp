@@ -5,10 +5,10 @@
 
 #include <opencv2/imgcodecs.hpp>
 
-#include "fovea/eval/report.hpp"
+#include "fovea/reports/reports.hpp"
 #include "fovea/viz/render.hpp"
 
-namespace fovea::eval {
+namespace fovea::reports {
 namespace {
 
 constexpr int kColFactor = 2;
@@ -95,4 +95,4 @@ void write_figure4(const std::filesystem::path& png, const Figure4Input& in,
   if (!cv::imwrite(png.string(), figure)) throw FigureError("cannot write " + png.string());
 }
 
-}  // namespace fovea::eval
+}  // namespace fovea::reports

@@ -1,4 +1,4 @@
-#include "fovea/eval/report.hpp"
+#include "fovea/reports/reports.hpp"
 
 #include <spawn.h>
 #include <sys/wait.h>
@@ -14,7 +14,16 @@
 
 extern char** environ;
 
-namespace fovea::eval {
+namespace fovea::reports {
+
+using eval::ObjectIncrease;
+using eval::ObjectSummary;
+using eval::RunSummary;
+using eval::Summary;
+using eval::TimeSummary;
+using eval::UnlabelledFrameScore;
+using eval::summarize_run;
+
 namespace {
 
 std::string fixed(std::optional<double> v, int digits) {
@@ -292,4 +301,4 @@ void write_plan_plot(const std::filesystem::path& png, const MirrorPlan& plan,
   run_gnuplot(script);
 }
 
-}  // namespace fovea::eval
+}  // namespace fovea::reports

@@ -15,7 +15,11 @@
 #include "fovea/core/scan_geometry.hpp"
 #include "fovea/eval/evaluation.hpp"
 
-namespace fovea::eval {
+namespace fovea::reports {
+
+using eval::RunScores;
+using eval::SourceEvaluation;
+
 
 /// The paper's Table 2 as Markdown: one row per source, object and background saliency
 /// (mean (sd)), achieved increase (mean (sd)), maximum (mean), % of potential with and without
@@ -70,4 +74,4 @@ void write_figure4(const std::filesystem::path& png, const Figure4Input& input,
 /// Runs gnuplot on a script file (no shell). Throws FigureError.
 void run_gnuplot(const std::filesystem::path& script);
 
-}  // namespace fovea::eval
+}  // namespace fovea::reports
