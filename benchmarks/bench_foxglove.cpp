@@ -27,7 +27,8 @@
 
 #include "fovea/foxglove/publisher.hpp"
 #include "fovea/foxglove/server.hpp"
-#include "fovea/loop/evaluation.hpp"
+#include "fovea/loop/foveation_loop.hpp"
+#include "fovea/loop/source.hpp"
 #include "fovea/ros/frame_publisher.hpp"
 
 namespace {

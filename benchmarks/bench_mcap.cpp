@@ -12,7 +12,7 @@
 #include <unistd.h>
 
 #include "fovea/loop/foveation_loop.hpp"
-#include "fovea/loop/evaluation.hpp"
+#include "fovea/loop/source.hpp"
 #include "fovea/mcap/writer.hpp"
 #include "fovea/ros/frame_publisher.hpp"
 

@@ -2,11 +2,12 @@
 # its module's library (and so what that library itself links publicly) plus the fixture modules
 # listed below, so a test that reaches into a module its own does not depend on fails to link.
 # Tests may use the header-only helpers in tests/support/.
-set(fovea_modules core odometry io cloud sensor replay receiver viz attention planner ros mcap eval loop protocol runtime peers)
+set(fovea_modules core odometry io cloud sensor replay receiver viz attention planner ros mcap loop eval reports protocol runtime peers)
 # Modules a test folder uses to make its data, beyond its own module's dependencies.
 set(fovea_test_fixtures_io nlohmann_json::nlohmann_json)  # writes malformed sequence.json files
 set(fovea_test_fixtures_replay fovea::io)  # records the sequences it replays
 set(fovea_test_fixtures_attention fovea::sensor fovea::receiver)
+set(fovea_test_fixtures_loop fovea::eval)  # the improvement tests score runs with the metrics
 # tests/apps drive the fovea binary and read what it writes.
 set(fovea_test_fixtures_apps fovea::io nlohmann_json::nlohmann_json)
 foreach(m ${fovea_modules} apps)
@@ -48,6 +49,8 @@ if(TARGET fovea)
   set_tests_properties(cli.bench_quick PROPERTIES TIMEOUT 300 LABELS cli)
   add_test(NAME cli.method COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/method_test.sh $<TARGET_FILE:fovea>)
   set_tests_properties(cli.method PROPERTIES TIMEOUT 600 LABELS cli)
+  add_test(NAME cli.no_truth COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/no_truth_test.sh $<TARGET_FILE:fovea>)
+  set_tests_properties(cli.no_truth PROPERTIES TIMEOUT 300 LABELS cli)
   add_test(NAME cli.demo_quick COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/demo_test.sh $<TARGET_FILE:fovea>)
   set_tests_properties(cli.demo_quick PROPERTIES TIMEOUT 900 LABELS cli)
   add_test(NAME cli.import COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/import_test.sh $<TARGET_FILE:fovea>)

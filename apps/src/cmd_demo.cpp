@@ -7,7 +7,7 @@
 
 #include "commands.hpp"
 #include "evaluate.hpp"
-#include "fovea/eval/report.hpp"
+#include "fovea/reports/reports.hpp"
 #include "fovea/sensor/scenes.hpp"
 #include "fovea/viewer/loop_view.hpp"
 #include "fovea/viewer/server.hpp"
@@ -101,11 +101,11 @@ void run_demo(const DemoOptions& o) {
   for (const auto& scene : sensor::builtin_scenes()) {
     if (scene.paper_sequence < 0 && !o.all_scenes) continue;
     evaluated.push_back(evaluate_one(scene.name, options));
-    json.push_back(eval::to_json(evaluated.back().evaluation));
+    json.push_back(reports::to_json(evaluated.back().evaluation));
     results.push_back(evaluated.back().evaluation);
   }
-  const std::string table = eval::table2_markdown(results);
-  const std::string timing = eval::timing_markdown(results);
+  const std::string table = reports::table2_markdown(results);
+  const std::string timing = reports::timing_markdown(results);
   // The paper's method beside the chosen one (unless that is the paper's), no figures.
   std::string paper_table;
   if (o.loop.method != "paper") {
@@ -118,7 +118,7 @@ void run_demo(const DemoOptions& o) {
       if (scene.paper_sequence < 0 && !o.all_scenes) continue;
       paper_results.push_back(evaluate_one(scene.name, paper).evaluation);
     }
-    paper_table = eval::table2_markdown(paper_results);
+    paper_table = reports::table2_markdown(paper_results);
   }
   const std::string method_title = "## Table 2, fovea, method `" + o.loop.method + "`";
 

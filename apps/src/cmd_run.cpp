@@ -7,7 +7,8 @@
 #include "commands.hpp"
 #include "fovea/core/units.hpp"
 #include "fovea/eval/metrics.hpp"
-#include "fovea/loop/evaluation.hpp"
+#include "fovea/loop/foveation_loop.hpp"
+#include "fovea/loop/source.hpp"
 #include "fovea/viewer/loop_view.hpp"
 #include "fovea/viewer/server.hpp"
 #include "fovea/runtime/run_control.hpp"
@@ -153,7 +154,7 @@ void run_loop(const RunOptions& o) {
     } else {
       const double mid = 0.5 * (frame.start_time_s + frame.end_time_s);
       const auto extent = spec.world->moving_extent(mid, static_cast<std::uint32_t>(f),
-                                                    g.fov_h_rad(), g.fov_v_rad());
+                                                    g.field());
       char buf[200];
       if (frame.plan_fallback) {
         std::snprintf(buf, sizeof buf, "no plan in time: scanned uniform");
@@ -165,7 +166,7 @@ void run_loop(const RunOptions& o) {
       line = buf;
       if (extent && !extent->empty()) {
         if (const auto inc =
-                eval::frame_rate_increase(frame.row_elevation_rad, *extent, g.fov_v_rad())) {
+                eval::frame_rate_increase(frame.row_elevation_rad, *extent, g.field_band())) {
           char s[160];
           std::snprintf(s, sizeof s, ", increase %.2f of %.2f possible (%.0f%%)", inc->achieved,
                         inc->maximum, 100 * inc->share);

@@ -70,8 +70,17 @@ SegmentationScores segmentation_scores(const cv::Mat1f& saliency, const cv::Mat1
 std::optional<IncreaseScores> frame_rate_increase(const std::vector<double>& line_elevation_rad,
                                                   const std::vector<ElevationInterval>& extent,
                                                   double fov_v_rad) {
-  if (!(std::isfinite(fov_v_rad) && fov_v_rad > 0.0)) {
-    throw std::invalid_argument("frame_rate_increase: fov_v_rad must be finite and > 0");
+  return frame_rate_increase(line_elevation_rad, extent,
+                             ElevationInterval{0.5 * fov_v_rad, -0.5 * fov_v_rad});
+}
+
+std::optional<IncreaseScores> frame_rate_increase(const std::vector<double>& line_elevation_rad,
+                                                  const std::vector<ElevationInterval>& extent,
+                                                  const ElevationInterval& field) {
+  const double fov_v_rad = field.extent_rad();
+  if (!(std::isfinite(field.top_rad) && std::isfinite(field.bottom_rad) && fov_v_rad > 0.0)) {
+    throw std::invalid_argument(
+        "frame_rate_increase: the field must be finite with top above bottom");
   }
   if (line_elevation_rad.empty()) {
     throw std::invalid_argument("frame_rate_increase: the plan has no lines");
@@ -82,7 +91,6 @@ std::optional<IncreaseScores> frame_rate_increase(const std::vector<double>& lin
                                   " elevation is not finite");
     }
   }
-  const double half = 0.5 * fov_v_rad;
   std::vector<ElevationInterval> clipped;
   clipped.reserve(extent.size());
   for (std::size_t i = 0; i < extent.size(); ++i) {
@@ -91,7 +99,8 @@ std::optional<IncreaseScores> frame_rate_increase(const std::vector<double>& lin
       throw std::invalid_argument("frame_rate_increase: extent interval " + std::to_string(i) +
                                   " is not finite or has top < bottom");
     }
-    const ElevationInterval c{std::min(iv.top_rad, half), std::max(iv.bottom_rad, -half)};
+    const ElevationInterval c{std::min(iv.top_rad, field.top_rad),
+                              std::max(iv.bottom_rad, field.bottom_rad)};
     if (c.top_rad > c.bottom_rad) clipped.push_back(c);
   }
   const std::vector<ElevationInterval> e = merge_intervals(std::move(clipped));
@@ -150,6 +159,40 @@ TimeSummary summarize_times(std::vector<double> values) {
   summary.p99 = values[rank - 1];
   summary.max = values.back();
   return summary;
+}
+
+std::optional<double> salient_share(const cv::Mat1f& saliency, const cv::Mat1b& valid,
+                                    double threshold) {
+  if (saliency.size() != valid.size()) {
+    throw std::invalid_argument("salient_share: saliency and valid mask differ in size");
+  }
+  if (!std::isfinite(threshold)) throw std::invalid_argument("salient_share: threshold not finite");
+  std::size_t n_valid = 0, n_salient = 0;
+  for (int r = 0; r < valid.rows; ++r) {
+    const std::uint8_t* v = valid[r];
+    const float* s = saliency[r];
+    for (int c = 0; c < valid.cols; ++c) {
+      if (v[c] == 0) continue;
+      ++n_valid;
+      if (s[c] >= threshold) ++n_salient;  // false for NaN
+    }
+  }
+  if (n_valid == 0) return std::nullopt;
+  return static_cast<double>(n_salient) / static_cast<double>(n_valid);
+}
+
+std::optional<BandScores> band_scores(const std::vector<double>& line_elevation_rad,
+                                      const std::vector<ElevationInterval>& regions,
+                                      const ElevationInterval& field) {
+  const std::optional<IncreaseScores> inc =
+      frame_rate_increase(line_elevation_rad, regions, field);
+  if (!inc) return std::nullopt;
+  BandScores b;
+  b.extent_rad = field.extent_rad() / inc->maximum;  // maximum = V / |B|
+  b.lines_on_band = inc->lines_on_object;
+  b.lines_per_rad = inc->lines_on_object / b.extent_rad;
+  b.density_gain = inc->achieved;
+  return b;
 }
 
 }  // namespace fovea::eval

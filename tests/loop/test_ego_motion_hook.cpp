@@ -3,7 +3,7 @@
 #include <gtest/gtest.h>
 
 #include "fovea/core/errors.hpp"
-#include "fovea/loop/evaluation.hpp"
+#include "fovea/loop/source.hpp"
 #include "fovea/loop/foveation_loop.hpp"
 
 namespace fovea::loop {

@@ -2,7 +2,7 @@
 
 #include "fovea/core/errors.hpp"
 #include "fovea/core/units.hpp"
-#include "fovea/loop/evaluation.hpp"
+#include "fovea/loop/source.hpp"
 #include "fovea/loop/foveation_loop.hpp"
 #include "fovea/loop/foveation_step.hpp"
 

@@ -26,8 +26,8 @@
 #include <vector>
 
 #include "fovea/attention/attention.hpp"
-#include "fovea/loop/evaluation.hpp"
 #include "fovea/loop/foveation_step.hpp"
+#include "fovea/loop/source.hpp"
 #include "fovea/planner/planner.hpp"
 #include "fovea/protocol/codec.hpp"
 #include "fovea/runtime/client.hpp"

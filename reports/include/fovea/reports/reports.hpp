@@ -15,12 +15,21 @@
 #include "fovea/core/scan_geometry.hpp"
 #include "fovea/eval/evaluation.hpp"
 
-namespace fovea::eval {
+namespace fovea::reports {
+
+using eval::RunScores;
+using eval::SourceEvaluation;
+
 
 /// The paper's Table 2 as Markdown: one row per source, object and background saliency
 /// (mean (sd)), achieved increase (mean (sd)), maximum (mean), % of potential with and without
 /// heuristics, plus IoU and guaranteed increase with heuristics.
 std::string table2_markdown(const std::vector<SourceEvaluation>& sources);
+
+/// What every source shows without labels (with heuristics, and the salient share and plan
+/// share without): salient share of valid pixels, share of plans salient, band extent, lines
+/// per degree on the band, line-density gain, plan fallbacks.
+std::string unlabelled_markdown(const std::vector<SourceEvaluation>& sources);
 
 /// Per-stage times (median / p99 / max, ms) of the with-heuristics runs, against the paper's
 /// Table 3 budgets.
@@ -36,6 +45,8 @@ class FigureError : public std::runtime_error {
 };
 
 /// Figure 5: per zoomed frame, maximum possible (red) and achieved (green) frame-rate increase.
+/// Without scored zoomed frames (a source without labels): the planned line-density gain and
+/// the band extent per salient plan; with neither, an empty plot saying so.
 void write_figure5(const std::filesystem::path& png, const RunScores& run,
                    const std::string& title);
 
@@ -63,4 +74,4 @@ void write_figure4(const std::filesystem::path& png, const Figure4Input& input,
 /// Runs gnuplot on a script file (no shell). Throws FigureError.
 void run_gnuplot(const std::filesystem::path& script);
 
-}  // namespace fovea::eval
+}  // namespace fovea::reports
