@@ -74,7 +74,7 @@ TEST(FoxgloveUserInput, NamesTheBadField) {
 TEST(FoxgloveMessages, RawImageCarriesThePixels) {
   cv::Mat1w image(2, 3);
   for (int i = 0; i < 6; ++i) image(i / 3, i % 3) = static_cast<std::uint16_t>(1000 + i);
-  const json j = json::parse(raw_image_json(image, 1500000000ull, "fovea_sensor"));
+  const json j = json::parse(raw_image_json(image, 1500000000ull, "fovea"));
   EXPECT_EQ(j["encoding"], "16UC1");
   EXPECT_EQ(j["width"], 3);
   EXPECT_EQ(j["height"], 2);
@@ -107,7 +107,7 @@ TEST(FoxgloveMessages, FrameTransformFromOdometry) {
   f.odometry = pose;
   const json j = json::parse(*frame_transform_json(f, {}));
   EXPECT_EQ(j["parent_frame_id"], "world");
-  EXPECT_EQ(j["child_frame_id"], "fovea_sensor");
+  EXPECT_EQ(j["child_frame_id"], "fovea");
   EXPECT_EQ(j["translation"]["z"], 3.0);
   EXPECT_NEAR(j["rotation"]["z"].get<double>(), std::sqrt(0.5), 1e-12);
   EXPECT_NEAR(j["rotation"]["w"].get<double>(), std::sqrt(0.5), 1e-12);

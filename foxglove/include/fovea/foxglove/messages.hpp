@@ -21,7 +21,7 @@ inline constexpr std::string_view kUserInputTopic = "/fovea/user_input";
 
 /// Frames of reference: the sensor's, and the world its odometry is given in.
 struct FrameNames {
-  std::string sensor = "fovea_sensor";
+  std::string sensor = "fovea";  ///< as ros::FramePublisher names it, so recordings and live views agree
   std::string world = "world";
 };
 
