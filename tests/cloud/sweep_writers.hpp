@@ -41,7 +41,7 @@ inline std::string pcd_header(std::size_t n, const std::string& data,
 
 inline std::string float_bytes(const std::vector<float>& v) {
   std::string s(v.size() * 4, '\0');
-  std::memcpy(s.data(), v.data(), s.size());
+  if (!v.empty()) std::memcpy(s.data(), v.data(), s.size());  // an empty vector's data() may be null
   return s;
 }
 
