@@ -7,15 +7,6 @@ set -euo pipefail
 fovea=$1
 work=$2
 here=$(cd "$(dirname "$0")" && pwd)
-for tool in node npm; do
-  command -v "$tool" >/dev/null ||
-    { echo "foxglove.client: FAIL: $tool is missing (apt-get install -y nodejs npm)" >&2; exit 1; }
-done
-mkdir -p "$work"
-if ! cmp -s "$here/package-lock.json" "$work/package-lock.json" ||
-   [[ ! -d $work/node_modules/@foxglove/ws-protocol ]]; then
-  cp "$here/package.json" "$here/package-lock.json" "$work/"
-  (cd "$work" && { npm ci --offline --no-audit --no-fund --ignore-scripts 2>/dev/null ||
-                   npm ci --no-audit --no-fund --ignore-scripts; })
-fi
+source "$here/../support/npm_packages.sh"
+npm_packages foxglove.client "$here" "$work" @foxglove/ws-protocol
 exec node "$here/client_test.mjs" --fovea "$fovea" --work "$work"

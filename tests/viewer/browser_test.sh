@@ -7,18 +7,9 @@ set -euo pipefail
 fovea=$1
 work=$2
 here=$(cd "$(dirname "$0")" && pwd)
+source "$here/../support/npm_packages.sh"
 chromium=${CHROMIUM:-/usr/bin/chromium}
-for tool in node npm; do
-  command -v "$tool" >/dev/null ||
-    { echo "viewer.browser: FAIL: $tool is missing (apt-get install -y nodejs npm)" >&2; exit 1; }
-done
 [[ -x $chromium ]] ||
   { echo "viewer.browser: FAIL: no chromium at $chromium (apt-get install -y chromium)" >&2; exit 1; }
-mkdir -p "$work"
-if ! cmp -s "$here/package-lock.json" "$work/package-lock.json" ||
-   [[ ! -d $work/node_modules/playwright-core ]]; then
-  cp "$here/package.json" "$here/package-lock.json" "$work/"
-  (cd "$work" && { npm ci --offline --no-audit --no-fund --ignore-scripts 2>/dev/null ||
-                   npm ci --no-audit --no-fund --ignore-scripts; })
-fi
+npm_packages viewer.browser "$here" "$work" playwright-core
 exec node "$here/browser_test.mjs" --fovea "$fovea" --work "$work" --chromium "$chromium"
