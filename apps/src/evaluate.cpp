@@ -210,11 +210,6 @@ std::vector<AblationVariant> ablation_variants(const loop::LoopConfig& base) {
     a.config.planner.algorithm = "multi";
     v.push_back(a);
   }
-  if (attention_registered("fusion")) {
-    AblationVariant a{"+fusion", "fusion of attention maps (its default weights)", paper};
-    a.config.attention.algorithm = "fusion";
-    v.push_back(a);
-  }
   {
     AblationVariant a{"+completion",
                       "salient regions grown over the smooth surface they are on (the parts of "
@@ -238,11 +233,11 @@ std::vector<AblationVariant> ablation_variants(const loop::LoopConfig& base) {
   {
     // The improvements that each raise the share of potential for the motion task, together:
     // prediction trades share for guaranteed increase (it widens the band), multi keeps lines
-    // outside the region, and fusion's edge and normal maps are for other tasks.
+    // outside the region.
     AblationVariant a{"motion", "", paper};
     a.description = std::string(mc ? "background-mc, " : "") +
-                    "immediate steering, zoom refinement: all but prediction, multi-region and "
-                    "fusion (for avoiding moving obstacles)";
+                    "immediate steering, zoom refinement: all but prediction and multi-region "
+                    "(for avoiding moving obstacles)";
     if (mc) a.config.attention.algorithm = "background-mc";
     a.config.steering = loop::Steering::immediate;
     a.config.refine.enabled = true;

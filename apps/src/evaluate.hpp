@@ -61,8 +61,8 @@ struct AblationVariant {
 /// The ablation's rows for the attention algorithms registered now (attention_algorithms()):
 /// the paper's method (base's attention "background" with heuristics, "wta", pipelined depth
 /// 1), each improvement alone ("background-mc" if registered, prediction, immediate steering,
-/// multi-region, "fusion" if registered), then all together (background-mc if registered,
-/// prediction, immediate steering, multi-region). Other settings are base's.
+/// zoom refinement, multi-region, completion), all of them together, then "motion" (the
+/// default method) and "motion+completion". Other settings are base's.
 std::vector<AblationVariant> ablation_variants(const loop::LoopConfig& base);
 
 struct AblationCell {

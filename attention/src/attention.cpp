@@ -12,7 +12,6 @@ namespace {
 
 // Every algorithm make_attention knows: one entry each, the single source of truth for the
 // names, the descriptions, the configuration check and the construction.
-void validate_fusion(const AttentionConfig& config);
 
 struct Algorithm {
   const char* name;
@@ -48,9 +47,6 @@ constexpr Algorithm kAlgorithms[] = {
      "or horizontal surfaces (mode); for grasping and placing",
      [](const AttentionConfig& c) { c.normals.validate(); },
      [](const AttentionConfig& c) { return make_normals_attention(c.normals); }},
-    {"fusion", "several algorithms combined per pixel with weights (weighted max or clipped sum)",
-     [](const AttentionConfig& c) { validate_fusion(c); },
-     [](const AttentionConfig& c) { return make_fusion_attention(c); }},
 };
 
 // The entry named config.algorithm; throws ConfigError("attention.algorithm") listing the names.
@@ -63,21 +59,6 @@ const Algorithm& find_algorithm(const AttentionConfig& config) {
   throw ConfigError(
       "attention.algorithm",
       "\"" + config.algorithm + "\" is not an attention algorithm; use one of " + names);
-}
-
-const Algorithm* algorithm_named(const std::string& name) {
-  for (const Algorithm& a : kAlgorithms) {
-    if (name == a.name) return &a;
-  }
-  return nullptr;
-}
-
-// The fusion's own fields, then each member's configuration.
-void validate_fusion(const AttentionConfig& config) {
-  config.fusion.validate();
-  for (const FusionTerm& term : config.fusion.terms) {
-    algorithm_named(term.algorithm)->validate(config);
-  }
 }
 
 // An algorithm followed by surface completion of its map.
@@ -123,33 +104,6 @@ void NormalsConfig::validate() const {
   require_in_half_open(p + "crease_full_deg", crease_full_deg, crease_min_deg, 180.0);
   require_in_range(p + "horizontal_full_deg", horizontal_full_deg, 0.0, 90.0);
   require_in_half_open(p + "horizontal_min_deg", horizontal_min_deg, horizontal_full_deg, 90.0);
-}
-
-void FusionConfig::validate() const {
-  const std::string p = "attention.fusion.";
-  if (terms.empty())
-    throw ConfigError(p + "terms", "no terms; give at least one {algorithm, weight}");
-  for (std::size_t i = 0; i < terms.size(); ++i) {
-    const std::string field = p + "terms[" + std::to_string(i) + "]";
-    const std::string& name = terms[i].algorithm;
-    if (name == "fusion") {
-      throw ConfigError(field + ".algorithm", "a fusion cannot contain \"fusion\"");
-    }
-    if (algorithm_named(name) == nullptr) {
-      std::string names;
-      for (const Algorithm& a : kAlgorithms) {
-        if (std::string(a.name) == "fusion") continue;
-        names += std::string(names.empty() ? "" : ", ") + '"' + a.name + '"';
-      }
-      throw ConfigError(field + ".algorithm",
-                        "\"" + name + "\" is not an attention algorithm; use one of " + names);
-    }
-    require_in_range(field + ".weight", terms[i].weight, 0.0, 10.0);
-  }
-  if (combine != "max" && combine != "sum") {
-    throw ConfigError(p + "combine",
-                      "\"" + combine + "\" is not a combination; use \"max\" or \"sum\"");
-  }
 }
 
 ParamTable<BackgroundModelConfig> BackgroundModelConfig::params() {

@@ -1,4 +1,4 @@
-// Task-driven attention: "depth-edges", "normals" and "fusion" (formulas in
+// Task-driven attention: "depth-edges" and "normals" (formulas in
 // fovea/attention/task_attention.hpp).
 
 #include <algorithm>
@@ -249,63 +249,6 @@ class NormalsAttention final : public FrameMapAttention {
   cv::Mat3f rays_, points_, normals_;
 };
 
-// ---------------------------------------------------------------------------------------
-// "fusion"
-
-class FusionAttention final : public Attention {
- public:
-  explicit FusionAttention(const AttentionConfig& config) : sum_(config.fusion.combine == "sum") {
-    config.fusion.validate();
-    for (const FusionTerm& term : config.fusion.terms) {
-      AttentionConfig member = config;
-      member.algorithm = term.algorithm;
-      member.completion.enabled = false;  // completes the fused map, not each member's
-      members_.push_back({make_attention(member), static_cast<float>(term.weight), {}});
-    }
-  }
-  std::string_view name() const override { return "fusion"; }
-  SaliencyMap process(const Frame& frame) override {
-    SaliencyMap out;
-    process_into(frame, out);
-    return out;
-  }
-  void process_into(const Frame& frame, SaliencyMap& out) override {
-    double member_ms = 0.0;
-    for (Member& m : members_) {
-      m.attention->process_into(frame, m.map);
-      member_ms += m.map.compute_ms;
-    }
-    const Stopwatch watch;
-    begin_map(frame, out);
-    const int w = out.saliency.cols, h = out.saliency.rows;
-    for (const Member& m : members_) {
-      if (m.map.saliency.size() != out.saliency.size()) continue;  // cannot happen: same frame
-      for (int y = 0; y < h; ++y) {
-        const float* s = m.map.saliency.ptr<float>(y);
-        float* o = out.saliency.ptr<float>(y);
-        if (sum_) {
-          for (int x = 0; x < w; ++x) o[x] = std::min(1.0f, o[x] + m.weight * s[x]);
-        } else {
-          for (int x = 0; x < w; ++x) o[x] = std::min(1.0f, std::max(o[x], m.weight * s[x]));
-        }
-      }
-    }
-    out.compute_ms = member_ms + watch.ms();
-  }
-  void reset() override {
-    for (Member& m : members_) m.attention->reset();
-  }
-
- private:
-  struct Member {
-    std::unique_ptr<Attention> attention;
-    float weight;
-    SaliencyMap map;
-  };
-  bool sum_;
-  std::vector<Member> members_;
-};
-
 }  // namespace
 
 std::unique_ptr<Attention> make_depth_edge_attention(const DepthEdgeConfig& config) {
@@ -314,10 +257,6 @@ std::unique_ptr<Attention> make_depth_edge_attention(const DepthEdgeConfig& conf
 
 std::unique_ptr<Attention> make_normals_attention(const NormalsConfig& config) {
   return std::make_unique<NormalsAttention>(config);
-}
-
-std::unique_ptr<Attention> make_fusion_attention(const AttentionConfig& config) {
-  return std::make_unique<FusionAttention>(config);
 }
 
 }  // namespace fovea::attention

@@ -201,8 +201,7 @@ TEST(CompletionConfig, RejectsValuesOutOfRangeNamingTheField) {
 }
 
 // make_attention runs completion after the algorithm when enabled: same name, and the map of a
-// box that moved in front of a learnt wall and floor is completed down to the floor. Fusion
-// completes its fused map once, not each member's.
+// box that moved in front of a learnt wall and floor is completed down to the floor.
 TEST_F(Completion, MakeAttentionAppliesItAfterAnyAlgorithm) {
   // The scene with the box's lower half only, learnt; then its top half appears (the lower
   // half is a part of the object whose range did not change).
@@ -220,7 +219,7 @@ TEST_F(Completion, MakeAttentionAppliesItAfterAnyAlgorithm) {
       if (!top) empty(y, x) = range(y, x);  // the lower part was always there
     }
   }
-  for (const char* algorithm : {"background", "fusion"}) {
+  for (const char* algorithm : {"background", "background-mc"}) {
     AttentionConfig c;
     c.algorithm = algorithm;
     c.completion = config;

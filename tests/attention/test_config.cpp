@@ -30,8 +30,8 @@ std::string thrown_field(const std::function<void()>& f, std::string* message = 
 
 TEST(AttentionFactory, ListsEveryAlgorithmWithADescription) {
   const std::vector<AttentionAlgorithmInfo> algorithms = attention_algorithms();
-  ASSERT_EQ(algorithms.size(), 5u);
-  const char* names[] = {"background", "background-mc", "depth-edges", "normals", "fusion"};
+  ASSERT_EQ(algorithms.size(), 4u);
+  const char* names[] = {"background", "background-mc", "depth-edges", "normals"};
   for (std::size_t i = 0; i < algorithms.size(); ++i) {
     EXPECT_EQ(algorithms[i].name, names[i]);
     EXPECT_FALSE(algorithms[i].description.empty());
@@ -77,29 +77,6 @@ TEST(TaskAttentionConfig, EveryOutOfRangeFieldIsNamed) {
     EXPECT_EQ(thrown_field([&] { c.validate(); }), field);
     EXPECT_EQ(thrown_field([&] { make_attention(c); }), field);
   }
-}
-
-TEST(TaskAttentionConfig, FusionTermsAreChecked) {
-  AttentionConfig c;
-  c.algorithm = "fusion";
-  EXPECT_NO_THROW(c.validate());
-  c.fusion.terms.clear();
-  EXPECT_EQ(thrown_field([&] { c.validate(); }), "attention.fusion.terms");
-  c.fusion.terms = {{"background", 1.0}, {"fusion", 0.5}};
-  EXPECT_EQ(thrown_field([&] { c.validate(); }), "attention.fusion.terms[1].algorithm");
-  std::string message;
-  c.fusion.terms = {{"optical-flow", 0.5}};
-  EXPECT_EQ(thrown_field([&] { c.validate(); }, &message), "attention.fusion.terms[0].algorithm");
-  EXPECT_NE(message.find("\"depth-edges\""), std::string::npos) << message;
-  c.fusion.terms = {{"normals", 10.5}};
-  EXPECT_EQ(thrown_field([&] { c.validate(); }), "attention.fusion.terms[0].weight");
-  c.fusion.terms = {{"normals", 10.0}};
-  c.fusion.combine = "mean";
-  EXPECT_EQ(thrown_field([&] { make_attention(c); }), "attention.fusion.combine");
-  // A member's own section is checked too.
-  c.fusion.combine = "sum";
-  c.normals.crease_min_deg = 200;
-  EXPECT_EQ(thrown_field([&] { make_attention(c); }), "attention.normals.crease_min_deg");
 }
 
 TEST(AttentionFactory, MakesTheBackgroundModel) {

@@ -1,4 +1,4 @@
-// Task-driven attention: "depth-edges", "normals" and "fusion" on synthetic frames of the
+// Task-driven attention: "depth-edges" and "normals" on synthetic frames of the
 // default 450 x 80 grid (noise-free unless stated, so that expectations are exact).
 
 #include <gtest/gtest.h>
@@ -177,58 +177,11 @@ TEST_F(TaskAttention, NormalsHorizontalModeMarksUpFacingSurfaces) {
   EXPECT_EQ(cv::countNonZero(run("normals", flipped, c).saliency > 0.0f), 0);
 }
 
-// Fusion: weighted max and clipped weighted sum of the members' maps, pixel by pixel.
-TEST_F(TaskAttention, FusionCombinesWeightedMaps) {
-  const Frame f = box_frame();
-  const cv::Mat1f edges = run("depth-edges", f).saliency;
-  AttentionConfig c;
-  c.fusion.terms = {{"depth-edges", 0.5}, {"depth-edges", 0.7}};
-  c.fusion.combine = "max";
-  const cv::Mat1f fmax = run("fusion", f, c).saliency;
-  c.fusion.combine = "sum";
-  const cv::Mat1f fsum = run("fusion", f, c).saliency;
-  for (int y = 0; y < grid.height; ++y) {
-    for (int x = 0; x < grid.width; ++x) {
-      ASSERT_FLOAT_EQ(fmax(y, x), 0.7f * edges(y, x));
-      ASSERT_FLOAT_EQ(fsum(y, x), std::min(1.0f, 1.2f * edges(y, x)));
-    }
-  }
-  EXPECT_EQ(cv::countNonZero(fsum == 1.0f), 2 * 50 + 2 * 18);
-}
-
-// The default fusion (background 1, depth-edges 0.5) on a moving object: its pixels keep the
-// background model's saliency, the static outline of the box gets half its edge saliency.
-TEST_F(TaskAttention, DefaultFusionKeepsMotionAboveEdges) {
-  AttentionConfig c;
-  c.algorithm = "fusion";
-  auto fusion = make_attention(c);
-  auto motion = make_attention(AttentionConfig{});
-  std::mt19937 rng(3);
-  SaliencyMap a, b;
-  for (int k = 0; k < 12; ++k) {
-    Frame f = box_frame();
-    testing::add_noise(f.range_m, rng, 0.012);
-    if (k >= 10) f.range_m(cv::Rect(300, 30, 20, 20)).setTo(2.0f);  // something arrives
-    f.number = static_cast<std::uint64_t>(k);
-    a = fusion->process(f);
-    b = motion->process(f);
-  }
-  EXPECT_EQ(fusion->name(), "fusion");
-  EXPECT_GT(a.compute_ms, 0.0);
-  double hi = 0.0;
-  cv::minMaxLoc(b.saliency(cv::Rect(300, 30, 20, 20)), nullptr, &hi);
-  EXPECT_GT(hi, 0.9);
-  for (int y = 30; y < 50; ++y) {
-    for (int x = 300; x < 320; ++x) ASSERT_GE(a.saliency(y, x), b.saliency(y, x));
-  }
-  EXPECT_NEAR(a.saliency(40, 200), 0.5f, 0.1f);  // the box's edge (noisy range)
-}
-
 // Malformed frames get a zero map of the range image's size, from every algorithm.
 TEST_F(TaskAttention, MalformedFramesGiveAZeroMap) {
   Frame f = box_frame();
   f.col_azimuth_rad.pop_back();
-  for (const char* name : {"depth-edges", "normals", "fusion"}) {
+  for (const char* name : {"depth-edges", "normals"}) {
     const SaliencyMap m = run(name, f);
     EXPECT_EQ(m.saliency.size(), f.range_m.size()) << name;
     EXPECT_EQ(cv::countNonZero(m.saliency), 0) << name;

@@ -42,14 +42,12 @@ struct AttentionConfig {
   BackgroundModelConfig background;      ///< for "background" and "background-mc"
   DepthEdgeConfig depth_edges;           ///< for "depth-edges"
   NormalsConfig normals;                 ///< for "normals"
-  FusionConfig fusion;                   ///< for "fusion" (its members use the sections above)
   /// Surface completion after the algorithm (completion.hpp), any algorithm; off by default.
   CompletionConfig completion;
   /// Throws ConfigError("attention.algorithm", ...) for an unknown name, and the selected
   /// algorithm's own ConfigError ("attention.background.<field>", "attention.depth_edges.
-  /// <field>", "attention.normals.<field>", "attention.fusion.<field>", and for fusion every
-  /// member's), and ConfigError("attention.completion.<field>") when completion is on, for a
-  /// bad parameter.
+  /// <field>", "attention.normals.<field>"), and ConfigError("attention.completion.<field>")
+  /// when completion is on, for a bad parameter.
   void validate() const;
 };
 
@@ -70,8 +68,5 @@ std::unique_ptr<Attention> make_attention(const AttentionConfig& config);
 /// validates its configuration first (throws its ConfigError).
 std::unique_ptr<Attention> make_depth_edge_attention(const DepthEdgeConfig& config);
 std::unique_ptr<Attention> make_normals_attention(const NormalsConfig& config);
-/// "fusion": config.fusion's members, each made by make_attention from `config` with its
-/// algorithm name.
-std::unique_ptr<Attention> make_fusion_attention(const AttentionConfig& config);
 
 }  // namespace fovea::attention

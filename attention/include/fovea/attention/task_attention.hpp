@@ -1,17 +1,15 @@
 #pragma once
 // Task-driven attention (paper Section 1.1.3): saliency from the geometry of a single
-// frame rather than from motion, and a fusion of several attention maps. Each is an Attention
-// chosen by name through make_attention ("depth-edges", "normals", "fusion"); docs/attention.md
-// says when to use which and what each costs against the 50 ms budget.
+// frame rather than from motion. Each is an Attention chosen by name through make_attention
+// ("depth-edges", "normals"); docs/attention.md says when to use which and what each costs
+// against the 50 ms budget.
 //
-// "depth-edges" and "normals" keep no state between frames; fusion holds its members' state.
-// Each answers a malformed frame (valid / missing / angle sizes not matching range_m, an empty
+// Neither keeps state between frames. Each answers a malformed frame (valid / missing / angle sizes not matching range_m, an empty
 // range_m) with a zero map of range_m's size; nothing throws on the real-time path. Not thread-safe
 // (one thread at a time); buffers are sized on the first frame of a size and reused.
 
 #include <cstdint>
 #include <string>
-#include <vector>
 
 namespace fovea::attention {
 
@@ -69,27 +67,6 @@ struct NormalsConfig {
   /// (horizontal_full_deg, 90].
   double horizontal_min_deg = 20.0;
   /// Throws ConfigError("attention.normals.<field>", ...).
-  void validate() const;
-};
-
-/// One member of a fusion: an attention algorithm by name (any but "fusion") and its weight.
-struct FusionTerm {
-  std::string algorithm;
-  double weight = 1.0;  ///< unitless, allowed [0, 10]
-};
-
-/// "fusion": several attention algorithms on the same frame, each configured by its own
-/// section of AttentionConfig, combined per pixel. combine "max" (default): the weighted
-/// maximum, max_k(w_k s_k) clipped to 1, so a weak cue never raises a strong one and the map
-/// keeps each member's contrast (a moving object at saliency 0.9 stays 0.9 next to edges at
-/// 0.5 weight). combine "sum": the weighted sum sum_k(w_k s_k) clipped to 1, where agreeing
-/// cues reinforce each other (a moving object's depth edge). compute_ms is the sum of the
-/// members' and the combination's time.
-struct FusionConfig {
-  std::vector<FusionTerm> terms = {{"background", 1.0}, {"depth-edges", 0.5}};
-  std::string combine = "max";  ///< "max" or "sum"
-  /// Throws ConfigError("attention.fusion.<field>", ...): no terms, an unknown or nested
-  /// ("fusion") algorithm, a weight outside [0, 10], an unknown combine.
   void validate() const;
 };
 
