@@ -110,16 +110,17 @@ SteeringDecision decide_steering(const SteeringSettings& current, const Steering
                   " from the next uniform frame (the model restarts)",
               next};
     case UserInputKind::roi_band: {
-      const double half = 0.5 * geometry.fov_v_rad();
+      // The field is el_center +- fov_v / 2 (an off-centre mount's field is not centred on 0).
+      const ElevationInterval field = geometry.field_band();
       const double optical = deg_to_rad(geometry.config().optical_resolution_deg);
       const auto& b = input.band;
       if (!(std::isfinite(b.top_rad) && std::isfinite(b.bottom_rad) && b.top_rad > b.bottom_rad)) {
         return refuse(current, "band: top must be above bottom");
       }
-      if (b.top_rad > half + 1e-12 || b.bottom_rad < -half - 1e-12) {
+      if (b.top_rad > field.top_rad + 1e-12 || b.bottom_rad < field.bottom_rad - 1e-12) {
         return refuse(current, "band " + degrees(b.top_rad) + ".." + degrees(b.bottom_rad) +
-                                   " deg leaves the vertical field " + degrees(half) + ".." +
-                                   degrees(-half) + " deg");
+                                   " deg leaves the vertical field " + degrees(field.top_rad) +
+                                   ".." + degrees(field.bottom_rad) + " deg");
       }
       if (b.extent_rad() < optical) {
         return refuse(current, "band of " + degrees(b.extent_rad()) +

@@ -201,6 +201,26 @@ TEST(RuntimeSteering, BandsHeuristicsAndWithdraw) {
   EXPECT_TRUE(w.settings.attention.background.heuristics);
 }
 
+TEST(RuntimeSteering, BandsAreCheckedAgainstAnOffCentreField) {
+  ScannerConfig c;
+  c.el_center_deg = -20.0;  // the field is -51.25 .. +11.25 deg
+  const ScanGeometry g(c);
+  SteeringSettings startup;
+  auto band = input(protocol::UserInputKind::roi_band);
+  band.band = {deg_to_rad(-40.0), deg_to_rad(-50.0)};  // inside, though below -31.25
+  const SteeringDecision d = decide_steering(startup, startup, band, g);
+  EXPECT_TRUE(d.accepted) << d.reason;
+  band.band = {deg_to_rad(20.0), deg_to_rad(10.0)};  // inside +-31.25, above +11.25
+  const SteeringDecision above = decide_steering(startup, startup, band, g);
+  EXPECT_FALSE(above.accepted);
+  EXPECT_NE(above.reason.find("leaves the vertical field +11.25..-51.25 deg"), std::string::npos)
+      << above.reason;
+  band.band = {deg_to_rad(-50.0), deg_to_rad(-52.0)};  // below -51.25
+  EXPECT_FALSE(decide_steering(startup, startup, band, g).accepted);
+  // The plan of an accepted band is a valid plan of this geometry.
+  EXPECT_FALSE(check_plan(roi_band_plan(d.settings.roi, g, 1, 0), g));
+}
+
 TEST(RuntimeSteering, BandPlanSpreadsTheLinesOverTheBand) {
   const ScanGeometry g;
   const MirrorPlan plan = roi_band_plan({deg_to_rad(10.0), deg_to_rad(0.0)}, g, 7, 40);
