@@ -19,6 +19,22 @@ expect_ok "JSON has both sources" bash -c "grep -c '\"without_heuristics\"' '$wo
 expect_ok "eval figures of a chosen frame" "$fovea" eval 0 --frames 12 --figures "$work/fig" --figure-frame 5
 [[ -s "$work/fig/fig4_robot-crossing.png" ]] && pass "figure 4 of frame 4 written" || fail "no figure 4"
 
+# export writes the field of the scene's own scanner (street-traffic's looks 5 deg down), and
+# takes the field's centre and size like import.
+expect_ok "export street-traffic" "$fovea" export street-traffic "$work/st" --frames 2
+expect_ok "export keeps the scanner's off-centre field" python3 -c "
+import json; m = json.load(open('$work/st/sequence.json'))
+p = m['projection']
+assert (p['fov_h_deg'], p['fov_v_deg'], p['el_center_deg'], p['az_center_deg']) == (90, 40, -5, 0), p
+assert (m['width'], m['height']) == (366, 163), m  # the default grid's spacing over 90 x 40 deg
+"
+expect_ok "export with the scanner's field given explicitly" "$fovea" export street-traffic "$work/st_explicit" --frames 2 --fov-h 90 --fov-v 40 --az-center 0 --el-center -5
+expect_ok "... writes the same pixels" cmp "$work/st/range/000001.png" "$work/st_explicit/range/000001.png"
+expect_ok "export centred on 0/0 instead" "$fovea" export street-traffic "$work/st_level" --frames 2 --el-center 0
+expect_error "... writes other pixels" 1 "differ" cmp "$work/st/range/000001.png" "$work/st_level/range/000001.png"
+expect_ok "export with another field" bash -c "'$fovea' export 0 '$work/moved' --frames 2 --fov-h 60 --fov-v 30 --az-center 10 --el-center -4.75 --width 120 && '$fovea' info '$work/moved' | grep -q 'spherical 60 x 30 deg, centre az 10 el -4.75 deg' && '$fovea' info '$work/moved' | grep -q 'image         120 x 122'"
+expect_error "export refuses a field beyond +-90 deg" 2 "export.el_center_deg" "$fovea" export 0 "$work/bad_field" --frames 2 --el-center 80
+
 # Bad input: a clear message and a non-zero exit.
 expect_error "unknown scene" 2 "valid" "$fovea" run no-such-scene
 expect_error "missing folder" 3 "no such range-sequence folder" "$fovea" info "$work/none"
