@@ -1,3 +1,4 @@
+#include <algorithm>
 #include <chrono>
 #include <fstream>
 #include <iostream>
@@ -18,6 +19,7 @@ namespace fovea::app {
 namespace {
 
 struct DemoOptions {
+  std::vector<std::string> sources;  ///< empty: the built-in scenes
   LoopOptions loop;
   ImprovementOptions improvements;
   std::string out = "report";
@@ -95,49 +97,80 @@ void run_demo(const DemoOptions& o) {
     };
   }
 
+  // The sources: the ones given, else the built-in scenes (the paper's five, or all).
+  const bool builtin = o.sources.empty();
+  std::vector<std::string> sources = o.sources;
+  if (builtin) {
+    for (const auto& scene : sensor::builtin_scenes()) {
+      if (scene.paper_sequence >= 0 || o.all_scenes) sources.push_back(scene.name);
+    }
+  }
   std::vector<eval::SourceEvaluation> results;
   std::vector<EvaluatedSource> evaluated;
   nlohmann::json json = nlohmann::json::array();
-  for (const auto& scene : sensor::builtin_scenes()) {
-    if (scene.paper_sequence < 0 && !o.all_scenes) continue;
-    evaluated.push_back(evaluate_one(scene.name, options));
+  for (const auto& source : sources) {
+    evaluated.push_back(evaluate_one(source, options));
     json.push_back(reports::to_json(evaluated.back().evaluation));
     results.push_back(evaluated.back().evaluation);
   }
-  const std::string table = reports::table2_markdown(results);
+  const auto labelled = [](const std::vector<eval::SourceEvaluation>& all) {
+    std::vector<eval::SourceEvaluation> out;
+    for (const auto& e : all) {
+      if (e.has_truth) out.push_back(e);
+    }
+    return out;
+  };
+  // Table 2 needs labels: the sources with ground truth are in it; when any source has none,
+  // the label-free table (salient share, band, line density) shows every source.
+  const bool any_unlabelled =
+      std::any_of(results.begin(), results.end(), [](const auto& e) { return !e.has_truth; });
+  const std::vector<eval::SourceEvaluation> with_truth = labelled(results);
+  const std::string table = with_truth.empty() ? "" : reports::table2_markdown(with_truth);
+  const std::string label_free = any_unlabelled ? reports::unlabelled_markdown(results) : "";
   const std::string timing = reports::timing_markdown(results);
   // The paper's method beside the chosen one (unless that is the paper's), no figures.
-  std::string paper_table;
+  std::string paper_table, paper_label_free;
   if (o.loop.method != "paper") {
     EvaluateOptions paper = options;
     paper.config = apply_method("paper", options.config);
     paper.figures.reset();
     paper.live = nullptr;
     std::vector<eval::SourceEvaluation> paper_results;
-    for (const auto& scene : sensor::builtin_scenes()) {
-      if (scene.paper_sequence < 0 && !o.all_scenes) continue;
-      paper_results.push_back(evaluate_one(scene.name, paper).evaluation);
-    }
-    paper_table = reports::table2_markdown(paper_results);
+    for (const auto& source : sources) paper_results.push_back(evaluate_one(source, paper).evaluation);
+    const std::vector<eval::SourceEvaluation> paper_with_truth = labelled(paper_results);
+    if (!paper_with_truth.empty()) paper_table = reports::table2_markdown(paper_with_truth);
+    if (any_unlabelled) paper_label_free = reports::unlabelled_markdown(paper_results);
   }
   const std::string method_title = "## Table 2, fovea, method `" + o.loop.method + "`";
 
   // The ablation: the paper's method, each improvement alone, all together, on the
-  // five paper scenes and two-robots, with a flyback on every row's scanner (the window that
-  // immediate steering needs; the same scanner for every row).
+  // five paper scenes and two-robots (or the given sources with ground truth: its scores need
+  // labels), with a flyback on every row's scanner (the window that immediate steering needs;
+  // the same scanner for every row).
+  std::vector<std::string> ablation_sources;
+  if (builtin) {
+    for (const auto& scene : sensor::builtin_scenes()) {
+      if (scene.paper_sequence >= 0 || scene.name == "two-robots") {
+        ablation_sources.push_back(scene.name);
+      }
+    }
+  } else {
+    for (std::size_t i = 0; i < sources.size(); ++i) {
+      if (results[i].has_truth) ablation_sources.push_back(sources[i]);
+    }
+  }
+  const bool run_ablation_table = o.ablation && !ablation_sources.empty();
+  const std::string no_ablation =
+      "No ablation: its scores need ground truth and none of the sources has it.\n";
   std::string ablation;
   nlohmann::json ablation_json_value;
   double ablation_seconds = 0.0;
-  if (o.ablation) {
+  if (run_ablation_table) {
     const auto t0 = std::chrono::steady_clock::now();
-    std::vector<std::string> sources;
-    for (const auto& scene : sensor::builtin_scenes()) {
-      if (scene.paper_sequence >= 0 || scene.name == "two-robots") sources.push_back(scene.name);
-    }
     const auto variants = ablation_variants(options.config);
     const unsigned threads =
         o.threads > 0 ? o.threads : std::max(1u, std::thread::hardware_concurrency());
-    const auto cells = run_ablation(sources, variants, o.warmup, options.frames,
+    const auto cells = run_ablation(ablation_sources, variants, o.warmup, options.frames,
                                     1e-3 * o.ablation_flyback_ms, threads);
     ablation = ablation_markdown(cells, variants);
     ablation_json_value = ablation_json(cells, variants, 1e-3 * o.ablation_flyback_ms);
@@ -153,26 +186,47 @@ void run_demo(const DemoOptions& o) {
   {
     std::ofstream json_out(out / "results.json");
     const nlohmann::json all = {{"sources", json},
-                                {"ablation", o.ablation ? ablation_json_value : nullptr}};
+                                {"ablation", run_ablation_table ? ablation_json_value : nullptr}};
     json_out << all.dump(2) << "\n";
   }
   std::ofstream md(out / "README.md");
+  std::string what = "The built-in scenes (after the paper's Table 1)";
+  if (!builtin) {
+    what = sources.size() == 1 ? "The source" : "The sources";
+    for (std::size_t i = 0; i < sources.size(); ++i) {
+      what += (i == 0 ? " " : ", ") + ("`" + results[i].name + "`");
+    }
+  }
   md << "# fovea demo report\n\n"
-     << "The built-in scenes (after the paper's Table 1), each run through the closed loop "
+     << what
+     << ", each run through the closed loop "
         "(simulated scanner -> receiver -> attention on uniform frames -> winner-takes-all plan "
         "-> zoomed frame), with and without the camera-motion heuristics. Definitions: "
-        "docs/evaluation.md in the fovea repository. Warm-up: "
+        "docs/evaluation.md in the fovea repository.";
+  if (any_unlabelled) {
+    md << " Sources without ground truth are scored without labels: the salient share of the "
+          "valid pixels, the plans that found a region, the band and its line density.";
+  }
+  md << " Warm-up: "
      << o.warmup << " sensor frames. Method `" << o.loop.method << "`: attention `"
      << options.config.attention.algorithm
      << "`, planner `" << options.config.planner.algorithm << "`, pipeline depth "
      << options.config.pipeline_depth << ", steering " << loop::to_string(options.config.steering)
      << (options.config.refine.enabled ? ", zoom refinement" : "") << ".\n\n"
-     << "Measured on " << machine_description() << ", in " << seconds << " s.\n\n"
-     << method_title << "\n\n" << table;
+     << "Measured on " << machine_description() << ", in " << seconds << " s.\n\n";
+  if (!table.empty()) md << method_title << "\n\n" << table;
   if (!paper_table.empty()) md << "\n## Table 2, fovea, method `paper`\n\n" << paper_table;
-  md << "\n## Table 2, the paper (Breivik et al.)\n\n"
-     << paper_table2_markdown() << "\n## Stage times per frame (ms)\n\n" << timing;
-  if (o.ablation) {
+  if (!table.empty()) md << "\n## Table 2, the paper (Breivik et al.)\n\n" << paper_table2_markdown();
+  if (any_unlabelled) {
+    md << (table.empty() ? "" : "\n") << "## Without labels, method `" << o.loop.method << "`\n\n"
+       << label_free;
+    if (!paper_label_free.empty()) {
+      md << "\n## Without labels, method `paper`\n\n" << paper_label_free;
+    }
+  }
+  md << "\n## Stage times per frame (ms)\n\n" << timing;
+  if (o.ablation && !run_ablation_table) md << "\n## Ablation\n\n" << no_ablation;
+  if (run_ablation_table) {
     md << "\n## Ablation: the paper's method and fovea's improvements\n\n"
        << "Each row one run with heuristics, warm-up " << o.warmup << " frames; every row's "
        << "scanner has a vertical flyback of " << o.ablation_flyback_ms
@@ -191,12 +245,22 @@ void run_demo(const DemoOptions& o) {
   }
   md << "Raw numbers: [results.json](results.json).\n";
 
-  std::cout << "\nTable 2, fovea, method " << o.loop.method << " (mean (sd) over each sequence)\n\n"
-            << table;
+  if (!table.empty()) {
+    std::cout << "\nTable 2, fovea, method " << o.loop.method
+              << " (mean (sd) over each sequence)\n\n" << table;
+  }
   if (!paper_table.empty()) std::cout << "\nTable 2, fovea, method paper\n\n" << paper_table;
-  std::cout << "\nTable 2, the paper\n\n" << paper_table2_markdown()
-            << "\nStage times per frame (ms)\n\n" << timing;
-  if (o.ablation) std::cout << "\nAblation (" << ablation_seconds << " s)\n\n" << ablation;
+  if (!table.empty()) std::cout << "\nTable 2, the paper\n\n" << paper_table2_markdown();
+  if (any_unlabelled) {
+    std::cout << "\nWithout labels, method " << o.loop.method << " (mean (sd) over each sequence)\n\n"
+              << label_free;
+    if (!paper_label_free.empty()) {
+      std::cout << "\nWithout labels, method paper\n\n" << paper_label_free;
+    }
+  }
+  std::cout << "\nStage times per frame (ms)\n\n" << timing;
+  if (o.ablation && !run_ablation_table) std::cout << "\n" << no_ablation;
+  if (run_ablation_table) std::cout << "\nAblation (" << ablation_seconds << " s)\n\n" << ablation;
   if (fox) std::cout << "\n" << fox->summary() << "\n";
   std::cout << "\nreport: " << (out / "README.md").string()
             << " (" << seconds << " s on " << machine_description() << ")\n";
@@ -207,7 +271,12 @@ void run_demo(const DemoOptions& o) {
 void add_demo_command(CLI::App& app) {
   auto options = std::make_shared<DemoOptions>();
   auto* cmd = app.add_subcommand(
-      "demo", "the main job: the five built-in scenes through the loop, Table 2 and a report");
+      "demo",
+      "the main job: the five built-in scenes (or the sources given) through the loop, Table 2 "
+      "(label-free scores for sources without ground truth) and a report");
+  auto* sources = cmd->add_option(
+      "sources", options->sources,
+      "built-in scenes (name or number) or range-sequence folders (default: the built-in scenes)");
   add_loop_options(cmd, options->loop);
   add_improvement_options(cmd, options->loop.config, options->improvements);
   cmd->add_option("--out", options->out, "report folder")->capture_default_str();
@@ -219,7 +288,8 @@ void add_demo_command(CLI::App& app) {
       ->capture_default_str()
       ->check(CLI::Range(0, 100000));
   cmd->add_option("--frames", options->frames, "sensor frames per scene (0 = each scene's length)");
-  cmd->add_flag("--all-scenes", options->all_scenes, "also the scenes beyond the paper's five");
+  cmd->add_flag("--all-scenes", options->all_scenes, "also the scenes beyond the paper's five")
+      ->excludes(sources);
   cmd->add_flag("--ablation,!--no-ablation", options->ablation,
                 "the ablation table (paper's method, each improvement, all together)")
       ->capture_default_str();

@@ -1,10 +1,12 @@
 #!/usr/bin/env bash
-# A source without ground truth (a range sequence without mask/, as a real recording is):
-# run, eval and eval --figures succeed and eval reports what it can measure without labels.
+# A source without ground truth (a range sequence without mask/, as a real recording is, and
+# lidar sweeps imported without labels): run, eval, eval --figures and demo succeed and report
+# what they can measure without labels.
 #   no_truth_test.sh /path/to/fovea
 set -u
 fovea=$1
 source "$(dirname "$0")/common.sh"
+source "$(dirname "$0")/sweeps.sh"  # write_sweep K
 
 expect_ok "export" "$fovea" export robot-crossing "$work/seq" --frames 24 --width 183 --height 127
 rm -rf "$work/seq/mask"
@@ -26,6 +28,43 @@ assert u['salient_share']['count'] == 10, u
 assert 0.0 <= u['salient_share']['mean'] <= 1.0, u
 assert u['plan_salient']['count'] == 10, u
 "
+
+# demo on it: the label-free table, no Table 2 of blanks, the figures, a report folder.
+expect_ok "demo of the sequence" "$fovea" demo "$work/seq" --out "$work/demo" --frames 24 --warmup 4
+cp "$work/out" "$work/demo.txt"
+expect_ok "demo prints the label-free table with a measured salient share" grep -qE '^\| robot-crossing \| no \| 0\.[0-9]{3} \(' "$work/demo.txt"
+expect_ok "demo prints no Table 2" bash -c "! grep -q 'Table 2' '$work/demo.txt'"
+expect_ok "demo report: label-free tables of both methods, no Table 2, no ablation" bash -c "
+  md='$work/demo/README.md'
+  grep -q '^## Without labels, method .motion.' \"\$md\" && grep -q '^## Without labels, method .paper.' \"\$md\" &&
+  ! grep -q 'Table 2' \"\$md\" && grep -q 'No ablation: its scores need ground truth' \"\$md\" &&
+  grep -q 'figures/fig4_robot-crossing.png' \"\$md\""
+[[ -s "$work/demo/figures/fig4_robot-crossing.png" && -s "$work/demo/figures/fig5_robot-crossing.png" ]] \
+  && pass "demo wrote figures 4 and 5" || fail "demo wrote no figures"
+expect_ok "demo results.json: label-free scores, no ablation" python3 -c "
+import json
+r = json.load(open('$work/demo/results.json'))
+assert r['ablation'] is None, r['ablation']
+s = r['sources'][0]
+assert s['has_truth'] is False and s['with_heuristics']['unlabelled']['salient_share']['count'] == 10, s
+"
+expect_ok "demo of a scene and the sequence" "$fovea" demo 0 "$work/seq" --out "$work/mixed" --frames 12 --warmup 2 --no-ablation
+expect_ok "... Table 2 has the scene only, the label-free table both" bash -c "
+  md='$work/mixed/README.md'
+  [[ \$(sed -n '/^## Table 2, fovea, method .motion./,/^## /p' \"\$md\" | grep -c '^| robot-crossing |') == 1 ]] &&
+  sed -n '/^## Without labels, method .motion./,/^## /p' \"\$md\" | grep -q '^| robot-crossing | yes |' &&
+  sed -n '/^## Without labels, method .motion./,/^## /p' \"\$md\" | grep -q '^| robot-crossing | no |'"
+expect_error "demo: sources or --all-scenes, not both" 108 "excludes" "$fovea" demo 0 --all-scenes
+
+# Sweeps imported without labels or poses, straight into the demo.
+mkdir -p "$work/sweeps"
+for k in $(seq 0 11); do write_sweep "$k" >"$work/sweeps/$(printf %06d "$k").pcd"; done
+expect_ok "import the sweeps" "$fovea" import "$work/sweeps" "$work/swept" --frame-rate 10
+expect_ok "demo of the import" "$fovea" demo "$work/swept" --out "$work/swept_demo" --warmup 2
+cp "$work/out" "$work/swept_demo.txt"
+expect_ok "... label-free row of the import, figures" bash -c "
+  grep -qE '^\| sweeps \| no \| 0\.[0-9]{3} \(' '$work/swept_demo.txt' && ! grep -q 'Table 2' '$work/swept_demo/README.md' &&
+  ls '$work/swept_demo/figures/' | grep -q '^fig4_.*[.]png\$'"
 
 echo "$passes passed, $failures failed"
 [[ $failures -eq 0 && $passes -gt 0 ]]
