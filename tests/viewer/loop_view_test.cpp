@@ -11,6 +11,7 @@
 #include <thread>
 
 #include "fovea/core/errors.hpp"
+#include "fovea/core/units.hpp"
 #include "fovea/loop/foveation_loop.hpp"
 #include "fovea/loop/source.hpp"
 
@@ -145,6 +146,32 @@ TEST(SnapshotBuilder, FoldsUniformAndZoomedStepsIn) {
   ASSERT_TRUE(back);
   EXPECT_EQ(back->uniform, s.uniform);
   EXPECT_EQ(back->saliency, s.saliency);
+}
+
+TEST(SnapshotBuilder, CarriesAnOffCentreFieldAndItsAbsoluteElevations) {
+  // street-traffic's scanner looks 5 deg down: its field is -25..+15 deg.
+  const loop::SourceSpec spec = loop::resolve_source("street-traffic");
+  loop::FoveationLoop fl(loop::make_source(spec), loop::LoopConfig{});
+  ASSERT_NEAR(rad_to_deg(fl.geometry().el_center_rad()), -5.0, 1e-12);
+  SnapshotBuilder builder("street-traffic", fl.geometry(), 60.0, 8);
+  builder.add(fl.step());  // frame 0, uniform
+  const Snapshot s = builder.snapshot();
+  EXPECT_DOUBLE_EQ(s.el_center_rad, fl.geometry().el_center_rad());
+  EXPECT_DOUBLE_EQ(s.az_center_rad, fl.geometry().az_center_rad());
+  const ElevationInterval field = fl.geometry().field_band();
+  ASSERT_TRUE(s.uniform);
+  ASSERT_FALSE(s.uniform->row_elevation_rad.empty());
+  // The rows and the plan are absolute elevations inside the field, reaching below -fov_v/2.
+  EXPECT_NEAR(s.uniform->row_elevation_rad.front(), field.top_rad, 0.01);
+  EXPECT_NEAR(s.uniform->row_elevation_rad.back(), field.bottom_rad, 0.01);
+  EXPECT_LT(s.uniform->row_elevation_rad.back(), -0.5 * fl.geometry().fov_v_rad());
+  for (const float el : s.plan_elevation_rad) {
+    EXPECT_LE(el, field.top_rad + 1e-6);
+    EXPECT_GE(el, field.bottom_rad - 1e-6);
+  }
+  const auto back = decode_snapshot(encode_snapshot(s));
+  ASSERT_TRUE(back);
+  EXPECT_DOUBLE_EQ(back->el_center_rad, s.el_center_rad);
 }
 
 TEST(SnapshotBuilder, HistoryKeepsTheNewestPoints) {

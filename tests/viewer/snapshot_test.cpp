@@ -68,6 +68,8 @@ Snapshot sample_snapshot() {
   s.source = "robot-crossing";
   s.fov_h_rad = 1.5707963267948966;
   s.fov_v_rad = 1.0908307824964558;
+  s.az_center_rad = 0.125;
+  s.el_center_rad = -0.0829031395;  // an off-centre field, -4.75 deg
   s.line_period_s = 0.0005;
   s.frame_period_s = 0.04;
   s.latest_frame = 13;

@@ -59,6 +59,8 @@ SnapshotBuilder::SnapshotBuilder(std::string source, const ScanGeometry& geometr
   snapshot_.source = std::move(source);
   snapshot_.fov_h_rad = geometry.fov_h_rad();
   snapshot_.fov_v_rad = geometry.fov_v_rad();
+  snapshot_.az_center_rad = geometry.az_center_rad();
+  snapshot_.el_center_rad = geometry.el_center_rad();
   snapshot_.line_period_s = geometry.line_period_s();
   snapshot_.frame_period_s = geometry.frame_period_s();
 }

@@ -196,6 +196,8 @@ std::vector<std::uint8_t> encode_snapshot(const Snapshot& s) {
   meta["source"] = s.source;
   meta["fov_h_rad"] = s.fov_h_rad;
   meta["fov_v_rad"] = s.fov_v_rad;
+  meta["az_center_rad"] = s.az_center_rad;
+  meta["el_center_rad"] = s.el_center_rad;
   meta["line_period_s"] = s.line_period_s;
   meta["frame_period_s"] = s.frame_period_s;
   meta["latest_frame"] = s.latest_frame;
@@ -316,6 +318,8 @@ std::optional<Snapshot> decode_snapshot(std::span<const std::uint8_t> m, std::st
     s.source = meta.at("source").get<std::string>();
     s.fov_h_rad = meta.at("fov_h_rad").get<double>();
     s.fov_v_rad = meta.at("fov_v_rad").get<double>();
+    s.az_center_rad = meta.at("az_center_rad").get<double>();
+    s.el_center_rad = meta.at("el_center_rad").get<double>();
     s.line_period_s = meta.at("line_period_s").get<double>();
     s.frame_period_s = meta.at("frame_period_s").get<double>();
     s.latest_frame = meta.at("latest_frame").get<std::uint64_t>();

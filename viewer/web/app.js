@@ -104,6 +104,12 @@ function label(ctx, text, x, y, colour) {
 
 const deg = (rad) => (rad * 180) / Math.PI;
 
+/// The vertical field, radians: el_center +- fov_v / 2 (an off-centre mount's field is not
+/// centred on 0). Every elevation in a snapshot is absolute.
+function fieldBand(meta) {
+  return { top: meta.el_center_rad + meta.fov_v_rad / 2, bottom: meta.el_center_rad - meta.fov_v_rad / 2 };
+}
+
 /// Axes box for plots: returns mappers for data -> pixels.
 function axes(ctx, box, xr, yr, opts) {
   const { x, y, w, h } = box;
@@ -171,10 +177,11 @@ function drawSaliency(meta, s) {
   clear(ctx);
   const sal = s.SALI;
   if (!sal) return;
-  const W = 900, H = ctx.canvas.height, half = meta.fov_v_rad / 2;
+  const W = 900, H = ctx.canvas.height, field = fieldBand(meta);
   drawPlane(ctx, sal, lutColour(s.LSAL.data), 0, 0, W, H);
   if (s.UTRU) drawTruthOutline(ctx, s.UTRU, 0, 0, W, H);
-  const elY = (el) => ((half - el) / meta.fov_v_rad) * H;
+  // The map spans the field, its top row at the field's top.
+  const elY = (el) => ((field.top - el) / meta.fov_v_rad) * H;
   for (const [top, bottom] of meta.regions) {
     ctx.fillStyle = 'rgba(0,255,255,0.12)';
     ctx.fillRect(0, elY(top), W, elY(bottom) - elY(top));
@@ -213,14 +220,17 @@ function drawSaliency(meta, s) {
     ctx.stroke();
     label(ctx, maxD.toFixed(1) + '/deg', x0 + 2, 12, '#ffff00');
   }
+  // The field's elevations at the strip's top and bottom.
+  label(ctx, deg(field.top).toFixed(1) + '\u00b0', x0 + 2, 26, '#999');
+  label(ctx, deg(field.bottom).toFixed(1) + '\u00b0', x0 + 2, H - 4, '#999');
 }
 
 function drawPlans(meta, s) {
   const ctx = $('c-plan').getContext('2d');
   clear(ctx);
-  const T = meta.frame_period_s * 1000, half = deg(meta.fov_v_rad / 2);
+  const T = meta.frame_period_s * 1000, field = fieldBand(meta);
   const box = { x: 34, y: 8, w: ctx.canvas.width - 42, h: ctx.canvas.height - 28 };
-  const { fx, fy } = axes(ctx, box, [0, T], [-half, half]);
+  const { fx, fy } = axes(ctx, box, [0, T], [deg(field.bottom), deg(field.top)]);
   label(ctx, 'ms', box.x + box.w - 16, ctx.canvas.height - 6, '#999');
   label(ctx, '0', box.x, ctx.canvas.height - 6, '#999');
   label(ctx, T.toFixed(0), box.x + box.w - 40, ctx.canvas.height - 6, '#999');
@@ -387,6 +397,7 @@ function drawPending() {
   pending = null;
   lastDraw = performance.now();
   try {
+    viewer.drawn = snapshot;  // what is on screen (tests read it)
     draw(snapshot);
   } catch (err) {
     console.error('viewer:', err);

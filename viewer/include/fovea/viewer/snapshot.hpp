@@ -101,6 +101,10 @@ struct Snapshot {
   std::string source;          ///< source name, e.g. "robot-crossing"
   double fov_h_rad = 0.0;
   double fov_v_rad = 0.0;
+  /// The field's centre: the field is az_center +- fov_h / 2, el_center +- fov_v / 2 (an
+  /// off-centre mount's field is not centred on 0/0).
+  double az_center_rad = 0.0;
+  double el_center_rad = 0.0;
   double line_period_s = 0.0;
   double frame_period_s = 0.0;
   std::uint64_t latest_frame = 0;  ///< the newest frame this snapshot reflects
