@@ -5,6 +5,7 @@
 
 #include "commands.hpp"
 #include "evaluate.hpp"
+#include "fovea/core/units.hpp"
 #include "fovea/reports/reports.hpp"
 #include "options.hpp"
 
@@ -22,6 +23,25 @@ struct EvalCommandOptions {
   std::int64_t figure_frame = -1;
 };
 
+// The label-free scores of every uniform frame after the warm-up (the JSON's means are over
+// these): what a recording without labels shows frame by frame.
+nlohmann::json unlabelled_frames_json(const eval::RunScores& run) {
+  nlohmann::json frames = nlohmann::json::array();
+  for (const eval::UnlabelledFrameScore& u : run.unlabelled) {
+    nlohmann::json f = {{"frame", u.frame},
+                        {"salient_share", u.salient_share ? nlohmann::json(*u.salient_share)
+                                                          : nlohmann::json(nullptr)},
+                        {"plan_salient", u.plan_salient}};
+    if (u.band) {
+      f["band_extent_deg"] = rad_to_deg(u.band->extent_rad);
+      f["band_lines_per_deg"] = deg_to_rad(u.band->lines_per_rad);
+      f["band_density_gain"] = u.band->density_gain;
+    }
+    frames.push_back(std::move(f));
+  }
+  return frames;
+}
+
 void run_eval(const EvalCommandOptions& o) {
   EvaluateOptions options;
   options.config = loop_config(o.loop);
@@ -37,6 +57,10 @@ void run_eval(const EvalCommandOptions& o) {
   for (const auto& source : o.sources) {
     EvaluatedSource evaluated = evaluate_one(source, options);
     json.push_back(reports::to_json(evaluated.evaluation));
+    json.back()["with_heuristics"]["unlabelled_frames"] =
+        unlabelled_frames_json(evaluated.evaluation.with_heuristics);
+    json.back()["without_heuristics"]["unlabelled_frames"] =
+        unlabelled_frames_json(evaluated.evaluation.without_heuristics);
     results.push_back(std::move(evaluated.evaluation));
   }
   std::cout << "\nTable 2 (attention " << options.config.attention.algorithm << ", planner "

@@ -17,7 +17,7 @@ cp "$work/out" "$work/eval.txt"
 [[ -s "$work/fig/fig5_robot-crossing.png" ]] && pass "figure 5 written" || fail "no figure 5"
 [[ -s "$work/fig/fig4_robot-crossing.png" ]] && pass "figure 4 written" || fail "no figure 4"
 expect_ok "the label-free table has a measured salient share" bash -c "grep -E '^\| robot-crossing \| no \| 0\.[0-9]{3} \(' '$work/eval.txt'"
-expect_ok "JSON: no labelled scores, a label-free salient share and plan share" python3 -c "
+expect_ok "JSON: no labelled scores, a label-free salient share and plan share, per frame too" python3 -c "
 import json, sys
 r = json.load(open('$work/r.json'))[0]
 w = r['with_heuristics']
@@ -27,6 +27,11 @@ u = w['unlabelled']
 assert u['salient_share']['count'] == 10, u
 assert 0.0 <= u['salient_share']['mean'] <= 1.0, u
 assert u['plan_salient']['count'] == 10, u
+f = w['unlabelled_frames']  # the frames the means are over
+assert len(f) == 10 and all(x['frame'] % 2 == 0 for x in f), f
+assert abs(sum(x['salient_share'] for x in f) / 10 - u['salient_share']['mean']) < 1e-12, f
+b = [x['band_extent_deg'] for x in f if x['plan_salient']]
+assert len(b) == u['band_extent_deg']['count'] and abs(sum(b) / len(b) - u['band_extent_deg']['mean']) < 1e-9, f
 "
 
 # demo on it: the label-free table, no Table 2 of blanks, the figures, a report folder.
