@@ -63,7 +63,7 @@ out = []
 out.append(f"`fovea import` made {count.group(1)} {count.group(2)} sweeps into {image} pixels, "
            f"{window}: the lasers' elevation band, so the field is not centred on 0. "
            f"{auto['frames']} sensor frames, the first {auto['warmup_frames']} left out of the scores; "
-           f"attention `{auto['attention']}`, planner `{auto['planner']}` (method `motion`).\n")
+           f"attention `{auto['attention']}`, planner `{auto['planner']}` (the default method).\n")
 out.append("| uniform frame | salient share of valid pixels | region of interest (deg) "
            "| band extent (deg) | lines per deg on the band | line-density gain |")
 out.append("|---|---|---|---|---|---|")
