@@ -3,7 +3,7 @@
 find_package(Boost 1.74 REQUIRED)
 fovea_add_module(NAME foxglove
   PUBLIC_DEPS fovea::core fovea::planner fovea::protocol fovea::ros
-  PRIVATE_DEPS Boost::headers Threads::Threads nlohmann_json::nlohmann_json)
+  PRIVATE_DEPS fovea::net Boost::headers Threads::Threads nlohmann_json::nlohmann_json)
 if(TARGET fovea_foxglove)
   # The JSON Schemas as C strings (schemas.hpp), regenerated when a schema file changes.
   set(schema_cpp ${CMAKE_CURRENT_BINARY_DIR}/foxglove_schemas.cpp)

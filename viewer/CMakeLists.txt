@@ -3,7 +3,7 @@
 find_package(Boost 1.74 REQUIRED)
 fovea_add_module(NAME viewer
   PUBLIC_DEPS fovea::loop fovea::eval
-  PRIVATE_DEPS Boost::headers Threads::Threads nlohmann_json::nlohmann_json opencv_imgproc)
+  PRIVATE_DEPS fovea::net Boost::headers Threads::Threads nlohmann_json::nlohmann_json opencv_imgproc)
 if(TARGET fovea_viewer)
   set(web_files
     ${CMAKE_CURRENT_SOURCE_DIR}/web/index.html
@@ -18,7 +18,6 @@ if(TARGET fovea_viewer)
     VERBATIM)
   target_sources(fovea_viewer PRIVATE ${web_cpp})
   target_include_directories(fovea_viewer PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
-  # Beast needs Boost.Asio; the runtime's standalone Asio lives in other translation units.
-  # No Beast configuration macros here: tests include Beast too, and one instantiation of each
-  # template must be the same everywhere.
+  # No Beast or Asio configuration macros here (nor in fovea::net or the runtime): tests include
+  # them too, and one instantiation of each template must be the same everywhere.
 endif()

@@ -5,11 +5,6 @@
 
 #include "fovea/foxglove/server.hpp"
 
-#include <boost/asio.hpp>
-#include <boost/beast/core.hpp>
-#include <boost/beast/http.hpp>
-#include <boost/beast/websocket.hpp>
-
 #include <array>
 #include <deque>
 #include <map>
@@ -19,26 +14,22 @@
 #include <unordered_map>
 
 #include "fovea/core/errors.hpp"
+#include "fovea/net/listen.hpp"
+#include "fovea/net/websocket.hpp"
 
 namespace fovea::foxglove {
 namespace {
 
-namespace asio = boost::asio;
-namespace beast = boost::beast;
-namespace http = beast::http;
-namespace websocket = beast::websocket;
-using tcp = asio::ip::tcp;
-
-constexpr std::size_t kHeaderLimitBytes = 8 * 1024;
+namespace asio = net::asio;
+namespace beast = net::beast;
+namespace http = net::http;
+namespace websocket = net::websocket;
+using tcp = net::tcp;
 
 }  // namespace
 
 void ServerConfig::validate() const {
-  boost::system::error_code ec;
-  asio::ip::make_address(address, ec);
-  if (ec) {
-    throw ConfigError("foxglove.address", "'" + address + "' is not an IPv4 or IPv6 address");
-  }
+  net::require_ip_address("foxglove.address", address);
   require_in_range("foxglove.port", port, 0, 65535);
   require_in_range("foxglove.max_clients", max_clients, 1, 256);
   queue.validate();
@@ -49,23 +40,10 @@ void ServerConfig::validate() const {
 }
 
 ServerConfig parse_listen(const std::string& host_port) {
-  const auto colon = host_port.rfind(':');
-  if (colon == std::string::npos || colon == 0 || colon + 1 == host_port.size()) {
-    throw ConfigError("foxglove.listen",
-                      "'" + host_port + "' is not HOST:PORT (e.g. 127.0.0.1:8765)");
-  }
-  std::string host = host_port.substr(0, colon);
-  const std::string port_text = host_port.substr(colon + 1);
-  if (host.size() >= 2 && host.front() == '[' && host.back() == ']') {
-    host = host.substr(1, host.size() - 2);
-  }
-  if (port_text.size() > 5 || port_text.find_first_not_of("0123456789") != std::string::npos) {
-    throw ConfigError("foxglove.listen",
-                      "port '" + port_text + "' is not a number in [0, 65535]");
-  }
+  const net::HostPort hp = net::parse_host_port(host_port, "foxglove.listen", "127.0.0.1:8765");
   ServerConfig config;
-  config.address = host == "localhost" ? "127.0.0.1" : host;
-  config.port = std::stoi(port_text);
+  config.address = hp.address;
+  config.port = hp.port;
   config.validate();
   return config;
 }
@@ -75,7 +53,6 @@ struct Server::Impl {
   class HttpSession;
 
   ServerConfig config;
-  int bound_port = 0;
 
   mutable std::mutex mutex;  // guards the fields down to `stats`
   ros::ChannelId next_channel = 1;
@@ -91,17 +68,17 @@ struct Server::Impl {
   std::uint64_t next_client = 1;
 
   // Declared last: destroyed first, with the sessions its handlers own (they use the above).
-  asio::io_context ioc{1};
-  tcp::acceptor acceptor{ioc};
-  std::thread thread;
+  std::optional<net::Listener> listener;
 
   template <typename F>
   void with_stats(F&& f) {
     std::lock_guard lock(mutex);
     f(stats);
   }
-  void accept();
-  bool host_allowed(std::string_view host) const;
+  // Origins are not checked: Foxglove's web app connects from its own origin.
+  bool host_allowed(std::string_view host) const {
+    return net::host_allowed(config.address, listener->port(), host);
+  }
   std::vector<std::shared_ptr<Session>> live_sessions();
   void deliver(ros::ChannelId channel, std::uint64_t log_time_ns,
                const std::shared_ptr<const std::vector<std::uint8_t>>& payload);
@@ -109,38 +86,25 @@ struct Server::Impl {
 
 // ---- one WebSocket client --------------------------------------------------------------------
 
-class Server::Impl::Session : public std::enable_shared_from_this<Session> {
+class Server::Impl::Session : public net::WebSocketSession {
  public:
   Session(Impl& server, tcp::socket socket, std::uint64_t id)
-      : server_(server), ws_(std::move(socket)), queue_(server.config.queue), id_(id) {}
+      : net::WebSocketSession(std::move(socket)),
+        server_(server),
+        queue_(server.config.queue),
+        id_(id) {}
 
   std::uint64_t id() const noexcept { return id_; }
 
-  void start(http::request<http::empty_body> request, std::string subprotocol) {
-    ws_.set_option(websocket::stream_base::timeout::suggested(beast::role_type::server));
-    ws_.set_option(websocket::stream_base::decorator([subprotocol](websocket::response_type& res) {
-      res.set(http::field::sec_websocket_protocol, subprotocol);
-      res.set(http::field::server, "fovea-foxglove");
-    }));
-    ws_.read_message_max(server_.config.max_client_message_bytes);
-    ws_.async_accept(request, [self = shared_from_this()](beast::error_code ec) {
-      if (ec) return;
-      self->open_ = true;
-      self->server_.with_stats([](ServerStats& s) { ++s.clients; });
-      self->on_open();
-      self->read();
-    });
-  }
-
-  ~Session() {
-    if (!open_) return;
+  ~Session() override {
+    if (!is_open()) return;
     std::lock_guard lock(server_.mutex);
     --server_.stats.clients;
     for (const auto& [sub, channel] : subscriptions_) --server_.subscribers[channel];
   }
 
   void send_text(std::string text) {
-    if (!open_) return;
+    if (!is_open()) return;
     queue_.push_text(std::move(text));
     write_next();
   }
@@ -148,7 +112,7 @@ class Server::Impl::Session : public std::enable_shared_from_this<Session> {
   /// messageData for every subscription of this client to `channel`.
   void send_data(ros::ChannelId channel, std::uint64_t log_time_ns,
                  const std::shared_ptr<const std::vector<std::uint8_t>>& payload) {
-    if (!open_) return;
+    if (!is_open()) return;
     const auto it = by_channel_.find(channel);
     if (it == by_channel_.end()) return;
     const SendQueue::PushResult r =
@@ -190,13 +154,9 @@ class Server::Impl::Session : public std::enable_shared_from_this<Session> {
     send_text(unadvertise_json(ids));
   }
 
-  void close() {
-    beast::error_code ec;
-    beast::get_lowest_layer(ws_).socket().close(ec);
-  }
-
  private:
-  void on_open() {
+  void on_open() override {
+    server_.with_stats([](ServerStats& s) { ++s.clients; });
     ServerInfo info;
     info.name = server_.config.name;
     if (!server_.config.client_topics.empty()) {
@@ -215,25 +175,16 @@ class Server::Impl::Session : public std::enable_shared_from_this<Session> {
     send_text(status_json(StatusLevel::error, why));
   }
 
-  void read() {
-    ws_.async_read(buffer_, [self = shared_from_this()](beast::error_code ec, std::size_t) {
-      if (ec) {
-        if (ec == websocket::error::message_too_big) {
-          self->server_.with_stats([](ServerStats& s) { ++s.client_errors; });
-        }
-        return self->close();
-      }
-      const auto data = self->buffer_.cdata();
-      const std::span<const std::uint8_t> bytes(static_cast<const std::uint8_t*>(data.data()),
-                                                data.size());
-      if (self->ws_.got_text()) {
-        self->on_text(std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()));
-      } else {
-        self->on_binary(bytes);
-      }
-      self->buffer_.consume(self->buffer_.size());
-      self->read();
-    });
+  void on_too_big() override {
+    server_.with_stats([](ServerStats& s) { ++s.client_errors; });
+  }
+
+  void on_message(bool text, std::span<const std::uint8_t> bytes) override {
+    if (text) {
+      on_text(std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()));
+    } else {
+      on_binary(bytes);
+    }
   }
 
   void on_text(std::string_view text) {
@@ -320,40 +271,27 @@ class Server::Impl::Session : public std::enable_shared_from_this<Session> {
            std::to_string(server_.config.publication_queue) + "), refused");
   }
 
-  void write_next() {
-    if (writing_) return;
+  std::optional<Message> next_message() override {
     auto next = queue_.pop();
-    if (!next) return;
-    writing_ = true;
+    if (!next) return std::nullopt;
     current_ = std::move(*next);
-    auto done = [self = shared_from_this()](beast::error_code ec, std::size_t) {
-      self->writing_ = false;
-      if (ec) return self->close();
-      if (std::holds_alternative<DataMessage>(self->current_)) {
-        self->server_.with_stats([](ServerStats& s) { ++s.sent; });
-      }
-      self->current_ = std::string();
-      self->write_next();
-    };
     if (const auto* text = std::get_if<std::string>(&current_)) {
-      ws_.text(true);
-      ws_.async_write(asio::buffer(*text), std::move(done));
-    } else {
-      const auto& data = std::get<DataMessage>(current_);
-      ws_.binary(true);
-      const std::array<asio::const_buffer, 2> buffers{asio::buffer(data.header),
-                                                      asio::buffer(*data.payload)};
-      ws_.async_write(buffers, std::move(done));
+      return Message{true, {asio::buffer(*text)}};
     }
+    const auto& data = std::get<DataMessage>(current_);
+    return Message{false, {asio::buffer(data.header), asio::buffer(*data.payload)}};
+  }
+
+  void on_written() override {
+    if (std::holds_alternative<DataMessage>(current_)) {
+      server_.with_stats([](ServerStats& s) { ++s.sent; });
+    }
+    current_ = std::string();
   }
 
   Impl& server_;
-  websocket::stream<beast::tcp_stream> ws_;
-  beast::flat_buffer buffer_;
   SendQueue queue_;
   std::uint64_t id_;
-  bool open_ = false;
-  bool writing_ = false;
   Outgoing current_;
   std::map<std::uint32_t, ros::ChannelId> subscriptions_;  ///< subscription id -> channel
   std::map<ros::ChannelId, std::uint32_t> by_channel_;     ///< channel -> subscription id
@@ -367,11 +305,7 @@ class Server::Impl::HttpSession : public std::enable_shared_from_this<HttpSessio
   HttpSession(Impl& server, tcp::socket socket) : server_(server), stream_(std::move(socket)) {}
 
   void start() {
-    parser_.emplace();
-    parser_->header_limit(kHeaderLimitBytes);
-    parser_->body_limit(0);
-    stream_.expires_after(std::chrono::seconds(30));
-    http::async_read(stream_, buffer_, *parser_,
+    net::async_read_request(stream_, buffer_, parser_,
                      [self = shared_from_this()](beast::error_code ec, std::size_t) {
                        if (ec) return;  // timeout, closed, oversized: nothing to answer
                        self->on_request();
@@ -406,7 +340,8 @@ class Server::Impl::HttpSession : public std::enable_shared_from_this<HttpSessio
     auto session =
         std::make_shared<Session>(server_, stream_.release_socket(), server_.next_client++);
     server_.sessions.push_back(session);
-    session->start(parser_->release(), *subprotocol);
+    session->start(parser_->release(), {server_.config.max_client_message_bytes,
+                                        std::string(*subprotocol), "fovea-foxglove"});
   }
 
   void refuse(http::status status, std::string body) {
@@ -426,30 +361,10 @@ class Server::Impl::HttpSession : public std::enable_shared_from_this<HttpSessio
   Impl& server_;
   beast::tcp_stream stream_;
   beast::flat_buffer buffer_;
-  std::optional<http::request_parser<http::empty_body>> parser_;
+  std::optional<net::RequestParser> parser_;
 };
 
 // ---- Impl ------------------------------------------------------------------------------------
-
-bool Server::Impl::host_allowed(std::string_view host) const {
-  // Loopback-bound: only loopback names (a DNS-rebinding page names its own host). Origins
-  // are not checked: Foxglove's web app connects from its own origin.
-  const auto address = asio::ip::make_address(config.address);
-  if (!address.is_loopback()) return true;
-  const std::string port = ":" + std::to_string(bound_port);
-  for (const char* name : {"127.0.0.1", "localhost", "[::1]"}) {
-    if (host == std::string(name) + port || host == name) return true;
-  }
-  return false;
-}
-
-void Server::Impl::accept() {
-  acceptor.async_accept(ioc, [this](beast::error_code ec, tcp::socket socket) {
-    if (ec) return;  // acceptor closed
-    std::make_shared<HttpSession>(*this, std::move(socket))->start();
-    accept();
-  });
-}
 
 std::vector<std::shared_ptr<Server::Impl::Session>> Server::Impl::live_sessions() {
   std::erase_if(sessions, [](const auto& w) { return w.expired(); });
@@ -474,34 +389,19 @@ void Server::Impl::deliver(ros::ChannelId channel, std::uint64_t log_time_ns,
 Server::Server(const ServerConfig& config) : impl_(std::make_unique<Impl>()) {
   config.validate();
   impl_->config = config;
-  const tcp::endpoint endpoint(asio::ip::make_address(config.address),
-                               static_cast<unsigned short>(config.port));
-  beast::error_code ec;
-  auto& a = impl_->acceptor;
-  a.open(endpoint.protocol(), ec);
-  if (!ec) a.set_option(asio::socket_base::reuse_address(true), ec);
-  if (!ec) a.bind(endpoint, ec);
-  if (!ec) a.listen(asio::socket_base::max_listen_connections, ec);
-  if (ec) {
-    throw std::runtime_error("foxglove: cannot listen on " + config.address + ":" +
-                             std::to_string(config.port) + ": " + ec.message());
-  }
-  impl_->bound_port = a.local_endpoint().port();
-  impl_->accept();
-  impl_->thread = std::thread([impl = impl_.get()] { impl->ioc.run(); });
+  auto& listener = impl_->listener.emplace("foxglove", config.address, config.port);
+  listener.start([impl = impl_.get()](tcp::socket socket) {
+    std::make_shared<Impl::HttpSession>(*impl, std::move(socket))->start();
+  });
 }
 
 Server::~Server() {
-  asio::post(impl_->ioc, [impl = impl_.get()] {
-    beast::error_code ec;
-    impl->acceptor.close(ec);
+  impl_->listener->stop([impl = impl_.get()] {
     for (const auto& s : impl->live_sessions()) s->close();
-    impl->ioc.stop();
   });
-  impl_->thread.join();
 }
 
-int Server::port() const noexcept { return impl_->bound_port; }
+int Server::port() const noexcept { return impl_->listener->port(); }
 
 ros::ChannelId Server::advertise(const ros::Channel& channel) {
   ros::ChannelId id = 0;
@@ -510,7 +410,7 @@ ros::ChannelId Server::advertise(const ros::Channel& channel) {
     id = impl_->next_channel++;
     impl_->channel_ids.insert(id);
   }
-  asio::post(impl_->ioc, [impl = impl_.get(), id, channel] {
+  asio::post(impl_->listener->io(), [impl = impl_.get(), id, channel] {
     impl->channels[id] = channel;
     const std::vector<AdvertisedChannel> one{{id, channel}};
     for (const auto& s : impl->live_sessions()) s->advertise(one);
@@ -523,7 +423,7 @@ void Server::unadvertise(ros::ChannelId channel) {
     std::lock_guard lock(impl_->mutex);
     if (impl_->channel_ids.erase(channel) == 0) return;
   }
-  asio::post(impl_->ioc, [impl = impl_.get(), channel] {
+  asio::post(impl_->listener->io(), [impl = impl_.get(), channel] {
     impl->channels.erase(channel);
     for (const auto& s : impl->live_sessions()) s->unadvertise(channel);
   });
@@ -543,7 +443,7 @@ void Server::publish(ros::ChannelId channel, std::uint64_t log_time_ns, std::uin
     ++impl_->pending;
   }
   auto payload = std::make_shared<const std::vector<std::uint8_t>>(data.begin(), data.end());
-  asio::post(impl_->ioc, [impl = impl_.get(), channel, log_time_ns, payload = std::move(payload)] {
+  asio::post(impl_->listener->io(), [impl = impl_.get(), channel, log_time_ns, payload = std::move(payload)] {
     impl->deliver(channel, log_time_ns, payload);
   });
 }
@@ -563,7 +463,7 @@ std::optional<ClientPublication> Server::poll_publication() {
 }
 
 void Server::status(std::uint64_t client, StatusLevel level, const std::string& message) {
-  asio::post(impl_->ioc, [impl = impl_.get(), client, text = status_json(level, message)] {
+  asio::post(impl_->listener->io(), [impl = impl_.get(), client, text = status_json(level, message)] {
     for (const auto& s : impl->live_sessions()) {
       if (client == 0 || s->id() == client) s->send_text(text);
     }

@@ -4,11 +4,6 @@
 
 #include "fovea/viewer/server.hpp"
 
-#include <boost/asio.hpp>
-#include <boost/beast/core.hpp>
-#include <boost/beast/http.hpp>
-#include <boost/beast/websocket.hpp>
-
 #include <array>
 #include <deque>
 #include <mutex>
@@ -18,29 +13,26 @@
 #include <nlohmann/json.hpp>
 
 #include "fovea/core/errors.hpp"
+#include "fovea/net/listen.hpp"
+#include "fovea/net/websocket.hpp"
 #include "web_assets.hpp"
 
 namespace fovea::viewer {
 namespace {
 
-namespace asio = boost::asio;
-namespace beast = boost::beast;
-namespace http = beast::http;
-namespace websocket = beast::websocket;
-using tcp = asio::ip::tcp;
+namespace asio = net::asio;
+namespace beast = net::beast;
+namespace http = net::http;
+namespace websocket = net::websocket;
+using tcp = net::tcp;
 using nlohmann::json;
 
-constexpr std::size_t kHeaderLimitBytes = 8 * 1024;
 constexpr std::size_t kMaxQueuedTexts = 256;  // acknowledgements waiting for one slow page
 
 }  // namespace
 
 void ViewerConfig::validate() const {
-  boost::system::error_code ec;
-  asio::ip::make_address(address, ec);
-  if (ec) {
-    throw ConfigError("viewer.address", "'" + address + "' is not an IPv4 or IPv6 address");
-  }
+  net::require_ip_address("viewer.address", address);
   require_in_range("viewer.port", port, 0, 65535);
   require_in_range("viewer.max_control_bytes", static_cast<double>(max_control_bytes), 64, 65536);
   require_in_range("viewer.max_clients", max_clients, 1, 64);
@@ -48,22 +40,10 @@ void ViewerConfig::validate() const {
 }
 
 ViewerConfig parse_listen(const std::string& host_port) {
-  const auto colon = host_port.rfind(':');
-  if (colon == std::string::npos || colon == 0 || colon + 1 == host_port.size()) {
-    throw ConfigError("viewer.listen",
-                      "'" + host_port + "' is not HOST:PORT (e.g. 127.0.0.1:8080)");
-  }
-  std::string host = host_port.substr(0, colon);
-  const std::string port_text = host_port.substr(colon + 1);
-  if (host.size() >= 2 && host.front() == '[' && host.back() == ']') {
-    host = host.substr(1, host.size() - 2);
-  }
-  if (port_text.size() > 5 || port_text.find_first_not_of("0123456789") != std::string::npos) {
-    throw ConfigError("viewer.listen", "port '" + port_text + "' is not a number in [0, 65535]");
-  }
+  const net::HostPort hp = net::parse_host_port(host_port, "viewer.listen", "127.0.0.1:8080");
   ViewerConfig config;
-  config.address = host == "localhost" ? "127.0.0.1" : host;
-  config.port = std::stoi(port_text);
+  config.address = hp.address;
+  config.port = hp.port;
   config.validate();
   return config;
 }
@@ -120,7 +100,6 @@ struct ViewerServer::Impl {
   class HttpSession;
 
   ViewerConfig config;
-  int bound_port = 0;
 
   mutable std::mutex mutex;  // guards slot, wake_posted, controls, stats
   std::shared_ptr<Snapshot> slot;
@@ -133,124 +112,90 @@ struct ViewerServer::Impl {
   std::shared_ptr<const std::vector<std::uint8_t>> latest;
 
   // Declared last: destroyed first, with the sessions its handlers own (they use the above).
-  asio::io_context ioc{1};
-  tcp::acceptor acceptor{ioc};
-  std::thread thread;
+  std::optional<net::Listener> listener;
 
   void count(std::uint64_t ViewerStats::*field) {
     std::lock_guard lock(mutex);
     ++(stats.*field);
   }
 
-  void accept();
   void take_snapshot();
   void broadcast_text(const std::string& text);
   void on_control_text(const std::shared_ptr<WsSession>& from, const std::string& text);
-  bool host_allowed(std::string_view host) const;
+  bool host_allowed(std::string_view host) const {
+    return net::host_allowed(config.address, listener->port(), host);
+  }
 };
 
 // ---- WebSocket page -------------------------------------------------------------------------
 
-class ViewerServer::Impl::WsSession : public std::enable_shared_from_this<WsSession> {
+class ViewerServer::Impl::WsSession : public net::WebSocketSession {
  public:
-  WsSession(Impl& server, tcp::socket socket) : server_(server), ws_(std::move(socket)) {}
+  WsSession(Impl& server, tcp::socket socket)
+      : net::WebSocketSession(std::move(socket)), server_(server) {}
 
-  void start(http::request<http::empty_body> request) {
-    ws_.set_option(websocket::stream_base::timeout::suggested(beast::role_type::server));
-    ws_.read_message_max(server_.config.max_control_bytes);
-    ws_.async_accept(request, [self = shared_from_this()](beast::error_code ec) {
-      if (ec) return;
-      self->open_ = true;
-      {
-        std::lock_guard lock(self->server_.mutex);
-        ++self->server_.stats.clients;
-      }
-      if (self->server_.latest) self->send_snapshot(self->server_.latest);
-      self->read();
-    });
-  }
-
-  ~WsSession() {
-    if (open_) {
+  ~WsSession() override {
+    if (is_open()) {
       std::lock_guard lock(server_.mutex);
       --server_.stats.clients;
     }
   }
 
   void send_snapshot(std::shared_ptr<const std::vector<std::uint8_t>> message) {
-    if (!open_) return;
+    if (!is_open()) return;
     if (pending_snapshot_) server_.count(&ViewerStats::dropped_slow_page);
     pending_snapshot_ = std::move(message);
     write_next();
   }
 
   void send_text(const std::string& text) {
-    if (!open_ || texts_.size() >= kMaxQueuedTexts) return;
+    if (!is_open() || texts_.size() >= kMaxQueuedTexts) return;
     texts_.push_back(text);
     write_next();
   }
 
-  void close() {
-    if (!open_) return;
-    beast::error_code ec;
-    beast::get_lowest_layer(ws_).socket().close(ec);
-  }
-
  private:
-  void read() {
-    ws_.async_read(buffer_, [self = shared_from_this()](beast::error_code ec, std::size_t) {
-      if (ec) {
-        if (ec == websocket::error::message_too_big) self->server_.count(&ViewerStats::refused);
-        self->close();
-        return;
-      }
-      std::string text = beast::buffers_to_string(self->buffer_.data());
-      self->buffer_.consume(self->buffer_.size());
-      if (!self->ws_.got_text()) {
-        self->server_.count(&ViewerStats::refused);
-        self->send_text(
-            json{{"ack", nullptr}, {"ok", false}, {"message", "binary messages are not controls"}}
-                .dump());
-      } else {
-        self->server_.on_control_text(self, text);
-      }
-      self->read();
-    });
+  void on_open() override {
+    {
+      std::lock_guard lock(server_.mutex);
+      ++server_.stats.clients;
+    }
+    if (server_.latest) send_snapshot(server_.latest);
   }
 
-  void write_next() {
-    if (writing_) return;
+  void on_too_big() override { server_.count(&ViewerStats::refused); }
+
+  void on_message(bool text, std::span<const std::uint8_t> bytes) override {
+    if (!text) {
+      server_.count(&ViewerStats::refused);
+      send_text(
+          json{{"ack", nullptr}, {"ok", false}, {"message", "binary messages are not controls"}}
+              .dump());
+      return;
+    }
+    server_.on_control_text(std::static_pointer_cast<WsSession>(shared_from_this()),
+                            std::string(bytes.begin(), bytes.end()));
+  }
+
+  // Acknowledgements first, then the newest snapshot (latest wins: one waits at most).
+  std::optional<Message> next_message() override {
     if (!texts_.empty()) {
-      writing_ = true;
       current_text_ = std::move(texts_.front());
       texts_.pop_front();
-      ws_.text(true);
-      ws_.async_write(asio::buffer(current_text_),
-                      [self = shared_from_this()](beast::error_code ec, std::size_t) {
-                        self->writing_ = false;
-                        if (ec) return self->close();
-                        self->write_next();
-                      });
-    } else if (pending_snapshot_) {
-      writing_ = true;
-      current_snapshot_ = std::move(pending_snapshot_);
-      pending_snapshot_.reset();
-      ws_.binary(true);
-      ws_.async_write(asio::buffer(*current_snapshot_),
-                      [self = shared_from_this()](beast::error_code ec, std::size_t) {
-                        self->writing_ = false;
-                        if (ec) return self->close();
-                        self->server_.count(&ViewerStats::sent);
-                        self->write_next();
-                      });
+      return Message{true, {asio::buffer(current_text_)}};
     }
+    if (!pending_snapshot_) return std::nullopt;
+    current_snapshot_ = std::move(pending_snapshot_);
+    pending_snapshot_.reset();
+    return Message{false, {asio::buffer(*current_snapshot_)}};
+  }
+
+  void on_written() override {
+    if (current_snapshot_) server_.count(&ViewerStats::sent);
+    current_snapshot_.reset();
   }
 
   Impl& server_;
-  websocket::stream<beast::tcp_stream> ws_;
-  beast::flat_buffer buffer_;
-  bool open_ = false;
-  bool writing_ = false;
   std::deque<std::string> texts_;
   std::string current_text_;
   std::shared_ptr<const std::vector<std::uint8_t>> pending_snapshot_;
@@ -267,12 +212,8 @@ class ViewerServer::Impl::HttpSession : public std::enable_shared_from_this<Http
 
  private:
   void read() {
-    parser_.emplace();
-    parser_->header_limit(kHeaderLimitBytes);
-    parser_->body_limit(0);
-    stream_.expires_after(std::chrono::seconds(30));
-    http::async_read(
-        stream_, buffer_, *parser_,
+    net::async_read_request(
+        stream_, buffer_, parser_,
         [self = shared_from_this()](beast::error_code ec, std::size_t) { self->on_read(ec); });
   }
 
@@ -320,7 +261,7 @@ class ViewerServer::Impl::HttpSession : public std::enable_shared_from_this<Http
       }
       auto session = std::make_shared<WsSession>(server_, stream_.release_socket());
       server_.sessions.push_back(session);
-      session->start(parser_->release());
+      session->start(parser_->release(), {server_.config.max_control_bytes, "", ""});
       return;
     }
     const auto asset = detail::find_web_asset(target);
@@ -376,31 +317,10 @@ class ViewerServer::Impl::HttpSession : public std::enable_shared_from_this<Http
   Impl& server_;
   beast::tcp_stream stream_;
   beast::flat_buffer buffer_;
-  std::optional<http::request_parser<http::empty_body>> parser_;
+  std::optional<net::RequestParser> parser_;
 };
 
 // ---- Impl -----------------------------------------------------------------------------------
-
-bool ViewerServer::Impl::host_allowed(std::string_view host) const {
-  // Loopback-bound: only loopback names (a DNS-rebinding page names its own host).
-  const auto address = asio::ip::make_address(config.address);
-  if (!address.is_loopback()) return true;
-  const std::string port = ":" + std::to_string(bound_port);
-  for (const char* name : {"127.0.0.1", "localhost", "[::1]"}) {
-    if (host == std::string(name) + port || host == name) return true;
-  }
-  return false;
-}
-
-// One thread runs the io_context, so no two handlers ever run at once: the sessions, `sessions`
-// and `latest` need no locking among themselves (the strand below is only nominal).
-void ViewerServer::Impl::accept() {
-  acceptor.async_accept(asio::make_strand(ioc), [this](beast::error_code ec, tcp::socket socket) {
-    if (ec) return;  // acceptor closed
-    std::make_shared<HttpSession>(*this, std::move(socket))->start();
-    accept();
-  });
-}
 
 void ViewerServer::Impl::take_snapshot() {
   std::shared_ptr<Snapshot> snapshot;
@@ -455,36 +375,22 @@ void ViewerServer::Impl::on_control_text(const std::shared_ptr<WsSession>& from,
 ViewerServer::ViewerServer(const ViewerConfig& config) : impl_(std::make_unique<Impl>()) {
   config.validate();
   impl_->config = config;
-  const tcp::endpoint endpoint(asio::ip::make_address(config.address),
-                               static_cast<unsigned short>(config.port));
-  beast::error_code ec;
-  auto& a = impl_->acceptor;
-  a.open(endpoint.protocol(), ec);
-  if (!ec) a.set_option(asio::socket_base::reuse_address(true), ec);
-  if (!ec) a.bind(endpoint, ec);
-  if (!ec) a.listen(asio::socket_base::max_listen_connections, ec);
-  if (ec) {
-    throw std::runtime_error("viewer: cannot listen on " + config.address + ":" +
-                             std::to_string(config.port) + ": " + ec.message());
-  }
-  impl_->bound_port = a.local_endpoint().port();
-  impl_->accept();
-  impl_->thread = std::thread([impl = impl_.get()] { impl->ioc.run(); });
+  auto& listener = impl_->listener.emplace("viewer", config.address, config.port);
+  // One thread runs every handler: the sessions, `sessions` and `latest` need no locking.
+  listener.start([impl = impl_.get()](tcp::socket socket) {
+    std::make_shared<Impl::HttpSession>(*impl, std::move(socket))->start();
+  });
 }
 
 ViewerServer::~ViewerServer() {
-  asio::post(impl_->ioc, [impl = impl_.get()] {
-    beast::error_code ec;
-    impl->acceptor.close(ec);
+  impl_->listener->stop([impl = impl_.get()] {
     for (const auto& w : impl->sessions) {
       if (auto s = w.lock()) s->close();
     }
-    impl->ioc.stop();
   });
-  impl_->thread.join();
 }
 
-int ViewerServer::port() const noexcept { return impl_->bound_port; }
+int ViewerServer::port() const noexcept { return impl_->listener->port(); }
 
 void ViewerServer::publish(Snapshot snapshot) {
   bool post = false;
@@ -496,7 +402,7 @@ void ViewerServer::publish(Snapshot snapshot) {
     post = !impl_->wake_posted;
     impl_->wake_posted = true;
   }
-  if (post) asio::post(impl_->ioc, [impl = impl_.get()] { impl->take_snapshot(); });
+  if (post) asio::post(impl_->listener->io(), [impl = impl_.get()] { impl->take_snapshot(); });
 }
 
 std::optional<Control> ViewerServer::poll_control() {
@@ -511,7 +417,7 @@ void ViewerServer::acknowledge(std::uint64_t id, bool ok, std::uint64_t frame,
                                const std::string& message) {
   std::string text = json{{"ack", id}, {"ok", ok}, {"frame", frame}, {"message", message}}.dump(
       -1, ' ', false, json::error_handler_t::replace);
-  asio::post(impl_->ioc,
+  asio::post(impl_->listener->io(),
              [impl = impl_.get(), text = std::move(text)] { impl->broadcast_text(text); });
 }
 
