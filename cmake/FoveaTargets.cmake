@@ -16,7 +16,8 @@ function(fovea_add_module)
   if(NOT ARG_NAME)
     message(FATAL_ERROR "fovea_add_module: NAME is missing (in ${CMAKE_CURRENT_SOURCE_DIR})")
   endif()
-  file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
+  # src/ may hold a folder per program or part (runtime/src/node/, ...).
+  file(GLOB_RECURSE sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
   if(NOT sources)
     message(FATAL_ERROR "fovea: module ${ARG_NAME} has no sources in "
                         "${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp")

@@ -7,7 +7,7 @@ cd "$(dirname "$0")/.."
 
 packages=(
   build-essential cmake ninja-build pkg-config
-  libopencv-dev libeigen3-dev libasio-dev libcli11-dev nlohmann-json3-dev libspdlog-dev
+  libopencv-dev libeigen3-dev libcli11-dev nlohmann-json3-dev libspdlog-dev
   zlib1g-dev libgtest-dev libgmock-dev libbenchmark-dev gnuplot-nox
   libopencv-contrib-dev libboost-dev
   liblzf-dev  # PCD binary_compressed sweeps (fovea import)

@@ -22,7 +22,9 @@
 
 #include <sys/socket.h>
 
-#include <asio.hpp>
+#include <utility>  // first: Boost.Asio 1.74's awaitable.hpp uses std::exchange without it
+
+#include <boost/asio.hpp>
 
 #include <atomic>
 #include <chrono>
@@ -38,6 +40,8 @@
 #include "fovea/protocol/codec.hpp"
 
 namespace fovea::runtime::test {
+
+namespace asio = boost::asio;
 
 /// What the proxy does with one message from the server.
 struct FaultAction {
@@ -104,7 +108,7 @@ class FaultProxy {
     }
     for (Session& s : sessions) s.shutdown();
     for (Session& s : sessions) s.join();
-    std::error_code ec;
+    boost::system::error_code ec;
     acceptor_.close(ec);
   }
 
@@ -134,7 +138,7 @@ class FaultProxy {
   void accept_loop() {
     while (!stopping_) {
       asio::ip::tcp::socket peer(accept_io_);
-      std::error_code ec;
+      boost::system::error_code ec;
       acceptor_.accept(peer, ec);
       if (ec || stopping_) return;
       std::lock_guard lock(mutex_);
@@ -159,7 +163,7 @@ class FaultProxy {
 
   static void relay(Session& s, asio::ip::tcp::socket& from, asio::ip::tcp::socket& to) {
     std::vector<std::uint8_t> buffer(1 << 16);
-    std::error_code ec;
+    boost::system::error_code ec;
     bool forwarding = true;
     for (;;) {
       const std::size_t n = from.read_some(asio::buffer(buffer), ec);
@@ -177,10 +181,10 @@ class FaultProxy {
             const FaultRule& rule) {
     std::vector<std::uint8_t> pending, chunk(1 << 16);
     std::optional<std::vector<std::uint8_t>> held;  // a message swapped behind the next one
-    std::error_code ec;
+    boost::system::error_code ec;
     bool open = true;  // still forwarding (not cut, and `to` takes what is written)
     auto send = [&](std::span<const std::uint8_t> bytes) {
-      std::error_code write_ec;
+      boost::system::error_code write_ec;
       if (open) asio::write(to, asio::buffer(bytes.data(), bytes.size()), write_ec);
       if (write_ec) open = false;
     };

@@ -5,7 +5,9 @@
 
 #include <gtest/gtest.h>
 
-#include <asio.hpp>
+#include <utility>  // first: Boost.Asio 1.74's awaitable.hpp uses std::exchange without it
+
+#include <boost/asio.hpp>
 
 #include <chrono>
 #include <cstdint>
@@ -79,7 +81,7 @@ TEST(FaultProxy, ACutDeliversWhatWasForwardedToASlowPeerThatWritesAfterIt) {
   std::size_t received = 0;
   bool wrote_after_cut = false;
   std::vector<std::uint8_t> chunk(2048);
-  std::error_code ec, write_ec;
+  boost::system::error_code ec, write_ec;
   const auto deadline = std::chrono::steady_clock::now() + 20s;
   while (std::chrono::steady_clock::now() < deadline) {
     if (!wrote_after_cut && proxy.cuts == 1) {

@@ -65,7 +65,7 @@ TEST(Security, OversizedMessageClosesTheSensorConnection) {
   const std::uint32_t crc = protocol::crc32(first16);
   for (int i = 0; i < 4; ++i) header[16 + i] = static_cast<std::uint8_t>(crc >> (8 * i));
   peer.send(header);
-  const std::error_code ended = peer.read_until_closed();
+  const boost::system::error_code ended = peer.read_until_closed();
   EXPECT_NE(ended, asio::error::timed_out) << "the sensor kept an oversized message's link";
   EXPECT_TRUE(eventually([&] { return sensor.stats().rejected_messages == 1; }));
   EXPECT_EQ(sensor.stats().controllers_accepted, 0u);

@@ -5,7 +5,9 @@
 
 #include <gtest/gtest.h>
 
-#include <asio.hpp>
+#include <utility>  // first: Boost.Asio 1.74's awaitable.hpp uses std::exchange without it
+
+#include <boost/asio.hpp>
 
 #include "fovea/core/units.hpp"
 #include "fovea/protocol/codec.hpp"
@@ -118,7 +120,7 @@ TEST(RuntimeFaults, FrameCutShortAndItsPlanAreAccountedFor) {
     sent += batch.samples.size();
     sensor.peer.send(protocol::Message{batch});
   }
-  std::error_code ec;
+  boost::system::error_code ec;
   sensor.peer.socket.shutdown(asio::ip::tcp::socket::shutdown_both, ec);
   sensor.peer.socket.close(ec);
 
@@ -406,7 +408,7 @@ TEST(RuntimeFaults, ClientDisconnectsMidMessageAndSendsGarbage) {
     auto bytes = protocol::encode(protocol::Message{input});
     bytes.resize(bytes.size() / 2);
     vanishing.send(bytes);
-    std::error_code ec;
+    boost::system::error_code ec;
     vanishing.socket.close(ec);
   }
   {
@@ -426,7 +428,7 @@ TEST(RuntimeFaults, ClientDisconnectsMidMessageAndSendsGarbage) {
     for (int i = 0; i < 4; ++i) header[16 + i] = static_cast<std::uint8_t>(crc >> (8 * i));
     peer.send(header);
     // The node closes the connection: reading ends with EOF (bounded in time).
-    const std::error_code ec = peer.read_until_closed();
+    const boost::system::error_code ec = peer.read_until_closed();
     EXPECT_TRUE(ec == asio::error::eof || ec == asio::error::connection_reset) << ec.message();
   }
   ASSERT_TRUE(sensor.wait_finished(60s));

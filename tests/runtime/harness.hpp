@@ -14,7 +14,9 @@
 
 #include <gtest/gtest.h>
 
-#include <asio.hpp>
+#include <utility>  // first: Boost.Asio 1.74's awaitable.hpp uses std::exchange without it
+
+#include <boost/asio.hpp>
 
 #include <algorithm>
 #include <chrono>
@@ -35,6 +37,8 @@
 #include "fovea/runtime/sensor_server.hpp"
 
 namespace fovea::runtime::test {
+
+namespace asio = boost::asio;
 
 using namespace std::chrono_literals;
 
@@ -288,7 +292,7 @@ struct RawPeer {
     const auto end = std::chrono::steady_clock::now() + timeout;
     while (!done && std::chrono::steady_clock::now() < end) io.run_one_for(10ms);
     if (!done) {
-      std::error_code ec;
+      boost::system::error_code ec;
       socket.cancel(ec);
       io.restart();
       io.run_for(1s);  // lets the cancelled handler finish
@@ -300,8 +304,8 @@ struct RawPeer {
   bool read_exactly(std::size_t n, std::chrono::milliseconds timeout = 20000ms) {
     std::vector<std::uint8_t> buffer(n);
     bool done = false;
-    std::error_code result;
-    asio::async_read(socket, asio::buffer(buffer), [&](std::error_code ec, std::size_t) {
+    boost::system::error_code result;
+    asio::async_read(socket, asio::buffer(buffer), [&](boost::system::error_code ec, std::size_t) {
       result = ec;
       done = true;
     });
@@ -309,12 +313,12 @@ struct RawPeer {
   }
 
   /// Reads until the peer closes; returns what ended it (eof, reset) or timed_out.
-  std::error_code read_until_closed(std::chrono::milliseconds timeout = 20000ms) {
+  boost::system::error_code read_until_closed(std::chrono::milliseconds timeout = 20000ms) {
     std::vector<std::uint8_t> sink(1 << 16);
     bool done = false;
-    std::error_code result;
+    boost::system::error_code result;
     std::function<void()> next = [&] {
-      socket.async_read_some(asio::buffer(sink), [&](std::error_code ec, std::size_t) {
+      socket.async_read_some(asio::buffer(sink), [&](boost::system::error_code ec, std::size_t) {
         if (ec) {
           result = ec;
           done = true;
@@ -337,9 +341,9 @@ struct RawPeer {
       if (event.kind != Kind::need_more) return std::nullopt;
       std::array<std::uint8_t, 4096> chunk{};
       bool done = false;
-      std::error_code result;
+      boost::system::error_code result;
       std::size_t got = 0;
-      socket.async_read_some(asio::buffer(chunk), [&](std::error_code ec, std::size_t n) {
+      socket.async_read_some(asio::buffer(chunk), [&](boost::system::error_code ec, std::size_t n) {
         result = ec;
         got = n;
         done = true;
@@ -360,8 +364,8 @@ struct RawListener {
   std::uint16_t port() const { return acceptor.local_endpoint().port(); }
   bool accept(std::chrono::milliseconds timeout = 20000ms) {
     bool done = false;
-    std::error_code result;
-    acceptor.async_accept(peer.socket, [&](std::error_code ec) {
+    boost::system::error_code result;
+    acceptor.async_accept(peer.socket, [&](boost::system::error_code ec) {
       result = ec;
       done = true;
     });
@@ -369,7 +373,7 @@ struct RawListener {
     const auto end = std::chrono::steady_clock::now() + timeout;
     while (!done && std::chrono::steady_clock::now() < end) peer.io.run_one_for(10ms);
     if (!done) {
-      std::error_code ec;
+      boost::system::error_code ec;
       acceptor.cancel(ec);
       peer.io.restart();
       peer.io.run_for(1s);

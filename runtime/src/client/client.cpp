@@ -9,7 +9,8 @@
 
 #include "fovea/core/errors.hpp"
 #include "fovea/io/range_sequence.hpp"
-#include "link.hpp"
+#include "link/connection.hpp"
+#include "link/io_thread.hpp"
 #include "stats_json.hpp"
 
 namespace fovea::runtime {
@@ -225,7 +226,7 @@ void RobotClient::start() {
   if (impl_->started) return;
   Impl& d = *impl_;
   asio::ip::tcp::resolver resolver(d.io.io());
-  std::error_code ec;
+  boost::system::error_code ec;
   const auto results = resolver.resolve(d.config.node.host, std::to_string(d.config.node.port), ec);
   if (ec) {
     throw std::runtime_error("cannot resolve node " + to_string(d.config.node) + ": " +

@@ -4,7 +4,9 @@
 // (post to the connection's executor otherwise). Queue policy (how much to hold, what to drop)
 // belongs to the owner, which inspects the queue before sending.
 
-#include <asio.hpp>
+#include <utility>  // first: Boost.Asio 1.74's awaitable.hpp uses std::exchange without it
+
+#include <boost/asio.hpp>
 
 #include <array>
 #include <chrono>
@@ -14,10 +16,14 @@
 #include <memory>
 #include <span>
 #include <string>
-#include <thread>
 #include <vector>
 
 #include "fovea/protocol/codec.hpp"
+
+namespace fovea::runtime {
+// The runtime's one Asio flavour is Boost.Asio, the one Beast (viewer, foxglove) needs too.
+namespace asio = boost::asio;
+}  // namespace fovea::runtime
 
 namespace fovea::runtime::detail {
 
@@ -64,7 +70,7 @@ class Connection : public std::enable_shared_from_this<Connection> {
   };
 
   explicit Connection(asio::ip::tcp::socket socket) : socket_(std::move(socket)) {
-    std::error_code ec;
+    boost::system::error_code ec;
     socket_.set_option(asio::ip::tcp::no_delay(true), ec);
     const auto remote = socket_.remote_endpoint(ec);
     peer_ =
@@ -132,7 +138,7 @@ class Connection : public std::enable_shared_from_this<Connection> {
   void close(const std::string& why) {
     if (closed_) return;
     closed_ = true;
-    std::error_code ec;
+    boost::system::error_code ec;
     socket_.shutdown(asio::ip::tcp::socket::shutdown_both, ec);
     socket_.close(ec);
     if (handlers_.on_close) {
@@ -152,10 +158,10 @@ class Connection : public std::enable_shared_from_this<Connection> {
     if (stall_after_bytes_ > 0 && bytes_read_ >= stall_after_bytes_) return;  // a stalled peer
     socket_.async_read_some(
         asio::buffer(read_buffer_),
-        [self = shared_from_this()](std::error_code ec, std::size_t n) { self->on_read(ec, n); });
+        [self = shared_from_this()](boost::system::error_code ec, std::size_t n) { self->on_read(ec, n); });
   }
 
-  void on_read(std::error_code ec, std::size_t n) {
+  void on_read(boost::system::error_code ec, std::size_t n) {
     if (closed_) return;
     if (ec) {
       close(ec == asio::error::eof ? "peer closed the connection" : "read: " + ec.message());
@@ -203,10 +209,10 @@ class Connection : public std::enable_shared_from_this<Connection> {
     }
     asio::async_write(
         socket_, std::span<const asio::const_buffer>(buffers_.data(), count),
-        [self = shared_from_this()](std::error_code ec, std::size_t) { self->on_written(ec); });
+        [self = shared_from_this()](boost::system::error_code ec, std::size_t) { self->on_written(ec); });
   }
 
-  void on_written(std::error_code ec) {
+  void on_written(boost::system::error_code ec) {
     if (closed_) return;
     if (ec) {
       close("write: " + ec.message());
@@ -234,53 +240,5 @@ class Connection : public std::enable_shared_from_this<Connection> {
   bool closed_ = false;
   std::string close_reason_;
 };
-
-/// A thread running an io_context until stopped.
-class IoThread {
- public:
-  IoThread() : guard_(asio::make_work_guard(io_)) {}
-  ~IoThread() { stop(); }
-  /// Starts the thread; `first` (optional) runs on it before any handler (e.g. to set its
-  /// scheduling).
-  void start(std::function<void()> first = {}) {
-    if (thread_.joinable()) return;
-    thread_ = std::thread([this, first = std::move(first)] {
-      if (first) first();
-      io_.run();
-    });
-  }
-  void stop() {
-    guard_.reset();
-    io_.stop();
-    if (thread_.joinable()) thread_.join();
-  }
-  asio::io_context& io() noexcept { return io_; }
-
- private:
-  asio::io_context io_;
-  asio::executor_work_guard<asio::io_context::executor_type> guard_;
-  std::thread thread_;
-};
-
-/// Binds a listening acceptor; throws std::runtime_error naming the endpoint on failure.
-inline asio::ip::tcp::acceptor make_acceptor(asio::io_context& io, const std::string& host,
-                                             std::uint16_t port, const std::string& what) {
-  std::error_code ec;
-  const asio::ip::address address = asio::ip::make_address(host, ec);
-  if (ec) {
-    throw std::runtime_error(what + ": '" + host + "' is not an IP address to listen on");
-  }
-  asio::ip::tcp::endpoint endpoint(address, port);
-  asio::ip::tcp::acceptor acceptor(io);
-  acceptor.open(endpoint.protocol(), ec);
-  if (!ec) acceptor.set_option(asio::ip::tcp::acceptor::reuse_address(true), ec);
-  if (!ec) acceptor.bind(endpoint, ec);
-  if (!ec) acceptor.listen(asio::socket_base::max_listen_connections, ec);
-  if (ec) {
-    throw std::runtime_error(what + ": cannot listen on " + host + ":" + std::to_string(port) +
-                             ": " + ec.message());
-  }
-  return acceptor;
-}
 
 }  // namespace fovea::runtime::detail

@@ -15,7 +15,8 @@
 
 #include "fovea/core/errors.hpp"
 #include "fovea/runtime/scheduling.hpp"
-#include "link.hpp"
+#include "link/connection.hpp"
+#include "link/io_thread.hpp"
 #include "stats_json.hpp"
 
 namespace fovea::runtime {
@@ -96,7 +97,7 @@ struct SensorServer::Impl {
   // ------------------------------------------------------------------------- I/O thread
 
   void accept() {
-    acceptor.async_accept([this](std::error_code ec, asio::ip::tcp::socket socket) {
+    acceptor.async_accept([this](boost::system::error_code ec, asio::ip::tcp::socket socket) {
       if (ec) {
         if (ec == asio::error::operation_aborted) return;
         accept();
@@ -132,7 +133,7 @@ struct SensorServer::Impl {
       auto timer = std::make_shared<asio::steady_timer>(io.io());
       timer->expires_after(std::chrono::duration_cast<Clock::duration>(
           std::chrono::duration<double>(config.hello_timeout_s)));
-      timer->async_wait([this, weak, timer](std::error_code e) {
+      timer->async_wait([this, weak, timer](boost::system::error_code e) {
         if (e) return;
         auto c = weak.lock();
         if (c && c != controller && !c->closed()) {
@@ -410,7 +411,7 @@ SensorServer::SensorServer(std::unique_ptr<sensor::SampleSource> source,
 SensorServer::~SensorServer() { stop(); }
 
 std::uint16_t SensorServer::port() const noexcept {
-  std::error_code ec;
+  boost::system::error_code ec;
   return impl_->acceptor.local_endpoint(ec).port();
 }
 
@@ -451,7 +452,7 @@ void SensorServer::stop() {
   };
   if (impl_->started) {
     on_io([this] {
-      std::error_code ec;
+      boost::system::error_code ec;
       impl_->acceptor.close(ec);
       auto connections = impl_->connections;
       for (const auto& c : connections) c->close_after_flush("sensor stopping");
