@@ -20,11 +20,7 @@
 namespace fovea::foxglove {
 namespace {
 
-namespace asio = net::asio;
-namespace beast = net::beast;
-namespace http = net::http;
-namespace websocket = net::websocket;
-using tcp = net::tcp;
+using namespace net;  // asio, beast, http, websocket, tcp
 
 }  // namespace
 
@@ -40,12 +36,7 @@ void ServerConfig::validate() const {
 }
 
 ServerConfig parse_listen(const std::string& host_port) {
-  const net::HostPort hp = net::parse_host_port(host_port, "foxglove.listen", "127.0.0.1:8765");
-  ServerConfig config;
-  config.address = hp.address;
-  config.port = hp.port;
-  config.validate();
-  return config;
+  return net::config_listening_on<ServerConfig>(host_port, "foxglove.listen", "127.0.0.1:8765");
 }
 
 struct Server::Impl {
@@ -64,7 +55,7 @@ struct Server::Impl {
 
   // I/O thread only.
   std::map<ros::ChannelId, ros::Channel> channels;
-  std::vector<std::weak_ptr<Session>> sessions;
+  net::SessionList<Session> sessions;
   std::uint64_t next_client = 1;
 
   // Declared last: destroyed first, with the sessions its handlers own (they use the above).
@@ -79,7 +70,6 @@ struct Server::Impl {
   bool host_allowed(std::string_view host) const {
     return net::host_allowed(config.address, listener->port(), host);
   }
-  std::vector<std::shared_ptr<Session>> live_sessions();
   void deliver(ros::ChannelId channel, std::uint64_t log_time_ns,
                const std::shared_ptr<const std::vector<std::uint8_t>>& payload);
 };
@@ -339,7 +329,7 @@ class Server::Impl::HttpSession : public std::enable_shared_from_this<HttpSessio
     }
     auto session =
         std::make_shared<Session>(server_, stream_.release_socket(), server_.next_client++);
-    server_.sessions.push_back(session);
+    server_.sessions.add(session);
     session->start(parser_->release(), {server_.config.max_client_message_bytes,
                                         std::string(*subprotocol), "fovea-foxglove"});
   }
@@ -366,22 +356,13 @@ class Server::Impl::HttpSession : public std::enable_shared_from_this<HttpSessio
 
 // ---- Impl ------------------------------------------------------------------------------------
 
-std::vector<std::shared_ptr<Server::Impl::Session>> Server::Impl::live_sessions() {
-  std::erase_if(sessions, [](const auto& w) { return w.expired(); });
-  std::vector<std::shared_ptr<Session>> live;
-  for (const auto& w : sessions) {
-    if (auto s = w.lock()) live.push_back(std::move(s));
-  }
-  return live;
-}
-
 void Server::Impl::deliver(ros::ChannelId channel, std::uint64_t log_time_ns,
                            const std::shared_ptr<const std::vector<std::uint8_t>>& payload) {
   {
     std::lock_guard lock(mutex);
     --pending;
   }
-  for (const auto& s : live_sessions()) s->send_data(channel, log_time_ns, payload);
+  for (const auto& s : sessions.live()) s->send_data(channel, log_time_ns, payload);
 }
 
 // ---- Server ----------------------------------------------------------------------------------
@@ -389,16 +370,12 @@ void Server::Impl::deliver(ros::ChannelId channel, std::uint64_t log_time_ns,
 Server::Server(const ServerConfig& config) : impl_(std::make_unique<Impl>()) {
   config.validate();
   impl_->config = config;
-  auto& listener = impl_->listener.emplace("foxglove", config.address, config.port);
-  listener.start([impl = impl_.get()](tcp::socket socket) {
-    std::make_shared<Impl::HttpSession>(*impl, std::move(socket))->start();
-  });
+  impl_->listener.emplace("foxglove", config.address, config.port)
+      .serve<Impl::HttpSession>(*impl_);
 }
 
 Server::~Server() {
-  impl_->listener->stop([impl = impl_.get()] {
-    for (const auto& s : impl->live_sessions()) s->close();
-  });
+  impl_->listener->stop([impl = impl_.get()] { impl->sessions.close_all(); });
 }
 
 int Server::port() const noexcept { return impl_->listener->port(); }
@@ -413,7 +390,7 @@ ros::ChannelId Server::advertise(const ros::Channel& channel) {
   asio::post(impl_->listener->io(), [impl = impl_.get(), id, channel] {
     impl->channels[id] = channel;
     const std::vector<AdvertisedChannel> one{{id, channel}};
-    for (const auto& s : impl->live_sessions()) s->advertise(one);
+    for (const auto& s : impl->sessions.live()) s->advertise(one);
   });
   return id;
 }
@@ -425,7 +402,7 @@ void Server::unadvertise(ros::ChannelId channel) {
   }
   asio::post(impl_->listener->io(), [impl = impl_.get(), channel] {
     impl->channels.erase(channel);
-    for (const auto& s : impl->live_sessions()) s->unadvertise(channel);
+    for (const auto& s : impl->sessions.live()) s->unadvertise(channel);
   });
 }
 
@@ -464,7 +441,7 @@ std::optional<ClientPublication> Server::poll_publication() {
 
 void Server::status(std::uint64_t client, StatusLevel level, const std::string& message) {
   asio::post(impl_->listener->io(), [impl = impl_.get(), client, text = status_json(level, message)] {
-    for (const auto& s : impl->live_sessions()) {
+    for (const auto& s : impl->sessions.live()) {
       if (client == 0 || s->id() == client) s->send_text(text);
     }
   });

@@ -20,11 +20,7 @@
 namespace fovea::viewer {
 namespace {
 
-namespace asio = net::asio;
-namespace beast = net::beast;
-namespace http = net::http;
-namespace websocket = net::websocket;
-using tcp = net::tcp;
+using namespace net;  // asio, beast, http, websocket, tcp
 using nlohmann::json;
 
 constexpr std::size_t kMaxQueuedTexts = 256;  // acknowledgements waiting for one slow page
@@ -40,12 +36,7 @@ void ViewerConfig::validate() const {
 }
 
 ViewerConfig parse_listen(const std::string& host_port) {
-  const net::HostPort hp = net::parse_host_port(host_port, "viewer.listen", "127.0.0.1:8080");
-  ViewerConfig config;
-  config.address = hp.address;
-  config.port = hp.port;
-  config.validate();
-  return config;
+  return net::config_listening_on<ViewerConfig>(host_port, "viewer.listen", "127.0.0.1:8080");
 }
 
 std::optional<Control> parse_control(const std::string& text, std::string* error) {
@@ -108,7 +99,7 @@ struct ViewerServer::Impl {
   ViewerStats stats;
 
   // I/O thread only.
-  std::vector<std::weak_ptr<WsSession>> sessions;
+  net::SessionList<WsSession> sessions;
   std::shared_ptr<const std::vector<std::uint8_t>> latest;
 
   // Declared last: destroyed first, with the sessions its handlers own (they use the above).
@@ -260,7 +251,7 @@ class ViewerServer::Impl::HttpSession : public std::enable_shared_from_this<Http
                      false, false);
       }
       auto session = std::make_shared<WsSession>(server_, stream_.release_socket());
-      server_.sessions.push_back(session);
+      server_.sessions.add(session);
       session->start(parser_->release(), {server_.config.max_control_bytes, "", ""});
       return;
     }
@@ -333,17 +324,11 @@ void ViewerServer::Impl::take_snapshot() {
     ++stats.encoded;
   }
   latest = std::make_shared<const std::vector<std::uint8_t>>(encode_snapshot(*snapshot));
-  std::erase_if(sessions, [](const auto& w) { return w.expired(); });
-  for (const auto& w : sessions) {
-    if (auto s = w.lock()) s->send_snapshot(latest);
-  }
+  for (const auto& s : sessions.live()) s->send_snapshot(latest);
 }
 
 void ViewerServer::Impl::broadcast_text(const std::string& text) {
-  std::erase_if(sessions, [](const auto& w) { return w.expired(); });
-  for (const auto& w : sessions) {
-    if (auto s = w.lock()) s->send_text(text);
-  }
+  for (const auto& s : sessions.live()) s->send_text(text);
 }
 
 void ViewerServer::Impl::on_control_text(const std::shared_ptr<WsSession>& from,
@@ -375,19 +360,12 @@ void ViewerServer::Impl::on_control_text(const std::shared_ptr<WsSession>& from,
 ViewerServer::ViewerServer(const ViewerConfig& config) : impl_(std::make_unique<Impl>()) {
   config.validate();
   impl_->config = config;
-  auto& listener = impl_->listener.emplace("viewer", config.address, config.port);
   // One thread runs every handler: the sessions, `sessions` and `latest` need no locking.
-  listener.start([impl = impl_.get()](tcp::socket socket) {
-    std::make_shared<Impl::HttpSession>(*impl, std::move(socket))->start();
-  });
+  impl_->listener.emplace("viewer", config.address, config.port).serve<Impl::HttpSession>(*impl_);
 }
 
 ViewerServer::~ViewerServer() {
-  impl_->listener->stop([impl = impl_.get()] {
-    for (const auto& w : impl->sessions) {
-      if (auto s = w.lock()) s->close();
-    }
-  });
+  impl_->listener->stop([impl = impl_.get()] { impl->sessions.close_all(); });
 }
 
 int ViewerServer::port() const noexcept { return impl_->listener->port(); }

@@ -23,6 +23,19 @@ struct HostPort {
 HostPort parse_host_port(const std::string& text, const std::string& field,
                          const std::string& example);
 
+/// A server's config (a struct with `address`, `port` and validate()) listening on "HOST:PORT",
+/// validated: parse_host_port's errors, then the config's own.
+template <class Config>
+Config config_listening_on(const std::string& text, const std::string& field,
+                           const std::string& example) {
+  const HostPort where = parse_host_port(text, field, example);
+  Config config;
+  config.address = where.address;
+  config.port = where.port;
+  config.validate();
+  return config;
+}
+
 /// Throws ConfigError for `field` unless `address` is an IPv4 or IPv6 address.
 void require_ip_address(const std::string& field, const std::string& address);
 

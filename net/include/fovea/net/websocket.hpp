@@ -55,6 +55,13 @@ class Listener {
   asio::io_context& io() noexcept { return io_; }
   /// Starts the I/O thread, accepting: `on_accept` runs on it with every new connection.
   void start(std::function<void(tcp::socket)> on_accept);
+  /// start() with a new `HttpSession(server, socket)` started for every connection.
+  template <class HttpSession, class Server>
+  void serve(Server& server) {
+    start([&server](tcp::socket socket) {
+      std::make_shared<HttpSession>(server, std::move(socket))->start();
+    });
+  }
   /// On the I/O thread: closes the acceptor, runs `before_stop` (to close the sessions), stops;
   /// then joins. Idempotent.
   void stop(std::function<void()> before_stop = {});
@@ -113,6 +120,29 @@ class WebSocketSession : public std::enable_shared_from_this<WebSocketSession> {
   beast::flat_buffer buffer_;
   bool open_ = false;
   bool writing_ = false;
+};
+
+/// The sessions a server has open, for the I/O thread only; held weakly, so that a session
+/// whose connection ended goes away with its last handler.
+template <class Session>
+class SessionList {
+ public:
+  void add(const std::shared_ptr<Session>& session) { sessions_.push_back(session); }
+  /// The sessions still alive.
+  std::vector<std::shared_ptr<Session>> live() {
+    std::erase_if(sessions_, [](const auto& w) { return w.expired(); });
+    std::vector<std::shared_ptr<Session>> alive;
+    for (const auto& w : sessions_) {
+      if (auto s = w.lock()) alive.push_back(std::move(s));
+    }
+    return alive;
+  }
+  void close_all() {
+    for (const auto& s : live()) s->close();
+  }
+
+ private:
+  std::vector<std::weak_ptr<Session>> sessions_;
 };
 
 }  // namespace fovea::net
