@@ -1,9 +1,10 @@
 #pragma once
 // A WebSocket server's plumbing on Boost.Beast, shared by the viewer and the Foxglove server:
 // the Listener (bound acceptor and the one I/O thread that runs every handler, so a server's
-// sessions need no locks among themselves) and WebSocketSession (the handshake with an optional
-// subprotocol, the read loop, one write at a time from the owner's queue, close). What to queue
-// and what to drop when a client reads slowly is the owner's: it answers next_message().
+// sessions need no locks among themselves), WebSocketSession (the handshake with an optional
+// subprotocol, the read loop, one write at a time from the owner's queue, close) and the
+// SessionList of those open. What to queue and what to drop when a client reads slowly is the
+// owner's: it answers next_message().
 
 #include <utility>  // first: Boost.Asio 1.74's awaitable.hpp uses std::exchange without it
 
