@@ -176,8 +176,8 @@ void SensorLink::on_sensor_message(protocol::Message&& message) {
 }
 
 void SensorLink::on_hello(const protocol::SensorHello& hello) {
-  // The decoder has validated the scanner shared_.config (ScanGeometry accepts it); the receiver
-  // shared_.config was validated with the node's.
+  // The decoder has validated the scanner config (ScanGeometry accepts it); the receiver
+  // config was validated with the node's.
   try {
     ScanGeometry g(hello.scanner);
     assembler_.emplace(g, shared_.config.loop.receiver);
@@ -215,7 +215,7 @@ void SensorLink::on_frame_start(const protocol::FrameStart& m, Clock::time_point
     shared_.cv.notify_all();
   }
   if (last_frame_started_ && m.info.frame > *last_frame_started_ + 1) {
-    // Frames between were started by the sensor but never reached the assembler_.
+    // Frames between were started by the sensor but never reached the assembler.
     shared_.locked([&] { shared_.counters.frames_lost += m.info.frame - *last_frame_started_ - 1; });
   }
   last_frame_started_ = m.info.frame;
@@ -303,7 +303,7 @@ void SensorLink::finish_frame() {
                              std::move(last_zoomed_)});
     last_zoomed_.reset();
   } else if (shared_.config.loop.refine.enabled) {
-    last_zoomed_ = frame;  // shares the pixels; the assembler_ gives every frame new buffers
+    last_zoomed_ = frame;  // shares the pixels; the assembler gives every frame new buffers
   }
   if (shared_.config.observer && frame.kind != FrameKind::uniform) {
     NodeObservation seen;
