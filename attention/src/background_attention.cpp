@@ -75,12 +75,16 @@ constexpr Label kMisclassified = 8;  // step 5: too large or too thin a componen
 constexpr Label kCarried = 9;  // step 2: a match moved by the odometry: default rate, no variance
 constexpr Label kSliver = 10;  // step 5, transient: on too narrow a run, misclassified unless it
                                // hangs on an accepted component
+constexpr Label kEdgeMatch = 11;  // step 2: matches a neighbour's model (match_edges): held
 
 constexpr double kAngleTolerance = 1e-9;
 
 // The heuristics' fixed parts (the paper's steps at the values fovea always ran them with).
 constexpr int kSearchMaxCols = 4;   // step 2: the neighbourhood window's largest half-width
 constexpr int kSearchMaxRows = 2;   // and half-height (rows are about 4 times coarser)
+// Step 2's edge match (motion compensation, a still sensor): unreported mount vibration of a
+// few tenths of a degree moves a depth edge by up to two columns of 0.2 deg.
+constexpr int kEdgeMatchCols = 2;
 constexpr double kFartherRate = 0.5;        // step 3: where the background moved away
 constexpr double kSceneRelearnRate = 1.0;   // step 4: the model restarts from the new view
 constexpr double kMaxComponentShare = 0.25;  // step 5: larger components are background
@@ -510,6 +514,9 @@ class BackgroundAttentionImpl final : public BackgroundAttention {
   void search_neighbourhood(const Frame& frame, const KernelParams& p, const MotionParams& motion,
                             const SearchParams& s, BackgroundFrameCounts& counts);
   void predict_rows(int first, int last, const KernelParams& p, const MotionParams& motion);
+  void match_edges(const Frame& frame, const KernelParams& p, BackgroundFrameCounts& counts);
+  bool edge_match(int y, int x, float r, const KernelParams& p) const;
+  void refresh_foreground_rows(Label foreground_label);
   int cut_slivers(const cv::Range& band);
   int attach_slivers(const cv::Range& band);
   void filter_components(BackgroundFrameCounts& counts);
@@ -930,8 +937,11 @@ void BackgroundAttentionImpl::search_neighbourhood(const Frame& frame, const Ker
   counts.foreground -= explained_foreground;
   counts.farther -= explained_farther;
   if (!p.components) counts.accepted = counts.foreground;
-  if (explained_foreground == 0) return;
-  // The band of rows holding foreground may have shrunk.
+  if (explained_foreground > 0) refresh_foreground_rows(foreground_label);
+}
+
+// The band of rows holding foreground, after a test took foreground pixels out of it.
+void BackgroundAttentionImpl::refresh_foreground_rows(Label foreground_label) {
   const int first = first_foreground_row_, last = last_foreground_row_;
   first_foreground_row_ = -1;
   last_foreground_row_ = -1;
@@ -941,6 +951,112 @@ void BackgroundAttentionImpl::search_neighbourhood(const Frame& frame, const Ker
     if (first_foreground_row_ < 0) first_foreground_row_ = y;
     last_foreground_row_ = y;
   }
+}
+
+// Step 2's edge match (beyond the paper; motion compensation on a still sensor's frames, so
+// that "background" and every moving-sensor frame are unchanged). Mount vibration the odometry
+// does not report turns the sensor by a few tenths of a degree from line to line, so every
+// depth edge moves by a pixel or two and the pixels beside it see the surface across the edge:
+// against their own model "closer" (halted, then accepted as an object) or "farther" (relearnt
+// towards the far surface, so the near one is "closer" again a frame later). A candidate is
+// background when its range matches (|r - mean_k| < odometry_tolerance_m + match_sigmas
+// sigma_k, as step 2 explains a pixel by its own model) the model of a pixel k in its row
+// within kEdgeMatchCols columns. Along the row only: columns are about four times finer than
+// rows, so yaw moves edges furthest in pixels, and matching the rows above and below also
+// explained the parts of objects that stand against a surface at their own range one row
+// away (a robot's foot and the floor a row nearer, an arm turning beside its base).
+// Its model is held (rate 0): it saw a neighbour's surface, not its own, so it neither halts as
+// an object nor relearns towards the other surface; each pixel's model keeps the surface it
+// sees when the mount is at rest (learning at the default rate instead blends the two surfaces
+// of an edge into a mean that matches neither).
+//
+// The object's own pixels. A moving object's pixels may match a neighbour's model where part
+// of it was learnt into the model (where it passes at the background's range, a pixel first
+// valid on the object, the sensor's first frames). So a closer candidate that matches stays a
+// candidate when the same window (its row, kEdgeMatchCols columns, and the rows above and
+// below) holds a pixel accepted on the previous frame that is an unmatched closer candidate
+// now: the core of a tracked object keeps its edges. A sliver along a depth edge has no such
+// core, so its matching pixels go however long it was accepted.
+//
+// Cost: only candidates are tested, 2 kEdgeMatchCols + 1 comparisons each, and the matched
+// closer ones 3 (2 kEdgeMatchCols + 1) more for the core; nothing is allocated.
+bool BackgroundAttentionImpl::edge_match(int y, int x, float r, const KernelParams& p) const {
+  const std::size_t o = static_cast<std::size_t>(y) * width_;
+  const float* m = model_.data() + o;
+  const float* v = m + pixels();
+  const float* n = m + 2 * pixels();
+  bool match = false;
+  for (int xx = std::max(0, x - kEdgeMatchCols); xx <= std::min(width_ - 1, x + kEdgeMatchCols);
+       ++xx) {
+    match |= (n[xx] > 0.0f) & (std::fabs(r - m[xx]) < p.tolerance_m + match_threshold(v[xx], p));
+  }
+  return match;
+}
+
+void BackgroundAttentionImpl::match_edges(const Frame& frame, const KernelParams& p,
+                                          BackgroundFrameCounts& counts) {
+  const Label foreground_label = p.components ? kForeground : kAccepted;
+  const auto window = [&](int y, int x, auto&& visit) {
+    const int y0 = std::max(0, y - 1), y1 = std::min(height_ - 1, y + 1);
+    const int x0 = std::max(0, x - kEdgeMatchCols), x1 = std::min(width_ - 1, x + kEdgeMatchCols);
+    bool any = false;
+    for (int yy = y0; yy <= y1; ++yy) {
+      const std::size_t k = static_cast<std::size_t>(yy) * width_;
+      for (int xx = x0; xx <= x1; ++xx) any |= visit(k + static_cast<std::size_t>(xx));
+    }
+    return any;
+  };
+  // Matching: kEdgeMatch marks the matched candidates; closer ones stay in the mask for now, so
+  // that the core test below sees every candidate as this frame's classification left it.
+  int matched_farther = 0;
+  for (int y = 0; y < height_; ++y) {
+    if (!row_moving_[static_cast<std::size_t>(y)]) continue;
+    const std::size_t o = static_cast<std::size_t>(y) * width_;
+    const float* range = frame.range_m.ptr<float>(y);
+    Label* label = label_.data() + o;
+    for (int x = detail::next_either(label, 0, width_, foreground_label, kFarther); x < width_;
+         x = detail::next_either(label, x + 1, width_, foreground_label, kFarther)) {
+      const bool match = edge_match(y, x, range[x], p);
+      if (!match) continue;
+      matched_farther += label[x] == kFarther;
+      label[x] = kEdgeMatch;
+    }
+  }
+  // The object's core keeps its matched closer candidates (collected first, so that a kept
+  // pixel does not keep its own neighbours in turn).
+  explained_.clear();
+  for (int y = 0; y < height_; ++y) {
+    if (!row_moving_[static_cast<std::size_t>(y)]) continue;
+    const std::size_t o = static_cast<std::size_t>(y) * width_;
+    const Label* label = label_.data() + o;
+    const std::uint8_t* mask = foreground_mask_.ptr<std::uint8_t>(y);
+    for (int x = detail::next_either(label, 0, width_, kEdgeMatch, kEdgeMatch); x < width_;
+         x = detail::next_either(label, x + 1, width_, kEdgeMatch, kEdgeMatch)) {
+      if (mask[x] == 0) continue;  // a farther candidate: not in the mask, never kept
+      const bool core = window(y, x, [&](std::size_t k) {
+        return (previous_label_[k] == kAccepted) & (label_[k] == foreground_label);
+      });
+      if (core) explained_.push_back(static_cast<int>(o) + x);
+    }
+  }
+  for (const int i : explained_) label_[static_cast<std::size_t>(i)] = foreground_label;
+  // The rest are background: out of the mask, their models held.
+  int matched_closer = 0;
+  for (int y = 0; y < height_; ++y) {
+    if (!row_moving_[static_cast<std::size_t>(y)]) continue;
+    const Label* label = label_.data() + static_cast<std::size_t>(y) * width_;
+    std::uint8_t* mask = foreground_mask_.ptr<std::uint8_t>(y);
+    for (int x = detail::next_either(label, 0, width_, kEdgeMatch, kEdgeMatch); x < width_;
+         x = detail::next_either(label, x + 1, width_, kEdgeMatch, kEdgeMatch)) {
+      matched_closer += mask[x] != 0;
+      mask[x] = 0;
+    }
+  }
+  counts.edge_matches = matched_closer + matched_farther;
+  counts.foreground -= matched_closer;
+  counts.farther -= matched_farther;
+  if (!p.components) counts.accepted = counts.foreground;
+  if (matched_closer > 0) refresh_foreground_rows(foreground_label);
 }
 
 // Step 5's shape test for slivers (min_component_cols; on warped frames kWarpedMinCols and kWarpedMinRows), on the band of
@@ -1225,6 +1341,12 @@ void BackgroundAttentionImpl::process_into(const Frame& frame, SaliencyMap& out)
     }
   } else {
     classify<false>(frame, p, MotionParams{}, counts);
+  }
+
+  // A still sensor's unreported motion (its mount's vibration) moves depth edges past the
+  // pixels of the model: candidates a neighbour's model explains (motion compensation only).
+  if (counts.compensated && !counts.warped && counts.foreground + counts.farther > 0) {
+    match_edges(frame, p, counts);
   }
 
   // Step 4 (paper: "detection of overall scene motion"): the share of the valid pixels with a

@@ -157,7 +157,8 @@ TEST_F(MotionCompensation, WithoutOdometryNothingIsWarped) {
 }
 
 // A still sensor: "background-mc" gives exactly what "background" gives (same saliency, bit for
-// bit), since the warp is skipped for the identity motion.
+// bit), since the warp is skipped for the identity motion, when no candidate matches a
+// neighbour's model (no depth edge moved: the edge match, test_edge_match.cpp, has nothing to do).
 TEST_F(MotionCompensation, StillSensorGivesExactlyTheBackgroundResult) {
   auto compensated = make(true);
   auto plain = make(false);

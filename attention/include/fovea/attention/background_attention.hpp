@@ -46,6 +46,8 @@ struct BackgroundFrameCounts {
   int camera_motion = 0;        ///< step 2: candidates explained by the odometry (relearnt at once)
   int neighbourhood = 0;        ///< step 2: of camera_motion, those explained only by a model
                                 ///< pixel in the window around them (step 2's neighbourhood test)
+  int edge_matches = 0;         ///< step 2 (motion compensation, still sensor): candidates
+                                ///< matching a neighbour's model across a moved depth edge (held)
   int foreground = 0;           ///< step 3: candidates closer than the model (both sides when
                                 ///< heuristics are off)
   int farther = 0;              ///< step 3: candidates farther than the model (relearnt fast)

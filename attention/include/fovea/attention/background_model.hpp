@@ -61,7 +61,8 @@ struct BackgroundModelConfig {
   int min_component_cols = 3;
 
   /// The model warped into each new viewpoint by the odometry before step 1 (ModelWarp,
-  /// model_warp.hpp): "background-mc". false keeps the paper's per-pixel step 2.
+  /// model_warp.hpp), and on a still sensor's frames step 2's edge match (unreported mount
+  /// vibration; background_attention.cpp): "background-mc". false keeps the paper's step 2.
   bool motion_compensation = false;
 
   /// Which build of the row kernels runs (widest: the widest this CPU has); results are
