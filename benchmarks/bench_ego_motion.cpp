@@ -1,7 +1,7 @@
 // Ego-motion from the scans (odometry::EgoMotionEstimator): relative pose error per uniform
 // frame against the true sensor pose on the moving built-in scenes, printed first, then the
 // time per uniform frame (450 x 80) on one thread. Run in a Release build:
-//   build/benchmarks/bench_ego_motion --benchmark_repetitions=5 --benchmark_report_aggregates_only
+//   build/benchmarks/bench_ego_motion [--steps] --benchmark_repetitions=5 --benchmark_report_aggregates_only
 // docs/ego-motion.md has the method and the table.
 
 #include <benchmark/benchmark.h>
@@ -27,7 +27,7 @@ const bench::PosedFrames& scene_frames(const std::string& scene) {
 }
 
 // One pass over a scene: RPE of the estimate (and of the scene's odometry) per uniform step.
-void report_accuracy(const std::string& scene, odometry::EgoMotionMode mode) {
+void report_accuracy(const std::string& scene, odometry::EgoMotionMode mode, bool steps) {
   const bench::PosedFrames& data = scene_frames(scene);
   odometry::EgoMotionConfig config;
   config.mode = mode;
@@ -42,12 +42,21 @@ void report_accuracy(const std::string& scene, odometry::EgoMotionMode mode) {
       prior = f.odometry->world_from_sensor;
     const odometry::EgoMotionEstimate e = estimator.register_frame(f, prior);
     if (!e.pose) ++rejected;
+    bench::StepError err{-1.0, -1.0};
     if (e.pose && previous && i > 0) {
-      const bench::StepError err = bench::relative_pose_error(data.truth[i - 1], data.truth[i],
-                                                              *previous, e.pose->world_from_sensor);
+      err = bench::relative_pose_error(data.truth[i - 1], data.truth[i], *previous,
+                                       e.pose->world_from_sensor);
       t_mm.push_back(err.translation_mm);
       r_deg.push_back(err.rotation_deg);
       iterations.push_back(e.quality.iterations);
+    }
+    if (steps) {
+      const odometry::RegistrationQuality& q = e.quality;
+      std::printf(
+          "  step %2zu %-14s points %5zu inliers %5zu iter %2d sigma %.4f ratio %.4f | RPE mm "
+          "%7.2f deg %.4f\n",
+          i, odometry::to_string(e.status), q.points, q.inliers, q.iterations, q.threshold_m,
+          q.constraint_ratio, err.translation_mm, err.rotation_deg);
     }
     if (i > 0 && f.odometry && data.frames[i - 1].odometry) {
       const bench::StepError err = bench::relative_pose_error(
@@ -107,9 +116,19 @@ BENCHMARK_CAPTURE(BM_EgoMotion, crossing_moving_refine, std::string("robot-cross
 }  // namespace
 
 int main(int argc, char** argv) {
+  // --steps: one line per uniform frame (status, points, inliers, sigma, error) before each row.
+  bool steps = false;
+  for (int a = 1; a < argc; ++a) {
+    if (std::string(argv[a]) == "--steps") {
+      steps = true;
+      for (int b = a; b + 1 < argc; ++b) argv[b] = argv[b + 1];
+      --argc;
+      break;
+    }
+  }
   for (const char* scene : {"robot-crossing-moving", "robot-approach-moving"}) {
-    report_accuracy(scene, odometry::EgoMotionMode::scan);
-    report_accuracy(scene, odometry::EgoMotionMode::refine);
+    report_accuracy(scene, odometry::EgoMotionMode::scan, steps);
+    report_accuracy(scene, odometry::EgoMotionMode::refine, steps);
   }
   std::fflush(stdout);
   benchmark::Initialize(&argc, argv);

@@ -19,6 +19,10 @@ constexpr double kSourceVoxelShare = 0.75;
 // A map voxel's plane must spread at least this share of the voxel (standard deviation) in
 // both directions.
 constexpr double kMinPlaneExtent = 0.15;
+// The residual check's reference: accepted registrations before it applies, and the weight of
+// each new one in the smoothed mean.
+constexpr std::uint64_t kResidualWarmup = 3;
+constexpr double kResidualSmoothing = 0.2;
 
 using Vector6d = Eigen::Matrix<double, 6, 1>;
 using Matrix6d = Eigen::Matrix<double, 6, 6>;
@@ -46,6 +50,7 @@ struct IcpResult {
   bool converged = false;
   std::size_t inliers = 0;
   double constraint_ratio = 0.0;
+  double residual_m = 0.0;  ///< mean |point-to-plane residual| of the inliers, last iteration
 };
 
 }  // namespace
@@ -84,6 +89,8 @@ const char* to_string(RegistrationStatus status) noexcept {
       return "diverged";
     case RegistrationStatus::degenerate:
       return "degenerate";
+    case RegistrationStatus::inconsistent:
+      return "inconsistent";
   }
   return "?";
 }
@@ -105,6 +112,7 @@ void EgoMotionConfig::validate() const {
   require_in_range(p + "min_points", min_points, 3, 1e6);
   require_in_range(p + "min_inlier_share", min_inlier_share, 0.0, 1.0);
   require_in_range(p + "min_constraint_ratio", min_constraint_ratio, 0.0, 1.0);
+  require_in_range(p + "max_residual_growth", max_residual_growth, 1.0, 100.0);
 }
 
 struct EgoMotionEstimator::State {
@@ -115,8 +123,11 @@ struct EgoMotionEstimator::State {
   std::optional<Pose> last_prior;
   double model_sse = 0.0;  ///< adaptive threshold: sum of squared model errors
   std::uint64_t model_samples = 0;
+  double residual_ref = 0.0;  ///< smoothed mean residual of accepted registrations
+  std::uint64_t residual_samples = 0;
   // Scratch buffers reused across frames.
-  std::vector<Eigen::Vector3d> filtered, moved;
+  std::vector<Eigen::Vector3d> filtered, kept, source, moved;
+  detail::VoxelSet seen;
   std::vector<Eigen::Vector3f> frame_points;
   std::vector<float> cos_az, sin_az;
 };
@@ -174,9 +185,10 @@ namespace {
 // ICP with a Geman-McClure kernel (KISS-ICP, Equations (5)-(7)): source points in the sensor
 // frame, registered from `initial` against the map. Point-to-plane: the residual to the plane
 // of the map voxel the point falls in, gated at 3 sigma; point-to-point (KISS-ICP's): the
-// difference to the nearest map point within 3 sigma. Also the constraint ratio (EgoMotionConfig) at the last
-// iteration: point-to-plane information, unweighted, lever arms from the sensor divided by the
-// mean range so that rotation and translation compare.
+// difference to the nearest map point within 3 sigma. Also the constraint ratio
+// (EgoMotionConfig) at the last iteration: point-to-plane information (kernel-weighted for
+// point-to-plane), lever arms from the sensor divided by the mean range so that rotation and
+// translation compare.
 IcpResult align(const detail::VoxelMap& map, std::span<const Eigen::Vector3d> source,
                 const Pose& initial, double sigma, const EgoMotionConfig& config) {
   const double max_distance = 3.0 * sigma;
@@ -189,7 +201,7 @@ IcpResult align(const detail::VoxelMap& map, std::span<const Eigen::Vector3d> so
     Matrix6d jtj = Matrix6d::Zero();
     Vector6d jtr = Vector6d::Zero();
     Matrix6d info = Matrix6d::Zero();
-    double range_sum = 0.0;
+    double range_sum = 0.0, residual_sum = 0.0;
     std::size_t inliers = 0, planar = 0;
     const Eigen::Vector3d origin = result.pose.translation();
     for (const Eigen::Vector3d& s : source) {
@@ -209,10 +221,6 @@ IcpResult align(const detail::VoxelMap& map, std::span<const Eigen::Vector3d> so
         continue;
       }
       if (has_normal) {
-        Vector6d a;
-        a.head<3>() = (p - origin).cross(normal);
-        a.tail<3>() = normal;
-        info.noalias() += a * a.transpose();
         range_sum += s.norm();
         ++planar;
       }
@@ -222,29 +230,49 @@ IcpResult align(const detail::VoxelMap& map, std::span<const Eigen::Vector3d> so
         // would pull the residual towards zero); an update exp(dx) moves p by w x p + t:
         // dr = (p x n).w + n.t.
         const double r = normal.dot(p - n.voxel->centroid);
+        residual_sum += std::abs(r);
         Vector6d j;
         j.head<3>() = p.cross(normal);
         j.tail<3>() = normal;
         const double denom = kernel + r * r;
         const double w = kernel * kernel / (denom * denom);
-        jtj.noalias() += w * j * j.transpose();
+        jtj.selfadjointView<Eigen::Upper>().rankUpdate(j, w);
         jtr.noalias() += w * r * j;
       } else {
+        if (has_normal) {
+          Vector6d a;
+          a.head<3>() = (p - origin).cross(normal);
+          a.tail<3>() = normal;
+          info.selfadjointView<Eigen::Upper>().rankUpdate(a);
+        }
         const Eigen::Vector3d r = p - n.point;
+        residual_sum += r.norm();
         // J = [-[p]x  I] for an update exp(dx) applied on the left (rotation first).
         Eigen::Matrix<double, 3, 6> j;
         j.block<3, 3>(0, 0) << 0.0, p.z(), -p.y(), -p.z(), 0.0, p.x(), p.y(), -p.x(), 0.0;
         j.block<3, 3>(0, 3).setIdentity();
         const double denom = kernel + r.squaredNorm();
         const double w = kernel * kernel / (denom * denom);
-        jtj.noalias() += j.transpose() * w * j;
+        jtj.selfadjointView<Eigen::Upper>().rankUpdate(j.transpose(), w);
         jtr.noalias() += j.transpose() * w * r;
       }
       ++inliers;
     }
     result.inliers = inliers;
     result.iterations = it + 1;
+    result.residual_m = inliers > 0 ? residual_sum / static_cast<double>(inliers) : 0.0;
     if (inliers < 6) return result;
+    jtj.triangularView<Eigen::StrictlyLower>() = jtj.transpose();
+    if (to_plane) {
+      // The same information about the sensor: j_sensor = [I -[o]x; 0 I] j (the point-to-plane
+      // Jacobian with lever arms p - o), here weighted by the kernel.
+      Matrix6d a = Matrix6d::Identity();
+      a.block<3, 3>(0, 3) << 0.0, origin.z(), -origin.y(), -origin.z(), 0.0, origin.x(),
+          origin.y(), -origin.x(), 0.0;
+      info = a * jtj * a.transpose();
+    } else {
+      info.triangularView<Eigen::StrictlyLower>() = info.transpose();
+    }
     result.constraint_ratio = 0.0;
     if (planar >= 6) {
       // Rotation rows and columns scaled by 1 / mean range (lever arms in units of it).
@@ -299,10 +327,10 @@ EgoMotionEstimate EgoMotionEstimator::register_points(std::span<const Eigen::Vec
   q.rejected_points = points.size() - s.filtered.size();
   // The map takes the frame at kMapVoxelShare of its voxel (KISS-ICP: a half; denser here,
   // so that each voxel has points enough for its plane), registration uses 1.5 voxels.
-  const std::vector<Eigen::Vector3d> kept =
-      detail::voxel_downsample(s.filtered, kMapVoxelShare * c.voxel_size_m);
-  const std::vector<Eigen::Vector3d> source =
-      detail::voxel_downsample(kept, kSourceVoxelShare * c.voxel_size_m);
+  std::vector<Eigen::Vector3d>& kept = s.kept;
+  std::vector<Eigen::Vector3d>& source = s.source;
+  detail::voxel_downsample(s.filtered, kMapVoxelShare * c.voxel_size_m, s.seen, kept);
+  detail::voxel_downsample(kept, kSourceVoxelShare * c.voxel_size_m, s.seen, source);
   q.points = source.size();
 
   // The prediction: the prior's delta when there are two priors, else constant velocity.
@@ -354,6 +382,8 @@ EgoMotionEstimate EgoMotionEstimator::register_points(std::span<const Eigen::Vec
   q.converged = icp.converged;
   q.inliers = icp.inliers;
   q.constraint_ratio = icp.constraint_ratio;
+  q.residual_m = icp.residual_m;
+  q.reference_residual_m = s.residual_samples > 0 ? s.residual_ref : 0.0;
   // A geometry that leaves a direction free is the cause whether or not ICP settled.
   if (q.constraint_ratio < c.min_constraint_ratio) {
     return reject(RegistrationStatus::degenerate, stats_.degenerate);
@@ -362,6 +392,16 @@ EgoMotionEstimate EgoMotionEstimator::register_points(std::span<const Eigen::Vec
       static_cast<double>(icp.inliers) < c.min_inlier_share * static_cast<double>(source.size())) {
     return reject(RegistrationStatus::diverged, stats_.diverged);
   }
+  // A solution that fits the map worse than registrations usually do has slid along a weakly
+  // constrained direction (or matched the wrong surfaces): its points would corrupt the map.
+  if (s.residual_samples >= kResidualWarmup &&
+      icp.residual_m > c.max_residual_growth * s.residual_ref) {
+    return reject(RegistrationStatus::inconsistent, stats_.inconsistent);
+  }
+  s.residual_ref = s.residual_samples == 0
+                       ? icp.residual_m
+                       : (1.0 - kResidualSmoothing) * s.residual_ref + kResidualSmoothing * icp.residual_m;
+  ++s.residual_samples;
   const double error = model_error(prediction.inverse() * icp.pose, c.max_range_m);
   s.model_sse += error * error;
   ++s.model_samples;

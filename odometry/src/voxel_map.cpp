@@ -1,7 +1,7 @@
 #include "voxel_map.hpp"
 
 #include <cmath>
-#include <unordered_set>
+#include <limits>
 
 #include <Eigen/Eigenvalues>
 
@@ -15,17 +15,50 @@ constexpr std::size_t kMinPlanePoints = 5;
 
 }  // namespace
 
-std::vector<Eigen::Vector3d> voxel_downsample(std::span<const Eigen::Vector3d> points,
-                                              double voxel_size) {
-  const double inv = 1.0 / voxel_size;
-  std::unordered_set<Voxel, VoxelHash> seen;
-  seen.reserve(points.size());
-  std::vector<Eigen::Vector3d> out;
-  out.reserve(points.size());
-  for (const Eigen::Vector3d& p : points) {
-    if (seen.insert(voxel_of(p, inv)).second) out.push_back(p);
+bool VoxelSet::insert(const Voxel& v) {
+  // 21 bits per axis (voxels within +-2^20 of the origin), tagged so that no key is empty.
+  constexpr std::uint64_t kMask = (1u << 21) - 1, kBias = 1u << 20, kTag = 1ull << 63;
+  const std::uint64_t key = kTag | ((static_cast<std::uint64_t>(v.x() + kBias) & kMask) << 42) |
+                            ((static_cast<std::uint64_t>(v.y() + kBias) & kMask) << 21) |
+                            (static_cast<std::uint64_t>(v.z() + kBias) & kMask);
+  const std::size_t mask = slots_.size() - 1;
+  // Fibonacci hashing: the key's high product bits index the table.
+  const std::size_t start = static_cast<std::size_t>((key * 0x9E3779B97F4A7C15ull) >> shift_);
+  for (std::size_t i = start;; i = (i + 1) & mask) {
+    if (slots_[i] == key) return false;
+    if (slots_[i] == 0) {
+      slots_[i] = key;
+      return true;
+    }
   }
-  return out;
+}
+
+void VoxelSet::clear(std::size_t capacity) {
+  // More slots than voxels can be inserted, so a probe always ends.
+  std::size_t n = 64;
+  int bits = 6;
+  while (n < capacity + capacity / 2 + 1) {
+    n *= 2;
+    ++bits;
+  }
+  slots_.assign(n, 0);
+  shift_ = 64 - bits;
+}
+
+void voxel_downsample(std::span<const Eigen::Vector3d> points, double voxel_size, VoxelSet& seen,
+                      std::vector<Eigen::Vector3d>& out) {
+  const double inv = 1.0 / voxel_size;
+  seen.clear(points.size());
+  out.clear();
+  out.reserve(points.size());
+  // Neighbouring cells of a row mostly share a voxel: those skip the table.
+  Voxel last(std::numeric_limits<int>::min(), 0, 0);
+  for (const Eigen::Vector3d& p : points) {
+    const Voxel v = voxel_of(p, inv);
+    if (v == last) continue;
+    last = v;
+    if (seen.insert(v)) out.push_back(p);
+  }
 }
 
 const Eigen::Vector3d& Bucket::plane_normal(double min_extent_m) const {

@@ -26,9 +26,24 @@ inline Voxel voxel_of(const Eigen::Vector3d& p, double inv_size) {
   return (p * inv_size).array().floor().cast<int>();
 }
 
-/// One point per occupied voxel of `voxel_size` (the first that falls in it), in input order.
-std::vector<Eigen::Vector3d> voxel_downsample(std::span<const Eigen::Vector3d> points,
-                                              double voxel_size);
+/// A set of voxels in one flat open-addressed table (the downsampling's, refilled per frame:
+/// a node-based set spends its time allocating).
+class VoxelSet {
+ public:
+  /// Empties the set, sized for `capacity` voxels.
+  void clear(std::size_t capacity);
+  /// True when `v` was not in the set.
+  bool insert(const Voxel& v);
+
+ private:
+  std::vector<std::uint64_t> slots_;  ///< 0: empty
+  int shift_ = 58;                    ///< 64 - log2(slots)
+};
+
+/// One point per occupied voxel of `voxel_size` (the first that falls in it), in input order,
+/// into `out`; `seen` is scratch.
+void voxel_downsample(std::span<const Eigen::Vector3d> points, double voxel_size, VoxelSet& seen,
+                      std::vector<Eigen::Vector3d>& out);
 
 /// A voxel's points and the normal of their best-fit plane (computed when first asked for
 /// after a change; invalid with fewer than three points).

@@ -59,6 +59,9 @@ struct EgoMotionConfig {
   /// (rotation scaled by the mean range): below, the geometry does not pin all six degrees of
   /// freedom (a single plane, a corridor) and the frame is rejected as degenerate; [0, 1].
   double min_constraint_ratio = 1e-3;
+  /// A registration whose mean point-to-plane residual exceeds this times that of the recent
+  /// accepted ones is rejected as inconsistent (it slid along a weak direction); [1, 100].
+  double max_residual_growth = 1.5;
   void validate() const;
 };
 
@@ -68,6 +71,7 @@ enum class RegistrationStatus : std::uint8_t {
   too_few_points = 2,  ///< fewer than min_points after filtering and downsampling
   diverged = 3,        ///< not converged, or too few correspondences
   degenerate = 4,      ///< converged, but the geometry leaves a direction unconstrained
+  inconsistent = 5,    ///< converged, but fits the map worse than recent registrations
 };
 const char* to_string(RegistrationStatus status) noexcept;
 
@@ -81,6 +85,8 @@ struct RegistrationQuality {
   bool converged = false;
   double threshold_m = 0.0;       ///< the adaptive correspondence sigma used
   double constraint_ratio = 0.0;  ///< see EgoMotionConfig::min_constraint_ratio
+  double residual_m = 0.0;            ///< mean |residual| of the inliers at the solution
+  double reference_residual_m = 0.0;  ///< that of recent accepted registrations (0: none yet)
 };
 
 struct EgoMotionEstimate {
@@ -99,6 +105,7 @@ struct EgoMotionStats {
   std::uint64_t too_few_points = 0;
   std::uint64_t diverged = 0;
   std::uint64_t degenerate = 0;
+  std::uint64_t inconsistent = 0;
   std::uint64_t invalid_priors = 0;  ///< priors that failed is_valid_pose(), ignored
 };
 
