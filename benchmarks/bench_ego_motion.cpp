@@ -1,12 +1,14 @@
 // Ego-motion from the scans (odometry::EgoMotionEstimator): relative pose error per uniform
 // frame against the true sensor pose on the moving built-in scenes, printed first, then the
 // time per uniform frame (450 x 80) on one thread. Run in a Release build:
-//   build/benchmarks/bench_ego_motion [--steps] --benchmark_repetitions=5 --benchmark_report_aggregates_only
+//   build/benchmarks/bench_ego_motion [--steps] [--replay FOLDER] [--set NAME=VALUE] --benchmark_repetitions=5 --benchmark_report_aggregates_only
 // docs/ego-motion.md has the method and the table.
 
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
 #include <cstdio>
+#include <cstdlib>
 #include <map>
 #include <optional>
 #include <string>
@@ -19,6 +21,12 @@ namespace {
 
 using namespace fovea;
 
+// --set NAME=VALUE overrides of the odometry configuration (EgoMotionConfig::params()).
+odometry::EgoMotionConfig& base_config() {
+  static odometry::EgoMotionConfig config;
+  return config;
+}
+
 const bench::PosedFrames& scene_frames(const std::string& scene) {
   static std::map<std::string, bench::PosedFrames> cache;
   auto it = cache.find(scene);
@@ -29,7 +37,7 @@ const bench::PosedFrames& scene_frames(const std::string& scene) {
 // One pass over a scene: RPE of the estimate (and of the scene's odometry) per uniform step.
 void report_accuracy(const std::string& scene, odometry::EgoMotionMode mode, bool steps) {
   const bench::PosedFrames& data = scene_frames(scene);
-  odometry::EgoMotionConfig config;
+  odometry::EgoMotionConfig config = base_config();
   config.mode = mode;
   odometry::EgoMotionEstimator estimator(config);
   std::vector<double> t_mm, r_deg, odo_t_mm, odo_r_deg, iterations;
@@ -77,9 +85,44 @@ void report_accuracy(const std::string& scene, odometry::EgoMotionMode mode, boo
       r.max, it.mean, ot.rms, orr.rms);
 }
 
+// A sequence without poses (a replayed recording): what scan mode registers and the speed it
+// estimates between uniform frames.
+void report_speed(const std::string& folder, bool steps) {
+  const bench::PosedFrames data = bench::uniform_frames(folder, false);
+  odometry::EgoMotionConfig config = base_config();
+  config.mode = odometry::EgoMotionMode::scan;
+  odometry::EgoMotionEstimator estimator(config);
+  std::vector<double> speed;
+  std::optional<StampedPose> previous;
+  std::size_t rejected = 0;
+  for (std::size_t i = 0; i < data.frames.size(); ++i) {
+    const odometry::EgoMotionEstimate e = estimator.register_frame(data.frames[i]);
+    if (!e.pose) ++rejected;
+    if (e.pose && previous && e.pose->time_s > previous->time_s) {
+      speed.push_back(
+          (previous->world_from_sensor.inverse() * e.pose->world_from_sensor).translation().norm() /
+          (e.pose->time_s - previous->time_s));
+    }
+    if (steps) {
+      std::printf("  frame %2zu %-14s points %5zu inliers %5zu iter %2d voxel %.3f sigma %.3f%s",
+                  i, odometry::to_string(e.status), e.quality.points, e.quality.inliers,
+                  e.quality.iterations, e.quality.voxel_size_m, e.quality.threshold_m,
+                  speed.empty() || !e.pose || !previous ? "\n" : "");
+      if (!speed.empty() && e.pose && previous) std::printf(" speed %.2f m/s\n", speed.back());
+    }
+    previous = e.pose;
+  }
+  const bench::Summary s = bench::summarise(speed);
+  const double lo = speed.empty() ? 0.0 : *std::min_element(speed.begin(), speed.end());
+  std::printf(
+      "%s scan: uniform frames %zu rejected %zu scale range %.1f m | speed m/s mean %.2f min %.2f "
+      "max %.2f\n",
+      folder.c_str(), data.frames.size(), rejected, estimator.scale_range_m(), s.mean, lo, s.max);
+}
+
 void BM_EgoMotion(benchmark::State& state, std::string scene, odometry::EgoMotionMode mode) {
   const bench::PosedFrames& data = scene_frames(scene);
-  odometry::EgoMotionConfig config;
+  odometry::EgoMotionConfig config = base_config();
   config.mode = mode;
   odometry::EgoMotionEstimator estimator(config);
   std::size_t i = 0;
@@ -116,20 +159,45 @@ BENCHMARK_CAPTURE(BM_EgoMotion, crossing_moving_refine, std::string("robot-cross
 }  // namespace
 
 int main(int argc, char** argv) {
-  // --steps: one line per uniform frame (status, points, inliers, sigma, error) before each row.
+  // --steps: one line per uniform frame (status, points, inliers, sigma, error) before each row;
+  // --replay FOLDER: also a range sequence without poses (the speed scan mode estimates).
   bool steps = false;
-  for (int a = 1; a < argc; ++a) {
-    if (std::string(argv[a]) == "--steps") {
+  std::vector<std::string> replays;
+  for (int a = 1; a < argc;) {
+    const std::string arg = argv[a];
+    int used = 0;
+    if (arg == "--steps") {
       steps = true;
-      for (int b = a; b + 1 < argc; ++b) argv[b] = argv[b + 1];
-      --argc;
-      break;
+      used = 1;
+    } else if (arg == "--set" && a + 1 < argc) {
+      const std::string item = argv[a + 1];
+      const auto eq = item.find('=');
+      const std::string why =
+          eq == std::string::npos
+              ? "is not NAME=VALUE"
+              : set_by_name(odometry::EgoMotionConfig::params(), base_config(), item.substr(0, eq),
+                            std::atof(item.c_str() + eq + 1));
+      if (!why.empty()) {
+        std::fprintf(stderr, "--set %s: %s\n", item.c_str(), why.c_str());
+        return 1;
+      }
+      used = 2;
+    } else if (arg == "--replay" && a + 1 < argc) {
+      replays.emplace_back(argv[a + 1]);
+      used = 2;
     }
+    if (used == 0) {
+      ++a;
+      continue;
+    }
+    for (int b = a; b + used < argc; ++b) argv[b] = argv[b + used];
+    argc -= used;
   }
   for (const char* scene : {"robot-crossing-moving", "robot-approach-moving"}) {
     report_accuracy(scene, odometry::EgoMotionMode::scan, steps);
     report_accuracy(scene, odometry::EgoMotionMode::refine, steps);
   }
+  for (const std::string& folder : replays) report_speed(folder, steps);
   std::fflush(stdout);
   benchmark::Initialize(&argc, argv);
   if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;

@@ -10,6 +10,7 @@
 #include <Eigen/Geometry>
 
 #include "fovea/core/frame.hpp"
+#include "fovea/loop/source.hpp"
 #include "fovea/receiver/receiver.hpp"
 #include "fovea/sensor/scenes.hpp"
 
@@ -20,9 +21,12 @@ struct PosedFrames {
   std::vector<Pose> truth;    ///< true world_from_sensor at each frame's mid time
 };
 
-inline PosedFrames uniform_frames(const std::string& scene) {
-  const sensor::SceneSpec spec = sensor::make_builtin_scene(scene);
-  sensor::SimulatedScanner scanner(spec.world, ScannerConfig{}, spec.noise, spec.odometry);
+/// A built-in scene's or a range-sequence folder's uniform frames as `fovea eval` scans them.
+/// With `need_truth` (RPE), frames without a true pose are left out; otherwise they are all
+/// kept and `truth` is empty.
+inline PosedFrames uniform_frames(const std::string& scene_or_folder, bool need_truth = true) {
+  const loop::SourceSpec spec = loop::resolve_source(scene_or_folder);
+  sensor::SimulatedScanner scanner(spec.world, spec.scanner, spec.noise, spec.odometry);
   receiver::FrameAssembler assembler(scanner.geometry());
   PosedFrames out;
   const std::uint64_t n = scanner.frames().value_or(80);
@@ -31,10 +35,12 @@ inline PosedFrames uniform_frames(const std::string& scene) {
     assembler.begin(scanned.info);
     assembler.add(scanned.samples);
     Frame frame = assembler.finish();
-    const double mid = 0.5 * (frame.start_time_s + frame.end_time_s);
-    const auto pose = spec.world->true_pose(mid, static_cast<std::uint32_t>(f));
-    if (!pose) continue;
-    out.truth.push_back(*pose);
+    if (need_truth) {
+      const double mid = 0.5 * (frame.start_time_s + frame.end_time_s);
+      const auto pose = spec.world->true_pose(mid, static_cast<std::uint32_t>(f));
+      if (!pose) continue;
+      out.truth.push_back(*pose);
+    }
     out.frames.push_back(std::move(frame));
   }
   return out;

@@ -176,16 +176,10 @@ void run_kitti(const std::string& folder, double min_constraint_ratio) {
     std::printf("KITTI sweeps: %s not found, skipped\n", folder.c_str());
     return;
   }
-  // KISS-ICP's outdoor settings: voxel = max range / 100, initial threshold 2 m.
+  // The default configuration: the voxel and thresholds scale with the sweep's ranges.
   odometry::EgoMotionConfig outdoor;
   outdoor.mode = odometry::EgoMotionMode::scan;
-  outdoor.voxel_size_m = 1.0;
-  outdoor.max_range_m = 100.0;
-  outdoor.min_range_m = 3.0;
-  outdoor.initial_threshold_m = 2.0;
-  outdoor.min_threshold_m = 0.1;
   outdoor.min_constraint_ratio = min_constraint_ratio;
-  outdoor.min_inlier_share = 0.1;  // HDL-64 rows are sparse: few 1 m voxels hold a plane
   std::printf("\nKITTI %s (10 Hz, no poses): speed = translation per sweep x 10\n", folder.c_str());
   std::printf(
       "| window | method | sweeps | rejected | speed m/s mean | min | max | ms median | ms mean "

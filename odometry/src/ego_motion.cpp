@@ -1,5 +1,6 @@
 #include "fovea/odometry/ego_motion.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <string>
 #include <vector>
@@ -16,6 +17,12 @@ namespace {
 
 constexpr double kMapVoxelShare = 0.25;
 constexpr double kSourceVoxelShare = 0.75;
+// The scale range: this percentile of the first frame's point ranges.
+constexpr double kScalePercentile = 0.95;
+// The map keeps voxels within this many scale ranges of the sensor.
+constexpr double kMapRadiusScales = 2.0;
+// The smallest map voxel the scale may give, m.
+constexpr double kMinVoxelM = 0.01;
 // A map voxel's plane must spread at least this share of the voxel (standard deviation) in
 // both directions.
 constexpr double kMinPlaneExtent = 0.15;
@@ -95,29 +102,50 @@ const char* to_string(RegistrationStatus status) noexcept {
   return "?";
 }
 
+ParamTable<EgoMotionConfig> EgoMotionConfig::params() {
+  using C = EgoMotionConfig;
+  static const Param<C> table[] = {
+      real("voxel_range_share", &C::voxel_range_share, closed(0.001, 0.2),
+           "map voxel as a share of the scale range (the first frame's 95th percentile range)"),
+      integer("max_points_per_voxel", &C::max_points_per_voxel, closed(1, 1000),
+              "map points kept per voxel"),
+      real("min_range_m", &C::min_range_m, closed(0.0, 100.0),
+           "points nearer are dropped (the mount, the vehicle), m"),
+      real("max_range_m", &C::max_range_m, above(0.0, 10000.0), "points farther are dropped, m"),
+      real("initial_threshold_voxels", &C::initial_threshold_voxels, above(0.0, 100.0),
+           "correspondence sigma until the first registration, voxels"),
+      real("min_threshold_voxels", &C::min_threshold_voxels, above(0.0, 100.0),
+           "floor of the adaptive sigma (range noise, map spacing), voxels"),
+      integer("max_iterations", &C::max_iterations, closed(1, 1000),
+              "Gauss-Newton iterations per frame"),
+      real("convergence_voxels", &C::convergence_voxels, above(0.0, 1.0),
+           "stop when the update moves points at the scale range less than this, voxels"),
+      integer("min_points", &C::min_points, closed(3, 1e6),
+              "fewer registration points: rejected (too_few_points)"),
+      real("min_inlier_share", &C::min_inlier_share, closed(0.0, 1.0),
+           "fewer correspondences of the points: rejected (diverged)"),
+      real("min_constraint_ratio", &C::min_constraint_ratio, closed(0.0, 1.0),
+           "smallest over largest eigenvalue of the information: below, degenerate"),
+      real("max_residual_growth", &C::max_residual_growth, closed(1.0, 100.0),
+           "mean residual over that of recent registrations: above, inconsistent"),
+  };
+  return table;
+}
+
 void EgoMotionConfig::validate() const {
   const std::string p = "odometry.";
   if (!parse_ego_motion_mode(to_string(mode))) throw ConfigError(p + "mode", "unknown mode");
-  require_in_range(p + "voxel_size_m", voxel_size_m, 0.01, 10.0);
-  require_in_range(p + "max_points_per_voxel", max_points_per_voxel, 1, 1000);
-  require_in_range(p + "min_range_m", min_range_m, 0.0, 1000.0);
-  require_in_half_open(p + "max_range_m", max_range_m, 0.0, 1000.0);
+  validate_all(params(), *this, p);
   if (max_range_m <= min_range_m) {
     throw ConfigError(p + "max_range_m", "must be greater than odometry.min_range_m");
   }
-  require_in_half_open(p + "initial_threshold_m", initial_threshold_m, 0.0, 100.0);
-  require_in_half_open(p + "min_threshold_m", min_threshold_m, 0.0, 100.0);
-  require_in_range(p + "max_iterations", max_iterations, 1, 1000);
-  require_in_half_open(p + "convergence", convergence, 0.0, 1.0);
-  require_in_range(p + "min_points", min_points, 3, 1e6);
-  require_in_range(p + "min_inlier_share", min_inlier_share, 0.0, 1.0);
-  require_in_range(p + "min_constraint_ratio", min_constraint_ratio, 0.0, 1.0);
-  require_in_range(p + "max_residual_growth", max_residual_growth, 1.0, 100.0);
 }
 
 struct EgoMotionEstimator::State {
-  explicit State(const EgoMotionConfig& c) : map(c.voxel_size_m, c.max_points_per_voxel) {}
+  explicit State(const EgoMotionConfig& c) : map(1.0, c.max_points_per_voxel) {}
   detail::VoxelMap map;
+  double scale_range_m = 0.0;  ///< set when the map starts
+  double voxel_size_m = 0.0;
   Pose last_pose = Pose::Identity();
   Pose velocity = Pose::Identity();  ///< last_pose^-1 * the pose before, per frame
   std::optional<Pose> last_prior;
@@ -127,6 +155,7 @@ struct EgoMotionEstimator::State {
   std::uint64_t residual_samples = 0;
   // Scratch buffers reused across frames.
   std::vector<Eigen::Vector3d> filtered, kept, source, moved;
+  std::vector<double> ranges;
   detail::VoxelSet seen;
   std::vector<Eigen::Vector3f> frame_points;
   std::vector<float> cos_az, sin_az;
@@ -141,6 +170,8 @@ EgoMotionEstimator& EgoMotionEstimator::operator=(EgoMotionEstimator&&) noexcept
 void EgoMotionEstimator::reset() { state_ = std::make_unique<State>(config_); }
 
 std::size_t EgoMotionEstimator::map_points() const noexcept { return state_->map.size(); }
+
+double EgoMotionEstimator::scale_range_m() const noexcept { return state_->scale_range_m; }
 
 EgoMotionEstimate EgoMotionEstimator::register_frame(const Frame& frame,
                                                      const std::optional<Pose>& prior) {
@@ -190,7 +221,8 @@ namespace {
 // point-to-plane), lever arms from the sensor divided by the mean range so that rotation and
 // translation compare.
 IcpResult align(const detail::VoxelMap& map, std::span<const Eigen::Vector3d> source,
-                const Pose& initial, double sigma, const EgoMotionConfig& config) {
+                const Pose& initial, double sigma, double voxel_size_m,
+                double scale_range_m, const EgoMotionConfig& config) {
   const double max_distance = 3.0 * sigma;
   const double max_d2 = max_distance * max_distance;
   const double kernel = sigma / 3.0;
@@ -215,7 +247,7 @@ IcpResult align(const detail::VoxelMap& map, std::span<const Eigen::Vector3d> so
         n = map.nearest(p, max_d2);
       }
       if (n.voxel == nullptr) continue;
-      const Eigen::Vector3d& normal = n.voxel->plane_normal(kMinPlaneExtent * config.voxel_size_m);
+      const Eigen::Vector3d& normal = n.voxel->plane_normal(kMinPlaneExtent * voxel_size_m);
       const bool has_normal = normal.squaredNorm() > 0.0;
       if (to_plane && has_normal && std::abs(normal.dot(p - n.voxel->centroid)) > max_distance) {
         continue;
@@ -287,7 +319,8 @@ IcpResult align(const detail::VoxelMap& map, std::span<const Eigen::Vector3d> so
     const Vector6d dx = jtj.ldlt().solve(-jtr);
     if (!dx.allFinite()) return result;
     result.pose = exp_update(dx) * result.pose;
-    if (dx.norm() < config.convergence) {
+    if (dx.tail<3>().norm() + dx.head<3>().norm() * scale_range_m <
+        config.convergence_voxels * voxel_size_m) {
       result.converged = true;
       return result;
     }
@@ -325,12 +358,25 @@ EgoMotionEstimate EgoMotionEstimator::register_points(std::span<const Eigen::Vec
     if (p.allFinite() && r2 >= min2 && r2 <= max2) s.filtered.push_back(p);
   }
   q.rejected_points = points.size() - s.filtered.size();
+  if (s.map.empty() && s.filtered.size() >= static_cast<std::size_t>(c.min_points)) {
+    // The scale: a high percentile of the ranges (the farthest few are often stray returns).
+    std::vector<double>& r = s.ranges;
+    r.resize(s.filtered.size());
+    for (std::size_t i = 0; i < r.size(); ++i) r[i] = s.filtered[i].norm();
+    const auto nth = r.begin() + static_cast<std::ptrdiff_t>(kScalePercentile * (r.size() - 1));
+    std::nth_element(r.begin(), nth, r.end());
+    s.scale_range_m = *nth;
+    s.voxel_size_m = std::max(kMinVoxelM, c.voxel_range_share * s.scale_range_m);
+    s.map = detail::VoxelMap(s.voxel_size_m, c.max_points_per_voxel);
+  }
+  const double voxel = s.voxel_size_m > 0.0 ? s.voxel_size_m : kMinVoxelM;
+  q.voxel_size_m = s.voxel_size_m;
   // The map takes the frame at kMapVoxelShare of its voxel (KISS-ICP: a half; denser here,
   // so that each voxel has points enough for its plane), registration uses 1.5 voxels.
   std::vector<Eigen::Vector3d>& kept = s.kept;
   std::vector<Eigen::Vector3d>& source = s.source;
-  detail::voxel_downsample(s.filtered, kMapVoxelShare * c.voxel_size_m, s.seen, kept);
-  detail::voxel_downsample(kept, kSourceVoxelShare * c.voxel_size_m, s.seen, source);
+  detail::voxel_downsample(s.filtered, kMapVoxelShare * voxel, s.seen, kept);
+  detail::voxel_downsample(kept, kSourceVoxelShare * voxel, s.seen, source);
   q.points = source.size();
 
   // The prediction: the prior's delta when there are two priors, else constant velocity.
@@ -360,7 +406,7 @@ EgoMotionEstimate EgoMotionEstimator::register_points(std::span<const Eigen::Vec
     s.moved.resize(kept.size());
     for (std::size_t i = 0; i < kept.size(); ++i) s.moved[i] = pose * kept[i];
     s.map.add(s.moved);
-    s.map.remove_far(pose.translation(), c.max_range_m);
+    s.map.remove_far(pose.translation(), kMapRadiusScales * s.scale_range_m);
     return estimate;
   };
   if (s.map.empty()) {
@@ -370,14 +416,14 @@ EgoMotionEstimate EgoMotionEstimator::register_points(std::span<const Eigen::Vec
 
   // The adaptive threshold (KISS-ICP Section III-C): sigma from past prediction errors.
   // fovea's departure: every registration teaches it (KISS-ICP skips motions below a
-  // minimum, outdoor-sized), and it never falls below min_threshold_m.
+  // minimum, outdoor-sized), and it never falls below min_threshold_voxels.
   const double sigma =
       s.model_samples == 0
-          ? c.initial_threshold_m
-          : std::max(c.min_threshold_m,
+          ? c.initial_threshold_voxels * voxel
+          : std::max(c.min_threshold_voxels * voxel,
                      std::sqrt(s.model_sse / static_cast<double>(s.model_samples)));
   q.threshold_m = sigma;
-  const IcpResult icp = align(s.map, source, prediction, sigma, c);
+  const IcpResult icp = align(s.map, source, prediction, sigma, voxel, s.scale_range_m, c);
   q.iterations = icp.iterations;
   q.converged = icp.converged;
   q.inliers = icp.inliers;
@@ -402,7 +448,7 @@ EgoMotionEstimate EgoMotionEstimator::register_points(std::span<const Eigen::Vec
                        ? icp.residual_m
                        : (1.0 - kResidualSmoothing) * s.residual_ref + kResidualSmoothing * icp.residual_m;
   ++s.residual_samples;
-  const double error = model_error(prediction.inverse() * icp.pose, c.max_range_m);
+  const double error = model_error(prediction.inverse() * icp.pose, s.scale_range_m);
   s.model_sse += error * error;
   ++s.model_samples;
   return accept(icp.pose, RegistrationStatus::registered);

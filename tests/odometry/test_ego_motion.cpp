@@ -10,6 +10,7 @@
 
 #include <Eigen/Geometry>
 
+#include "../support/param_table_checks.hpp"
 #include "fovea/core/errors.hpp"
 #include "fovea/core/frame.hpp"
 #include "fovea/odometry/ego_motion.hpp"
@@ -67,7 +68,8 @@ double cast(const World& w, const Eigen::Vector3d& o, const Eigen::Vector3d& d) 
 }
 
 /// Frame `number` seen from world_from_sensor `pose`, range noise N(0, sigma) seeded by number.
-Frame render(const World& w, const Pose& pose, std::uint64_t number, double sigma_m = 0.0) {
+Frame render(const World& w, const Pose& pose, std::uint64_t number, double sigma_m = 0.0,
+             double max_range_m = 20.0) {
   constexpr int kWidth = 450, kHeight = 80;
   Frame f;
   f.number = number;
@@ -87,7 +89,7 @@ Frame render(const World& w, const Pose& pose, std::uint64_t number, double sigm
       const Eigen::Vector3d d =
           pose.linear() * ray_direction(f.col_azimuth_rad[c], f.row_elevation_rad[r]);
       double range = cast(w, pose.translation(), d);
-      if (!std::isfinite(range) || range > 20.0) continue;
+      if (!std::isfinite(range) || range > max_range_m) continue;
       if (sigma_m > 0.0) range += noise(rng);
       f.range_m(r, c) = static_cast<float>(range);
       f.valid(r, c) = 255;
@@ -163,6 +165,48 @@ TEST(EgoMotion, FollowsAConstantVelocitySequenceWithRangeNoise) {
   }
   EXPECT_EQ(estimator.stats().registered, 12u);
   EXPECT_GT(estimator.map_points(), 0u);
+}
+
+World scaled(World w, double k) {
+  if (w.room) w.room = Box{w.room->lo * k, w.room->hi * k};
+  for (Box& b : w.boxes) b = Box{b.lo * k, b.hi * k};
+  return w;
+}
+
+// One default configuration at two scales: the same room eight times larger (a hall seen to
+// 80 m), with eight times the motion and the noise, registers as well relative to its size.
+TEST(EgoMotion, TheScaleFollowsTheData) {
+  constexpr double kScale = 8.0;
+  const Pose small_step = motion(0.025, 0.005, 0.0, 0.3, 0.1, 0.0);
+  double small_range = 0.0;
+  for (const double k : {1.0, kScale}) {
+    SCOPED_TRACE(k);
+    const World room = scaled(furnished_room(), k);
+    Pose step = small_step;
+    step.translation() *= k;
+    Pose start = kStart;
+    start.translation() *= k;
+    EgoMotionEstimator estimator(scan_config());
+    Pose truth = start;
+    std::optional<Pose> previous;
+    for (std::uint64_t f = 0; f < 6; ++f) {
+      const EgoMotionEstimate e =
+          estimator.register_frame(render(room, truth, 2 * f, 0.012 * k, 20.0 * k));
+      ASSERT_TRUE(e.pose) << "frame " << f << ": " << to_string(e.status);
+      if (previous) {
+        const Error err = step_error(step, previous->inverse() * e.pose->world_from_sensor);
+        EXPECT_LT(err.mm, 10.0 * k) << "frame " << f;
+        EXPECT_LT(err.deg, 0.1) << "frame " << f;
+      }
+      previous = e.pose->world_from_sensor;
+      truth = truth * step;
+    }
+    if (k == 1.0) {
+      small_range = estimator.scale_range_m();
+    } else {
+      EXPECT_NEAR(estimator.scale_range_m(), kScale * small_range, 0.05 * kScale * small_range);
+    }
+  }
 }
 
 TEST(EgoMotion, AnEmptyFrameIsRejectedAndLeavesTheMapAlone) {
@@ -312,13 +356,13 @@ TEST(EgoMotionConfig, ValidateNamesTheField) {
   };
   EXPECT_EQ(field_of(EgoMotionConfig{}), "(valid)");
   EgoMotionConfig c;
-  c.voxel_size_m = 0.0;
-  EXPECT_EQ(field_of(c), "odometry.voxel_size_m");
+  c.voxel_range_share = 0.0;
+  EXPECT_EQ(field_of(c), "odometry.voxel_range_share");
   c = {};
-  c.voxel_size_m = std::numeric_limits<double>::quiet_NaN();
-  EXPECT_EQ(field_of(c), "odometry.voxel_size_m");
+  c.voxel_range_share = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_EQ(field_of(c), "odometry.voxel_range_share");
   c = {};
-  c.max_range_m = 0.1;
+  c.max_range_m = 0.1;  // below min_range_m
   EXPECT_EQ(field_of(c), "odometry.max_range_m");
   c = {};
   c.max_iterations = 0;
@@ -333,8 +377,15 @@ TEST(EgoMotionConfig, ValidateNamesTheField) {
   c.mode = static_cast<EgoMotionMode>(9);
   EXPECT_EQ(field_of(c), "odometry.mode");
   c = {};
-  c.voxel_size_m = -1.0;
+  c.voxel_range_share = -1.0;
   EXPECT_THROW(EgoMotionEstimator{c}, ConfigError);
+}
+
+TEST(EgoMotionConfig, EveryRowIsValidatedAndSettable) {
+  // max_range_m's low end is checked with no minimum range (it must exceed min_range_m).
+  EgoMotionConfig base;
+  base.min_range_m = 0.0;
+  test::check_param_table(EgoMotionConfig::params(), "odometry.", base);
 }
 
 TEST(EgoMotionConfig, ModesParseByName) {

@@ -19,6 +19,7 @@
 #include <Eigen/Core>
 
 #include "fovea/core/frame.hpp"
+#include "fovea/core/param_table.hpp"
 #include "fovea/core/geometry.hpp"
 
 namespace fovea::odometry {
@@ -38,30 +39,33 @@ std::optional<EgoMotionMode> parse_ego_motion_mode(std::string_view text) noexce
 /// the whole point difference (KISS-ICP's choice).
 enum class IcpMetric : std::uint8_t { point_to_plane = 0, point_to_point = 1 };
 
-/// validate() throws ConfigError naming "odometry.<field>" and its allowed range.
+/// The registration's scale comes from the data: the map voxel is `voxel_range_share` of the
+/// scale range (the 95th percentile of the first frame's point ranges, fixed until reset()),
+/// and the correspondence thresholds are in voxels, so one configuration serves a room seen
+/// to 10 m and a street seen to 80 m. validate() throws ConfigError naming "odometry.<field>";
+/// params() is the table of the numbers, their ranges and meanings.
 struct EgoMotionConfig {
   EgoMotionMode mode = EgoMotionMode::off;
   IcpMetric metric = IcpMetric::point_to_plane;
-  double voxel_size_m =
-      0.2;  ///< map voxel (the map takes the frame at a quarter, registration at 0.75); [0.01, 10]
-  int max_points_per_voxel = 20;  ///< map points kept per voxel, [1, 1000]
-  double min_range_m = 0.2;       ///< points nearer are dropped (the mount), [0, 1000]
-  double max_range_m = 20.0;      ///< points farther are dropped; also the map's radius, (0, 1000]
-  double initial_threshold_m =
-      0.5;  ///< correspondence sigma until the first motion is seen, (0, 100]
-  double min_threshold_m =
-      0.05;                   ///< the adaptive sigma's floor (range noise, map spacing), (0, 100]
-  int max_iterations = 50;    ///< Gauss-Newton iterations per frame, [1, 1000]
-  double convergence = 5e-4;  ///< stop when the update's norm (m and rad) is below, (0, 1]
-  int min_points = 100;       ///< fewer registration points: rejected, [3, 1e6]
-  double min_inlier_share = 0.3;  ///< fewer correspondences of the points: rejected, [0, 1]
+  double voxel_range_share = 0.025;
+  int max_points_per_voxel = 20;
+  double min_range_m = 0.2;
+  double max_range_m = 200.0;
+  double initial_threshold_voxels = 2.5;
+  double min_threshold_voxels = 0.25;
+  int max_iterations = 50;
+  double convergence_voxels = 0.01;
+  int min_points = 100;
+  double min_inlier_share = 0.1;
   /// Smallest over largest eigenvalue of the point-to-plane information at the solution
   /// (rotation scaled by the mean range): below, the geometry does not pin all six degrees of
-  /// freedom (a single plane, a corridor) and the frame is rejected as degenerate; [0, 1].
+  /// freedom (a single plane, a corridor) and the frame is rejected as degenerate.
   double min_constraint_ratio = 1e-3;
   /// A registration whose mean point-to-plane residual exceeds this times that of the recent
-  /// accepted ones is rejected as inconsistent (it slid along a weak direction); [1, 100].
+  /// accepted ones is rejected as inconsistent (it slid along a weakly constrained direction).
   double max_residual_growth = 1.5;
+
+  static ParamTable<EgoMotionConfig> params();
   void validate() const;
 };
 
@@ -84,6 +88,7 @@ struct RegistrationQuality {
   int iterations = 0;
   bool converged = false;
   double threshold_m = 0.0;       ///< the adaptive correspondence sigma used
+  double voxel_size_m = 0.0;      ///< the map voxel (from the scale range)
   double constraint_ratio = 0.0;  ///< see EgoMotionConfig::min_constraint_ratio
   double residual_m = 0.0;            ///< mean |residual| of the inliers at the solution
   double reference_residual_m = 0.0;  ///< that of recent accepted registrations (0: none yet)
@@ -130,6 +135,8 @@ class EgoMotionEstimator {
   const EgoMotionStats& stats() const noexcept { return stats_; }
   /// Points in the local map.
   std::size_t map_points() const noexcept;
+  /// The scale range the voxel and thresholds derive from (0 until the map starts).
+  double scale_range_m() const noexcept;
 
   ~EgoMotionEstimator();
   EgoMotionEstimator(EgoMotionEstimator&&) noexcept;
