@@ -45,12 +45,12 @@ TEST(EgoMotionHook, OffAndAutoLeaveASourceWithOdometryAlone) {
 
 TEST(EgoMotionHook, ABadConfigIsNamed) {
   LoopConfig config;
-  config.ego_motion.voxel_size_m = 0.0;
+  config.ego_motion.voxel_range_share = 0.0;
   try {
     config.validate();
     FAIL() << "no ConfigError";
   } catch (const ConfigError& e) {
-    EXPECT_EQ(e.field(), "odometry.voxel_size_m");
+    EXPECT_EQ(e.field(), "odometry.voxel_range_share");
   }
 }
 
