@@ -372,7 +372,7 @@ EgoMotionEstimate EgoMotionEstimator::register_points(std::span<const Eigen::Vec
   const double voxel = s.voxel_size_m > 0.0 ? s.voxel_size_m : kMinVoxelM;
   q.voxel_size_m = s.voxel_size_m;
   // The map takes the frame at kMapVoxelShare of its voxel (KISS-ICP: a half; denser here,
-  // so that each voxel has points enough for its plane), registration uses 1.5 voxels.
+  // so that each voxel has points enough for its plane), registration at kSourceVoxelShare.
   std::vector<Eigen::Vector3d>& kept = s.kept;
   std::vector<Eigen::Vector3d>& source = s.source;
   detail::voxel_downsample(s.filtered, kMapVoxelShare * voxel, s.seen, kept);
