@@ -43,7 +43,9 @@ void run_eval(const EvalCommandOptions& o) {
             << options.config.planner.algorithm << ", warm-up " << o.warmup
             << " frames; mean (sd) over the sequence)\n\n"
             << reports::table2_markdown(results) << "\nWithout labels\n\n"
-            << reports::unlabelled_markdown(results) << "\nStage times per frame\n\n"
+            << reports::unlabelled_markdown(results)
+            << "\nObject recall by direction along the line of sight (with heuristics)\n\n"
+            << reports::direction_markdown(results) << "\nStage times per frame\n\n"
             << reports::timing_markdown(results);
   if (!o.json.empty()) {
     write_text_file(o.json, json.dump(2));

@@ -8,6 +8,7 @@ Frame deep_copy(const Frame& frame) {
   copy.intensity = frame.intensity.clone();
   copy.valid = frame.valid.clone();
   copy.truth = frame.truth.clone();
+  copy.truth_object = frame.truth_object.clone();
   copy.missing = frame.missing.clone();
   return copy;
 }

@@ -83,6 +83,31 @@ RunSummary summarize_run(const RunScores& run) {
   s.band_density_gain = summarize_field(run.unlabelled, [](const U& u) {
     return u.band ? std::optional(u.band->density_gain) : std::nullopt;
   });
+  std::vector<RecallAtRate> by_rate, by_own;
+  std::vector<std::string> recall_names;
+  std::vector<std::array<std::vector<double>, 3>> recall_series;
+  for (const UniformFrameScore& u : run.uniform) {
+    for (const ObjectFrameRecall& o : u.objects) {
+      by_rate.push_back({o.range_rate_mps, o.recall.recall});
+      by_own.push_back({o.own_range_rate_mps, o.recall.recall});
+      auto it = std::find(recall_names.begin(), recall_names.end(), o.name);
+      if (it == recall_names.end()) {
+        recall_names.push_back(o.name);
+        recall_series.emplace_back();
+        it = recall_names.end() - 1;
+      }
+      auto& series = recall_series[static_cast<std::size_t>(it - recall_names.begin())];
+      series[0].push_back(o.recall.recall);
+      series[1].push_back(o.range_rate_mps);
+      series[2].push_back(o.own_range_rate_mps);
+    }
+  }
+  for (std::size_t i = 0; i < recall_names.size(); ++i) {
+    s.object_recalls.push_back({recall_names[i], summarize(recall_series[i][0]),
+                                summarize(recall_series[i][1]), summarize(recall_series[i][2])});
+  }
+  s.recall_by_range_rate = direction_recall(by_rate, kLineOfSightMinRateMps);
+  s.recall_by_own_motion = direction_recall(by_own, kLineOfSightMinRateMps);
   s.scan_ms = summarize_times(run.times.scan_ms);
   s.receiver_ms = summarize_times(run.times.receiver_ms);
   s.attention_ms = summarize_times(run.times.attention_ms);

@@ -195,4 +195,80 @@ std::optional<BandScores> band_scores(const std::vector<double>& line_elevation_
   return b;
 }
 
+std::vector<ObjectRecall> object_recalls(const cv::Mat1f& saliency, const cv::Mat1b& truth,
+                                         const cv::Mat1s& truth_object,
+                                         const std::vector<std::int16_t>& ids, double threshold) {
+  require_same_size("object_recalls", saliency, truth);
+  if (truth_object.size() != truth.size()) {
+    std::ostringstream why;
+    why << "object_recalls: truth is " << truth.cols << "x" << truth.rows
+        << " but truth_object is " << truth_object.cols << "x" << truth_object.rows;
+    throw std::invalid_argument(why.str());
+  }
+  if (!std::isfinite(threshold)) {
+    throw std::invalid_argument("object_recalls: threshold is not finite");
+  }
+  std::vector<ObjectRecall> counts(ids.size());
+  for (std::size_t k = 0; k < ids.size(); ++k) counts[k].id = ids[k];
+  for (int r = 0; r < truth.rows; ++r) {
+    const std::uint8_t* t = truth[r];
+    const std::int16_t* o = truth_object[r];
+    const float* s = saliency[r];
+    for (int c = 0; c < truth.cols; ++c) {
+      if (t[c] != kTruthMoving) continue;
+      const auto it = std::find(ids.begin(), ids.end(), o[c]);
+      if (it == ids.end()) continue;
+      ObjectRecall& n = counts[static_cast<std::size_t>(it - ids.begin())];
+      ++n.pixels;
+      n.salient += s[c] >= threshold;  // false for NaN
+    }
+  }
+  std::vector<ObjectRecall> out;
+  for (ObjectRecall& n : counts) {
+    if (n.pixels == 0) continue;
+    n.recall = static_cast<double>(n.salient) / n.pixels;
+    out.push_back(n);
+  }
+  return out;
+}
+
+LineOfSight line_of_sight(double range_rate_mps, double min_rate_mps) {
+  if (!std::isfinite(range_rate_mps) || !std::isfinite(min_rate_mps) || min_rate_mps < 0.0) {
+    throw std::invalid_argument("line_of_sight: range rate and min rate must be finite, min rate >= 0");
+  }
+  if (range_rate_mps > min_rate_mps) return LineOfSight::receding;
+  if (range_rate_mps < -min_rate_mps) return LineOfSight::approaching;
+  return LineOfSight::crossing;
+}
+
+const char* to_string(LineOfSight direction) noexcept {
+  switch (direction) {
+    case LineOfSight::receding:
+      return "receding";
+    case LineOfSight::approaching:
+      return "approaching";
+    case LineOfSight::crossing:
+      return "crossing";
+  }
+  return "unknown";
+}
+
+DirectionRecall direction_recall(const std::vector<RecallAtRate>& pairs, double min_rate_mps) {
+  std::vector<double> receding, approaching, crossing;
+  for (const RecallAtRate& p : pairs) {
+    switch (line_of_sight(p.range_rate_mps, min_rate_mps)) {
+      case LineOfSight::receding:
+        receding.push_back(p.recall);
+        break;
+      case LineOfSight::approaching:
+        approaching.push_back(p.recall);
+        break;
+      case LineOfSight::crossing:
+        crossing.push_back(p.recall);
+        break;
+    }
+  }
+  return {summarize(receding), summarize(approaching), summarize(crossing)};
+}
+
 }  // namespace fovea::eval

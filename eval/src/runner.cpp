@@ -1,5 +1,7 @@
 #include "fovea/eval/runner.hpp"
 
+#include <algorithm>
+
 #include "fovea/core/errors.hpp"
 #include "fovea/eval/metrics.hpp"
 #include "fovea/sensor/world.hpp"
@@ -41,6 +43,20 @@ RunScores run_and_score(const loop::SourceSpec& spec, const loop::LoopConfig& co
       score.frame = frame.number;
       score.saliency = saliency_scores(step.saliency->saliency, frame.truth);
       score.segmentation = segmentation_scores(step.saliency->saliency, frame.truth);
+      if (!frame.truth_object.empty()) {
+        const double mid_s = 0.5 * (frame.start_time_s + frame.end_time_s);
+        if (const auto motion =
+                spec.world->moving_object_motion(mid_s, static_cast<std::uint32_t>(f))) {
+          std::vector<std::int16_t> ids;
+          for (const sensor::ObjectMotion& m : *motion) ids.push_back(m.id);
+          for (const ObjectRecall& r : object_recalls(step.saliency->saliency, frame.truth,
+                                                      frame.truth_object, ids)) {
+            const auto& m = (*motion)[static_cast<std::size_t>(
+                std::find(ids.begin(), ids.end(), r.id) - ids.begin())];
+            score.objects.push_back({m.name, r, m.range_rate_mps, m.own_range_rate_mps});
+          }
+        }
+      }
       run.uniform.push_back(score);
     }
     if (f >= warmup && frame.kind == FrameKind::zoomed) {

@@ -159,6 +159,7 @@ void FrameAssembler::add(std::span<const Sample> samples) {
     d.intensity = valid ? s.intensity : 0.0f;
     d.valid = valid ? 255 : 0;
     d.truth = !s.has_truth ? kTruthUnknown : s.truth_moving ? kTruthMoving : kTruthBackground;
+    d.object = s.has_truth ? s.truth_object : kNoObject;
     any_truth |= s.has_truth;
   }
   covered_cells_ = covered;
@@ -176,12 +177,14 @@ void FrameAssembler::fill_images(Frame& out, int rows, int lines) const {
     float* intensity = out.intensity.ptr<float>(r);
     std::uint8_t* valid = out.valid.ptr<std::uint8_t>(r);
     std::uint8_t* truth = kTruth ? out.truth.ptr<std::uint8_t>(r) : nullptr;
+    std::int16_t* object = kTruth ? out.truth_object.ptr<std::int16_t>(r) : nullptr;
     std::uint8_t* missing = kMissing ? out.missing.ptr<std::uint8_t>(r) : nullptr;
     if (r >= lines) {  // a plan line the scanner has no line for: never measured
       std::fill_n(range, cols, 0.0f);
       std::fill_n(intensity, cols, 0.0f);
       std::fill_n(valid, cols, std::uint8_t{0});
       if constexpr (kTruth) std::fill_n(truth, cols, kTruthUnknown);
+      if constexpr (kTruth) std::fill_n(object, cols, kNoObject);
       if constexpr (kMissing) std::fill_n(missing, cols, std::uint8_t{255});
       continue;
     }
@@ -197,6 +200,7 @@ void FrameAssembler::fill_images(Frame& out, int rows, int lines) const {
       intensity[c] = arrived ? s.intensity : 0.0f;
       valid[c] = arrived ? s.valid : std::uint8_t{0};
       if constexpr (kTruth) truth[c] = arrived ? s.truth : kTruthUnknown;
+      if constexpr (kTruth) object[c] = arrived ? s.object : kNoObject;
       if constexpr (kMissing) missing[c] = arrived ? 0 : 255;
     }
   }
@@ -233,8 +237,10 @@ Frame FrameAssembler::finish(Frame reuse) {
   out.complete = missing == 0;
   if (any_truth_) {
     prepare(out.truth, spare_truth_, rows, cols);
+    prepare(out.truth_object, spare_truth_object_, rows, cols);
   } else {
     stash(out.truth, spare_truth_);
+    stash(out.truth_object, spare_truth_object_);
   }
   if (!out.complete) {
     prepare(out.missing, spare_missing_, rows, cols);

@@ -83,6 +83,27 @@ nlohmann::json run_json(const RunScores& run, bool has_truth) {
                        {"guaranteed_increase", stat_json(o.guaranteed_increase)}});
   }
   j["objects"] = has_truth ? objects : nlohmann::json::array();
+  const auto directions = [&](const eval::DirectionRecall& d) {
+    return nlohmann::json{{"receding", stat_json(d.receding)},
+                          {"approaching", stat_json(d.approaching)},
+                          {"crossing", stat_json(d.crossing)}};
+  };
+  const bool per_object = std::any_of(run.uniform.begin(), run.uniform.end(),
+                                      [](const auto& u) { return !u.objects.empty(); });
+  nlohmann::json recalls = nlohmann::json::array();
+  for (const auto& o : s.object_recalls) {
+    recalls.push_back({{"name", o.name},
+                       {"recall", stat_json(o.recall)},
+                       {"range_rate_mps", stat_json(o.range_rate_mps)},
+                       {"own_range_rate_mps", stat_json(o.own_range_rate_mps)}});
+  }
+  j["recall_by_direction"] =
+      has_truth && per_object
+          ? nlohmann::json{{"min_range_rate_mps", eval::kLineOfSightMinRateMps},
+                           {"range_rate", directions(s.recall_by_range_rate)},
+                           {"own_motion", directions(s.recall_by_own_motion)},
+                           {"objects", recalls}}
+          : nlohmann::json(nullptr);
   j["unlabelled"] = {{"salient_share", stat_json(s.salient_share)},
                      {"plan_salient", stat_json(s.plan_salient)},
                      {"band_extent_deg", stat_json(s.band_extent_deg)},
@@ -161,6 +182,24 @@ std::string unlabelled_markdown(const std::vector<SourceEvaluation>& sources) {
         << mean_sd(w.band_extent_deg, 1) << " | " << mean_sd(w.band_lines_per_deg, 1) << " | "
         << mean_sd(w.band_density_gain, 1) << " | " << src.with_heuristics.fallbacks << " | "
         << mean_sd(wo.salient_share, 3) << " | " << percent(wo.plan_salient) << " |\n";
+  }
+  return out.str();
+}
+
+std::string direction_markdown(const std::vector<SourceEvaluation>& sources) {
+  std::ostringstream out;
+  out << "| Seq. | Receding | Approaching | Crossing | Own motion away | Own motion towards "
+         "| Own motion across |\n|---|---|---|---|---|---|---|\n";
+  const auto cell = [](const Summary& s) {
+    return s.mean ? fixed(s.mean, 2) + " (n " + std::to_string(s.count) + ")" : std::string("-");
+  };
+  for (const auto& src : sources) {
+    const RunSummary w = summarize_run(src.with_heuristics);
+    const auto& r = w.recall_by_range_rate;
+    const auto& o = w.recall_by_own_motion;
+    out << "| " << src.name << " | " << cell(r.receding) << " | " << cell(r.approaching) << " | "
+        << cell(r.crossing) << " | " << cell(o.receding) << " | " << cell(o.approaching) << " | "
+        << cell(o.crossing) << " |\n";
   }
   return out.str();
 }

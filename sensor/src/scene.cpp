@@ -577,4 +577,42 @@ Pose Scene::object_pose(std::size_t index, double time_s) const {
   return compiled_->animated_pose(obj, parent, time_s).pose();
 }
 
+std::optional<std::vector<ObjectMotion>> Scene::moving_object_motion(
+    double time_s, std::uint32_t /*frame*/) const {
+  constexpr double kHalfStep = 1e-3;
+  const Compiled& c = *compiled_;
+  // The mean of the id's parts' bounding-sphere centres, world frame, at time t.
+  const auto centre = [&](std::int16_t id, double t) {
+    Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+    int parts = 0;
+    for (std::size_t i = 0; i < c.objects.size(); ++i) {
+      const CompiledObject& o = c.objects[i];
+      if (!o.moving || o.id != id) continue;
+      // A static object's centre is already in the world frame (its primitives are baked).
+      sum += o.animated ? Eigen::Vector3d(object_pose(i, t) * o.centre) : o.centre;
+      ++parts;
+    }
+    return Eigen::Vector3d(sum / parts);
+  };
+  const Eigen::Vector3d here = sensor_pose(time_s).translation();
+  const Eigen::Vector3d before = sensor_pose(time_s - kHalfStep).translation();
+  const Eigen::Vector3d after = sensor_pose(time_s + kHalfStep).translation();
+  std::vector<ObjectMotion> out;
+  std::vector<std::int16_t> done;
+  for (const CompiledObject& first : c.objects) {
+    if (!first.moving || std::find(done.begin(), done.end(), first.id) != done.end()) continue;
+    done.push_back(first.id);
+    const Eigen::Vector3d p0 = centre(first.id, time_s - kHalfStep);
+    const Eigen::Vector3d p1 = centre(first.id, time_s + kHalfStep);
+    ObjectMotion m;
+    m.name = first.source ? first.source->name : std::string();
+    m.id = first.id;
+    m.range_m = (centre(first.id, time_s) - here).norm();
+    m.range_rate_mps = ((p1 - after).norm() - (p0 - before).norm()) / (2.0 * kHalfStep);
+    m.own_range_rate_mps = ((p1 - here).norm() - (p0 - here).norm()) / (2.0 * kHalfStep);
+    out.push_back(std::move(m));
+  }
+  return out;
+}
+
 }  // namespace fovea::sensor

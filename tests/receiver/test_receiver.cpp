@@ -122,6 +122,7 @@ TEST(FrameAssembler, ColumnsTakeTheNearestSampleByAzimuth) {
   EXPECT_EQ(f.missing_samples, 0u);
   EXPECT_TRUE(f.missing.empty());
   EXPECT_FALSE(f.has_truth());
+  EXPECT_TRUE(f.truth_object.empty());
   EXPECT_EQ(a.rejected_samples(), 0u);
 }
 
@@ -230,6 +231,7 @@ TEST(FrameAssembler, MissingSamplesAreMarkedNotSubstituted) {
   ASSERT_TRUE(f.has_truth());
   EXPECT_EQ(f.truth(3, 10), kTruthUnknown);
   EXPECT_EQ(f.truth(3, 9), kTruthBackground);
+  EXPECT_EQ(f.truth_object(3, 10), kNoObject);
   EXPECT_EQ(a.rejected_samples(), 0u);  // missing is not rejected
 
   // A whole line lost: 450 cells.
@@ -345,6 +347,11 @@ TEST(FrameAssembler, TruthFollowsTheSamples) {
   EXPECT_EQ(f.truth(0, 100), kTruthBackground);
   EXPECT_EQ(f.truth(0, 174), kTruthBackground);
   EXPECT_EQ(f.truth(0, 175), kTruthMoving);
+  // The object ids come with the truth (the synthetic scan's moving object is id 1).
+  ASSERT_EQ(f.truth_object.size(), f.truth.size());
+  EXPECT_EQ(f.truth_object(0, 200), 1);
+  EXPECT_EQ(f.truth_object(0, 174), kNoObject);
+  EXPECT_EQ(f.truth_object(40, 200), kNoObject);
   for (int r = 0; r < 80; ++r) {
     for (int c = 0; c < 450; ++c) {
       const bool moving = r < 40 && c >= 175 && c <= 224;

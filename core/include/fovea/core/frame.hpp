@@ -37,6 +37,9 @@ struct Frame {
   cv::Mat1f intensity;   ///< height x width, [0, 1]; 0 where invalid
   cv::Mat1b valid;       ///< 255 where a return was measured, 0 otherwise
   cv::Mat1b truth;       ///< CDnet values (0/170/255); empty when the source has no truth
+  /// Ground-truth id of the object each cell's sample hit (-1: nothing, or unknown); filled
+  /// with `truth` by the receiver from the samples, empty where the source gives none.
+  cv::Mat1s truth_object;
 
   bool complete = true;               ///< false when samples were missing
   std::size_t missing_samples = 0;    ///< grid cells with no sample at all (not "no return")

@@ -11,11 +11,27 @@
 
 namespace fovea::eval {
 
+/// Range rates within +-this many m/s count as crossing, not receding or approaching
+/// (line_of_sight in the direction recall).
+inline constexpr double kLineOfSightMinRateMps = 0.5;
+
+/// One moving object's recall in a scored uniform frame, with its motion along the line of
+/// sight at the frame's mid time (World::moving_object_motion).
+struct ObjectFrameRecall {
+  std::string name;
+  ObjectRecall recall;
+  double range_rate_mps = 0.0;      ///< from the sensor (ObjectMotion::range_rate_mps)
+  double own_range_rate_mps = 0.0;  ///< its own motion (ObjectMotion::own_range_rate_mps)
+};
+
 /// Scores of one uniform frame with ground truth and at least one moving-object pixel.
 struct UniformFrameScore {
   std::uint64_t frame = 0;
   SaliencyScores saliency;
   SegmentationScores segmentation;
+  /// Per moving object with truth pixels in the frame, when the frame carries truth_object and
+  /// the world gives its objects' motion (built-in scenes); empty otherwise.
+  std::vector<ObjectFrameRecall> objects;
 };
 
 /// One moving object's frame-rate increase in a zoomed frame (its own extent as E).
@@ -83,6 +99,17 @@ struct RunSummary {
   /// uniform frame); band extent (deg), lines per degree on the band and line-density gain
   /// over the uniform frame, over the salient plans.
   Summary salient_share, plan_salient, band_extent_deg, band_lines_per_deg, band_density_gain;
+  /// Object recall over the object-frame pairs of the scored uniform frames, split by the range
+  /// rate from the sensor and by the object's own motion along the line of sight
+  /// (direction_recall with kLineOfSightMinRateMps); every count 0 without per-object truth.
+  DirectionRecall recall_by_range_rate, recall_by_own_motion;
+  /// Per object with per-object truth, in order of first appearance: its recall, range rate
+  /// and own range rate over the scored uniform frames it has pixels in.
+  struct ObjectRecallSummary {
+    std::string name;
+    Summary recall, range_rate_mps, own_range_rate_mps;
+  };
+  std::vector<ObjectRecallSummary> object_recalls;
   TimeSummary scan_ms, receiver_ms, attention_ms, planner_ms;
 };
 RunSummary summarize_run(const RunScores& run);

@@ -4,6 +4,7 @@
 // std::invalid_argument naming the function and what was wrong (evaluation runs offline, not
 // in the control loop).
 
+#include <cstdint>
 #include <optional>
 #include <vector>
 
@@ -86,6 +87,34 @@ std::optional<BandScores> band_scores(const std::vector<double>& line_elevation_
                                       const std::vector<ElevationInterval>& regions,
                                       const ElevationInterval& field);
 
+/// One moving object's recall in one frame: of the pixels with truth 255 (moving) and
+/// truth_object == id, how many have saliency >= threshold (NaN counts as 0).
+struct ObjectRecall {
+  std::int16_t id = -1;
+  int pixels = 0;   ///< the object's moving truth pixels in the frame (> 0)
+  int salient = 0;  ///< of them, salient
+  double recall = 0.0;  ///< salient / pixels
+};
+/// object_recall for each of `ids` (in that order), leaving out an id with no pixel in the
+/// frame. Throws std::invalid_argument when the three images differ in size or threshold is
+/// not finite.
+std::vector<ObjectRecall> object_recalls(const cv::Mat1f& saliency, const cv::Mat1b& truth,
+                                         const cv::Mat1s& truth_object,
+                                         const std::vector<std::int16_t>& ids,
+                                         double threshold = 0.5);
+
+/// How an object moves along the line of sight: range rate > min_rate_mps recedes,
+/// < -min_rate_mps approaches, anything in between crosses (moves across the line of sight, or
+/// stands). Throws std::invalid_argument when min_rate_mps is negative or either is not finite.
+enum class LineOfSight { receding, approaching, crossing };
+LineOfSight line_of_sight(double range_rate_mps, double min_rate_mps);
+const char* to_string(LineOfSight direction) noexcept;
+
+/// One object in one frame: its recall and its range rate (an object-frame pair).
+struct RecallAtRate {
+  double range_rate_mps = 0.0;
+  double recall = 0.0;
+};
 /// Mean and sample standard deviation of a series (sd 0 for one value; both nullopt if empty).
 /// sd = sqrt(sum (x - mean)^2 / (count - 1)). Values are used as given (a NaN propagates).
 struct Summary {
@@ -94,6 +123,14 @@ struct Summary {
   std::size_t count = 0;
 };
 Summary summarize(const std::vector<double>& values);
+
+/// Recall split by direction: per class, the mean (and sample sd) over the object-frame pairs
+/// whose range rate puts them in that class (line_of_sight); each pair counts once, whatever
+/// its size. Throws as line_of_sight.
+struct DirectionRecall {
+  Summary receding, approaching, crossing;
+};
+DirectionRecall direction_recall(const std::vector<RecallAtRate>& pairs, double min_rate_mps);
 
 /// Median and 99th percentile (nearest rank) of a series of durations.
 /// median: the middle value of the sorted series, the mean of the two middle ones for an even

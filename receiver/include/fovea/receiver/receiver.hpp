@@ -68,7 +68,8 @@ class FrameAssembler {
   /// plan's elevations; col_azimuth_rad = the column centres; range_m / intensity / valid from
   /// each cell's nearest sample; truth (only when some sample of the frame carries truth,
   /// empty otherwise) 255 where the sample hit a moving object, 0 where it did not, 170
-  /// (unknown) where the sample carries no truth or is missing; missing (only when incomplete)
+  /// (unknown) where the sample carries no truth or is missing; truth_object (with truth) the
+  /// sample's truth_object, -1 where it carries no truth or is missing; missing (only when incomplete)
   /// 255 where the cell's sample never arrived. `reuse` may hold a previous frame whose
   /// buffers are reused (pass it with std::move): an image is reused when it has the right
   /// size and type and its buffer is not shared with another cv::Mat; a shared buffer is left
@@ -100,6 +101,7 @@ class FrameAssembler {
     float intensity = 0.0f;
     std::uint8_t valid = 0;  ///< the cell's Frame::valid value
     std::uint8_t truth = 0;  ///< the cell's Frame::truth value
+    std::int16_t object = -1;  ///< the cell's Frame::truth_object value
   };
   template <bool kTruth, bool kMissing>
   void fill_images(Frame& out, int rows, int lines) const;
@@ -118,6 +120,7 @@ class FrameAssembler {
   std::vector<std::uint8_t> have_;  ///< per slot: a sample arrived
   cv::Mat1b spare_truth_;           ///< buffers kept while a frame does not need them
   cv::Mat1b spare_missing_;
+  cv::Mat1s spare_truth_object_;
   std::uint64_t rejected_ = 0;
   std::uint64_t rejected_in_frame_ = 0;
 };

@@ -31,6 +31,11 @@ std::string table2_markdown(const std::vector<SourceEvaluation>& sources);
 /// per degree on the band, line-density gain, plan fallbacks.
 std::string unlabelled_markdown(const std::vector<SourceEvaluation>& sources);
 
+/// Object recall of the with-heuristics runs by direction along the line of sight (range rate
+/// from the sensor, and the object's own motion), mean over object-frame pairs with their
+/// count; "-" where no pair is in a class (and for sources without per-object truth).
+std::string direction_markdown(const std::vector<SourceEvaluation>& sources);
+
 /// Per-stage times (median / p99 / max, ms) of the with-heuristics runs, against the paper's
 /// Table 3 budgets.
 std::string timing_markdown(const std::vector<SourceEvaluation>& sources);

@@ -205,6 +205,12 @@ class Scene final : public World {
   std::optional<std::vector<ObjectExtent>> moving_extents_by_object(
       double time_s, std::uint32_t frame, const Field& field) const override;
 
+  /// Per moving ground-truth id: its parts' bounding-sphere centres at `time_s`, averaged,
+  /// against the sensor's true position; the rates by a central difference over +-1 ms.
+  /// Never nullopt.
+  std::optional<std::vector<ObjectMotion>> moving_object_motion(double time_s,
+                                                                std::uint32_t frame) const override;
+
   /// Casts from an explicit sensor pose (world_from_sensor) with objects at `time_s`.
   WorldHit cast_from(const Pose& world_from_sensor, double time_s, double azimuth_rad,
                      double elevation_rad) const noexcept;

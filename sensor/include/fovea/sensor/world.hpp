@@ -45,6 +45,20 @@ struct ObjectExtent {
   std::vector<ElevationInterval> extent;  ///< disjoint, top first; never empty
 };
 
+/// Where one moving object (all parts sharing a ground-truth id) is going, seen from the
+/// sensor: its reference point is the mean of its parts' bounding-sphere centres.
+struct ObjectMotion {
+  std::string name;               ///< the first object of that id
+  std::int16_t id = -1;           ///< ground-truth id
+  double range_m = 0.0;           ///< distance from the sensor's true position to the point
+  /// d/dt of range_m: > 0 the object recedes along the line of sight, < 0 it approaches.
+  double range_rate_mps = 0.0;
+  /// The same rate with the sensor held where it is: the object's own motion along the line of
+  /// sight. > 0 means it is farther than a model of a static world carried by the odometry
+  /// predicts (it moves away from where the sensor is), whatever the sensor does.
+  double own_range_rate_mps = 0.0;
+};
+
 class World {
  public:
   virtual ~World() = default;
@@ -77,6 +91,15 @@ class World {
   virtual std::optional<std::vector<ObjectExtent>> moving_extents_by_object(
       double time_s, std::uint32_t frame, const Field& field) const {
     (void)time_s, (void)frame, (void)field;
+    return std::nullopt;
+  }
+
+  /// Every moving object's range and range rate from the sensor at `time_s` (in the order of
+  /// the world's objects, one per ground-truth id, in view or not). nullopt when the world
+  /// cannot tell its moving objects apart (this default; replay).
+  virtual std::optional<std::vector<ObjectMotion>> moving_object_motion(
+      double time_s, std::uint32_t frame) const {
+    (void)time_s, (void)frame;
     return std::nullopt;
   }
 };
