@@ -234,7 +234,8 @@ std::vector<ObjectRecall> object_recalls(const cv::Mat1f& saliency, const cv::Ma
 
 LineOfSight line_of_sight(double range_rate_mps, double min_rate_mps) {
   if (!std::isfinite(range_rate_mps) || !std::isfinite(min_rate_mps) || min_rate_mps < 0.0) {
-    throw std::invalid_argument("line_of_sight: range rate and min rate must be finite, min rate >= 0");
+    throw std::invalid_argument(
+        "line_of_sight: range rate and min rate must be finite, min rate >= 0");
   }
   if (range_rate_mps > min_rate_mps) return LineOfSight::receding;
   if (range_rate_mps < -min_rate_mps) return LineOfSight::approaching;

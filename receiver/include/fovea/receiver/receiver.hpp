@@ -69,8 +69,8 @@ class FrameAssembler {
   /// each cell's nearest sample; truth (only when some sample of the frame carries truth,
   /// empty otherwise) 255 where the sample hit a moving object, 0 where it did not, 170
   /// (unknown) where the sample carries no truth or is missing; truth_object (with truth) the
-  /// sample's truth_object, -1 where it carries no truth or is missing; missing (only when incomplete)
-  /// 255 where the cell's sample never arrived. `reuse` may hold a previous frame whose
+  /// sample's truth_object, -1 where it carries no truth or is missing; missing (only when
+  /// incomplete) 255 where the cell's sample never arrived. `reuse` may hold a previous frame whose
   /// buffers are reused (pass it with std::move): an image is reused when it has the right
   /// size and type and its buffer is not shared with another cv::Mat; a shared buffer is left
   /// untouched (a fresh one is allocated), so handing back a frame that is still referenced
