@@ -75,6 +75,9 @@ constexpr Label kMisclassified = 8;  // step 5: too large or too thin a componen
 constexpr Label kCarried = 9;  // step 2: a match moved by the odometry: default rate, no variance
 constexpr Label kSliver = 10;  // step 5, transient: on too narrow a run, misclassified unless it
                                // hangs on an accepted component
+constexpr Label kReceding = 11;  // step 3: farther, in a region that still occludes what is
+                                 // beside it (an object moving away): salient, relearnt at
+                                 // kFartherRate
 
 constexpr double kAngleTolerance = 1e-9;
 
@@ -91,6 +94,14 @@ constexpr double kFastRelearnRate = 0.5;    // step 5: misclassified regions
 // warped frames ask for components at least this tall and wide (the larger test applies).
 constexpr int kWarpedMinRows = 2;
 constexpr int kWarpedMinCols = 4;
+// Step 3 on warped frames, receding objects: neighbouring farther pixels are one surface when
+// their ranges differ by at most kSurfaceSlope (a surface within 45 deg of facing the sensor)
+// times the range times the angle between their rays, plus kSurfaceNoiseM; such a surface is
+// an object when, on its left and on its right, more than kOccludingShare of its neighbours
+// outside it are farther than that (or return nothing).
+constexpr double kSurfaceSlope = 1.0;
+constexpr double kSurfaceNoiseM = 0.05;
+constexpr double kOccludingShare = 0.5;
 constexpr float kMaxRange = std::numeric_limits<float>::max();
 
 // Per-frame constants of the kernels, in float.
@@ -295,12 +306,13 @@ FOVEA_KERNEL_INLINE void update_pixels(int width, UpdateRow q, KernelParams p) {
     const bool carried = l == kCarried;
     const bool normal = (l == kMatch) | (l == kNoise) | carried;
     const bool accepted = l == kAccepted;
+    const bool receding = l == kReceding;
     const bool relearn = scene & valid & !learn & !camera;
     // Step 6: the learning rate the steps decided.
     const float default_rate = kYoung ? 1.0f / std::min(n + 1.0f, p.history) : p.inv_history;
     float a = select(normal, default_rate, 0.0f);
     a = select(accepted, accepted_factor * default_rate, a);
-    a = select(l == kFarther, p.farther_rate, a);
+    a = select((l == kFarther) | receding, p.farther_rate, a);
     a = select(l == kMisclassified, p.fast_rate, a);
     a = select(relearn, p.scene_rate, a);
     a = select(camera, 1.0f, a);
@@ -317,10 +329,10 @@ FOVEA_KERNEL_INLINE void update_pixels(int width, UpdateRow q, KernelParams p) {
     if constexpr (kScore) {
       // Step 7: the new range against the updated model.
       const float e = r - m2;
-      const float deviation = std::max(-e, k * e);
+      const float deviation = std::max(-e, select(receding, 1.0f, k) * e);
       const float z = deviation / std::max(std::sqrt(v2), p.min_sigma_m);
       const float s = std::min(std::max((z - p.match_sigmas) * p.inv_scale, 0.0f), 1.0f);
-      q.saliency[x] = select(accepted & !scene, s, 0.0f);
+      q.saliency[x] = select((accepted | receding) & !scene, s, 0.0f);
     } else {
       q.saliency[x] = 0.0f;
     }
@@ -334,13 +346,13 @@ FOVEA_KERNEL_INLINE void update_row(int width, UpdateRow q, KernelParams p) {
   // kLearnt: one comparison, so the loop vectorises (GCC turns a test of the four labels into a
   // scalar bit test), and an int reduction (a bool one it does not vectorise).
   static_assert(kInvalid == 0 && kLearnt == 1 && kMatch > kLearnt && kNoise > kLearnt &&
-                kCarried > kLearnt && kAccepted > kLearnt);
+                kCarried > kLearnt && kAccepted > kLearnt && kReceding > kLearnt);
   // And a row without an accepted pixel has no saliency: it need not be scored.
   std::int32_t young = 0, accepted = 0;
   for (int x = 0; x < width; ++x) {
     const std::int32_t l = q.code[x];
     young |= static_cast<std::int32_t>((l > kLearnt) & (q.samples[x] + 1.0f < p.history));
-    accepted |= static_cast<std::int32_t>(l == kAccepted);
+    accepted |= static_cast<std::int32_t>((l == kAccepted) | (l == kReceding));
   }
   const bool score = kScore && accepted != 0;
   if (score && young != 0) {
@@ -514,6 +526,7 @@ class BackgroundAttentionImpl final : public BackgroundAttention {
   int attach_slivers(const cv::Range& band);
   void filter_components(BackgroundFrameCounts& counts);
   void mark_sized(int count, const cv::Range& band);
+  void accept_receding(const Frame& frame, BackgroundFrameCounts& counts);
   bool sized(int component) const { return sized_[static_cast<std::size_t>(component)] != 0; }
   void update_and_score(const Frame& frame, const KernelParams& p, cv::Mat1f& saliency);
   cv::Mat1f plane_copy(int plane, bool square_root) const;
@@ -543,6 +556,9 @@ class BackgroundAttentionImpl final : public BackgroundAttention {
   std::vector<Label> component_label_;
   std::vector<std::uint8_t> sized_;  // step 5: per component of the last labelling: not noise
   std::vector<int> flood_;           // step 5: pixels to visit while attaching slivers
+  std::vector<int> surface_id_;  // step 3, receding: per pixel, the farther surface it is in (0:
+                                 // none; all 0 between frames)
+  std::vector<int> surface_;     // step 3, receding: the pixels of the surface being grouped
   int first_foreground_row_ = -1;    // rows [first, last] hold every foreground pixel; -1: none
   int last_foreground_row_ = -1;
 
@@ -637,6 +653,9 @@ void BackgroundAttentionImpl::adopt_grid(const Frame& frame) {
   // At most one 8-connected component per 2 x 2 block, plus the background label.
   component_label_.reserve((h + 1) / 2 * ((w + 1) / 2) + 1);
   flood_.reserve(pixels());
+  surface_id_.assign(pixels(), 0);
+  surface_.clear();
+  surface_.reserve(pixels());
   previous_pose_.reset();
   warp_ready_ = false;
   if (config_.motion_compensation) {
@@ -1120,6 +1139,120 @@ int BackgroundAttentionImpl::attach_slivers(const cv::Range& band) {
   return attached;
 }
 
+// Step 3 on warped frames (beyond the paper): receding objects. The paper reads every farther
+// candidate as background change, which holds where something in front has gone and the surface
+// behind it shows. From a moving sensor an object moving away (a car ahead), once in the model, is
+// also farther than the carried model predicts, frame after frame, and would be relearnt as
+// background. The two differ in what is beside them: a revealed surface joins the scene around it,
+// an object moving away still stands in front of it. So the farther pixels are grouped into
+// surfaces (8-neighbours whose ranges differ by at most kSurfaceSlope x range x the angle between
+// their rays + kSurfaceNoiseM), and a surface is an object (kReceding: salient on its farther side,
+// learning at kFartherRate, so its model trails it by a bounded amount and it stays farther while
+// it moves away) when it passes step 5's size and shape tests (min_component_pixels, the warped
+// frames' least width, kMinFill, kMaxComponentShare), is at least kMinAttachRows tall (a band one
+// or two rows high is what a horizontal edge leaves when the mount jitters vertically), and, on
+// its left and on its right, more than kOccludingShare of its neighbours outside it are farther
+// than a surface step or return nothing. Horizontal neighbours only: a band of ground seen at grazing incidence has a
+// farther neighbour above and a nearer one below whatever moved, but the same surface to its sides.
+// Missing neighbours do not count.
+void BackgroundAttentionImpl::accept_receding(const Frame& frame, BackgroundFrameCounts& counts) {
+  const float row_angle = rows_per_rad_ != 0.0f ? 1.0f / std::fabs(rows_per_rad_) : 0.0f;
+  const auto col_angle = [&](int y) {
+    const float c = row_cols_per_rad_[static_cast<std::size_t>(y)];
+    return c != 0.0f ? 1.0f / std::fabs(c) : 0.0f;
+  };
+  const auto step = [](float r, float angle) {
+    return static_cast<float>(kSurfaceSlope) * r * angle + static_cast<float>(kSurfaceNoiseM);
+  };
+  const bool has_missing = !frame.missing.empty();
+  const double max_area = kMaxComponentShare * static_cast<double>(pixels());
+  int id = 0, receding = 0, components = 0, first_row = -1, last_row = -1;
+  for (int y0 = 0; y0 < height_; ++y0) {
+    if (!row_moving_[static_cast<std::size_t>(y0)]) continue;
+    const Label* row = label_.data() + static_cast<std::size_t>(y0) * width_;
+    for (int x0 = detail::next_either(row, 0, width_, kFarther, kFarther); x0 < width_;
+         x0 = detail::next_either(row, x0 + 1, width_, kFarther, kFarther)) {
+      const int seed = y0 * width_ + x0;
+      if (surface_id_[static_cast<std::size_t>(seed)] != 0) continue;
+      ++id;
+      surface_.clear();
+      surface_.push_back(seed);
+      surface_id_[static_cast<std::size_t>(seed)] = id;
+      int top = y0, bottom = y0, left = x0, right = x0;
+      for (std::size_t k = 0; k < surface_.size(); ++k) {
+        const int y = surface_[k] / width_, x = surface_[k] % width_;
+        const float r = frame.range_m(y, x);
+        top = std::min(top, y);
+        bottom = std::max(bottom, y);
+        left = std::min(left, x);
+        right = std::max(right, x);
+        for (int yy = std::max(0, y - 1); yy <= std::min(height_ - 1, y + 1); ++yy) {
+          for (int xx = std::max(0, x - 1); xx <= std::min(width_ - 1, x + 1); ++xx) {
+            const auto j = static_cast<std::size_t>(yy) * width_ + xx;
+            if (label_[j] != kFarther || surface_id_[j] != 0) continue;
+            const float rq = frame.range_m(yy, xx);
+            const float angle = static_cast<float>(std::abs(yy - y)) * row_angle +
+                                static_cast<float>(std::abs(xx - x)) * col_angle(y);
+            if (std::fabs(rq - r) > step(std::min(r, rq), angle)) continue;
+            surface_id_[j] = id;
+            surface_.push_back(static_cast<int>(j));
+          }
+        }
+      }
+      const double area = static_cast<double>(surface_.size());
+      const int rows = bottom - top + 1, cols = right - left + 1;
+      if (area < config_.min_component_pixels || rows < std::max(min_rows_, kMinAttachRows) ||
+          cols < min_cols_ ||
+          area < kMinFill * rows * cols || area > max_area) {
+        continue;
+      }
+      int sides[2] = {0, 0}, behind[2] = {0, 0};  // [0] left neighbours, [1] right ones
+      for (const int i : surface_) {
+        const int y = i / width_, x = i % width_;
+        const float r = frame.range_m(y, x);
+        for (const int side : {0, 1}) {
+          const int xx = side == 0 ? x - 1 : x + 1;
+          if (xx < 0 || xx >= width_) continue;
+          const auto j = static_cast<std::size_t>(y) * width_ + xx;
+          if (surface_id_[j] == id) continue;
+          if (has_missing && frame.missing(y, xx) != 0) continue;
+          const float rq = frame.range_m(y, xx);
+          const bool returned = frame.valid(y, xx) != 0 && rq > 0.0f && rq <= kMaxRange;
+          ++sides[side];
+          behind[side] += !returned || rq - r > step(r, col_angle(y));
+        }
+      }
+      // In front of the scene on both sides: the edge of a static surface (misregistered by a
+      // fraction of a pixel) has the scene behind it on one side only.
+      if (sides[0] == 0 || sides[1] == 0 || behind[0] <= kOccludingShare * sides[0] ||
+          behind[1] <= kOccludingShare * sides[1]) {
+        continue;
+      }
+      for (const int i : surface_) label_[static_cast<std::size_t>(i)] = kReceding;
+      receding += static_cast<int>(surface_.size());
+      ++components;
+      if (first_row < 0 || top < first_row) first_row = top;
+      last_row = std::max(last_row, bottom);
+    }
+  }
+  // Only farther pixels were given an id, and they lie in the rows classify flagged: clear
+  // those rows for the next frame.
+  for (int y = 0; y < height_; ++y) {
+    if (!row_moving_[static_cast<std::size_t>(y)]) continue;
+    const auto o = static_cast<std::ptrdiff_t>(y) * width_;
+    std::fill(surface_id_.begin() + o, surface_id_.begin() + o + width_, 0);
+  }
+  if (receding == 0) return;
+  counts.farther -= receding;
+  counts.receding = receding;
+  counts.accepted += receding;
+  counts.accepted_components += components;
+  // Step 7 scores the band of rows holding accepted pixels.
+  first_foreground_row_ =
+      first_foreground_row_ < 0 ? first_row : std::min(first_foreground_row_, first_row);
+  last_foreground_row_ = std::max(last_foreground_row_, last_row);
+}
+
 // Steps 6 and 7, one row at a time.
 //
 // Step 6 (paper: "updated according to a per-pixel learning-rate"): with the rate a the label
@@ -1237,8 +1370,9 @@ void BackgroundAttentionImpl::process_into(const Frame& frame, SaliencyMap& out)
     counts.scene_motion = true;
     counts.accepted = 0;
     ++stats_.scene_motion_events;
-  } else if (p.components && counts.foreground > 0) {
-    filter_components(counts);
+  } else {
+    if (p.components && counts.foreground > 0) filter_components(counts);
+    if (p.components && counts.warped && counts.farther > 0) accept_receding(frame, counts);
   }
   update_and_score(frame, p, out.saliency);
 

@@ -49,6 +49,9 @@ struct BackgroundFrameCounts {
   int foreground = 0;           ///< step 3: candidates closer than the model (both sides when
                                 ///< heuristics are off)
   int farther = 0;              ///< step 3: candidates farther than the model (relearnt fast)
+  int receding = 0;             ///< step 3, warped frames: farther candidates on a surface that
+                                ///< stands in front of what is beside it (an object moving
+                                ///< away): accepted, not in `farther`
   int accepted = 0;             ///< step 5: foreground pixels in accepted components (salient)
   int noise = 0;                ///< step 5: foreground pixels in too small components
   int misclassified = 0;        ///< step 5: foreground pixels in too large or too thin (fill)

@@ -12,7 +12,9 @@
 // The steps, as numbered below and in the implementation (paper Section 4, in its order):
 //   1 initial motion detection      a valid pixel deviating from its model is a candidate
 //   2 camera vs object motion       odometry predicts the model's range from the new viewpoint
-//   3 closer / farther              closer halts learning, farther relearns fast
+//   3 closer / farther              closer halts learning, farther relearns fast (with
+//                                   motion compensation, a farther surface standing in front
+//                                   of what is beside it is an object moving away)
 //   4 overall scene motion          too many candidates: relearn the whole image
 //   5 connected components          filter candidate regions by size and shape
 //   6 model update                  per-pixel learning rates chosen by steps 1-5
