@@ -90,6 +90,10 @@ constexpr double kSceneRelearnRate = 1.0;   // step 4: the model restarts from t
 constexpr double kMaxComponentShare = 0.25;  // step 5: larger components are background
 constexpr double kMinFill = 0.15;           // step 5: sparser components are slivers
 constexpr int kMinAttachRows = 3;  // step 5: slivers attach only to objects this tall
+// Step 5, with motion compensation: a sliver pixel attaches through a neighbour whose range is
+// within this share of the nearer of the two (one surface); a thin post behind an object's edge,
+// where a warp misregisters it, does not.
+constexpr float kAttachRangeShare = 0.1f;
 constexpr double kFastRelearnRate = 0.5;    // step 5: misclassified regions
 // Motion compensation: a warped model misregisters depth edges by a fraction of a pixel, so
 // warped frames ask for components at least this tall and wide (the larger test applies).
@@ -518,8 +522,8 @@ class BackgroundAttentionImpl final : public BackgroundAttention {
   bool edge_match(int y, int x, float r, const KernelParams& p) const;
   void refresh_foreground_rows(Label foreground_label);
   int cut_slivers(const cv::Range& band);
-  int attach_slivers(const cv::Range& band);
-  void filter_components(BackgroundFrameCounts& counts);
+  int attach_slivers(const Frame& frame, const cv::Range& band);
+  void filter_components(const Frame& frame, BackgroundFrameCounts& counts);
   void mark_sized(int count, const cv::Range& band);
   bool sized(int component) const { return sized_[static_cast<std::size_t>(component)] != 0; }
   void update_and_score(const Frame& frame, const KernelParams& p, cv::Mat1f& saliency);
@@ -1134,7 +1138,7 @@ void BackgroundAttentionImpl::mark_sized(int count, const cv::Range&) {
 // runs are walked instead of a label image: the mask's nonzero pixels are exactly the pixels
 // labelled kForeground (classify and search_neighbourhood keep the two in step, and every
 // relabelling below takes the pixel out of the mask), so a run is a run of kForeground pixels.
-void BackgroundAttentionImpl::filter_components(BackgroundFrameCounts& counts) {
+void BackgroundAttentionImpl::filter_components(const Frame& frame, BackgroundFrameCounts& counts) {
   // Only the band of rows holding foreground is labelled (area, bounding box and fill do not
   // change); the band's mask is a view into the preallocated one, so nothing reallocates.
   const cv::Range band(first_foreground_row_, last_foreground_row_ + 1);
@@ -1187,7 +1191,7 @@ void BackgroundAttentionImpl::filter_components(BackgroundFrameCounts& counts) {
     counts.misclassified += l == kMisclassified ? length : 0;
   }
   if (slivers == 0) return;
-  const int attached = attach_slivers(band);
+  const int attached = attach_slivers(frame, band);
   counts.accepted += attached;
   counts.slivers_attached = attached;
   counts.slivers -= attached;
@@ -1200,21 +1204,28 @@ void BackgroundAttentionImpl::filter_components(BackgroundFrameCounts& counts) {
 }
 
 // Step 5: slivers 8-connected to an accepted component at least kMinAttachRows tall, directly
-// or through other slivers, are part of that object (a thin post on a robot, an arm's thin
-// gripper): accepted. Returns how
-// many. A flood fill over the sliver pixels of the band, seeded from the accepted components'
-// runs (the last labelling's): the sliver pixels touching a run are those of the three rows
-// around it, from one column before to one after.
-int BackgroundAttentionImpl::attach_slivers(const cv::Range& band) {
+// or through other slivers (with motion compensation, each step between pixels on one surface:
+// ranges within kAttachRangeShare), are part of that object (a thin post on a robot, an arm's
+// thin gripper): accepted. Returns how many. A flood fill over the sliver pixels of the band, seeded from the
+// pixels of the accepted components' runs (the last labelling's): the sliver pixels touching a
+// pixel are those of the three rows around it, from one column before to one after.
+int BackgroundAttentionImpl::attach_slivers(const Frame& frame, const cv::Range& band) {
   flood_.clear();
   int attached = 0;
-  const auto visit_rows = [&](int y, int x0, int x1) {  // columns [x0, x1] of rows y-1..y+1
+  const bool same_surface = config_.motion_compensation;
+  const auto range_at = [&](int y, int x) { return frame.range_m.ptr<float>(y)[x]; };
+  // Columns [x0, x1] of rows y-1..y+1, reached from a pixel at range `from`.
+  const auto visit_rows = [&](int y, int x0, int x1, float from) {
     x0 = std::max(0, x0);
     x1 = std::min(width_ - 1, x1);
     for (int yy = std::max(band.start, y - 1); yy <= std::min(band.end - 1, y + 1); ++yy) {
       const std::size_t o = static_cast<std::size_t>(yy) * width_;
       for (int xx = x0; xx <= x1; ++xx) {
         if (label_[o + xx] != kSliver) continue;
+        const float r = range_at(yy, xx);
+        if (same_surface && !(std::abs(r - from) <= kAttachRangeShare * std::min(r, from))) {
+          continue;
+        }
         label_[o + xx] = kAccepted;
         flood_.push_back(static_cast<int>(o + xx));
         ++attached;
@@ -1226,12 +1237,14 @@ int BackgroundAttentionImpl::attach_slivers(const cv::Range& band) {
     if (component_label_[c] != kAccepted || component_stats_[c].height < kMinAttachRows) {
       continue;
     }
-    visit_rows(band.start + run.row, run.begin - 1, run.end);
+    const int y = band.start + run.row;
+    for (int x = run.begin; x < run.end; ++x) visit_rows(y, x - 1, x + 1, range_at(y, x));
   }
   while (!flood_.empty()) {
     const int i = flood_.back();
     flood_.pop_back();
-    visit_rows(i / width_, i % width_ - 1, i % width_ + 1);
+    const int y = i / width_, x = i % width_;
+    visit_rows(y, x - 1, x + 1, range_at(y, x));
   }
   return attached;
 }
@@ -1360,7 +1373,7 @@ void BackgroundAttentionImpl::process_into(const Frame& frame, SaliencyMap& out)
     counts.accepted = 0;
     ++stats_.scene_motion_events;
   } else if (p.components && counts.foreground > 0) {
-    filter_components(counts);
+    filter_components(frame, counts);
   }
   update_and_score(frame, p, out.saliency);
 

@@ -312,6 +312,35 @@ TEST_F(Neighbourhood, ThinPostOnAnObjectIsAttached) {
   }
 }
 
+// With motion compensation, a sliver touching an accepted object at another range is another
+// surface (a thin post seen past the object's edge, behind it): it is cut like a table leg,
+// while one at the object's range (the mast of ThinPostOnAnObjectIsAttached) hangs on it.
+TEST_F(Neighbourhood, ThinPostBehindAnObjectIsNotAttachedWithMotionCompensation) {
+  for (const float post_m : {3.0f, 4.0f}) {
+    SCOPED_TRACE(post_m);
+    BackgroundModelConfig c;
+    c.motion_compensation = true;
+    auto a = make_background_attention(c);
+    for (int k = 0; k < 30; ++k) process(*a, scene(Pose::Identity(), {}), Pose::Identity());
+    cv::Mat1f r = scene(Pose::Identity(), {});
+    const cv::Rect body(200, 40, 20, 10), post(209, 32, 2, 8);
+    r(body).setTo(3.0f);
+    r(post).setTo(post_m);
+    const SaliencyMap s = process(*a, r, Pose::Identity());
+    const BackgroundFrameCounts& last = a->stats().last;
+    EXPECT_GT(mean_in(s.saliency, rect_mask(size(), body)), 0.99);
+    if (post_m == 3.0f) {
+      EXPECT_EQ(last.slivers_attached, 16);
+      EXPECT_GT(mean_in(s.saliency, rect_mask(size(), post)), 0.99);
+    } else {
+      EXPECT_EQ(last.slivers_attached, 0);
+      EXPECT_EQ(last.slivers, 16);
+      EXPECT_EQ(last.accepted, 200);
+      EXPECT_EQ(mean_in(s.saliency, rect_mask(size(), post)), 0.0);
+    }
+  }
+}
+
 // Step 6 for a noise component (2 x 2 pixels at 3 m, in front of the wall at 5.7 m there): its
 // mean learns at the default rate either way; its variance only with noise_teaches_variance.
 // After 30 warm-up frames the rate is a = 1/31 and d = 3 - mean ~ -2.7 m: the variance becomes
