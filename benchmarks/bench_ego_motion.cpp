@@ -61,10 +61,11 @@ void report_accuracy(const std::string& scene, odometry::EgoMotionMode mode, boo
     if (steps) {
       const odometry::RegistrationQuality& q = e.quality;
       std::printf(
-          "  step %2zu %-14s points %5zu inliers %5zu iter %2d sigma %.4f ratio %.4f | RPE mm "
-          "%7.2f deg %.4f\n",
+          "  step %2zu %-14s points %5zu inliers %5zu iter %2d sigma %.4f ratio %.4f residual "
+          "%.4f ref %.4f | RPE mm %7.2f deg %.4f\n",
           i, odometry::to_string(e.status), q.points, q.inliers, q.iterations, q.threshold_m,
-          q.constraint_ratio, err.translation_mm, err.rotation_deg);
+          q.constraint_ratio, q.residual_m, q.reference_residual_m, err.translation_mm,
+          err.rotation_deg);
     }
     if (i > 0 && f.odometry && data.frames[i - 1].odometry) {
       const bench::StepError err = bench::relative_pose_error(
@@ -80,9 +81,11 @@ void report_accuracy(const std::string& scene, odometry::EgoMotionMode mode, boo
                        orr = bench::summarise(odo_r_deg);
   std::printf(
       "%-22s %-6s steps %3zu rejected %zu | RPE mm mean %.2f rms %.2f max %.2f | deg mean "
-      "%.4f rms %.4f max %.4f | iter %.1f | odometry mm rms %.2f deg rms %.4f\n",
+      "%.4f rms %.4f max %.4f | iter %.1f | recovered %llu reseeds %llu | odometry mm rms %.2f deg "
+      "rms %.4f\n",
       scene.c_str(), odometry::to_string(mode), t.n, rejected, t.mean, t.rms, t.max, r.mean, r.rms,
-      r.max, it.mean, ot.rms, orr.rms);
+      r.max, it.mean, static_cast<unsigned long long>(estimator.stats().recovered),
+      static_cast<unsigned long long>(estimator.stats().reseeds), ot.rms, orr.rms);
 }
 
 // A sequence without poses (a replayed recording): what scan mode registers and the speed it

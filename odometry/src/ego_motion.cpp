@@ -98,6 +98,8 @@ const char* to_string(RegistrationStatus status) noexcept {
       return "degenerate";
     case RegistrationStatus::inconsistent:
       return "inconsistent";
+    case RegistrationStatus::reseeded:
+      return "reseeded";
   }
   return "?";
 }
@@ -128,6 +130,10 @@ ParamTable<EgoMotionConfig> EgoMotionConfig::params() {
            "smallest over largest eigenvalue of the information: below, degenerate"),
       real("max_residual_growth", &C::max_residual_growth, closed(1.0, 100.0),
            "mean residual over that of recent registrations: above, inconsistent"),
+      real("retry_residual_growth", &C::retry_residual_growth, closed(1.0, 100.0),
+           "mean residual over the recent one above which the retries are tried too"),
+      integer("reseed_after_rejections", &C::reseed_after_rejections, closed(0, 1000),
+              "consecutive rejections after which the map restarts from the frame (0: never)"),
   };
   return table;
 }
@@ -148,6 +154,8 @@ struct EgoMotionEstimator::State {
   double voxel_size_m = 0.0;
   Pose last_pose = Pose::Identity();
   Pose velocity = Pose::Identity();  ///< last_pose^-1 * the pose before, per frame
+  Pose last_accepted = Pose::Identity();  ///< the last registered pose
+  int rejections = 0;                     ///< consecutive rejected frames since it
   std::optional<Pose> last_prior;
   double model_sse = 0.0;  ///< adaptive threshold: sum of squared model errors
   std::uint64_t model_samples = 0;
@@ -388,7 +396,10 @@ EgoMotionEstimate EgoMotionEstimator::register_points(std::span<const Eigen::Vec
     ++counter;
     estimate.status = status;
     // The motion model coasts on the prediction; the map is left as it was.
-    if (!s.map.empty()) s.last_pose = prediction;
+    if (!s.map.empty()) {
+      s.last_pose = prediction;
+      ++s.rejections;
+    }
     s.last_prior = good_prior;
     return estimate;
   };
@@ -396,21 +407,38 @@ EgoMotionEstimate EgoMotionEstimator::register_points(std::span<const Eigen::Vec
     return reject(RegistrationStatus::too_few_points, stats_.too_few_points);
   }
 
-  const auto accept = [&](const Pose& pose, RegistrationStatus status) {
-    ++stats_.registered;
-    estimate.status = status;
-    estimate.pose = StampedPose{time_s, pose};
-    s.velocity = s.last_pose.inverse() * pose;
-    s.last_pose = pose;
-    s.last_prior = good_prior;
+  // Adds the frame's points to the map at `pose`.
+  const auto insert = [&](const Pose& pose) {
     s.moved.resize(kept.size());
     for (std::size_t i = 0; i < kept.size(); ++i) s.moved[i] = pose * kept[i];
     s.map.add(s.moved);
     s.map.remove_far(pose.translation(), kMapRadiusScales * s.scale_range_m);
+  };
+  const auto accept = [&](const Pose& pose, RegistrationStatus status) {
+    ++stats_.registered;
+    estimate.status = status;
+    estimate.pose = StampedPose{time_s, pose};
+    // The velocity per frame since the last registered pose (over the frames rejected since).
+    const Pose step = s.last_accepted.inverse() * pose;
+    if (s.rejections == 0) {
+      s.velocity = step;
+    } else {
+      const double frames = static_cast<double>(s.rejections + 1);
+      const Eigen::AngleAxisd rotation(step.rotation());
+      s.velocity = exp_update((Vector6d() << rotation.angle() / frames * rotation.axis(),
+                               step.translation() / frames)
+                                  .finished());
+    }
+    s.last_pose = pose;
+    s.last_accepted = pose;
+    s.rejections = 0;
+    s.last_prior = good_prior;
+    insert(pose);
     return estimate;
   };
   if (s.map.empty()) {
     s.last_pose = good_prior.value_or(Pose::Identity());
+    s.last_accepted = s.last_pose;
     return accept(s.last_pose, RegistrationStatus::first_frame);
   }
 
@@ -423,34 +451,95 @@ EgoMotionEstimate EgoMotionEstimator::register_points(std::span<const Eigen::Vec
           : std::max(c.min_threshold_voxels * voxel,
                      std::sqrt(s.model_sse / static_cast<double>(s.model_samples)));
   q.threshold_m = sigma;
-  const IcpResult icp = align(s.map, source, prediction, sigma, voxel, s.scale_range_m, c);
-  q.iterations = icp.iterations;
-  q.converged = icp.converged;
-  q.inliers = icp.inliers;
-  q.constraint_ratio = icp.constraint_ratio;
-  q.residual_m = icp.residual_m;
   q.reference_residual_m = s.residual_samples > 0 ? s.residual_ref : 0.0;
-  // A geometry that leaves a direction free is the cause whether or not ICP settled.
-  if (q.constraint_ratio < c.min_constraint_ratio) {
-    return reject(RegistrationStatus::degenerate, stats_.degenerate);
+  // The checks of one ICP solution: the status it earns (registered when it passes).
+  const auto judge = [&](const IcpResult& icp) {
+    // A geometry that leaves a direction free is the cause whether or not ICP settled.
+    if (icp.constraint_ratio < c.min_constraint_ratio) return RegistrationStatus::degenerate;
+    if (!icp.converged || static_cast<double>(icp.inliers) <
+                              c.min_inlier_share * static_cast<double>(source.size())) {
+      return RegistrationStatus::diverged;
+    }
+    // A solution that fits the map worse than registrations usually do has slid along a weakly
+    // constrained direction (or matched the wrong surfaces): its points would corrupt the map.
+    if (s.residual_samples >= kResidualWarmup &&
+        icp.residual_m > c.max_residual_growth * s.residual_ref) {
+      return RegistrationStatus::inconsistent;
+    }
+    return RegistrationStatus::registered;
+  };
+  const auto report = [&](const IcpResult& icp) {
+    q.iterations = icp.iterations;
+    q.converged = icp.converged;
+    q.inliers = icp.inliers;
+    q.constraint_ratio = icp.constraint_ratio;
+    q.residual_m = icp.residual_m;
+  };
+  IcpResult icp = align(s.map, source, prediction, sigma, voxel, s.scale_range_m, c);
+  RegistrationStatus status = judge(icp);
+  report(icp);
+  bool recovered = false;
+  const bool suspect = s.residual_samples >= kResidualWarmup &&
+                       icp.residual_m > c.retry_residual_growth * s.residual_ref;
+  if (status == RegistrationStatus::diverged || status == RegistrationStatus::inconsistent ||
+      (status == RegistrationStatus::registered && suspect)) {
+    // Finding the track again, or keeping it when the solution starts to slide: the
+    // constant-velocity prediction extrapolates the last step's rotation (a bump of the floor,
+    // a slid solution). Retry from the prediction without that rotation and from the last
+    // registered pose standing still, each first with a wider threshold (to reach the basin)
+    // then the usual one (so that the checks compare); the best-fitting solution that passes
+    // is taken.
+    Pose level = prediction;
+    level.linear() = s.last_accepted.linear();
+    for (const Pose& start : {level, s.last_accepted}) {
+      const IcpResult wide =
+          align(s.map, source, start, 2.0 * sigma, voxel, s.scale_range_m, c);
+      const IcpResult retry = align(s.map, source, wide.pose, sigma, voxel, s.scale_range_m, c);
+      if (judge(retry) != RegistrationStatus::registered) continue;
+      if (status != RegistrationStatus::registered || retry.residual_m < icp.residual_m) {
+        icp = retry;
+        status = RegistrationStatus::registered;
+        recovered = true;
+      }
+    }
+    if (recovered) {
+      report(icp);
+      ++stats_.recovered;
+    }
   }
-  if (!icp.converged ||
-      static_cast<double>(icp.inliers) < c.min_inlier_share * static_cast<double>(source.size())) {
-    return reject(RegistrationStatus::diverged, stats_.diverged);
+  if (status != RegistrationStatus::registered) {
+    std::uint64_t& counter = status == RegistrationStatus::degenerate ? stats_.degenerate
+                             : status == RegistrationStatus::diverged ? stats_.diverged
+                                                                      : stats_.inconsistent;
+    if (c.reseed_after_rejections == 0 || s.rejections + 1 < c.reseed_after_rejections) {
+      return reject(status, counter);
+    }
+    // Lost: the map restarts from this frame where the motion model puts it (the loop reads
+    // only the motion between consecutive frames, so the world may move), and the residual
+    // check learns again. The frame itself gets no pose.
+    ++counter;
+    ++stats_.reseeds;
+    estimate.status = RegistrationStatus::reseeded;
+    s.map = detail::VoxelMap(s.voxel_size_m, c.max_points_per_voxel);
+    s.residual_ref = 0.0;
+    s.residual_samples = 0;
+    s.last_pose = prediction;
+    s.last_accepted = prediction;
+    s.rejections = 0;
+    s.last_prior = good_prior;
+    insert(prediction);
+    return estimate;
   }
-  // A solution that fits the map worse than registrations usually do has slid along a weakly
-  // constrained direction (or matched the wrong surfaces): its points would corrupt the map.
-  if (s.residual_samples >= kResidualWarmup &&
-      icp.residual_m > c.max_residual_growth * s.residual_ref) {
-    return reject(RegistrationStatus::inconsistent, stats_.inconsistent);
-  }
-  s.residual_ref = s.residual_samples == 0
-                       ? icp.residual_m
-                       : (1.0 - kResidualSmoothing) * s.residual_ref + kResidualSmoothing * icp.residual_m;
+  s.residual_ref = s.residual_samples == 0 ? icp.residual_m
+                                           : (1.0 - kResidualSmoothing) * s.residual_ref +
+                                                 kResidualSmoothing * icp.residual_m;
   ++s.residual_samples;
-  const double error = model_error(prediction.inverse() * icp.pose, s.scale_range_m);
-  s.model_sse += error * error;
-  ++s.model_samples;
+  // A recovered frame's prediction was wrong by construction: it does not teach the threshold.
+  if (!recovered) {
+    const double error = model_error(prediction.inverse() * icp.pose, s.scale_range_m);
+    s.model_sse += error * error;
+    ++s.model_samples;
+  }
   return accept(icp.pose, RegistrationStatus::registered);
 }
 

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <limits>
 #include <random>
+#include <string>
 #include <vector>
 
 #include <Eigen/Geometry>
@@ -228,6 +229,52 @@ TEST(EgoMotion, AnEmptyFrameIsRejectedAndLeavesTheMapAlone) {
   const EgoMotionEstimate next = estimator.register_frame(render(room, kStart, 4));
   ASSERT_EQ(next.status, RegistrationStatus::registered);
   EXPECT_LT(step_error(Pose::Identity(), next.pose->world_from_sensor).mm, 3.0);
+}
+
+// A jump the motion model cannot follow (the sensor knocked to another viewpoint): the frames
+// after it are rejected until the map restarts from one of them, which still gets no pose;
+// from then on each frame's step is right again. Without the restart the track stays lost.
+TEST(EgoMotion, RestartsTheMapAfterRepeatedRejections) {
+  const World room = furnished_room();
+  const Pose step = motion(0.02, 0.0, 0.0, 0.2, 0.0, 0.0);
+  const Pose jump = motion(1.5, -0.5, 0.0, 35.0, 0.0, 0.0);
+  constexpr std::uint64_t kJump = 6, kFrames = 16;
+  for (const int reseed : {3, 0}) {
+    SCOPED_TRACE("reseed_after_rejections " + std::to_string(reseed));
+    EgoMotionConfig config = scan_config();
+    config.reseed_after_rejections = reseed;
+    EgoMotionEstimator estimator(config);
+    Pose truth = kStart;
+    std::optional<Pose> previous;
+    int rejected = 0, right_steps = 0;
+    for (std::uint64_t k = 0; k < kFrames; ++k) {
+      if (k == kJump) truth = truth * jump;
+      const EgoMotionEstimate e = estimator.register_frame(render(room, truth, 2 * k, 0.005));
+      if (k < kJump) {
+        ASSERT_TRUE(e.pose) << "frame " << k << ": " << to_string(e.status);
+      }
+      if (k == kJump) {
+        EXPECT_FALSE(e.pose) << "the jump itself is not trusted";
+      }
+      if (!e.pose) ++rejected;
+      if (k > kJump && e.pose && previous) {
+        const Error err = step_error(step, previous->inverse() * e.pose->world_from_sensor);
+        EXPECT_LT(err.mm, 5.0) << "frame " << k;
+        EXPECT_LT(err.deg, 0.05) << "frame " << k;
+        ++right_steps;
+      }
+      previous = e.pose ? std::optional<Pose>(e.pose->world_from_sensor) : std::nullopt;
+      truth = truth * step;
+    }
+    if (reseed > 0) {
+      EXPECT_EQ(rejected, reseed);  // the restart frame is the last without a pose
+      EXPECT_EQ(estimator.stats().reseeds, 1u);
+      EXPECT_EQ(right_steps, static_cast<int>(kFrames - kJump) - reseed - 1);
+    } else {
+      EXPECT_EQ(rejected, static_cast<int>(kFrames - kJump));
+      EXPECT_EQ(estimator.stats().reseeds, 0u);
+    }
+  }
 }
 
 TEST(EgoMotion, NonFinitePointsAreCountedAndDropped) {

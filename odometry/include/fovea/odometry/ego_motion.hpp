@@ -64,6 +64,12 @@ struct EgoMotionConfig {
   /// A registration whose mean point-to-plane residual exceeds this times that of the recent
   /// accepted ones is rejected as inconsistent (it slid along a weakly constrained direction).
   double max_residual_growth = 1.5;
+  /// A registration whose mean residual exceeds this times the recent one (but passes) is
+  /// retried from the other starts too and the best-fitting solution taken (1: every frame).
+  double retry_residual_growth = 1.0;
+  /// After this many consecutive rejected frames the map restarts from the current frame
+  /// (which still gets no pose); 0: never.
+  int reseed_after_rejections = 3;
 
   static ParamTable<EgoMotionConfig> params();
   void validate() const;
@@ -76,6 +82,7 @@ enum class RegistrationStatus : std::uint8_t {
   diverged = 3,        ///< not converged, or too few correspondences
   degenerate = 4,      ///< converged, but the geometry leaves a direction unconstrained
   inconsistent = 5,    ///< converged, but fits the map worse than recent registrations
+  reseeded = 6,        ///< rejected again: the map restarted from this frame (no pose)
 };
 const char* to_string(RegistrationStatus status) noexcept;
 
@@ -111,6 +118,8 @@ struct EgoMotionStats {
   std::uint64_t diverged = 0;
   std::uint64_t degenerate = 0;
   std::uint64_t inconsistent = 0;
+  std::uint64_t recovered = 0;  ///< registered from a retry (the prediction's was rejected or worse)
+  std::uint64_t reseeds = 0;    ///< map restarts after reseed_after_rejections rejections
   std::uint64_t invalid_priors = 0;  ///< priors that failed is_valid_pose(), ignored
 };
 
