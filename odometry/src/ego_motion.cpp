@@ -483,15 +483,19 @@ EgoMotionEstimate EgoMotionEstimator::register_points(std::span<const Eigen::Vec
                        icp.residual_m > c.retry_residual_growth * s.residual_ref;
   if (status == RegistrationStatus::diverged || status == RegistrationStatus::inconsistent ||
       (status == RegistrationStatus::registered && suspect)) {
-    // Finding the track again, or keeping it when the solution starts to slide: the
+    // Keeping the track when the solution starts to slide, or finding it again: the
     // constant-velocity prediction extrapolates the last step's rotation (a bump of the floor,
-    // a slid solution). Retry from the prediction without that rotation and from the last
-    // registered pose standing still, each first with a wider threshold (to reach the basin)
-    // then the usual one (so that the checks compare); the best-fitting solution that passes
-    // is taken.
+    // a slid solution). Retry from the prediction without that rotation and, after a rejection
+    // only, from the last registered pose standing still (a lower-residual standstill on a
+    // street that constrains the driving direction weakly must not win over a good frame),
+    // each first with a wider threshold (to reach the basin) then the usual one (so that the
+    // checks compare); the best-fitting solution that passes is taken.
     Pose level = prediction;
     level.linear() = s.last_accepted.linear();
-    for (const Pose& start : {level, s.last_accepted}) {
+    const bool lost = status != RegistrationStatus::registered;
+    const Pose starts[] = {level, s.last_accepted};
+    for (int i = 0; i < (lost ? 2 : 1); ++i) {
+      const Pose& start = starts[i];
       const IcpResult wide =
           align(s.map, source, start, 2.0 * sigma, voxel, s.scale_range_m, c);
       const IcpResult retry = align(s.map, source, wide.pose, sigma, voxel, s.scale_range_m, c);
