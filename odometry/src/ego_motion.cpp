@@ -44,6 +44,15 @@ Pose exp_update(const Vector6d& dx) {
   return pose;
 }
 
+// The nearest rigid motion: composing poses (ICP updates, predictions) lets rounding take the
+// rotation out of orthonormality, and consumers drop poses that fail is_valid_pose.
+Pose orthonormalized(const Pose& pose) {
+  Pose out = Pose::Identity();
+  out.linear() = Eigen::Quaterniond(pose.linear()).normalized().toRotationMatrix();
+  out.translation() = pose.translation();
+  return out;
+}
+
 // KISS-ICP's model error of a pose deviation: its translation plus the largest displacement its
 // rotation causes at max_range (Equation (4) of the paper).
 double model_error(const Pose& deviation, double max_range_m) {
@@ -391,6 +400,7 @@ EgoMotionEstimate EgoMotionEstimator::register_points(std::span<const Eigen::Vec
   Pose prediction = s.last_pose * s.velocity;
   if (good_prior && s.last_prior)
     prediction = s.last_pose * (s.last_prior->inverse() * *good_prior);
+  prediction = orthonormalized(prediction);
 
   const auto reject = [&](RegistrationStatus status, std::uint64_t& counter) {
     ++counter;
@@ -414,7 +424,8 @@ EgoMotionEstimate EgoMotionEstimator::register_points(std::span<const Eigen::Vec
     s.map.add(s.moved);
     s.map.remove_far(pose.translation(), kMapRadiusScales * s.scale_range_m);
   };
-  const auto accept = [&](const Pose& pose, RegistrationStatus status) {
+  const auto accept = [&](const Pose& solution, RegistrationStatus status) {
+    const Pose pose = orthonormalized(solution);
     ++stats_.registered;
     estimate.status = status;
     estimate.pose = StampedPose{time_s, pose};

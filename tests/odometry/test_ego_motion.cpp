@@ -168,6 +168,22 @@ TEST(EgoMotion, FollowsAConstantVelocitySequenceWithRangeNoise) {
   EXPECT_GT(estimator.map_points(), 0u);
 }
 
+// The loop checks every pose it is given (is_valid_pose, 1e-6): a long track of composed
+// poses must stay a rigid motion, not drift out of orthonormality and be dropped.
+TEST(EgoMotion, ALongTrackStaysARigidMotion) {
+  const World room = furnished_room();
+  const Pose forward = motion(0.02, 0.0, 0.0, 0.2, 0.0, 0.0);
+  const Pose back = motion(-0.02, 0.0, 0.0, -0.2, 0.0, 0.0);
+  EgoMotionEstimator estimator(scan_config());
+  Pose truth = kStart;
+  for (std::uint64_t k = 0; k < 120; ++k) {
+    const EgoMotionEstimate e = estimator.register_frame(render(room, truth, 2 * k, 0.005));
+    ASSERT_TRUE(e.pose) << "frame " << k << ": " << to_string(e.status);
+    ASSERT_TRUE(is_valid_pose(e.pose->world_from_sensor)) << "frame " << k;
+    truth = truth * ((k / 20) % 2 == 0 ? forward : back);
+  }
+}
+
 World scaled(World w, double k) {
   if (w.room) w.room = Box{w.room->lo * k, w.room->hi * k};
   for (Box& b : w.boxes) b = Box{b.lo * k, b.hi * k};
