@@ -113,19 +113,12 @@ void run_demo(const DemoOptions& o) {
     json.push_back(reports::to_json(evaluated.back().evaluation));
     results.push_back(evaluated.back().evaluation);
   }
-  const auto labelled = [](const std::vector<eval::SourceEvaluation>& all) {
-    std::vector<eval::SourceEvaluation> out;
-    for (const auto& e : all) {
-      if (e.has_truth) out.push_back(e);
-    }
-    return out;
-  };
   // Table 2 needs labels: the sources with ground truth are in it; when any source has none,
   // the label-free table (salient share, band, line density) shows every source.
   const bool any_unlabelled =
       std::any_of(results.begin(), results.end(), [](const auto& e) { return !e.has_truth; });
-  const std::vector<eval::SourceEvaluation> with_truth = labelled(results);
-  const std::string table = with_truth.empty() ? "" : reports::table2_markdown(with_truth);
+  const std::vector<eval::SourceEvaluation> labelled = with_truth(results);
+  const std::string table = labelled.empty() ? "" : reports::table2_markdown(labelled);
   const std::string label_free = any_unlabelled ? reports::unlabelled_markdown(results) : "";
   const std::string timing = reports::timing_markdown(results);
   // The paper's method beside the chosen one (unless that is the paper's), no figures.
@@ -137,7 +130,7 @@ void run_demo(const DemoOptions& o) {
     paper.live = nullptr;
     std::vector<eval::SourceEvaluation> paper_results;
     for (const auto& source : sources) paper_results.push_back(evaluate_one(source, paper).evaluation);
-    const std::vector<eval::SourceEvaluation> paper_with_truth = labelled(paper_results);
+    const std::vector<eval::SourceEvaluation> paper_with_truth = with_truth(paper_results);
     if (!paper_with_truth.empty()) paper_table = reports::table2_markdown(paper_with_truth);
     if (any_unlabelled) paper_label_free = reports::unlabelled_markdown(paper_results);
   }

@@ -63,14 +63,31 @@ void run_eval(const EvalCommandOptions& o) {
         unlabelled_frames_json(evaluated.evaluation.without_heuristics);
     results.push_back(std::move(evaluated.evaluation));
   }
-  std::cout << "\nTable 2 (attention " << options.config.attention.algorithm << ", planner "
-            << options.config.planner.algorithm << ", warm-up " << o.warmup
-            << " frames; mean (sd) over the sequence)\n\n"
-            << reports::table2_markdown(results) << "\nWithout labels\n\n"
-            << reports::unlabelled_markdown(results)
-            << "\nObject recall by direction along the line of sight (with heuristics)\n\n"
-            << reports::direction_markdown(results) << "\nStage times per frame\n\n"
-            << reports::timing_markdown(results);
+  // Table 2 and the recall by direction need labels: they list the sources with ground truth;
+  // the others are named once and scored by the label-free table, which lists every source.
+  const std::vector<eval::SourceEvaluation> labelled = with_truth(results);
+  std::string unlabelled_names;
+  for (const auto& e : results) {
+    if (!e.has_truth) unlabelled_names += (unlabelled_names.empty() ? "" : ", ") + e.name;
+  }
+  if (!labelled.empty()) {
+    std::cout << "\nTable 2 (attention " << options.config.attention.algorithm << ", planner "
+              << options.config.planner.algorithm << ", warm-up " << o.warmup
+              << " frames; mean (sd) over the sequence)\n\n"
+              << reports::table2_markdown(labelled);
+  }
+  if (!unlabelled_names.empty()) {
+    std::cout << "\nNo labels: " << unlabelled_names
+              << " (scored only by the label-free table below; attention "
+              << options.config.attention.algorithm << ", planner "
+              << options.config.planner.algorithm << ", warm-up " << o.warmup << " frames)\n";
+  }
+  std::cout << "\nWithout labels\n\n" << reports::unlabelled_markdown(results);
+  if (!labelled.empty()) {
+    std::cout << "\nObject recall by direction along the line of sight (with heuristics)\n\n"
+              << reports::direction_markdown(labelled);
+  }
+  std::cout << "\nStage times per frame\n\n" << reports::timing_markdown(results);
   if (!o.json.empty()) {
     write_text_file(o.json, json.dump(2));
     std::cout << "\nwrote " << o.json << "\n";

@@ -92,6 +92,14 @@ EvaluatedSource evaluate_one(const std::string& source, const EvaluateOptions& o
   return out;
 }
 
+std::vector<eval::SourceEvaluation> with_truth(const std::vector<eval::SourceEvaluation>& all) {
+  std::vector<eval::SourceEvaluation> out;
+  for (const auto& e : all) {
+    if (e.has_truth) out.push_back(e);
+  }
+  return out;
+}
+
 std::string paper_table2_markdown() {
   return "| Seq. | Obj.sal | Bckgr.sal | Fr.r.incr | Max | %w | %wo |\n"
          "|---|---|---|---|---|---|---|\n"

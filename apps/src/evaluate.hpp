@@ -36,6 +36,9 @@ struct EvaluatedSource {
 
 EvaluatedSource evaluate_one(const std::string& source, const EvaluateOptions& options);
 
+/// The sources that have ground truth, in order: Table 2 and the recall by direction need it.
+std::vector<eval::SourceEvaluation> with_truth(const std::vector<eval::SourceEvaluation>& all);
+
 /// The paper's Table 2, for the report and the console.
 std::string paper_table2_markdown();
 

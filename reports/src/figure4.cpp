@@ -48,8 +48,8 @@ void write_figure4(const std::filesystem::path& png, const Figure4Input& in,
   const cv::Mat3b u_rng =
       frame_panel(viz::colorize_range(u.range_m, u.valid, in.max_range_m), u, g);
 
-  // Saliency with the ground truth (green), the chosen region (cyan) and the line density
-  // (yellow profile on the right), as in Figure 4 (3).
+  // Saliency with the ground truth (green, when the frame has truth), the chosen region (cyan)
+  // and the line density (yellow profile on the right), as in Figure 4 (3).
   cv::Mat3b sal = frame_panel(viz::colorize_saliency(in.saliency.saliency), u, g);
   const int row_factor = sal.rows / std::max(1, u.height());
   for (const auto& region : in.regions) {
@@ -84,8 +84,11 @@ void write_figure4(const std::filesystem::path& png, const Figure4Input& in,
       {viz::label(read_plot(uniform_plot), "(1) uniform plan"),
        viz::label(u_int, "(2) uniform intensity, frame " + std::to_string(u.number)),
        viz::label(u_rng, "(2) uniform range")});
-  const cv::Mat3b middle = viz::hconcat_padded(
-      {viz::label(sal, "(3) saliency, truth (green), region (cyan), line density (yellow)")});
+  // The title names only what the panel draws: no truth outline on an unlabelled frame.
+  const std::string sal_title = std::string("(3) saliency, ") +
+                                (u.has_truth() ? "truth (green), " : "") +
+                                "region (cyan), line density (yellow)";
+  const cv::Mat3b middle = viz::hconcat_padded({viz::label(sal, sal_title)});
   const cv::Mat3b bottom = viz::hconcat_padded(
       {viz::label(read_plot(zoomed_plot), "(4) zoomed plan"),
        viz::label(z_int, "(5) zoomed intensity as scanned, frame " + std::to_string(z.number)),

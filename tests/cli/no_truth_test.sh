@@ -17,6 +17,9 @@ cp "$work/out" "$work/eval.txt"
 [[ -s "$work/fig/fig5_robot-crossing.png" ]] && pass "figure 5 written" || fail "no figure 5"
 [[ -s "$work/fig/fig4_robot-crossing.png" ]] && pass "figure 4 written" || fail "no figure 4"
 expect_ok "the label-free table has a measured salient share" bash -c "grep -E '^\| robot-crossing \| no \| 0\.[0-9]{3} \(' '$work/eval.txt'"
+expect_ok "eval: no Table 2 and no recall by direction of blanks, 'No labels' said once" bash -c "
+  ! grep -q 'Table 2' '$work/eval.txt' && ! grep -q 'recall by direction along' '$work/eval.txt' &&
+  [[ \$(grep -c '^No labels: robot-crossing ' '$work/eval.txt') == 1 ]]"
 expect_ok "JSON: no labelled scores, a label-free salient share and plan share, per frame too" python3 -c "
 import json, sys
 r = json.load(open('$work/r.json'))[0]
@@ -59,6 +62,13 @@ expect_ok "... Table 2 has the scene only, the label-free table both" bash -c "
   [[ \$(sed -n '/^## Table 2, fovea, method .motion./,/^## /p' \"\$md\" | grep -c '^| robot-crossing |') == 1 ]] &&
   sed -n '/^## Without labels, method .motion./,/^## /p' \"\$md\" | grep -q '^| robot-crossing | yes |' &&
   sed -n '/^## Without labels, method .motion./,/^## /p' \"\$md\" | grep -q '^| robot-crossing | no |'"
+expect_ok "eval of a scene and the sequence" "$fovea" eval 0 "$work/seq" --frames 12 --warmup 2
+cp "$work/out" "$work/mixed_eval.txt"
+expect_ok "... Table 2 and the recall by direction list the scene only, the label-free table both" bash -c "
+  [[ \$(sed -n '/^Table 2/,/^No labels/p' '$work/mixed_eval.txt' | grep -c '^| robot-crossing |') == 1 ]] &&
+  [[ \$(sed -n '/^Object recall by direction/,/^Stage times/p' '$work/mixed_eval.txt' | grep -c '^| robot-crossing |') == 1 ]] &&
+  sed -n '/^Without labels/,/^Object recall/p' '$work/mixed_eval.txt' | grep -q '^| robot-crossing | yes |' &&
+  sed -n '/^Without labels/,/^Object recall/p' '$work/mixed_eval.txt' | grep -q '^| robot-crossing | no |'"
 expect_error "demo: sources or --all-scenes, not both" 108 "excludes" "$fovea" demo 0 --all-scenes
 
 # Sweeps imported without labels or poses, straight into the demo.

@@ -70,7 +70,8 @@ struct Figure4Input {
 };
 
 /// Figure 4 as one PNG: (1) uniform plan, (2) uniform intensity and range, (3) saliency with
-/// ground-truth outline (green) and line density (yellow), (4) zoomed plan, (5) zoomed
+/// ground-truth outline (green, frames with truth only; the panel's title says which) and line
+/// density (yellow), (4) zoomed plan, (5) zoomed
 /// intensity and range as scanned (region of interest magnified). Intermediate plot PNGs are
 /// written next to it (suffixes _plan_uniform.png, _plan_zoomed.png).
 void write_figure4(const std::filesystem::path& png, const Figure4Input& input,
