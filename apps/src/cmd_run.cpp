@@ -232,6 +232,15 @@ void run_loop(const RunOptions& o) {
         static_cast<unsigned long long>(st.sent),
         static_cast<unsigned long long>(st.dropped_unsent),
         static_cast<unsigned long long>(st.dropped_slow_page));
+    // A short recording runs through in well under a second: say how to watch it.
+    if (st.sent == 0 && !o.realtime && !o.paused && o.hold_s == 0.0) {
+      std::fprintf(stderr,
+                   "fovea run: no page was connected while the %llu frames ran (%.2f s); to watch "
+                   "them add --paused (the page starts the loop), --realtime (%.3g frames/s) or "
+                   "--hold-s S\n",
+                   static_cast<unsigned long long>(receiver_ms.size()), loop_s,
+                   1.0 / g.frame_period_s());
+    }
   }
   std::fflush(stdout);
   // Keep serving (and answering controls and user input) until --hold-s has passed.

@@ -12,6 +12,10 @@ expect_ok "export" "$fovea" export robot-crossing "$work/seq" --frames 24 --widt
 rm -rf "$work/seq/mask"
 expect_ok "info: no ground truth" bash -c "'$fovea' info '$work/seq' | grep -q 'ground truth  0 of 24 frames'"
 expect_ok "run replays it" "$fovea" run "$work/seq" --quiet
+expect_ok "run --http on a short recording says how to watch it" bash -c "
+  '$fovea' run '$work/seq' --quiet --http 127.0.0.1:0 2>&1 | grep -q 'no page was connected while the 24 frames ran'"
+expect_ok "... and not when told to hold" bash -c "
+  ! '$fovea' run '$work/seq' --quiet --http 127.0.0.1:0 --hold-s 0.1 2>&1 | grep -q 'no page was connected'"
 expect_ok "eval --figures succeeds" "$fovea" eval "$work/seq" --frames 24 --warmup 4 --figures "$work/fig" --json "$work/r.json"
 cp "$work/out" "$work/eval.txt"
 [[ -s "$work/fig/fig5_robot-crossing.png" ]] && pass "figure 5 written" || fail "no figure 5"
