@@ -79,9 +79,13 @@ void run_import(ImportArgs a) {
               s.extent.el_min_deg, s.extent.el_max_deg, 100.0 * s.extent.azimuth_coverage(),
               s.extent.range_max_m, s.extent.has_intensity ? ", intensity" : "");
   if (s.laser_rows_found > 0)
-    std::printf("  lasers        %zu distinct rings in the first sweep\n", s.laser_rows_found);
+    std::printf("  lasers        %zu distinct rings in the first sweep%s\n", s.laser_rows_found,
+                s.rings_from_scan_order ? " (from the scan order: no ring field)" : "");
   else
     std::printf("  lasers        no distinct rings in the first sweep (only --rows even)\n");
+  if (s.sweeps_without_scan_rings > 0)
+    std::printf("  lasers        %zu sweeps whose scan order showed no rings (nearest row)\n",
+                s.sweeps_without_scan_rings);
   std::printf("  window        %g x %g deg centred at az %g el %g deg\n", p.fov_h_deg, p.fov_v_deg,
               p.az_center_deg, p.el_center_deg);
   std::printf("  image         %d x %d (%.3f deg per column, %s rows), range unit %g m, max range %g m\n",

@@ -60,10 +60,15 @@ ImportSummary import_folder(const fs::path& source, const fs::path& destination,
   // Pass 1: every sweep parses, all share the first one's layout; measure the data.
   std::vector<double> laser_rows;
   std::vector<int> ring_rows;
+  // Without a ring field, the lasers of the first sweep's scan order (when it shows them) are
+  // every sweep's rings.
+  std::vector<double> scan_rings;
   for (std::size_t k = 0; k < s.sweeps; ++k) {
-    const SweepFile f = read_sweep(folder.files[k]);
+    SweepFile f = read_sweep(folder.files[k]);
     if (k == 0) {
       s.layout = f.layout;
+      scan_rings = find_scan_order_rings(f.sweep).elevation_deg;
+      s.rings_from_scan_order = assign_scan_order_rings(f.sweep, scan_rings);
       laser_rows = find_laser_rows(f.sweep);
       ring_rows = find_ring_rows(f.sweep, laser_rows);
     } else if (!same_layout(f.layout, s.layout)) {
@@ -100,7 +105,9 @@ ImportSummary import_folder(const fs::path& source, const fs::path& destination,
   so.intensity_bits = o.intensity_bits;
   SweepSequenceWriter writer(destination, projector, so);
   for (std::size_t k = 0; k < s.sweeps; ++k) {
-    const SweepFile f = read_sweep(folder.files[k]);
+    SweepFile f = read_sweep(folder.files[k]);
+    if (s.rings_from_scan_order && !assign_scan_order_rings(f.sweep, scan_rings))
+      ++s.sweeps_without_scan_rings;  // its points go to the row nearest their elevation
     std::optional<StampedPose> pose;
     if (poses) {
       pose = poses->poses[k];

@@ -205,6 +205,95 @@ std::vector<double> rows_from_ring_field(const Sweep& sweep) {
 
 }  // namespace
 
+ScanOrderRings find_scan_order_rings(const Sweep& sweep) {
+  if (sweep.has_ring()) return {};
+  // The azimuth unwrapped along the points: each full turn since the first point is the next
+  // laser (a sweep cut at some azimuth, as KITTI's at the camera, starts every laser there).
+  // Dummy points at the origin have no azimuth and join the turn they are in.
+  std::vector<double> turn_of(sweep.points.size(), -1.0);
+  double previous = std::numeric_limits<double>::quiet_NaN(), turned = 0.0;
+  std::size_t steps = 0;
+  for (std::size_t i = 0; i < sweep.points.size(); ++i) {
+    const Eigen::Vector3d p = sweep.points[i].cast<double>();
+    if (!p.allFinite() || p.norm() <= 0.0) continue;
+    const double az = deg(std::atan2(p.y(), p.x()));
+    if (!std::isnan(previous)) {
+      turned += std::remainder(az - previous, 360.0);
+      ++steps;
+    }
+    previous = az;
+    turn_of[i] = turned;
+  }
+  const double direction = turned < 0.0 ? -1.0 : 1.0;
+  // A turn is complete half a step before 360 deg: the next laser's first point is at the
+  // first one's azimuth, up to rounding.
+  const double half_step = steps > 0 ? 0.5 * std::abs(turned) / static_cast<double>(steps) : 0.0;
+  const double turns = std::floor((std::abs(turned) + half_step) / 360.0) + 1.0;
+  if (turns < 4.0 || turns > 1024.0) return {};
+  const std::size_t n = static_cast<std::size_t>(turns);
+  ScanOrderRings rings;
+  std::vector<std::vector<double>> elevations(n);
+  std::size_t current = 0;
+  for (std::size_t i = 0; i < sweep.points.size(); ++i) {
+    const Eigen::Vector3d p = sweep.points[i].cast<double>();
+    if (p.allFinite() && p.norm() > 0.0) {
+      const double t = std::max(0.0, direction * turn_of[i] + half_step) / 360.0;
+      const std::size_t k = std::min(n - 1, static_cast<std::size_t>(t));
+      // A laser's turn is one run of points: a point back in an earlier turn (azimuth jitter at
+      // the cut) stays in the current one.
+      current = std::max(current, k);
+      elevations[current].push_back(deg(std::atan2(p.z(), std::hypot(p.x(), p.y()))));
+    }
+    if (rings.first_point.size() < current + 1) {
+      while (rings.first_point.size() < current + 1) rings.first_point.push_back(i);
+    }
+  }
+  // Every turn holds a good share of the typical one's points (no laser is a handful of
+  // points: those are jitter, or a cloud in another order).
+  std::vector<std::size_t> counts;
+  for (const auto& e : elevations) counts.push_back(e.size());
+  std::vector<std::size_t> sorted = counts;
+  std::nth_element(sorted.begin(), sorted.begin() + n / 2, sorted.end());
+  for (std::size_t c : counts)
+    if (c < sorted[n / 2] / 4 || c == 0) return {};
+  for (std::vector<double>& e : elevations) {
+    std::nth_element(e.begin(), e.begin() + e.size() / 2, e.end());
+    rings.elevation_deg.push_back(e[e.size() / 2]);
+  }
+  // Lasers come in elevation order; a cloud in any other order has turns but no such medians.
+  // A step back of under half the mean spacing is allowed: a laser mounted off the origin
+  // looks higher or lower with range, so close lasers' medians may swap.
+  const double mean_step = (rings.elevation_deg[n - 1] - rings.elevation_deg[0]) / (n - 1);
+  if (mean_step == 0.0) return {};
+  for (std::size_t k = 1; k < n; ++k) {
+    const double step = rings.elevation_deg[k] - rings.elevation_deg[k - 1];
+    if (step / mean_step < -0.5) return {};
+  }
+  return rings;
+}
+
+bool assign_scan_order_rings(Sweep& sweep, const std::vector<double>& ring_elevation_deg) {
+  if (ring_elevation_deg.empty() || ring_elevation_deg.size() > 65536) return false;
+  const ScanOrderRings rings = find_scan_order_rings(sweep);
+  if (rings.empty()) return false;
+  sweep.ring.assign(sweep.points.size(), 0);
+  for (std::size_t k = 0; k < rings.first_point.size(); ++k) {
+    std::size_t best = 0;
+    for (std::size_t r = 1; r < ring_elevation_deg.size(); ++r)
+      if (std::abs(ring_elevation_deg[r] - rings.elevation_deg[k]) <
+          std::abs(ring_elevation_deg[best] - rings.elevation_deg[k]))
+        best = r;
+    const std::size_t end =
+        k + 1 < rings.first_point.size() ? rings.first_point[k + 1] : sweep.points.size();
+    // Points before the first run (dummies at the origin) join it.
+    const std::size_t begin = k == 0 ? 0 : rings.first_point[k];
+    std::fill(sweep.ring.begin() + static_cast<std::ptrdiff_t>(begin),
+              sweep.ring.begin() + static_cast<std::ptrdiff_t>(end),
+              static_cast<std::uint16_t>(best));
+  }
+  return true;
+}
+
 std::vector<int> find_ring_rows(const Sweep& sweep, const std::vector<double>& rows_deg) {
   if (!sweep.has_ring() || rows_deg.empty()) return {};
   const std::vector<double> medians = ring_medians(sweep);

@@ -186,6 +186,72 @@ TEST(Projection, LaserRingsAreFoundAtTheirElevations) {
   EXPECT_TRUE(cloud::find_laser_rows(sweep_of(spread)).empty());
 }
 
+// Lasers mounted off the origin, as on an HDL-64E: a laser's points look higher the nearer they
+// are (by up to several spacings), so the elevation histogram shows no rings; the points come
+// laser by laser, one turn each, starting at 10 deg (KITTI's sweeps start at the camera).
+std::vector<TestPoint> off_origin_sweep(const std::vector<double>& lasers) {
+  std::vector<TestPoint> pts;
+  for (double e : lasers)
+    for (int k = 0; k < 720; ++k) {
+      const double r = 3.0 + (k * 7) % 28;
+      pts.push_back(at(std::remainder(10.25 + 0.5 * k, 360.0), e + 0.1 / r * 180.0 / M_PI, r));
+    }
+  return pts;
+}
+
+TEST(Projection, ScanOrderRingsAreTheTurnsOfTheAzimuth) {
+  const std::vector<double> lasers = {2.0, 1.7, 1.4, 1.1, 0.8, 0.5, 0.2, -0.1, -0.5, -1.0};
+  cloud::Sweep s = sweep_of(off_origin_sweep(lasers));
+  const std::vector<double> histogram_rows = cloud::find_laser_rows(s);
+  EXPECT_NE(histogram_rows.size(), lasers.size());  // the histogram cannot tell them apart
+  const cloud::ScanOrderRings rings = cloud::find_scan_order_rings(s);
+  ASSERT_EQ(rings.first_point.size(), lasers.size());
+  for (std::size_t k = 0; k < lasers.size(); ++k) EXPECT_EQ(rings.first_point[k], 720 * k) << k;
+  ASSERT_TRUE(cloud::assign_scan_order_rings(s, rings.elevation_deg));
+  ASSERT_EQ(s.ring.size(), s.points.size());
+  for (std::size_t i = 0; i < s.points.size(); ++i) ASSERT_EQ(s.ring[i], i / 720) << i;
+  const std::vector<double> rows = cloud::find_laser_rows(s);  // now from the ring field
+  ASSERT_EQ(rows.size(), lasers.size());
+  // Each row is its laser's median elevation: the laser's own, plus the median near-return lift.
+  for (std::size_t k = 0; k < lasers.size(); ++k)
+    EXPECT_NEAR(rows[k] - rows[0], lasers[k] - lasers[0], 1e-3) << k;
+  // A ring field already there is the sweep's own: nothing is found or assigned.
+  EXPECT_TRUE(cloud::find_scan_order_rings(s).empty());
+  EXPECT_FALSE(cloud::assign_scan_order_rings(s, rings.elevation_deg));
+}
+
+TEST(Projection, ALaterSweepKeepsTheFirstSweepsRingsByElevation) {
+  const std::vector<double> lasers = {2.0, 1.0, 0.0, -1.0, -2.0, -3.5, -5.0, -7.0};
+  const cloud::Sweep first = sweep_of(ring_sweep(lasers, 0.5, 20.0));
+  const cloud::ScanOrderRings rings = cloud::find_scan_order_rings(first);
+  ASSERT_EQ(rings.elevation_deg.size(), lasers.size());
+  for (std::size_t i = 0; i < lasers.size(); ++i)
+    EXPECT_NEAR(rings.elevation_deg[i], lasers[i], 1e-3) << i;
+  // The next sweep lacks the top laser (no returns from it): its runs are one fewer, and each
+  // keeps the first sweep's index for its elevation.
+  cloud::Sweep later = sweep_of(ring_sweep({1.0, 0.0, -1.0, -2.0, -3.5, -5.0, -7.0}, 0.5, 20.0));
+  ASSERT_TRUE(cloud::assign_scan_order_rings(later, rings.elevation_deg));
+  EXPECT_EQ(later.ring.front(), 1);
+  EXPECT_EQ(later.ring.back(), 7);
+}
+
+TEST(Projection, NoScanOrderRingsInCloudsOfAnotherOrder) {
+  const std::vector<double> lasers = {2.0, 1.0, 0.0, -1.0, -2.0, -3.5, -5.0, -7.0};
+  // Column by column (every laser at one azimuth, then the next): no wraps to speak of.
+  std::vector<TestPoint> by_column;
+  for (int k = 0; k < 720; ++k)
+    for (double e : lasers) by_column.push_back(at(-180.0 + (k + 0.5) * 0.5, e, 20.0));
+  EXPECT_TRUE(cloud::find_scan_order_rings(sweep_of(by_column)).empty());
+  // Turns in no elevation order (a cloud merged from several sweeps or sensors).
+  EXPECT_TRUE(cloud::find_scan_order_rings(
+                  sweep_of(ring_sweep({2.0, -3.5, 1.0, -7.0, 0.0, -1.0}, 0.5, 20.0)))
+                  .empty());
+  // Short runs: points that jump back and forth across the rear.
+  std::vector<TestPoint> jitter;
+  for (int k = 0; k < 400; ++k) jitter.push_back(at(k % 2 == 0 ? 179.9 : -179.9, -k * 0.01, 10.0));
+  EXPECT_TRUE(cloud::find_scan_order_rings(sweep_of(jitter)).empty());
+}
+
 TEST(Projection, DefaultsAreDerivedFromTheData) {
   const std::vector<double> lasers = {2.0, 1.0, 0.0, -1.0, -2.0, -4.0, -6.0, -8.0};
   std::vector<TestPoint> pts = ring_sweep(lasers, 0.25, 30.0);

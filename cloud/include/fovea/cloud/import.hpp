@@ -36,6 +36,10 @@ struct ImportSummary {
   std::filesystem::path first_padded;
   ProjectionConfig projection;
   std::size_t laser_rows_found = 0;  ///< distinct lasers find_laser_rows() saw in sweep 0
+  /// No ring field, but sweep 0's scan order showed its lasers (find_scan_order_rings): every
+  /// sweep's rings come from its scan order, except these, whose order did not show them.
+  bool rings_from_scan_order = false;
+  std::size_t sweeps_without_scan_rings = 0;
   double frame_rate_hz = 0.0;
   std::string frame_rate_source;     ///< "--frame-rate", the timestamps file, the poses file
   bool poses = false;

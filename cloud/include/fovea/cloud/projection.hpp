@@ -104,7 +104,8 @@ ProjectionConfig derive_projection(const DataExtent& extent, const ProjectionReq
                                    const std::vector<int>& ring_rows = {});
 
 /// Elevations (degrees, top first) of the distinct lasers of a spinning lidar: with a ring
-/// field, each ring's median elevation; otherwise the peaks of the points' elevation histogram.
+/// field (read, or from the scan order: assign_scan_order_rings), each ring's median elevation;
+/// otherwise the peaks of the points' elevation histogram.
 /// Empty when the sweep shows no clear rings (then evenly spaced rows are the only choice).
 std::vector<double> find_laser_rows(const Sweep& sweep);
 
@@ -112,6 +113,26 @@ std::vector<double> find_laser_rows(const Sweep& sweep);
 /// index (its median elevation's nearest row; -1 for indices absent from the sweep). Empty
 /// without a ring field.
 std::vector<int> find_ring_rows(const Sweep& sweep, const std::vector<double>& rows_deg);
+
+/// The lasers of a sweep without a ring field whose points come laser by laser, one turn each
+/// (the order of KITTI's Velodyne files and of many drivers' exports): the azimuth unwrapped
+/// along the points, each full turn since the first point is the next laser (a sweep cut at
+/// some azimuth starts every laser there). `elevation_deg` is each laser's median elevation, in
+/// scan order. Empty unless the order shows it: 4 .. 1024 turns, each holding at least a
+/// quarter of the typical turn's points, and the medians monotonic in scan order up to steps
+/// back of half the mean spacing (so a cloud in another order is not taken for one).
+struct ScanOrderRings {
+  std::vector<std::size_t> first_point;  ///< index of each laser's first point; ascending
+  std::vector<double> elevation_deg;
+  bool empty() const noexcept { return first_point.empty(); }
+};
+ScanOrderRings find_scan_order_rings(const Sweep& sweep);
+
+/// Gives a sweep without a ring field the ring field its scan order shows: each run of
+/// find_scan_order_rings() takes the index of the nearest of `ring_elevation_deg` (the first
+/// sweep's runs, so a later sweep with a run more or fewer keeps the same rings). False, and
+/// the sweep unchanged, when it has a ring field or its order shows no rings.
+bool assign_scan_order_rings(Sweep& sweep, const std::vector<double>& ring_elevation_deg);
 
 /// Counts of one projected sweep.
 struct ProjectionStats {
