@@ -7,7 +7,8 @@ set(fovea_modules core odometry io cloud sensor replay receiver viz attention pl
 set(fovea_test_fixtures_io nlohmann_json::nlohmann_json)  # writes malformed sequence.json files
 set(fovea_test_fixtures_replay fovea::io)  # records the sequences it replays
 set(fovea_test_fixtures_attention fovea::sensor fovea::receiver)
-set(fovea_test_fixtures_loop fovea::eval)  # the improvement tests score runs with the metrics
+# The improvement tests score runs with the metrics; the source tests record a sequence.
+set(fovea_test_fixtures_loop fovea::eval fovea::io)
 # tests/apps drive the fovea binary and read what it writes.
 set(fovea_test_fixtures_apps fovea::io nlohmann_json::nlohmann_json)
 foreach(m ${fovea_modules} apps)

@@ -1,5 +1,6 @@
 #include "fovea/loop/source.hpp"
 
+#include <algorithm>
 #include <filesystem>
 
 #include "fovea/core/errors.hpp"
@@ -21,6 +22,10 @@ SourceSpec resolve_source(const std::string& scene_or_folder) {
     spec.noise.range_sigma_m = 0.0;
     spec.noise.dropout_probability = 0.0;
     spec.noise.mixed_pixels = false;
+    // The recording's own range limit, as its field and frame rate: the simulated scanner's
+    // 20 m would cut a street at 20 m, and the static structure crossing that limit as the
+    // sensor drives on came out salient.
+    spec.noise.max_range_m = std::min(spec.world->info().max_range_m, 1000.0);  // its valid range
     spec.odometry.translation_sigma_m = 0.0;
     spec.odometry.rotation_sigma_deg = 0.0;
     return spec;

@@ -1,6 +1,8 @@
 #include <gtest/gtest.h>
 
+#include "../io/sequence_fixtures.hpp"
 #include "fovea/core/errors.hpp"
+#include "fovea/io/range_sequence.hpp"
 #include "fovea/eval/evaluation.hpp"
 #include "fovea/eval/runner.hpp"
 #include "fovea/loop/source.hpp"
@@ -65,6 +67,38 @@ TEST_P(LoopOnScene, ZoomedFramesAreScannedWithThePlansOfEarlierUniformFrames) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Depths, LoopOnScene, ::testing::Values(0, 1));
+
+// A recording is scanned to its own range limit, not the simulated scanner's 20 m: a wall at
+// 40 m in a recording that reaches 60 m comes back.
+TEST(ResolveSource, AReplayKeepsTheRecordingsRangeLimit) {
+  test::TempDir dir;
+  io::SequenceMeta meta;
+  meta.name = "far-wall";
+  meta.width = 40;
+  meta.height = 20;
+  meta.frame_rate_hz = 10.0;
+  meta.range_unit_m = 0.002;
+  meta.max_range_m = 60.0;
+  meta.fov_h_deg = 40.0;
+  meta.fov_v_deg = 20.0;
+  {
+    io::RangeSequenceWriter writer(dir / "far-wall", meta, false);
+    for (int k = 0; k < 2; ++k) {
+      io::SequenceFrame f;
+      f.range_m = cv::Mat1f(meta.height, meta.width, 40.0f);
+      f.intensity = cv::Mat1f(meta.height, meta.width, 0.5f);
+      writer.write(f);
+    }
+    writer.finish();
+  }
+  const SourceSpec spec = resolve_source((dir / "far-wall").string());
+  EXPECT_DOUBLE_EQ(spec.noise.max_range_m, 60.0);
+  FoveationLoop fl(make_source(spec), LoopConfig{});
+  const StepResult step = fl.step();
+  ASSERT_GT(step.frame.valid.total(), 0u);
+  EXPECT_GT(cv::countNonZero(step.frame.valid), static_cast<int>(step.frame.valid.total() * 9 / 10));
+  EXPECT_NEAR(step.frame.range_m(10, 225), 40.0, 0.01);
+}
 
 TEST(EndToEnd, ZoomedFramesPutMostLinesOnTheObject) {
   const SourceSpec spec = resolve_source("robot-crossing");
