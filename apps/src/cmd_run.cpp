@@ -76,6 +76,7 @@ struct LiveView {
 void run_loop(const RunOptions& o) {
   const loop::LoopConfig config = loop_config(o.loop);
   const loop::SourceSpec spec = loop::resolve_source(o.source);
+  warn_if_motion_unknown(spec, config);
   loop::FoveationLoop fl(loop::make_source(spec), config);
   const ScanGeometry& g = fl.geometry();
   const std::uint64_t frames = o.frames > 0 ? o.frames : spec.world->info().frames;

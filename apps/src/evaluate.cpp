@@ -15,12 +15,14 @@
 #include "fovea/sensor/scenes.hpp"
 
 #include "fovea/reports/reports.hpp"
+#include "options.hpp"
 #include "render.hpp"
 
 namespace fovea::app {
 
 EvaluatedSource evaluate_one(const std::string& source, const EvaluateOptions& options) {
   loop::SourceSpec spec = loop::resolve_source(source);
+  warn_if_motion_unknown(spec, options.config);
   if (options.flyback_s) {
     spec.scanner.flyback_s = *options.flyback_s;
     spec.scanner.validate();

@@ -5,6 +5,8 @@
 #include <cstdlib>
 #include <sstream>
 
+#include <spdlog/spdlog.h>
+
 #include "fovea/core/errors.hpp"
 #include "fovea/runtime/user_input.hpp"
 
@@ -152,6 +154,17 @@ std::vector<std::uint64_t> parse_frame_list(const std::string& text) {
   }
   if (frames.empty()) throw CLI::ValidationError("--frames", "no frame numbers given");
   return frames;
+}
+
+bool warn_if_motion_unknown(const loop::SourceSpec& spec, const loop::LoopConfig& config) {
+  const sensor::WorldInfo& info = spec.world->info();
+  if (!info.camera_moving || config.ego_motion.mode != odometry::EgoMotionMode::off ||
+      spec.world->true_pose(0.0, 0).has_value())
+    return false;
+  spdlog::warn("{}: the sensor moves but the source reports no pose, so the background model "
+               "takes it as still; --ego-motion auto estimates its motion from the scans",
+               spec.name);
+  return true;
 }
 
 }  // namespace fovea::app

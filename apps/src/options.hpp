@@ -10,6 +10,7 @@
 #include <CLI/CLI.hpp>
 
 #include "fovea/loop/foveation_loop.hpp"
+#include "fovea/loop/source.hpp"
 
 namespace fovea::app {
 
@@ -49,6 +50,11 @@ void add_loop_options(CLI::App* command, LoopOptions& options);
 /// --set applied in order, then --no-heuristics (throws ConfigError naming the bad field,
 /// CLI::ValidationError for a --set that is not NAME=VALUE or names no parameter).
 loop::LoopConfig loop_config(const LoopOptions& options);
+
+/// A source whose camera moves but that reports no pose, run with --ego-motion off: the model
+/// then takes the sensor as still, which a new user would not guess. Warns (stderr) and names
+/// --ego-motion auto; returns whether it warned.
+bool warn_if_motion_unknown(const loop::SourceSpec& spec, const loop::LoopConfig& config);
 
 /// Writes `value` (anything with operator<<, e.g. nlohmann::json) and a newline to `path`;
 /// throws std::runtime_error naming the file when it cannot be written.
