@@ -984,10 +984,14 @@ void BackgroundAttentionImpl::refresh_foreground_rows(Label foreground_label) {
 // towards the far surface, so the near one is "closer" again a frame later). A candidate is
 // background when its range matches (|r - mean_k| < odometry_tolerance_m + match_sigmas
 // sigma_k, as step 2 explains a pixel by its own model) the model of a pixel k in its row
-// within kEdgeMatchCols columns. Along the row only: columns are about four times finer than
-// rows, so yaw moves edges furthest in pixels, and matching the rows above and below also
-// explained the parts of objects that stand against a surface at their own range one row
-// away (a robot's foot and the floor a row nearer, an arm turning beside its base).
+// within kEdgeMatchCols columns. Pitch moves horizontal edges across a row boundary: a candidate
+// also matches the models of the rows above and below (within those columns: pitch and roll)
+// when no candidate of its own side (closer or farther) is directly above or below it, and it
+// was neither matched nor accepted on the previous frame. Isolated: an object's foot and the
+// floor a row nearer, or an arm beside its base, have candidates of their side above them; a
+// one-row shelf shifted by a row leaves a closer row over a farther one, which both match.
+// Not twice: a surface that moved by a row and stays (an object learnt at rest that starts to
+// move) is an object on the next frame.
 // Its model is held (rate 0): it saw a neighbour's surface, not its own, so it neither halts as
 // an object nor relearns towards the other surface; each pixel's model keeps the surface it
 // sees when the mount is at rest (learning at the default rate instead blends the two surfaces
@@ -1001,8 +1005,9 @@ void BackgroundAttentionImpl::refresh_foreground_rows(Label foreground_label) {
 // now: the core of a tracked object keeps its edges. A sliver along a depth edge has no such
 // core, so its matching pixels go however long it was accepted.
 //
-// Cost: only candidates are tested, 2 kEdgeMatchCols + 1 comparisons each, and the matched
-// closer ones 3 (2 kEdgeMatchCols + 1) more for the core; nothing is allocated.
+// Cost: only candidates are tested, 2 kEdgeMatchCols + 1 comparisons each (3 times that when
+// tested across rows), and the matched closer ones 3 (2 kEdgeMatchCols + 1) more for the core;
+// nothing is allocated.
 bool BackgroundAttentionImpl::edge_match(int y, int x, float r, const KernelParams& p) const {
   const std::size_t o = static_cast<std::size_t>(y) * width_;
   const float* m = model_.data() + o;
@@ -1031,6 +1036,13 @@ void BackgroundAttentionImpl::match_edges(const Frame& frame, const KernelParams
   };
   // Matching: kEdgeMatch marks the matched candidates; closer ones stay in the mask for now, so
   // that the core test below sees every candidate as this frame's classification left it.
+  // A candidate of the same side (closer: in the mask; farther: labelled so, or matched and out
+  // of the mask) at row yy, column x.
+  const auto same_side = [&](int yy, int x, bool closer) {
+    const bool in_mask = foreground_mask_.ptr<std::uint8_t>(yy)[x] != 0;
+    const Label l = label_[static_cast<std::size_t>(yy) * width_ + static_cast<std::size_t>(x)];
+    return closer ? in_mask : (l == kFarther) | ((l == kEdgeMatch) & !in_mask);
+  };
   int matched_farther = 0;
   for (int y = 0; y < height_; ++y) {
     if (!row_moving_[static_cast<std::size_t>(y)]) continue;
@@ -1039,7 +1051,19 @@ void BackgroundAttentionImpl::match_edges(const Frame& frame, const KernelParams
     Label* label = label_.data() + o;
     for (int x = detail::next_either(label, 0, width_, foreground_label, kFarther); x < width_;
          x = detail::next_either(label, x + 1, width_, foreground_label, kFarther)) {
-      const bool match = edge_match(y, x, range[x], p);
+      bool match = edge_match(y, x, range[x], p);
+      // Across a row boundary (pitch): a candidate with no candidate of its own side directly
+      // above or below it, neither matched nor accepted on the previous frame, against the
+      // models of the rows above and below.
+      const Label before = previous_label_[o + static_cast<std::size_t>(x)];
+      if (!match && before != kEdgeMatch && before != kAccepted) {
+        const bool closer = label[x] != kFarther;
+        const bool above = y > 0, below = y + 1 < height_;
+        const bool isolated =
+            !(above && same_side(y - 1, x, closer)) && !(below && same_side(y + 1, x, closer));
+        match = isolated && ((above && edge_match(y - 1, x, range[x], p)) ||
+                             (below && edge_match(y + 1, x, range[x], p)));
+      }
       if (!match) continue;
       matched_farther += label[x] == kFarther;
       label[x] = kEdgeMatch;

@@ -146,5 +146,70 @@ TEST_F(EdgeMatch, EvenRowStepsDoNotExplainAnObjectOnThem) {
   EXPECT_GE(found, 13 * 120 * 3 / 4);
 }
 
+// Pitch: a mount that vibrates about its pitch axis moves every horizontal depth edge across a
+// row boundary (rows are about 4 times coarser than columns). Here every odd frame sees the
+// scene one row up or down (drawn at random), every even frame at rest: the top and bottom
+// edges of the table, and a shelf only one row thick, whose shift leaves a closer row and a
+// farther row one above the other. Matched across the row, less than a tenth of what
+// "background" marks is salient, on the shelf too.
+TEST_F(EdgeMatch, EdgesMovedAcrossARowAreNotSalient) {
+  auto compensated = make(true);
+  auto plain = make(false);
+  const cv::Rect shelf(60, 30, 100, 1);
+  std::bernoulli_distribution up(0.5);
+  int salient_compensated = 0, salient_plain = 0, shelf_compensated = 0, shelf_plain = 0;
+  const std::vector<int> still(static_cast<std::size_t>(grid.height), 0);
+  for (int k = 0; k < kFrames; ++k) {
+    const int rows = k % 2 == 0 ? 0 : (up(rng) ? 1 : -1);
+    cv::Mat1f scene = wall_range(grid, 5.0, Pose::Identity());
+    scene(cv::Rect(260, 50, 100, 6)).setTo(2.5f);
+    scene(shelf).setTo(3.0f);
+    // Row i sees what row i + rows sees at rest (the wall beyond the grid's edge).
+    cv::Mat1f r = wall_range(grid, 5.0, Pose::Identity());
+    for (int i = 0; i < grid.height; ++i) {
+      const int from = i + rows;
+      if (from >= 0 && from < grid.height) scene.row(from).copyTo(r.row(i));
+    }
+    add_noise(r, rng, 0.012);
+    const Frame f = make_frame(grid, static_cast<std::uint64_t>(k), r, Pose::Identity());
+    const SaliencyMap a = compensated->process(f);
+    const SaliencyMap b = plain->process(f);
+    if (k < kWarmup) continue;
+    salient_compensated += cv::countNonZero(a.saliency > 0.0f);
+    salient_plain += cv::countNonZero(b.saliency > 0.0f);
+    const cv::Rect around(shelf.x, shelf.y - 1, shelf.width, 3);
+    shelf_compensated += cv::countNonZero(a.saliency(around) > 0.0f);
+    shelf_plain += cv::countNonZero(b.saliency(around) > 0.0f);
+  }
+  EXPECT_GT(salient_plain, 50 * (kFrames - kWarmup) / 2);  // the odd frames are hard
+  EXPECT_LT(10 * salient_compensated, salient_plain);
+  EXPECT_GT(shelf_plain, 0);
+  EXPECT_LT(10 * shelf_compensated, shelf_plain);
+}
+
+// The match across a row is for a moment's shift, not a new position: a box in view from the
+// first frame (learnt as background) that rises by one row and stays there is explained on the
+// frame it moves (its new top row matches the box's model below it), and is salient from the
+// next frame on, when the same pixels deviate again.
+TEST_F(EdgeMatch, SurfaceStayingARowAwayIsFound) {
+  auto a = make(true);
+  const cv::Rect before(200, 40, 20, 8);
+  const cv::Rect after(200, 39, 20, 1);  // the row the box moved onto
+  int found = 0;
+  for (int k = 0; k < 30; ++k) {
+    cv::Mat1f r = wall_range(grid, 5.0, Pose::Identity());
+    r(k < 20 ? before : cv::Rect(200, 39, 20, 8)).setTo(2.0f);
+    add_noise(r, rng, 0.012);
+    const SaliencyMap map =
+        a->process(make_frame(grid, static_cast<std::uint64_t>(k), r, Pose::Identity()));
+    if (k == 20) {
+      EXPECT_EQ(cv::countNonZero(map.saliency(after) > 0.0f), 0);
+      EXPECT_GE(a->stats().last.edge_matches, after.width);
+    }
+    if (k >= 21) found += cv::countNonZero(map.saliency(after) > 0.0f);
+  }
+  EXPECT_GE(found, 9 * after.width * 3 / 4);
+}
+
 }  // namespace
 }  // namespace fovea::attention
