@@ -19,10 +19,14 @@ loop::LoopConfig apply_method(const std::string& name, loop::LoopConfig c) {
     c.attention.algorithm = "background";
     c.steering = loop::Steering::pipelined;
     c.refine.enabled = false;
+    c.ego_motion.mode = odometry::EgoMotionMode::off;
   } else if (name == "motion") {
     c.attention.algorithm = "background-mc";
     c.steering = loop::Steering::immediate;
     c.refine.enabled = true;
+    // The scan estimate where a source has no odometry (replays without poses); sources with
+    // odometry are untouched and pay nothing.
+    c.ego_motion.mode = odometry::EgoMotionMode::automatic;
   } else {
     throw ConfigError("method", "unknown method '" + name + "', must be paper or motion");
   }
@@ -71,12 +75,13 @@ void add_loop_options(CLI::App* command, LoopOptions& options) {
       ->add_option("--refine-tolerance-m", c.refine.range_tolerance_m,
                    "zoom refinement: a zoomed sample this close to the object's range sees it")
       ->capture_default_str();
-  command
-      ->add_option("--ego-motion", options.ego_motion,
-                   "sensor motion from the scans, where odometry goes: off, auto (when the "
-                   "source has none), scan (always), refine (the odometry's delta as prediction)")
-      ->check(CLI::IsMember({"off", "auto", "scan", "refine"}))
-      ->capture_default_str();
+  options.ego_motion_option =
+      command
+          ->add_option("--ego-motion", options.ego_motion,
+                       "sensor motion from the scans, where odometry goes: off, auto (when the "
+                       "source has none), scan (always), refine (the odometry's delta as "
+                       "prediction) (method's: paper off, motion auto)")
+          ->check(CLI::IsMember({"off", "auto", "scan", "refine"}));
   command
       ->add_option("--set", options.set,
                    "NAME=VALUE: any steering parameter (docs/protocol.md, user_input), "
@@ -128,12 +133,14 @@ loop::LoopConfig loop_config(const LoopOptions& options) {
   config.attention = settings.attention;
   config.planner = settings.planner;
   if (options.no_heuristics) config.attention.background.heuristics = false;
-  const auto ego_motion = odometry::parse_ego_motion_mode(options.ego_motion);
-  if (!ego_motion) {
-    throw CLI::ValidationError("--ego-motion",
-                               "'" + options.ego_motion + "' is not off|auto|scan|refine");
+  if (overrides(options.ego_motion_option)) {
+    const auto ego_motion = odometry::parse_ego_motion_mode(options.ego_motion);
+    if (!ego_motion) {
+      throw CLI::ValidationError("--ego-motion",
+                                 "'" + options.ego_motion + "' is not off|auto|scan|refine");
+    }
+    config.ego_motion.mode = *ego_motion;
   }
-  config.ego_motion.mode = *ego_motion;
   config.validate();
   return config;
 }

@@ -20,7 +20,8 @@ namespace fovea::app {
 inline constexpr const char* kDefaultMethod = "motion";
 std::vector<std::string> method_names();
 /// `base` with the choices of method `name` (attention and planner algorithm, steering,
-/// pipeline depth, refinement); throws ConfigError("method", ...) for an unknown name.
+/// pipeline depth, refinement, ego-motion); throws ConfigError("method", ...) for an unknown
+/// name.
 loop::LoopConfig apply_method(const std::string& name, loop::LoopConfig base);
 
 struct LoopOptions {
@@ -35,7 +36,8 @@ struct LoopOptions {
   CLI::Option* depth = nullptr;
   CLI::Option* steering_option = nullptr;
   CLI::Option* refine = nullptr;
-  std::string ego_motion = "off";  ///< --ego-motion off|auto|scan|refine
+  CLI::Option* ego_motion_option = nullptr;
+  std::string ego_motion = "off";  ///< --ego-motion off|auto|scan|refine (when given)
 };
 
 /// Registers --method, --attention, --planner, --steering, --no-heuristics, --pipeline-depth,
