@@ -79,10 +79,10 @@ expect_error "demo: sources or --all-scenes, not both" 108 "excludes" "$fovea" d
 mkdir -p "$work/sweeps"
 for k in $(seq 0 11); do write_sweep "$k" >"$work/sweeps/$(printf %06d "$k").pcd"; done
 expect_ok "import the sweeps" "$fovea" import "$work/sweeps" "$work/swept" --frame-rate 10
-expect_ok "eval of the import (moving, no poses) names --ego-motion auto" bash -c "
-  '$fovea' eval '$work/swept' --warmup 2 2>&1 | grep -q 'reports no pose.*--ego-motion auto'"
-expect_ok "... not when the motion is estimated" bash -c "
-  ! '$fovea' eval '$work/swept' --warmup 2 --ego-motion auto 2>&1 | grep -q 'reports no pose'"
+expect_ok "eval of the import (moving, no poses, --ego-motion off) names --ego-motion auto" bash -c "
+  '$fovea' eval '$work/swept' --warmup 2 --ego-motion off 2>&1 | grep -q 'reports no pose.*--ego-motion auto'"
+expect_ok "... not when the motion is estimated (the default)" bash -c "
+  ! '$fovea' eval '$work/swept' --warmup 2 2>&1 | grep -q 'reports no pose'"
 expect_ok "... nor for a moving sensor's sequence with poses" bash -c "
   '$fovea' export robot-crossing-moving '$work/moving' --frames 8 --width 92 --height 64 >/dev/null &&
   grep -q '\"camera_motion\": \"moving\"' '$work/moving/sequence.json' && [[ -s '$work/moving/poses.txt' ]] &&
