@@ -1,7 +1,9 @@
 // Ego-motion from the scans (odometry::EgoMotionEstimator): relative pose error per uniform
-// frame against the true sensor pose on the moving built-in scenes, printed first, then the
-// time per uniform frame (450 x 80) on one thread. Run in a Release build:
-//   build/benchmarks/bench_ego_motion [--steps] [--replay FOLDER] [--set NAME=VALUE] --benchmark_repetitions=5 --benchmark_report_aggregates_only
+// frame against the true sensor pose on the moving built-in scenes (the uniform frames the loop
+// registers: the simulated scanner's, with its noise and rolling shutter), printed first, then
+// the time per uniform frame on one thread. Run in a Release build:
+//   build/benchmarks/bench_ego_motion [--steps] [--scene NAME] [--replay FOLDER] [--flyback-ms MS]
+//       [--set NAME=VALUE] --benchmark_repetitions=5 --benchmark_report_aggregates_only
 // docs/ego-motion.md has the method and the table.
 
 #include <benchmark/benchmark.h>
@@ -27,10 +29,17 @@ odometry::EgoMotionConfig& base_config() {
   return config;
 }
 
+// --flyback-ms MS: the scanner's vertical flyback, as `fovea eval --flyback-ms` (< 0: the scene's).
+double& flyback_s() {
+  static double value = -1.0;
+  return value;
+}
+
 const bench::PosedFrames& scene_frames(const std::string& scene) {
   static std::map<std::string, bench::PosedFrames> cache;
   auto it = cache.find(scene);
-  if (it == cache.end()) it = cache.emplace(scene, bench::uniform_frames(scene)).first;
+  if (it == cache.end())
+    it = cache.emplace(scene, bench::uniform_frames(scene, true, flyback_s())).first;
   return it->second;
 }
 
@@ -91,7 +100,7 @@ void report_accuracy(const std::string& scene, odometry::EgoMotionMode mode, boo
 // A sequence without poses (a replayed recording): what scan mode registers and the speed it
 // estimates between uniform frames.
 void report_speed(const std::string& folder, bool steps) {
-  const bench::PosedFrames data = bench::uniform_frames(folder, false);
+  const bench::PosedFrames data = bench::uniform_frames(folder, false, flyback_s());
   odometry::EgoMotionConfig config = base_config();
   config.mode = odometry::EgoMotionMode::scan;
   odometry::EgoMotionEstimator estimator(config);
@@ -158,14 +167,25 @@ BENCHMARK_CAPTURE(BM_EgoMotion, approach_moving_scan, std::string("robot-approac
 BENCHMARK_CAPTURE(BM_EgoMotion, crossing_moving_refine, std::string("robot-crossing-moving"),
                   odometry::EgoMotionMode::refine)
     ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_EgoMotion, odometry_withheld_scan, std::string("odometry-withheld"),
+                  odometry::EgoMotionMode::scan)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_EgoMotion, shaky_moving_base_scan, std::string("shaky-moving-base"),
+                  odometry::EgoMotionMode::scan)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_EgoMotion, street_traffic_scan, std::string("street-traffic"),
+                  odometry::EgoMotionMode::scan)
+    ->Unit(benchmark::kMillisecond);
 
 }  // namespace
 
 int main(int argc, char** argv) {
   // --steps: one line per uniform frame (status, points, inliers, sigma, error) before each row;
   // --replay FOLDER: also a range sequence without poses (the speed scan mode estimates).
+  // --scene NAME: the accuracy pass on these scenes only (repeatable; default: the moving ones);
+  // --flyback-ms MS: every source scanned with that flyback.
   bool steps = false;
-  std::vector<std::string> replays;
+  std::vector<std::string> replays, scenes;
   for (int a = 1; a < argc;) {
     const std::string arg = argv[a];
     int used = 0;
@@ -188,6 +208,12 @@ int main(int argc, char** argv) {
     } else if (arg == "--replay" && a + 1 < argc) {
       replays.emplace_back(argv[a + 1]);
       used = 2;
+    } else if (arg == "--scene" && a + 1 < argc) {
+      scenes.emplace_back(argv[a + 1]);
+      used = 2;
+    } else if (arg == "--flyback-ms" && a + 1 < argc) {
+      flyback_s() = 1e-3 * std::atof(argv[a + 1]);
+      used = 2;
     }
     if (used == 0) {
       ++a;
@@ -196,9 +222,15 @@ int main(int argc, char** argv) {
     for (int b = a; b + used < argc; ++b) argv[b] = argv[b + used];
     argc -= used;
   }
-  for (const char* scene : {"robot-crossing-moving", "robot-approach-moving"}) {
+  // The moving scenes; refine where the scene reports odometry.
+  if (scenes.empty()) {
+    scenes = {"robot-crossing-moving", "robot-approach-moving", "odometry-withheld",
+              "shaky-moving-base", "street-traffic"};
+  }
+  for (const std::string& scene : scenes) {
     report_accuracy(scene, odometry::EgoMotionMode::scan, steps);
-    report_accuracy(scene, odometry::EgoMotionMode::refine, steps);
+    if (!scene_frames(scene).frames.empty() && scene_frames(scene).frames.front().odometry)
+      report_accuracy(scene, odometry::EgoMotionMode::refine, steps);
   }
   for (const std::string& folder : replays) report_speed(folder, steps);
   std::fflush(stdout);

@@ -21,11 +21,14 @@ struct PosedFrames {
   std::vector<Pose> truth;    ///< true world_from_sensor at each frame's mid time
 };
 
-/// A built-in scene's or a range-sequence folder's uniform frames as `fovea eval` scans them.
+/// A built-in scene's or a range-sequence folder's uniform frames as `fovea eval` scans them
+/// (`flyback_s` >= 0: with that vertical flyback, as `--flyback-ms`; < 0: the source's).
 /// With `need_truth` (RPE), frames without a true pose are left out; otherwise they are all
 /// kept and `truth` is empty.
-inline PosedFrames uniform_frames(const std::string& scene_or_folder, bool need_truth = true) {
-  const loop::SourceSpec spec = loop::resolve_source(scene_or_folder);
+inline PosedFrames uniform_frames(const std::string& scene_or_folder, bool need_truth = true,
+                                  double flyback_s = -1.0) {
+  loop::SourceSpec spec = loop::resolve_source(scene_or_folder);
+  if (flyback_s >= 0.0) spec.scanner.flyback_s = flyback_s;
   sensor::SimulatedScanner scanner(spec.world, spec.scanner, spec.noise, spec.odometry);
   receiver::FrameAssembler assembler(scanner.geometry());
   PosedFrames out;
