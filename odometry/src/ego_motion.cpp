@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -15,8 +16,11 @@
 namespace fovea::odometry {
 namespace {
 
-constexpr double kMapVoxelShare = 0.25;
+// Downsampling: registration takes one point per voxel of kSourceVoxelShare of the map voxel,
+// the map one per kSourceNest^3 sub-voxels of those.
 constexpr double kSourceVoxelShare = 0.75;
+constexpr int kSourceNest = 3;
+constexpr double kMapVoxelShare = kSourceVoxelShare / kSourceNest;
 // The scale range: this percentile of the first frame's point ranges.
 constexpr double kScalePercentile = 0.95;
 // The map keeps voxels within this many scale ranges of the sensor.
@@ -171,9 +175,10 @@ struct EgoMotionEstimator::State {
   double residual_ref = 0.0;  ///< smoothed mean residual of accepted registrations
   std::uint64_t residual_samples = 0;
   // Scratch buffers reused across frames.
-  std::vector<Eigen::Vector3d> filtered, kept, source, moved;
+  std::vector<Eigen::Vector3d> kept, source, moved;
   std::vector<double> ranges;
-  detail::VoxelSet seen;
+  detail::VoxelSet seen, seen_coarse;
+  std::size_t kept_hint = 0, source_hint = 0;  ///< the last frame's counts, to size the sets
   std::vector<Eigen::Vector3f> frame_points;
   std::vector<float> cos_az, sin_az;
 };
@@ -285,8 +290,9 @@ IcpResult align(const detail::VoxelMap& map, std::span<const Eigen::Vector3d> so
         j.tail<3>() = normal;
         const double denom = kernel + r * r;
         const double w = kernel * kernel / (denom * denom);
-        jtj.selfadjointView<Eigen::Upper>().rankUpdate(j, w);
-        jtr.noalias() += w * r * j;
+        const Vector6d wj = w * j;
+        jtj.noalias() += wj * j.transpose();
+        jtr.noalias() += r * wj;
       } else {
         if (has_normal) {
           Vector6d a;
@@ -311,7 +317,8 @@ IcpResult align(const detail::VoxelMap& map, std::span<const Eigen::Vector3d> so
     result.iterations = it + 1;
     result.residual_m = inliers > 0 ? residual_sum / static_cast<double>(inliers) : 0.0;
     if (inliers < 6) return result;
-    jtj.triangularView<Eigen::StrictlyLower>() = jtj.transpose();
+    // Point-to-plane accumulates the whole matrix, point-to-point its upper triangle.
+    if (!to_plane) jtj.triangularView<Eigen::StrictlyLower>() = jtj.transpose();
     if (to_plane) {
       // The same information about the sensor: j_sensor = [I -[o]x; 0 I] j (the point-to-plane
       // Jacobian with lever arms p - o), here weighted by the kernel.
@@ -366,34 +373,64 @@ EgoMotionEstimate EgoMotionEstimator::register_points(std::span<const Eigen::Vec
     }
   }
 
-  s.filtered.clear();
-  s.filtered.reserve(points.size());
+  // The valid points: finite and within [min_range_m, max_range_m].
   const double min2 = c.min_range_m * c.min_range_m, max2 = c.max_range_m * c.max_range_m;
-  for (const Eigen::Vector3f& pf : points) {
-    const Eigen::Vector3d p = pf.cast<double>();
+  const auto usable = [&](const Eigen::Vector3d& p) {
     const double r2 = p.squaredNorm();
-    if (p.allFinite() && r2 >= min2 && r2 <= max2) s.filtered.push_back(p);
-  }
-  q.rejected_points = points.size() - s.filtered.size();
-  if (s.map.empty() && s.filtered.size() >= static_cast<std::size_t>(c.min_points)) {
+    return p.allFinite() && r2 >= min2 && r2 <= max2;
+  };
+  if (s.map.empty()) {
     // The scale: a high percentile of the ranges (the farthest few are often stray returns).
     std::vector<double>& r = s.ranges;
-    r.resize(s.filtered.size());
-    for (std::size_t i = 0; i < r.size(); ++i) r[i] = s.filtered[i].norm();
-    const auto nth = r.begin() + static_cast<std::ptrdiff_t>(kScalePercentile * (r.size() - 1));
-    std::nth_element(r.begin(), nth, r.end());
-    s.scale_range_m = *nth;
-    s.voxel_size_m = std::max(kMinVoxelM, c.voxel_range_share * s.scale_range_m);
-    s.map = detail::VoxelMap(s.voxel_size_m, c.max_points_per_voxel);
+    r.clear();
+    for (const Eigen::Vector3f& pf : points) {
+      const Eigen::Vector3d p = pf.cast<double>();
+      if (usable(p)) r.push_back(p.norm());
+    }
+    if (r.size() >= static_cast<std::size_t>(c.min_points)) {
+      const auto nth = r.begin() + static_cast<std::ptrdiff_t>(kScalePercentile * (r.size() - 1));
+      std::nth_element(r.begin(), nth, r.end());
+      s.scale_range_m = *nth;
+      s.voxel_size_m = std::max(kMinVoxelM, c.voxel_range_share * s.scale_range_m);
+      s.map.clear(s.voxel_size_m);
+    }
   }
   const double voxel = s.voxel_size_m > 0.0 ? s.voxel_size_m : kMinVoxelM;
   q.voxel_size_m = s.voxel_size_m;
-  // The map takes the frame at kMapVoxelShare of its voxel (KISS-ICP: a half; denser here,
-  // so that each voxel has points enough for its plane), registration at kSourceVoxelShare.
+  // One pass: the map takes the first point of each voxel of kMapVoxelShare of its voxel
+  // (KISS-ICP: a half; denser here, so that each voxel has points enough for its plane), and
+  // registration the first of each voxel of kSourceVoxelShare, kSourceNest of the map's a side
+  // (so that one table lookup per point serves both).
   std::vector<Eigen::Vector3d>& kept = s.kept;
   std::vector<Eigen::Vector3d>& source = s.source;
-  detail::voxel_downsample(s.filtered, kMapVoxelShare * voxel, s.seen, kept);
-  detail::voxel_downsample(kept, kSourceVoxelShare * voxel, s.seen, source);
+  kept.clear();
+  source.clear();
+  // Sized from the last frame's counts, with room for a frame a half larger.
+  s.seen.clear(s.kept_hint > 0 ? s.kept_hint + s.kept_hint / 2 : points.size() / 2);
+  s.seen_coarse.clear(s.source_hint > 0 ? s.source_hint + s.source_hint / 2 : points.size() / 8);
+  const double inv = 1.0 / (kMapVoxelShare * voxel);
+  const auto nest = [](int v) {
+    return v >= 0 ? v / kSourceNest : -((kSourceNest - 1 - v) / kSourceNest);
+  };
+  std::size_t usable_points = 0;
+  // Neighbouring cells of a row mostly share a voxel: those skip the tables.
+  detail::Voxel last(std::numeric_limits<int>::min(), 0, 0);
+  for (const Eigen::Vector3f& pf : points) {
+    const Eigen::Vector3d p = pf.cast<double>();
+    if (!usable(p)) continue;
+    ++usable_points;
+    const detail::Voxel v = detail::voxel_of(p, inv);
+    if (v == last) continue;
+    last = v;
+    if (!s.seen.insert(v)) continue;
+    kept.push_back(p);
+    if (s.seen_coarse.insert(detail::Voxel(nest(v.x()), nest(v.y()), nest(v.z())))) {
+      source.push_back(p);
+    }
+  }
+  q.rejected_points = points.size() - usable_points;
+  s.kept_hint = kept.size();
+  s.source_hint = source.size();
   q.points = source.size();
 
   // The prediction: the prior's delta when there are two priors, else constant velocity.
@@ -535,7 +572,7 @@ EgoMotionEstimate EgoMotionEstimator::register_points(std::span<const Eigen::Vec
     ++counter;
     ++stats_.reseeds;
     estimate.status = RegistrationStatus::reseeded;
-    s.map = detail::VoxelMap(s.voxel_size_m, c.max_points_per_voxel);
+    s.map.clear(s.voxel_size_m);
     s.residual_ref = 0.0;
     s.residual_samples = 0;
     s.last_pose = prediction;

@@ -15,54 +15,68 @@ constexpr std::size_t kMinPlanePoints = 5;
 
 }  // namespace
 
+namespace {
+
+// Slots for `count` entries at most half full: at least 64, a power of two.
+int table_bits(std::size_t count) {
+  int bits = 6;
+  while ((std::size_t{1} << bits) < 2 * count + 1) ++bits;
+  return bits;
+}
+
+}  // namespace
+
+void VoxelSet::clear(std::size_t capacity) {
+  const int bits = table_bits(capacity);
+  slots_.assign(std::size_t{1} << bits, 0);
+  shift_ = 64 - bits;
+  count_ = 0;
+}
+
+namespace {
+// A set entry: the hash's high 32 bits (1 where they are 0, the empty mark).
+std::uint32_t set_key(const Voxel& v) {
+  const auto key = static_cast<std::uint32_t>(voxel_hash(v) >> 32);
+  return key == 0 ? 1u : key;
+}
+// The set's start slot of an entry: its bits mixed again (the entry is the hash's top bits,
+// which a table would otherwise also index by).
+std::size_t set_slot(std::uint32_t key, int shift) {
+  return static_cast<std::size_t>((std::uint64_t{key} * 0x9E3779B97F4A7C15ull) >> shift);
+}
+}  // namespace
+
 bool VoxelSet::insert(const Voxel& v) {
-  // 21 bits per axis (voxels within +-2^20 of the origin), tagged so that no key is empty.
-  constexpr std::uint64_t kMask = (1u << 21) - 1, kBias = 1u << 20, kTag = 1ull << 63;
-  const std::uint64_t key = kTag | ((static_cast<std::uint64_t>(v.x() + kBias) & kMask) << 42) |
-                            ((static_cast<std::uint64_t>(v.y() + kBias) & kMask) << 21) |
-                            (static_cast<std::uint64_t>(v.z() + kBias) & kMask);
+  if (2 * (count_ + 1) > slots_.size()) grow();
+  const std::uint32_t key = set_key(v);
   const std::size_t mask = slots_.size() - 1;
-  // Fibonacci hashing: the key's high product bits index the table.
-  const std::size_t start = static_cast<std::size_t>((key * 0x9E3779B97F4A7C15ull) >> shift_);
-  for (std::size_t i = start;; i = (i + 1) & mask) {
+  for (std::size_t i = set_slot(key, shift_);; i = (i + 1) & mask) {
     if (slots_[i] == key) return false;
     if (slots_[i] == 0) {
       slots_[i] = key;
+      ++count_;
       return true;
     }
   }
 }
 
-void VoxelSet::clear(std::size_t capacity) {
-  // More slots than voxels can be inserted, so a probe always ends.
-  std::size_t n = 64;
-  int bits = 6;
-  while (n < capacity + capacity / 2 + 1) {
-    n *= 2;
-    ++bits;
-  }
-  slots_.assign(n, 0);
-  shift_ = 64 - bits;
+void VoxelSet::insert_key(std::uint32_t key) {
+  const std::size_t mask = slots_.size() - 1;
+  std::size_t i = set_slot(key, shift_);
+  while (slots_[i] != 0) i = (i + 1) & mask;
+  slots_[i] = key;
+  ++count_;
 }
 
-void voxel_downsample(std::span<const Eigen::Vector3d> points, double voxel_size, VoxelSet& seen,
-                      std::vector<Eigen::Vector3d>& out) {
-  const double inv = 1.0 / voxel_size;
-  seen.clear(points.size());
-  out.clear();
-  out.reserve(points.size());
-  // Neighbouring cells of a row mostly share a voxel: those skip the table.
-  Voxel last(std::numeric_limits<int>::min(), 0, 0);
-  for (const Eigen::Vector3d& p : points) {
-    const Voxel v = voxel_of(p, inv);
-    if (v == last) continue;
-    last = v;
-    if (seen.insert(v)) out.push_back(p);
+void VoxelSet::grow() {
+  std::vector<std::uint32_t> old = std::move(slots_);
+  clear(old.size());
+  for (const std::uint32_t key : old) {
+    if (key != 0) insert_key(key);
   }
 }
 
-const Eigen::Vector3d& Bucket::plane_normal(double min_extent_m) const {
-  if (normal_ready) return normal;
+const Eigen::Vector3d& Bucket::fit_plane(double min_extent_m) const {
   normal_ready = true;
   normal.setZero();
   if (points.size() < kMinPlanePoints) return normal;
@@ -84,28 +98,80 @@ const Eigen::Vector3d& Bucket::plane_normal(double min_extent_m) const {
   return normal;
 }
 
-std::size_t VoxelMap::size() const noexcept {
-  std::size_t n = 0;
-  for (const auto& [voxel, bucket] : voxels_) n += bucket.points.size();
-  return n;
+VoxelMap::VoxelMap(double voxel_size, int max_points_per_voxel)
+    : inv_size_(1.0 / voxel_size), max_points_(static_cast<std::size_t>(max_points_per_voxel)) {
+  reindex(0);
+}
+
+void VoxelMap::clear(double voxel_size) {
+  inv_size_ = 1.0 / voxel_size;
+  for (Bucket& b : buckets_) spare_.push_back(std::move(b.points));
+  buckets_.clear();
+  points_ = 0;
+  reindex(0);
+}
+
+void VoxelMap::reindex(std::size_t voxels) {
+  const int bits = table_bits(voxels);
+  index_.assign(std::size_t{1} << bits, -1);
+  shift_ = 64 - bits;
+  const std::size_t mask = index_.size() - 1;
+  for (std::size_t b = 0; b < buckets_.size(); ++b) {
+    std::size_t i = voxel_hash(buckets_[b].voxel) >> shift_;
+    while (index_[i] >= 0) i = (i + 1) & mask;
+    index_[i] = static_cast<int>(b);
+  }
 }
 
 void VoxelMap::add(std::span<const Eigen::Vector3d> points) {
   for (const Eigen::Vector3d& p : points) {
-    Bucket& bucket = voxels_[voxel_of(p, inv_size_)];
+    const Voxel v = voxel_of(p, inv_size_);
+    const std::size_t mask = index_.size() - 1;
+    std::size_t i = voxel_hash(v) >> shift_;
+    for (; index_[i] >= 0; i = (i + 1) & mask) {
+      if (buckets_[static_cast<std::size_t>(index_[i])].voxel == v) break;
+    }
+    if (index_[i] < 0) {
+      // A new voxel: a bucket (with reused storage when there is some) and its slot.
+      Bucket& b = buckets_.emplace_back();
+      b.voxel = v;
+      if (!spare_.empty()) {
+        b.points = std::move(spare_.back());
+        spare_.pop_back();
+        b.points.clear();
+      }
+      b.points.reserve(max_points_);
+      if (2 * buckets_.size() > index_.size()) {
+        reindex(buckets_.size());
+      } else {
+        index_[i] = static_cast<int>(buckets_.size() - 1);
+      }
+    }
+    Bucket& bucket = buckets_[static_cast<std::size_t>(find(v))];
     if (bucket.points.size() < max_points_) {
-      if (bucket.points.empty()) bucket.points.reserve(max_points_);
       bucket.points.push_back(p);
       bucket.normal_ready = false;
+      ++points_;
     }
   }
 }
 
 void VoxelMap::remove_far(const Eigen::Vector3d& origin, double radius) {
   const double r2 = radius * radius;
-  std::erase_if(voxels_, [&](const auto& item) {
-    return item.second.points.empty() || (item.second.points.front() - origin).squaredNorm() > r2;
-  });
+  std::size_t kept = 0;
+  for (std::size_t b = 0; b < buckets_.size(); ++b) {
+    Bucket& bucket = buckets_[b];
+    if (bucket.points.empty() || (bucket.points.front() - origin).squaredNorm() > r2) {
+      points_ -= bucket.points.size();
+      spare_.push_back(std::move(bucket.points));
+      continue;
+    }
+    if (kept != b) buckets_[kept] = std::move(bucket);
+    ++kept;
+  }
+  if (kept == buckets_.size()) return;
+  buckets_.resize(kept);
+  reindex(kept);
 }
 
 Neighbour VoxelMap::nearest(const Eigen::Vector3d& query, double max_squared_distance) const {
@@ -118,14 +184,15 @@ Neighbour VoxelMap::nearest(const Eigen::Vector3d& query, double max_squared_dis
   for (int x = lo.x(); x <= hi.x(); ++x) {
     for (int y = lo.y(); y <= hi.y(); ++y) {
       for (int z = lo.z(); z <= hi.z(); ++z) {
-        const auto it = voxels_.find(Voxel(x, y, z));
-        if (it == voxels_.end()) continue;
-        for (const Eigen::Vector3d& p : it->second.points) {
+        const int b = find(Voxel(x, y, z));
+        if (b < 0) continue;
+        const Bucket& bucket = buckets_[static_cast<std::size_t>(b)];
+        for (const Eigen::Vector3d& p : bucket.points) {
           const double d2 = (p - query).squaredNorm();
           if (d2 < best.squared_distance) {
             best.squared_distance = d2;
             best.point = p;
-            best.voxel = &it->second;
+            best.voxel = &bucket;
           }
         }
       }

@@ -1,10 +1,11 @@
 #pragma once
 // The local map: points in world coordinates bucketed by voxel (KISS-ICP's VoxelHashMap), at
 // most max_points_per_voxel per voxel, nearest neighbour among the voxels a search ball reaches.
+// Flat storage (buckets in one vector, an open-addressed index): registration looks a voxel up
+// for every point at every iteration, and a node-based map spends that time chasing pointers.
 
 #include <cstdint>
 #include <span>
-#include <unordered_map>
 #include <vector>
 
 #include <Eigen/Core>
@@ -13,48 +14,68 @@ namespace fovea::odometry::detail {
 
 using Voxel = Eigen::Vector3i;
 
-struct VoxelHash {
-  std::size_t operator()(const Voxel& v) const noexcept {
-    // The primes of Teschner et al., "Optimized Spatial Hashing for Collision Detection".
-    const auto x = static_cast<std::uint32_t>(v.x()), y = static_cast<std::uint32_t>(v.y()),
-               z = static_cast<std::uint32_t>(v.z());
-    return static_cast<std::size_t>((x * 73856093u) ^ (y * 19349663u) ^ (z * 83492791u));
-  }
-};
-
-inline Voxel voxel_of(const Eigen::Vector3d& p, double inv_size) {
-  return (p * inv_size).array().floor().cast<int>();
+/// floor(x) for |x| < 2^31: truncation corrected below zero (cheaper than std::floor without
+/// SSE4.1's rounding instruction).
+inline int floor_to_int(double x) noexcept {
+  const int i = static_cast<int>(x);
+  return i - static_cast<int>(x < static_cast<double>(i));
 }
 
-/// A set of voxels in one flat open-addressed table (the downsampling's, refilled per frame:
-/// a node-based set spends its time allocating).
+inline Voxel voxel_of(const Eigen::Vector3d& p, double inv_size) {
+  return Voxel(floor_to_int(p.x() * inv_size), floor_to_int(p.y() * inv_size),
+               floor_to_int(p.z() * inv_size));
+}
+
+/// A voxel's coordinates packed, 21 bits each (voxels beyond +-2^20 alias), tagged so that no
+/// key is 0.
+inline std::uint64_t voxel_key(const Voxel& v) noexcept {
+  constexpr std::uint64_t kMask = (1u << 21) - 1, kTag = 1ull << 63;
+  const auto bits = [](int c) { return static_cast<std::uint64_t>(static_cast<std::uint32_t>(c)); };
+  return kTag | ((bits(v.x()) & kMask) << 42) | ((bits(v.y()) & kMask) << 21) |
+         (bits(v.z()) & kMask);
+}
+
+/// A voxel's table hash (Fibonacci hashing of its key); tables keep the high bits.
+inline std::uint64_t voxel_hash(const Voxel& v) noexcept {
+  return voxel_key(v) * 0x9E3779B97F4A7C15ull;
+}
+
+/// A set of voxels in one flat open-addressed table (the downsampling's, refilled per frame),
+/// grown when half full so that it stays as small (and in cache) as the frame's voxels allow.
+/// It keeps 32 bits of each voxel's hash, so two voxels may count as one (about one pair in a
+/// frame of 15,000 voxels in 500 frames): for downsampling that only drops a point.
 class VoxelSet {
  public:
-  /// Empties the set, sized for `capacity` voxels.
+  /// Empties the set, sized for about `capacity` voxels (it grows beyond when needed).
   void clear(std::size_t capacity);
   /// True when `v` was not in the set.
   bool insert(const Voxel& v);
+  std::size_t size() const noexcept { return count_; }
 
  private:
-  std::vector<std::uint64_t> slots_;  ///< 0: empty
-  int shift_ = 58;                    ///< 64 - log2(slots)
+  void insert_key(std::uint32_t key);
+  void grow();
+  std::vector<std::uint32_t> slots_;  ///< 0: empty
+  std::size_t count_ = 0;
+  int shift_ = 58;  ///< 64 - log2(slots)
 };
 
-/// One point per occupied voxel of `voxel_size` (the first that falls in it), in input order,
-/// into `out`; `seen` is scratch.
-void voxel_downsample(std::span<const Eigen::Vector3d> points, double voxel_size, VoxelSet& seen,
-                      std::vector<Eigen::Vector3d>& out);
-
 /// A voxel's points and the normal of their best-fit plane (computed when first asked for
-/// after a change; invalid with fewer than three points).
+/// after a change; invalid with fewer than five points).
 struct Bucket {
+  Voxel voxel = Voxel::Zero();
   std::vector<Eigen::Vector3d> points;
   mutable Eigen::Vector3d normal = Eigen::Vector3d::Zero();
   mutable Eigen::Vector3d centroid = Eigen::Vector3d::Zero();  ///< valid with the normal
   mutable bool normal_ready = false;
   /// The unit normal, or zero when the points do not fit a plane: too few, thicker than a
   /// tenth of their width, or narrower than min_extent_m (standard deviation) in a direction.
-  const Eigen::Vector3d& plane_normal(double min_extent_m) const;
+  const Eigen::Vector3d& plane_normal(double min_extent_m) const {
+    return normal_ready ? normal : fit_plane(min_extent_m);
+  }
+
+ private:
+  const Eigen::Vector3d& fit_plane(double min_extent_m) const;
 };
 
 struct Neighbour {
@@ -65,29 +86,46 @@ struct Neighbour {
 
 class VoxelMap {
  public:
-  VoxelMap(double voxel_size, int max_points_per_voxel)
-      : inv_size_(1.0 / voxel_size), max_points_(static_cast<std::size_t>(max_points_per_voxel)) {}
+  VoxelMap(double voxel_size, int max_points_per_voxel);
 
-  void clear() { voxels_.clear(); }
-  bool empty() const noexcept { return voxels_.empty(); }
-  std::size_t size() const noexcept;
+  /// Empties the map (keeping its memory) with a new voxel size.
+  void clear(double voxel_size);
+  bool empty() const noexcept { return buckets_.empty(); }
+  /// Points in the map.
+  std::size_t size() const noexcept { return points_; }
   /// Adds world points; a full voxel takes no more.
   void add(std::span<const Eigen::Vector3d> points);
   /// Drops voxels whose first point is farther than `radius` from `origin`.
   void remove_far(const Eigen::Vector3d& origin, double radius);
   /// The voxel holding `point`, or nullptr when it is empty.
   const Bucket* at(const Eigen::Vector3d& point) const {
-    const auto it = voxels_.find(voxel_of(point, inv_size_));
-    return it == voxels_.end() ? nullptr : &it->second;
+    const int i = find(voxel_of(point, inv_size_));
+    return i < 0 ? nullptr : &buckets_[static_cast<std::size_t>(i)];
   }
   /// The nearest map point within sqrt(max_squared_distance), searched at most one voxel away,
   /// or none (voxel == nullptr).
   Neighbour nearest(const Eigen::Vector3d& query, double max_squared_distance) const;
 
  private:
+  /// The bucket index of `v`, or -1.
+  int find(const Voxel& v) const noexcept {
+    const std::size_t mask = index_.size() - 1;
+    for (std::size_t i = voxel_hash(v) >> shift_;; i = (i + 1) & mask) {
+      const int b = index_[i];
+      if (b < 0) return -1;
+      if (buckets_[static_cast<std::size_t>(b)].voxel == v) return b;
+    }
+  }
+  /// Rebuilds the index for the buckets, sized for at least `voxels` of them.
+  void reindex(std::size_t voxels);
+
   double inv_size_;
   std::size_t max_points_;
-  std::unordered_map<Voxel, Bucket, VoxelHash> voxels_;
+  std::size_t points_ = 0;
+  std::vector<Bucket> buckets_;
+  std::vector<std::vector<Eigen::Vector3d>> spare_;  ///< emptied buckets' storage, reused
+  std::vector<int> index_;                           ///< bucket index per slot, -1: empty
+  int shift_ = 58;                                   ///< 64 - log2(index slots)
 };
 
 }  // namespace fovea::odometry::detail

@@ -66,7 +66,7 @@ struct EgoMotionConfig {
   double max_residual_growth = 1.5;
   /// A registration whose mean residual exceeds this times the recent one (but passes) is
   /// retried from the other starts too and the best-fitting solution taken (1: every frame).
-  double retry_residual_growth = 1.0;
+  double retry_residual_growth = 1.2;
   /// After this many consecutive rejected frames the map restarts from the current frame
   /// (which still gets no pose); 0: never.
   int reseed_after_rejections = 3;
