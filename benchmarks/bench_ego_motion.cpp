@@ -132,25 +132,31 @@ void report_speed(const std::string& folder, bool steps) {
       folder.c_str(), data.frames.size(), rejected, estimator.scale_range_m(), s.mean, lo, s.max);
 }
 
+// The steady state: frames after the first two (the first registration, which tries several
+// starts, is BM_EgoMotionStart's); at the sequence's end the estimator restarts, untimed.
 void BM_EgoMotion(benchmark::State& state, std::string scene, odometry::EgoMotionMode mode) {
   const bench::PosedFrames& data = scene_frames(scene);
   odometry::EgoMotionConfig config = base_config();
   config.mode = mode;
   odometry::EgoMotionEstimator estimator(config);
-  std::size_t i = 0;
-  double iterations = 0.0, points = 0.0;
-  for (auto _ : state) {
-    if (i == data.frames.size()) {  // the sequence ends: start again on an empty map
-      state.PauseTiming();
-      estimator.reset();
-      i = 0;
-      state.ResumeTiming();
-    }
-    const Frame& f = data.frames[i++];
+  const auto prior_of = [&](const Frame& f) {
     std::optional<Pose> prior;
     if (mode == odometry::EgoMotionMode::refine && f.odometry)
       prior = f.odometry->world_from_sensor;
-    const odometry::EgoMotionEstimate e = estimator.register_frame(f, prior);
+    return prior;
+  };
+  std::size_t i = data.frames.size();
+  double iterations = 0.0, points = 0.0;
+  for (auto _ : state) {
+    if (i == data.frames.size()) {
+      state.PauseTiming();
+      estimator.reset();
+      for (i = 0; i < 2 && i < data.frames.size(); ++i)
+        estimator.register_frame(data.frames[i], prior_of(data.frames[i]));
+      state.ResumeTiming();
+    }
+    const Frame& f = data.frames[i++];
+    const odometry::EgoMotionEstimate e = estimator.register_frame(f, prior_of(f));
     iterations += e.quality.iterations;
     points += static_cast<double>(e.quality.points);
     benchmark::DoNotOptimize(e);
@@ -158,6 +164,25 @@ void BM_EgoMotion(benchmark::State& state, std::string scene, odometry::EgoMotio
   state.counters["iterations"] = benchmark::Counter(iterations, benchmark::Counter::kAvgIterations);
   state.counters["points"] = benchmark::Counter(points, benchmark::Counter::kAvgIterations);
 }
+
+// The start: the first frame (the map starts) and the first registration (no motion known).
+void BM_EgoMotionStart(benchmark::State& state, std::string scene) {
+  const bench::PosedFrames& data = scene_frames(scene);
+  odometry::EgoMotionConfig config = base_config();
+  config.mode = odometry::EgoMotionMode::scan;
+  odometry::EgoMotionEstimator estimator(config);
+  for (auto _ : state) {
+    state.PauseTiming();
+    estimator.reset();
+    state.ResumeTiming();
+    for (std::size_t i = 0; i < 2 && i < data.frames.size(); ++i)
+      benchmark::DoNotOptimize(estimator.register_frame(data.frames[i]));
+  }
+}
+BENCHMARK_CAPTURE(BM_EgoMotionStart, crossing_moving, std::string("robot-crossing-moving"))
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_EgoMotionStart, street_traffic, std::string("street-traffic"))
+    ->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_EgoMotion, crossing_moving_scan, std::string("robot-crossing-moving"),
                   odometry::EgoMotionMode::scan)
     ->Unit(benchmark::kMillisecond);

@@ -34,6 +34,8 @@ constexpr double kMinPlaneExtent = 0.15;
 // each new one in the smoothed mean.
 constexpr std::uint64_t kResidualWarmup = 3;
 constexpr double kResidualSmoothing = 0.2;
+// The first registration's other starts: steps of these many voxels along each sensor axis.
+constexpr double kStartSteps[] = {2.0, 4.0, 8.0};
 
 using Vector6d = Eigen::Matrix<double, 6, 1>;
 using Matrix6d = Eigen::Matrix<double, 6, 6>;
@@ -71,6 +73,9 @@ struct IcpResult {
   std::size_t inliers = 0;
   double constraint_ratio = 0.0;
   double residual_m = 0.0;  ///< mean |point-to-plane residual| of the inliers, last iteration
+  /// Mean Geman-McClure cost r^2 / ((sigma / 3)^2 + r^2) over all the points, a point without
+  /// a correspondence costing 1, last iteration: how well solutions from different starts fit.
+  double cost = 1.0;
 };
 
 }  // namespace
@@ -255,7 +260,7 @@ IcpResult align(const detail::VoxelMap& map, std::span<const Eigen::Vector3d> so
     Matrix6d jtj = Matrix6d::Zero();
     Vector6d jtr = Vector6d::Zero();
     Matrix6d info = Matrix6d::Zero();
-    double range_sum = 0.0, residual_sum = 0.0;
+    double range_sum = 0.0, residual_sum = 0.0, cost_sum = 0.0;
     std::size_t inliers = 0, planar = 0;
     const Eigen::Vector3d origin = result.pose.translation();
     for (const Eigen::Vector3d& s : source) {
@@ -285,6 +290,7 @@ IcpResult align(const detail::VoxelMap& map, std::span<const Eigen::Vector3d> so
         // dr = (p x n).w + n.t.
         const double r = normal.dot(p - n.voxel->centroid);
         residual_sum += std::abs(r);
+        cost_sum += r * r / (kernel * kernel + r * r);
         Vector6d j;
         j.head<3>() = p.cross(normal);
         j.tail<3>() = normal;
@@ -302,6 +308,7 @@ IcpResult align(const detail::VoxelMap& map, std::span<const Eigen::Vector3d> so
         }
         const Eigen::Vector3d r = p - n.point;
         residual_sum += r.norm();
+        cost_sum += r.squaredNorm() / (kernel * kernel + r.squaredNorm());
         // J = [-[p]x  I] for an update exp(dx) applied on the left (rotation first).
         Eigen::Matrix<double, 3, 6> j;
         j.block<3, 3>(0, 0) << 0.0, p.z(), -p.y(), -p.z(), 0.0, p.x(), p.y(), -p.x(), 0.0;
@@ -316,6 +323,9 @@ IcpResult align(const detail::VoxelMap& map, std::span<const Eigen::Vector3d> so
     result.inliers = inliers;
     result.iterations = it + 1;
     result.residual_m = inliers > 0 ? residual_sum / static_cast<double>(inliers) : 0.0;
+    result.cost = source.empty() ? 1.0
+                                 : (cost_sum + static_cast<double>(source.size() - inliers)) /
+                                       static_cast<double>(source.size());
     if (inliers < 6) return result;
     // Point-to-plane accumulates the whole matrix, point-to-point its upper triangle.
     if (!to_plane) jtj.triangularView<Eigen::StrictlyLower>() = jtj.transpose();
@@ -435,8 +445,8 @@ EgoMotionEstimate EgoMotionEstimator::register_points(std::span<const Eigen::Vec
 
   // The prediction: the prior's delta when there are two priors, else constant velocity.
   Pose prediction = s.last_pose * s.velocity;
-  if (good_prior && s.last_prior)
-    prediction = s.last_pose * (s.last_prior->inverse() * *good_prior);
+  const bool from_prior = good_prior && s.last_prior;
+  if (from_prior) prediction = s.last_pose * (s.last_prior->inverse() * *good_prior);
   prediction = orthonormalized(prediction);
 
   const auto reject = [&](RegistrationStatus status, std::uint64_t& counter) {
@@ -523,7 +533,29 @@ EgoMotionEstimate EgoMotionEstimator::register_points(std::span<const Eigen::Vec
     q.constraint_ratio = icp.constraint_ratio;
     q.residual_m = icp.residual_m;
   };
-  IcpResult icp = align(s.map, source, prediction, sigma, voxel, s.scale_range_m, c);
+  // The first registration knows nothing of the motion (the prediction stands still), and a
+  // step of several voxels puts the points of surfaces across the motion in voxels other than
+  // their own, which leaves the direction of travel unconstrained: ICP is started also from
+  // steps of kStartSteps voxels along each sensor axis, and the best-fitting solution (the
+  // lowest robust cost over all the points) is where registration starts.
+  const bool uninformed = s.model_samples == 0 && !from_prior;
+  Pose start = prediction;
+  if (uninformed) {
+    IcpResult best = align(s.map, source, prediction, sigma, voxel, s.scale_range_m, c);
+    for (const double step : kStartSteps) {
+      for (int axis = 0; axis < 6; ++axis) {
+        Pose hypothesis = prediction;
+        hypothesis.translation() +=
+            prediction.linear() * ((axis < 3 ? 1.0 : -1.0) * step * voxel *
+                                   Eigen::Vector3d::Unit(axis % 3));
+        const IcpResult trial = align(s.map, source, hypothesis, sigma, voxel,
+                                      s.scale_range_m, c);
+        if (trial.converged && trial.cost < best.cost) best = trial;
+      }
+    }
+    start = best.pose;
+  }
+  IcpResult icp = align(s.map, source, start, sigma, voxel, s.scale_range_m, c);
   RegistrationStatus status = judge(icp);
   report(icp);
   bool recovered = false;
@@ -534,20 +566,25 @@ EgoMotionEstimate EgoMotionEstimator::register_points(std::span<const Eigen::Vec
     // Keeping the track when the solution starts to slide, or finding it again: the
     // constant-velocity prediction extrapolates the last step's rotation (a bump of the floor,
     // a slid solution). Retry from the prediction without that rotation and, after a rejection
-    // only, from the last registered pose standing still (a lower-residual standstill on a
-    // street that constrains the driving direction weakly must not win over a good frame),
-    // each first with a wider threshold (to reach the basin) then the usual one (so that the
+    // only and when no odometry says how far the sensor went, from the last registered pose
+    // standing still (a lower-residual standstill on a street that constrains the driving
+    // direction weakly must not win over a good frame), each first with a wider threshold (to reach the basin) then the usual one (so that the
     // checks compare); the best-fitting solution that passes is taken.
     Pose level = prediction;
     level.linear() = s.last_accepted.linear();
     const bool lost = status != RegistrationStatus::registered;
     const Pose starts[] = {level, s.last_accepted};
-    for (int i = 0; i < (lost ? 2 : 1); ++i) {
+    for (int i = 0; i < (lost && !from_prior ? 2 : 1); ++i) {
       const Pose& start = starts[i];
       const IcpResult wide =
           align(s.map, source, start, 2.0 * sigma, voxel, s.scale_range_m, c);
       const IcpResult retry = align(s.map, source, wide.pose, sigma, voxel, s.scale_range_m, c);
       if (judge(retry) != RegistrationStatus::registered) continue;
+      // The level start differs from the prediction in rotation only: a solution whose
+      // correction to the prediction is beyond the correspondence gate (3 sigma) slid along
+      // the scene rather than levelled the tilt.
+      if (i == 0 && model_error(prediction.inverse() * retry.pose, s.scale_range_m) > 3.0 * sigma)
+        continue;
       if (status != RegistrationStatus::registered || retry.residual_m < icp.residual_m) {
         icp = retry;
         status = RegistrationStatus::registered;

@@ -102,6 +102,13 @@ class VoxelMap {
     const int i = find(voxel_of(point, inv_size_));
     return i < 0 ? nullptr : &buckets_[static_cast<std::size_t>(i)];
   }
+  /// Calls f(point) for every map point.
+  template <class F>
+  void for_each_point(F&& f) const {
+    for (const Bucket& b : buckets_) {
+      for (const Eigen::Vector3d& p : b.points) f(p);
+    }
+  }
   /// The nearest map point within sqrt(max_squared_distance), searched at most one voxel away,
   /// or none (voxel == nullptr).
   Neighbour nearest(const Eigen::Vector3d& query, double max_squared_distance) const;

@@ -168,6 +168,32 @@ TEST(EgoMotion, FollowsAConstantVelocitySequenceWithRangeNoise) {
   EXPECT_GT(estimator.map_points(), 0u);
 }
 
+// From a standing start the first registration knows nothing of the motion: a first step of
+// several voxels (a car's 1.6 m between uniform frames on a street) must be found, not
+// under-estimated towards standing still, and the next steps must follow from it.
+TEST(EgoMotion, FindsALargeFirstStepFromNothingKnown) {
+  const World room = furnished_room();
+  const Pose step = motion(0.9, 0.05, 0.0, 1.0, 0.0, 0.0);
+  EgoMotionEstimator estimator(scan_config());
+  Pose truth = motion(-0.5, 0.0, 0.6, 0.0, 0.0, 0.0);
+  std::optional<Pose> previous;
+  for (std::uint64_t k = 0; k < 4; ++k) {
+    const EgoMotionEstimate e = estimator.register_frame(render(room, truth, 2 * k, 0.005));
+    ASSERT_TRUE(e.pose) << "frame " << k << ": " << to_string(e.status);
+    if (k == 1) {
+      // The step is several voxels of the map (the scale comes from the room).
+      ASSERT_GT(step.translation().norm(), 3.0 * e.quality.voxel_size_m);
+    }
+    if (previous) {
+      const Error err = step_error(step, previous->inverse() * e.pose->world_from_sensor);
+      EXPECT_LT(err.mm, 20.0) << "frame " << k;
+      EXPECT_LT(err.deg, 0.1) << "frame " << k;
+    }
+    previous = e.pose->world_from_sensor;
+    truth = truth * step;
+  }
+}
+
 // The loop checks every pose it is given (is_valid_pose, 1e-6): a long track of composed
 // poses must stay a rigid motion, not drift out of orthonormality and be dropped.
 TEST(EgoMotion, ALongTrackStaysARigidMotion) {
