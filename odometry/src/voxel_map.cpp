@@ -131,23 +131,25 @@ void VoxelMap::add(std::span<const Eigen::Vector3d> points) {
     for (; index_[i] >= 0; i = (i + 1) & mask) {
       if (buckets_[static_cast<std::size_t>(index_[i])].voxel == v) break;
     }
-    if (index_[i] < 0) {
+    int b = index_[i];
+    if (b < 0) {
       // A new voxel: a bucket (with reused storage when there is some) and its slot.
-      Bucket& b = buckets_.emplace_back();
-      b.voxel = v;
+      Bucket& fresh = buckets_.emplace_back();
+      fresh.voxel = v;
       if (!spare_.empty()) {
-        b.points = std::move(spare_.back());
+        fresh.points = std::move(spare_.back());
         spare_.pop_back();
-        b.points.clear();
+        fresh.points.clear();
       }
-      b.points.reserve(max_points_);
+      fresh.points.reserve(max_points_);
+      b = static_cast<int>(buckets_.size() - 1);
       if (2 * buckets_.size() > index_.size()) {
         reindex(buckets_.size());
       } else {
-        index_[i] = static_cast<int>(buckets_.size() - 1);
+        index_[i] = b;
       }
     }
-    Bucket& bucket = buckets_[static_cast<std::size_t>(find(v))];
+    Bucket& bucket = buckets_[static_cast<std::size_t>(b)];
     if (bucket.points.size() < max_points_) {
       bucket.points.push_back(p);
       bucket.normal_ready = false;
