@@ -257,6 +257,8 @@ IcpResult align(const detail::VoxelMap& map, std::span<const Eigen::Vector3d> so
   IcpResult result;
   result.pose = initial;
   for (int it = 0; it < config.max_iterations; ++it) {
+    // A pose gone that far has diverged (and its points' voxels would overflow).
+    if (!(result.pose.translation().norm() < detail::kMaxTranslationM)) return result;
     Matrix6d jtj = Matrix6d::Zero();
     Vector6d jtr = Vector6d::Zero();
     Matrix6d info = Matrix6d::Zero();
@@ -539,7 +541,7 @@ EgoMotionEstimate EgoMotionEstimator::register_points(std::span<const Eigen::Vec
   // steps of kStartSteps voxels along each sensor axis, and the best-fitting solution (the
   // lowest robust cost over all the points) is where registration starts.
   const bool uninformed = s.model_samples == 0 && !from_prior;
-  Pose start = prediction;
+  Pose icp_start = prediction;
   if (uninformed) {
     IcpResult best = align(s.map, source, prediction, sigma, voxel, s.scale_range_m, c);
     for (const double step : kStartSteps) {
@@ -553,9 +555,9 @@ EgoMotionEstimate EgoMotionEstimator::register_points(std::span<const Eigen::Vec
         if (trial.converged && trial.cost < best.cost) best = trial;
       }
     }
-    start = best.pose;
+    icp_start = best.pose;
   }
-  IcpResult icp = align(s.map, source, start, sigma, voxel, s.scale_range_m, c);
+  IcpResult icp = align(s.map, source, icp_start, sigma, voxel, s.scale_range_m, c);
   RegistrationStatus status = judge(icp);
   report(icp);
   bool recovered = false;
@@ -568,8 +570,9 @@ EgoMotionEstimate EgoMotionEstimator::register_points(std::span<const Eigen::Vec
     // a slid solution). Retry from the prediction without that rotation and, after a rejection
     // only and when no odometry says how far the sensor went, from the last registered pose
     // standing still (a lower-residual standstill on a street that constrains the driving
-    // direction weakly must not win over a good frame), each first with a wider threshold (to reach the basin) then the usual one (so that the
-    // checks compare); the best-fitting solution that passes is taken.
+    // direction weakly must not win over a good frame), each first with a wider threshold (to
+    // reach the basin) then the usual one (so that the checks compare); the best-fitting
+    // solution that passes is taken.
     Pose level = prediction;
     level.linear() = s.last_accepted.linear();
     const bool lost = status != RegistrationStatus::registered;

@@ -14,8 +14,13 @@ namespace fovea::odometry::detail {
 
 using Voxel = Eigen::Vector3i;
 
-/// floor(x) for |x| < 2^31: truncation corrected below zero (cheaper than std::floor without
-/// SSE4.1's rounding instruction).
+/// Registration gives up on a pose farther than this from the world's origin, m: voxel indices
+/// (at least 0.0025 m) of points within 10 km of such poses stay within int.
+constexpr double kMaxTranslationM = 1.0e6;
+
+/// floor(x) for |x| < 2^31 (callers keep coordinates in range: points within max_range_m of
+/// poses within kMaxTranslationM): truncation corrected below zero, cheaper than std::floor
+/// without SSE4.1's rounding instruction.
 inline int floor_to_int(double x) noexcept {
   const int i = static_cast<int>(x);
   return i - static_cast<int>(x < static_cast<double>(i));

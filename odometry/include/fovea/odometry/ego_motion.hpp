@@ -2,9 +2,9 @@
 // Ego-motion from the scans, after KISS-ICP (Vizzo et al., RA-L 2023): each frame's points,
 // voxel-downsampled, are registered to a local map of the recent past (a voxel hash in world
 // coordinates) by point-to-plane ICP (or KISS-ICP's point-to-point) with a Geman-McClure kernel,
-// from a constant-velocity prediction (or, in refine mode, the reported odometry's delta) and with
-// a correspondence threshold that adapts to how wrong the predictions have been. docs/ego-motion.md
-// has the method and its measured accuracy and cost.
+// from a constant-velocity prediction (or the odometry's delta in refine mode; the first, with
+// nothing known, from several starts) and a threshold that adapts to how wrong the predictions
+// have been. docs/ego-motion.md has the method and its measured accuracy and cost.
 //
 // Frames: poses are world_from_sensor (core/geometry.hpp), world being the first registered
 // frame's sensor frame (scan mode) or the odometry's world (refine mode). Units: metres.
@@ -65,7 +65,7 @@ struct EgoMotionConfig {
   /// accepted ones is rejected as inconsistent (it slid along a weakly constrained direction).
   double max_residual_growth = 1.5;
   /// A registration whose mean residual exceeds this times the recent one (but passes) is
-  /// retried from the other starts too and the best-fitting solution taken (1: every frame).
+  /// retried from the other starts too, as a rejected one always is, and the best fit taken.
   double retry_residual_growth = 1.2;
   /// After this many consecutive rejected frames the map restarts from the current frame
   /// (which still gets no pose); 0: never.
