@@ -1,7 +1,9 @@
 // Ego-motion from the scans (odometry::EgoMotionEstimator): relative pose error per uniform
-// frame against the true sensor pose on the moving built-in scenes, printed first, then the
-// time per uniform frame (450 x 80) on one thread. Run in a Release build:
-//   build/benchmarks/bench_ego_motion [--steps] [--replay FOLDER] [--set NAME=VALUE] --benchmark_repetitions=5 --benchmark_report_aggregates_only
+// frame against the true sensor pose on the moving built-in scenes (the uniform frames the loop
+// registers: the simulated scanner's, with its noise and rolling shutter), printed first, then
+// the time per uniform frame on one thread. Run in a Release build:
+//   build/benchmarks/bench_ego_motion [--steps] [--scene NAME] [--replay FOLDER] [--flyback-ms MS]
+//       [--set NAME=VALUE] --benchmark_repetitions=5 --benchmark_report_aggregates_only
 // docs/ego-motion.md has the method and the table.
 
 #include <benchmark/benchmark.h>
@@ -27,10 +29,17 @@ odometry::EgoMotionConfig& base_config() {
   return config;
 }
 
+// --flyback-ms MS: the scanner's vertical flyback, as `fovea eval --flyback-ms` (< 0: the scene's).
+double& flyback_s() {
+  static double value = -1.0;
+  return value;
+}
+
 const bench::PosedFrames& scene_frames(const std::string& scene) {
   static std::map<std::string, bench::PosedFrames> cache;
   auto it = cache.find(scene);
-  if (it == cache.end()) it = cache.emplace(scene, bench::uniform_frames(scene)).first;
+  if (it == cache.end())
+    it = cache.emplace(scene, bench::uniform_frames(scene, true, flyback_s())).first;
   return it->second;
 }
 
@@ -91,7 +100,7 @@ void report_accuracy(const std::string& scene, odometry::EgoMotionMode mode, boo
 // A sequence without poses (a replayed recording): what scan mode registers and the speed it
 // estimates between uniform frames.
 void report_speed(const std::string& folder, bool steps) {
-  const bench::PosedFrames data = bench::uniform_frames(folder, false);
+  const bench::PosedFrames data = bench::uniform_frames(folder, false, flyback_s());
   odometry::EgoMotionConfig config = base_config();
   config.mode = odometry::EgoMotionMode::scan;
   odometry::EgoMotionEstimator estimator(config);
@@ -123,25 +132,31 @@ void report_speed(const std::string& folder, bool steps) {
       folder.c_str(), data.frames.size(), rejected, estimator.scale_range_m(), s.mean, lo, s.max);
 }
 
+// The steady state: frames after the first two (the first registration, which tries several
+// starts, is BM_EgoMotionStart's); at the sequence's end the estimator restarts, untimed.
 void BM_EgoMotion(benchmark::State& state, std::string scene, odometry::EgoMotionMode mode) {
   const bench::PosedFrames& data = scene_frames(scene);
   odometry::EgoMotionConfig config = base_config();
   config.mode = mode;
   odometry::EgoMotionEstimator estimator(config);
-  std::size_t i = 0;
-  double iterations = 0.0, points = 0.0;
-  for (auto _ : state) {
-    if (i == data.frames.size()) {  // the sequence ends: start again on an empty map
-      state.PauseTiming();
-      estimator.reset();
-      i = 0;
-      state.ResumeTiming();
-    }
-    const Frame& f = data.frames[i++];
+  const auto prior_of = [&](const Frame& f) {
     std::optional<Pose> prior;
     if (mode == odometry::EgoMotionMode::refine && f.odometry)
       prior = f.odometry->world_from_sensor;
-    const odometry::EgoMotionEstimate e = estimator.register_frame(f, prior);
+    return prior;
+  };
+  std::size_t i = data.frames.size();
+  double iterations = 0.0, points = 0.0;
+  for (auto _ : state) {
+    if (i == data.frames.size()) {
+      state.PauseTiming();
+      estimator.reset();
+      for (i = 0; i < 2 && i < data.frames.size(); ++i)
+        estimator.register_frame(data.frames[i], prior_of(data.frames[i]));
+      state.ResumeTiming();
+    }
+    const Frame& f = data.frames[i++];
+    const odometry::EgoMotionEstimate e = estimator.register_frame(f, prior_of(f));
     iterations += e.quality.iterations;
     points += static_cast<double>(e.quality.points);
     benchmark::DoNotOptimize(e);
@@ -149,6 +164,25 @@ void BM_EgoMotion(benchmark::State& state, std::string scene, odometry::EgoMotio
   state.counters["iterations"] = benchmark::Counter(iterations, benchmark::Counter::kAvgIterations);
   state.counters["points"] = benchmark::Counter(points, benchmark::Counter::kAvgIterations);
 }
+
+// The start: the first frame (the map starts) and the first registration (no motion known).
+void BM_EgoMotionStart(benchmark::State& state, std::string scene) {
+  const bench::PosedFrames& data = scene_frames(scene);
+  odometry::EgoMotionConfig config = base_config();
+  config.mode = odometry::EgoMotionMode::scan;
+  odometry::EgoMotionEstimator estimator(config);
+  for (auto _ : state) {
+    state.PauseTiming();
+    estimator.reset();
+    state.ResumeTiming();
+    for (std::size_t i = 0; i < 2 && i < data.frames.size(); ++i)
+      benchmark::DoNotOptimize(estimator.register_frame(data.frames[i]));
+  }
+}
+BENCHMARK_CAPTURE(BM_EgoMotionStart, crossing_moving, std::string("robot-crossing-moving"))
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_EgoMotionStart, street_traffic, std::string("street-traffic"))
+    ->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_EgoMotion, crossing_moving_scan, std::string("robot-crossing-moving"),
                   odometry::EgoMotionMode::scan)
     ->Unit(benchmark::kMillisecond);
@@ -158,14 +192,25 @@ BENCHMARK_CAPTURE(BM_EgoMotion, approach_moving_scan, std::string("robot-approac
 BENCHMARK_CAPTURE(BM_EgoMotion, crossing_moving_refine, std::string("robot-crossing-moving"),
                   odometry::EgoMotionMode::refine)
     ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_EgoMotion, odometry_withheld_scan, std::string("odometry-withheld"),
+                  odometry::EgoMotionMode::scan)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_EgoMotion, shaky_moving_base_scan, std::string("shaky-moving-base"),
+                  odometry::EgoMotionMode::scan)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_EgoMotion, street_traffic_scan, std::string("street-traffic"),
+                  odometry::EgoMotionMode::scan)
+    ->Unit(benchmark::kMillisecond);
 
 }  // namespace
 
 int main(int argc, char** argv) {
   // --steps: one line per uniform frame (status, points, inliers, sigma, error) before each row;
   // --replay FOLDER: also a range sequence without poses (the speed scan mode estimates).
+  // --scene NAME: the accuracy pass on these scenes only (repeatable; default: the moving ones);
+  // --flyback-ms MS: every source scanned with that flyback.
   bool steps = false;
-  std::vector<std::string> replays;
+  std::vector<std::string> replays, scenes;
   for (int a = 1; a < argc;) {
     const std::string arg = argv[a];
     int used = 0;
@@ -188,6 +233,12 @@ int main(int argc, char** argv) {
     } else if (arg == "--replay" && a + 1 < argc) {
       replays.emplace_back(argv[a + 1]);
       used = 2;
+    } else if (arg == "--scene" && a + 1 < argc) {
+      scenes.emplace_back(argv[a + 1]);
+      used = 2;
+    } else if (arg == "--flyback-ms" && a + 1 < argc) {
+      flyback_s() = 1e-3 * std::atof(argv[a + 1]);
+      used = 2;
     }
     if (used == 0) {
       ++a;
@@ -196,9 +247,15 @@ int main(int argc, char** argv) {
     for (int b = a; b + used < argc; ++b) argv[b] = argv[b + used];
     argc -= used;
   }
-  for (const char* scene : {"robot-crossing-moving", "robot-approach-moving"}) {
+  // The moving scenes; refine where the scene reports odometry.
+  if (scenes.empty()) {
+    scenes = {"robot-crossing-moving", "robot-approach-moving", "odometry-withheld",
+              "shaky-moving-base", "street-traffic"};
+  }
+  for (const std::string& scene : scenes) {
     report_accuracy(scene, odometry::EgoMotionMode::scan, steps);
-    report_accuracy(scene, odometry::EgoMotionMode::refine, steps);
+    if (!scene_frames(scene).frames.empty() && scene_frames(scene).frames.front().odometry)
+      report_accuracy(scene, odometry::EgoMotionMode::refine, steps);
   }
   for (const std::string& folder : replays) report_speed(folder, steps);
   std::fflush(stdout);

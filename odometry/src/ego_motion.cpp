@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -15,8 +16,11 @@
 namespace fovea::odometry {
 namespace {
 
-constexpr double kMapVoxelShare = 0.25;
+// Downsampling: registration takes one point per voxel of kSourceVoxelShare of the map voxel,
+// the map one per kSourceNest^3 sub-voxels of those.
 constexpr double kSourceVoxelShare = 0.75;
+constexpr int kSourceNest = 3;
+constexpr double kMapVoxelShare = kSourceVoxelShare / kSourceNest;
 // The scale range: this percentile of the first frame's point ranges.
 constexpr double kScalePercentile = 0.95;
 // The map keeps voxels within this many scale ranges of the sensor.
@@ -30,6 +34,8 @@ constexpr double kMinPlaneExtent = 0.15;
 // each new one in the smoothed mean.
 constexpr std::uint64_t kResidualWarmup = 3;
 constexpr double kResidualSmoothing = 0.2;
+// The first registration's other starts: steps of these many voxels along each sensor axis.
+constexpr double kStartSteps[] = {2.0, 4.0, 8.0};
 
 using Vector6d = Eigen::Matrix<double, 6, 1>;
 using Matrix6d = Eigen::Matrix<double, 6, 6>;
@@ -67,6 +73,9 @@ struct IcpResult {
   std::size_t inliers = 0;
   double constraint_ratio = 0.0;
   double residual_m = 0.0;  ///< mean |point-to-plane residual| of the inliers, last iteration
+  /// Mean Geman-McClure cost r^2 / ((sigma / 3)^2 + r^2) over all the points, a point without
+  /// a correspondence costing 1, last iteration: how well solutions from different starts fit.
+  double cost = 1.0;
 };
 
 }  // namespace
@@ -171,9 +180,10 @@ struct EgoMotionEstimator::State {
   double residual_ref = 0.0;  ///< smoothed mean residual of accepted registrations
   std::uint64_t residual_samples = 0;
   // Scratch buffers reused across frames.
-  std::vector<Eigen::Vector3d> filtered, kept, source, moved;
+  std::vector<Eigen::Vector3d> kept, source, moved;
   std::vector<double> ranges;
-  detail::VoxelSet seen;
+  detail::VoxelSet seen, seen_coarse;
+  std::size_t kept_hint = 0, source_hint = 0;  ///< the last frame's counts, to size the sets
   std::vector<Eigen::Vector3f> frame_points;
   std::vector<float> cos_az, sin_az;
 };
@@ -247,10 +257,12 @@ IcpResult align(const detail::VoxelMap& map, std::span<const Eigen::Vector3d> so
   IcpResult result;
   result.pose = initial;
   for (int it = 0; it < config.max_iterations; ++it) {
+    // A pose gone that far has diverged (and its points' voxels would overflow).
+    if (!(result.pose.translation().norm() < detail::kMaxTranslationM)) return result;
     Matrix6d jtj = Matrix6d::Zero();
     Vector6d jtr = Vector6d::Zero();
     Matrix6d info = Matrix6d::Zero();
-    double range_sum = 0.0, residual_sum = 0.0;
+    double range_sum = 0.0, residual_sum = 0.0, cost_sum = 0.0;
     std::size_t inliers = 0, planar = 0;
     const Eigen::Vector3d origin = result.pose.translation();
     for (const Eigen::Vector3d& s : source) {
@@ -280,13 +292,15 @@ IcpResult align(const detail::VoxelMap& map, std::span<const Eigen::Vector3d> so
         // dr = (p x n).w + n.t.
         const double r = normal.dot(p - n.voxel->centroid);
         residual_sum += std::abs(r);
+        cost_sum += r * r / (kernel * kernel + r * r);
         Vector6d j;
         j.head<3>() = p.cross(normal);
         j.tail<3>() = normal;
         const double denom = kernel + r * r;
         const double w = kernel * kernel / (denom * denom);
-        jtj.selfadjointView<Eigen::Upper>().rankUpdate(j, w);
-        jtr.noalias() += w * r * j;
+        const Vector6d wj = w * j;
+        jtj.noalias() += wj * j.transpose();
+        jtr.noalias() += r * wj;
       } else {
         if (has_normal) {
           Vector6d a;
@@ -296,6 +310,7 @@ IcpResult align(const detail::VoxelMap& map, std::span<const Eigen::Vector3d> so
         }
         const Eigen::Vector3d r = p - n.point;
         residual_sum += r.norm();
+        cost_sum += r.squaredNorm() / (kernel * kernel + r.squaredNorm());
         // J = [-[p]x  I] for an update exp(dx) applied on the left (rotation first).
         Eigen::Matrix<double, 3, 6> j;
         j.block<3, 3>(0, 0) << 0.0, p.z(), -p.y(), -p.z(), 0.0, p.x(), p.y(), -p.x(), 0.0;
@@ -310,8 +325,12 @@ IcpResult align(const detail::VoxelMap& map, std::span<const Eigen::Vector3d> so
     result.inliers = inliers;
     result.iterations = it + 1;
     result.residual_m = inliers > 0 ? residual_sum / static_cast<double>(inliers) : 0.0;
+    result.cost = source.empty() ? 1.0
+                                 : (cost_sum + static_cast<double>(source.size() - inliers)) /
+                                       static_cast<double>(source.size());
     if (inliers < 6) return result;
-    jtj.triangularView<Eigen::StrictlyLower>() = jtj.transpose();
+    // Point-to-plane accumulates the whole matrix, point-to-point its upper triangle.
+    if (!to_plane) jtj.triangularView<Eigen::StrictlyLower>() = jtj.transpose();
     if (to_plane) {
       // The same information about the sensor: j_sensor = [I -[o]x; 0 I] j (the point-to-plane
       // Jacobian with lever arms p - o), here weighted by the kernel.
@@ -366,40 +385,70 @@ EgoMotionEstimate EgoMotionEstimator::register_points(std::span<const Eigen::Vec
     }
   }
 
-  s.filtered.clear();
-  s.filtered.reserve(points.size());
+  // The valid points: finite and within [min_range_m, max_range_m].
   const double min2 = c.min_range_m * c.min_range_m, max2 = c.max_range_m * c.max_range_m;
-  for (const Eigen::Vector3f& pf : points) {
-    const Eigen::Vector3d p = pf.cast<double>();
+  const auto usable = [&](const Eigen::Vector3d& p) {
     const double r2 = p.squaredNorm();
-    if (p.allFinite() && r2 >= min2 && r2 <= max2) s.filtered.push_back(p);
-  }
-  q.rejected_points = points.size() - s.filtered.size();
-  if (s.map.empty() && s.filtered.size() >= static_cast<std::size_t>(c.min_points)) {
+    return p.allFinite() && r2 >= min2 && r2 <= max2;
+  };
+  if (s.map.empty()) {
     // The scale: a high percentile of the ranges (the farthest few are often stray returns).
     std::vector<double>& r = s.ranges;
-    r.resize(s.filtered.size());
-    for (std::size_t i = 0; i < r.size(); ++i) r[i] = s.filtered[i].norm();
-    const auto nth = r.begin() + static_cast<std::ptrdiff_t>(kScalePercentile * (r.size() - 1));
-    std::nth_element(r.begin(), nth, r.end());
-    s.scale_range_m = *nth;
-    s.voxel_size_m = std::max(kMinVoxelM, c.voxel_range_share * s.scale_range_m);
-    s.map = detail::VoxelMap(s.voxel_size_m, c.max_points_per_voxel);
+    r.clear();
+    for (const Eigen::Vector3f& pf : points) {
+      const Eigen::Vector3d p = pf.cast<double>();
+      if (usable(p)) r.push_back(p.norm());
+    }
+    if (r.size() >= static_cast<std::size_t>(c.min_points)) {
+      const auto nth = r.begin() + static_cast<std::ptrdiff_t>(kScalePercentile * (r.size() - 1));
+      std::nth_element(r.begin(), nth, r.end());
+      s.scale_range_m = *nth;
+      s.voxel_size_m = std::max(kMinVoxelM, c.voxel_range_share * s.scale_range_m);
+      s.map.clear(s.voxel_size_m);
+    }
   }
   const double voxel = s.voxel_size_m > 0.0 ? s.voxel_size_m : kMinVoxelM;
   q.voxel_size_m = s.voxel_size_m;
-  // The map takes the frame at kMapVoxelShare of its voxel (KISS-ICP: a half; denser here,
-  // so that each voxel has points enough for its plane), registration at kSourceVoxelShare.
+  // One pass: the map takes the first point of each voxel of kMapVoxelShare of its voxel
+  // (KISS-ICP: a half; denser here, so that each voxel has points enough for its plane), and
+  // registration the first of each voxel of kSourceVoxelShare, kSourceNest of the map's a side
+  // (so that one table lookup per point serves both).
   std::vector<Eigen::Vector3d>& kept = s.kept;
   std::vector<Eigen::Vector3d>& source = s.source;
-  detail::voxel_downsample(s.filtered, kMapVoxelShare * voxel, s.seen, kept);
-  detail::voxel_downsample(kept, kSourceVoxelShare * voxel, s.seen, source);
+  kept.clear();
+  source.clear();
+  // Sized from the last frame's counts, with room for a frame a half larger.
+  s.seen.clear(s.kept_hint > 0 ? s.kept_hint + s.kept_hint / 2 : points.size() / 2);
+  s.seen_coarse.clear(s.source_hint > 0 ? s.source_hint + s.source_hint / 2 : points.size() / 8);
+  const double inv = 1.0 / (kMapVoxelShare * voxel);
+  const auto nest = [](int v) {
+    return v >= 0 ? v / kSourceNest : -((kSourceNest - 1 - v) / kSourceNest);
+  };
+  std::size_t usable_points = 0;
+  // Neighbouring cells of a row mostly share a voxel: those skip the tables.
+  detail::Voxel last(std::numeric_limits<int>::min(), 0, 0);
+  for (const Eigen::Vector3f& pf : points) {
+    const Eigen::Vector3d p = pf.cast<double>();
+    if (!usable(p)) continue;
+    ++usable_points;
+    const detail::Voxel v = detail::voxel_of(p, inv);
+    if (v == last) continue;
+    last = v;
+    if (!s.seen.insert(v)) continue;
+    kept.push_back(p);
+    if (s.seen_coarse.insert(detail::Voxel(nest(v.x()), nest(v.y()), nest(v.z())))) {
+      source.push_back(p);
+    }
+  }
+  q.rejected_points = points.size() - usable_points;
+  s.kept_hint = kept.size();
+  s.source_hint = source.size();
   q.points = source.size();
 
   // The prediction: the prior's delta when there are two priors, else constant velocity.
   Pose prediction = s.last_pose * s.velocity;
-  if (good_prior && s.last_prior)
-    prediction = s.last_pose * (s.last_prior->inverse() * *good_prior);
+  const bool from_prior = good_prior && s.last_prior;
+  if (from_prior) prediction = s.last_pose * (s.last_prior->inverse() * *good_prior);
   prediction = orthonormalized(prediction);
 
   const auto reject = [&](RegistrationStatus status, std::uint64_t& counter) {
@@ -486,7 +535,29 @@ EgoMotionEstimate EgoMotionEstimator::register_points(std::span<const Eigen::Vec
     q.constraint_ratio = icp.constraint_ratio;
     q.residual_m = icp.residual_m;
   };
-  IcpResult icp = align(s.map, source, prediction, sigma, voxel, s.scale_range_m, c);
+  // The first registration knows nothing of the motion (the prediction stands still), and a
+  // step of several voxels puts the points of surfaces across the motion in voxels other than
+  // their own, which leaves the direction of travel unconstrained: ICP is started also from
+  // steps of kStartSteps voxels along each sensor axis, and the best-fitting solution (the
+  // lowest robust cost over all the points) is where registration starts.
+  const bool uninformed = s.model_samples == 0 && !from_prior;
+  Pose icp_start = prediction;
+  if (uninformed) {
+    IcpResult best = align(s.map, source, prediction, sigma, voxel, s.scale_range_m, c);
+    for (const double step : kStartSteps) {
+      for (int axis = 0; axis < 6; ++axis) {
+        Pose hypothesis = prediction;
+        hypothesis.translation() +=
+            prediction.linear() * ((axis < 3 ? 1.0 : -1.0) * step * voxel *
+                                   Eigen::Vector3d::Unit(axis % 3));
+        const IcpResult trial = align(s.map, source, hypothesis, sigma, voxel,
+                                      s.scale_range_m, c);
+        if (trial.converged && trial.cost < best.cost) best = trial;
+      }
+    }
+    icp_start = best.pose;
+  }
+  IcpResult icp = align(s.map, source, icp_start, sigma, voxel, s.scale_range_m, c);
   RegistrationStatus status = judge(icp);
   report(icp);
   bool recovered = false;
@@ -497,20 +568,26 @@ EgoMotionEstimate EgoMotionEstimator::register_points(std::span<const Eigen::Vec
     // Keeping the track when the solution starts to slide, or finding it again: the
     // constant-velocity prediction extrapolates the last step's rotation (a bump of the floor,
     // a slid solution). Retry from the prediction without that rotation and, after a rejection
-    // only, from the last registered pose standing still (a lower-residual standstill on a
-    // street that constrains the driving direction weakly must not win over a good frame),
-    // each first with a wider threshold (to reach the basin) then the usual one (so that the
-    // checks compare); the best-fitting solution that passes is taken.
+    // only and when no odometry says how far the sensor went, from the last registered pose
+    // standing still (a lower-residual standstill on a street that constrains the driving
+    // direction weakly must not win over a good frame), each first with a wider threshold (to
+    // reach the basin) then the usual one (so that the checks compare); the best-fitting
+    // solution that passes is taken.
     Pose level = prediction;
     level.linear() = s.last_accepted.linear();
     const bool lost = status != RegistrationStatus::registered;
     const Pose starts[] = {level, s.last_accepted};
-    for (int i = 0; i < (lost ? 2 : 1); ++i) {
+    for (int i = 0; i < (lost && !from_prior ? 2 : 1); ++i) {
       const Pose& start = starts[i];
       const IcpResult wide =
           align(s.map, source, start, 2.0 * sigma, voxel, s.scale_range_m, c);
       const IcpResult retry = align(s.map, source, wide.pose, sigma, voxel, s.scale_range_m, c);
       if (judge(retry) != RegistrationStatus::registered) continue;
+      // The level start differs from the prediction in rotation only: a solution whose
+      // correction to the prediction is beyond the correspondence gate (3 sigma) slid along
+      // the scene rather than levelled the tilt.
+      if (i == 0 && model_error(prediction.inverse() * retry.pose, s.scale_range_m) > 3.0 * sigma)
+        continue;
       if (status != RegistrationStatus::registered || retry.residual_m < icp.residual_m) {
         icp = retry;
         status = RegistrationStatus::registered;
@@ -535,7 +612,7 @@ EgoMotionEstimate EgoMotionEstimator::register_points(std::span<const Eigen::Vec
     ++counter;
     ++stats_.reseeds;
     estimate.status = RegistrationStatus::reseeded;
-    s.map = detail::VoxelMap(s.voxel_size_m, c.max_points_per_voxel);
+    s.map.clear(s.voxel_size_m);
     s.residual_ref = 0.0;
     s.residual_samples = 0;
     s.last_pose = prediction;
