@@ -79,6 +79,11 @@ constexpr Label kEdgeMatch = 11;  // step 2: matches a neighbour's model (match_
 constexpr Label kReceding = 12;   // step 3: farther, in a region that still occludes what is
                                   // beside it (an object moving away): salient, relearnt at
                                   // kFartherRate
+// Step 6, motion compensation (hold_trends): a match closer than its model by more than
+// kTrendSigmas sigma on this frame (kCloserOnce) or on two frames in a row (kCloserTwice); both
+// learn as kMatch. On the third it is a closer candidate.
+constexpr Label kCloserOnce = 13;
+constexpr Label kCloserTwice = 14;
 
 constexpr double kAngleTolerance = 1e-9;
 
@@ -110,6 +115,11 @@ constexpr int kWarpedMinCols = 4;
 constexpr double kSurfaceSlope = 1.0;
 constexpr double kSurfaceNoiseM = 0.05;
 constexpr double kOccludingShare = 0.5;
+// Step 6's trend rule (motion compensation): a match closer than mean - kTrendSigmas sigma on
+// kTrendFrames frames in a row is approaching, not noise (Gaussian noise does that with odds of
+// 0.16^3).
+constexpr double kTrendSigmas = 1.0;
+constexpr int kTrendFrames = 3;
 constexpr float kMaxRange = std::numeric_limits<float>::max();
 
 // Per-frame constants of the kernels, in float.
@@ -312,7 +322,9 @@ FOVEA_KERNEL_INLINE void update_pixels(int width, UpdateRow q, KernelParams p) {
     const bool learn = l == kLearnt;
     const bool camera = l == kCamera;
     const bool carried = l == kCarried;
-    const bool normal = (l == kMatch) | (l == kNoise) | carried;
+    // kCloserOnce and kCloserTwice are the last labels: one comparison keeps the loop
+    // vectorised (GCC turns five equality tests into a scalar bit test).
+    const bool normal = (l == kMatch) | (l == kNoise) | carried | (l >= kCloserOnce);
     const bool accepted = l == kAccepted;
     const bool receding = l == kReceding;
     const bool relearn = scene & valid & !learn & !camera;
@@ -354,7 +366,8 @@ FOVEA_KERNEL_INLINE void update_row(int width, UpdateRow q, KernelParams p) {
   // kLearnt: one comparison, so the loop vectorises (GCC turns a test of the four labels into a
   // scalar bit test), and an int reduction (a bool one it does not vectorise).
   static_assert(kInvalid == 0 && kLearnt == 1 && kMatch > kLearnt && kNoise > kLearnt &&
-                kCarried > kLearnt && kAccepted > kLearnt && kReceding > kLearnt);
+                kCarried > kLearnt && kAccepted > kLearnt && kReceding > kLearnt &&
+                kCloserOnce > kReceding && kCloserTwice == kCloserOnce + 1);
   // And a row without an accepted pixel has no saliency: it need not be scored.
   std::int32_t young = 0, accepted = 0;
   for (int x = 0; x < width; ++x) {
@@ -538,6 +551,7 @@ class BackgroundAttentionImpl final : public BackgroundAttention {
   void filter_components(const Frame& frame, BackgroundFrameCounts& counts);
   void mark_sized(int count, const cv::Range& band);
   void accept_receding(const Frame& frame, BackgroundFrameCounts& counts);
+  void hold_trends(const Frame& frame, const KernelParams& p, BackgroundFrameCounts& counts);
   bool sized(int component) const { return sized_[static_cast<std::size_t>(component)] != 0; }
   void update_and_score(const Frame& frame, const KernelParams& p, cv::Mat1f& saliency);
   cv::Mat1f plane_copy(int plane, bool square_root) const;
@@ -1382,6 +1396,109 @@ void BackgroundAttentionImpl::accept_receding(const Frame& frame, BackgroundFram
   last_foreground_row_ = std::max(last_foreground_row_, last_row);
 }
 
+// Step 6's trend rule (motion compensation, beyond the paper). A Gaussian model that learns at
+// 1 / n absorbs a steady approach into its variance: the mean lags a surface closing in by v
+// per frame by about v n / 2 while sigma grows to about v n / 3.5, so the lag stays within the
+// match band (under 2 sigma) and the surface is learnt as background for as long as it
+// approaches (a robot closing in by 8 cm per frame on a young model). Noise changes sign; a
+// trend does not. So:
+//  - a match closer than mean - kTrendSigmas sigma is counted in its label (kCloserOnce,
+//    kCloserTwice; the previous labels move with the warped model), and on the kTrendFrames-th
+//    frame in a row it is a closer candidate (foreground: step 5 decides, and an accepted pixel
+//    halts, so its lag grows until it is salient);
+//  - a closer candidate that only step 2's tolerance explained (odometry_tolerance_m beyond the
+//    band: on a compensated frame the model is already in this viewpoint) stays a candidate
+//    when its pixel was accepted on the previous frame: an object closing in
+//    slowly is not relearnt the moment it leaves the band;
+//  - a match on its second such frame next to a candidate (8-neighbours, one step, no chains)
+//    joins it, so that the approaching object's pixels whose run is one frame short do not cut
+//    it into slivers (step 5's least width and height on warped frames).
+// Cost: one pass over the rows; a pixel is tested further only when r - mean < -kTrendSigmas
+// min_sigma_m (no square root otherwise); the joining pass visits the kCloserTwice pixels.
+void BackgroundAttentionImpl::hold_trends(const Frame& frame, const KernelParams& p,
+                                          BackgroundFrameCounts& counts) {
+  static_assert(kTrendFrames == 3, "the labels count a run of three frames");
+  const float k = static_cast<float>(kTrendSigmas);
+  const float least = -k * p.min_sigma_m;
+  const Label foreground_label = p.components ? kForeground : kAccepted;
+  int held = 0, resumed = 0, twice = 0;
+  const auto add_row = [&](int y) {
+    row_moving_[static_cast<std::size_t>(y)] = 1;
+    if (first_foreground_row_ < 0 || y < first_foreground_row_) first_foreground_row_ = y;
+    last_foreground_row_ = std::max(last_foreground_row_, y);
+  };
+  for (int y = 0; y < height_; ++y) {
+    const std::size_t o = static_cast<std::size_t>(y) * width_;
+    const float* range = frame.range_m.ptr<float>(y);
+    const float* m = mean() + o;
+    const float* v = variance() + o;
+    Label* label = label_.data() + o;
+    const Label* previous = previous_label_.data() + o;
+    std::uint8_t* mask = foreground_mask_.ptr<std::uint8_t>(y);
+    int row_foreground = 0;
+    for (int x = 0; x < width_; ++x) {
+      const Label l = label[x];
+      if (l != kMatch && l != kCamera) continue;
+      const float d = range[x] - m[x];
+      if (!(d < least)) continue;
+      const Label before = previous[x];
+      if (l == kCamera) {
+        if (before != kAccepted) continue;
+        label[x] = foreground_label;
+        mask[x] = 255;
+        ++resumed;
+        ++row_foreground;
+        continue;
+      }
+      const float sigma = std::max(std::sqrt(v[x]), p.min_sigma_m);
+      if (!(d < -k * sigma)) continue;
+      if (before == kCloserTwice) {
+        label[x] = foreground_label;
+        mask[x] = 255;
+        ++held;
+        ++row_foreground;
+      } else if (before == kCloserOnce) {
+        label[x] = kCloserTwice;
+        ++twice;
+      } else {
+        label[x] = kCloserOnce;
+      }
+    }
+    if (row_foreground > 0) add_row(y);
+  }
+  // Second-frame matches next to a candidate join it (collected first: no chains).
+  explained_.clear();
+  if (twice > 0 && first_foreground_row_ >= 0) {
+    const int y0 = std::max(0, first_foreground_row_ - 1);
+    const int y1 = std::min(height_ - 1, last_foreground_row_ + 1);
+    for (int y = y0; y <= y1; ++y) {
+      const Label* label = label_.data() + static_cast<std::size_t>(y) * width_;
+      for (int x = detail::next_either(label, 0, width_, kCloserTwice, kCloserTwice); x < width_;
+           x = detail::next_either(label, x + 1, width_, kCloserTwice, kCloserTwice)) {
+        bool touches = false;
+        for (int yy = std::max(0, y - 1); yy <= std::min(height_ - 1, y + 1); ++yy) {
+          const std::uint8_t* mask = foreground_mask_.ptr<std::uint8_t>(yy);
+          for (int xx = std::max(0, x - 1); xx <= std::min(width_ - 1, x + 1); ++xx) {
+            touches |= mask[xx] != 0;
+          }
+        }
+        if (touches) explained_.push_back(y * width_ + x);
+      }
+    }
+  }
+  for (const int i : explained_) {
+    label_[static_cast<std::size_t>(i)] = foreground_label;
+    foreground_mask_.ptr<std::uint8_t>(i / width_)[i % width_] = 255;
+    add_row(i / width_);
+  }
+  const int joined = static_cast<int>(explained_.size());
+  counts.approaching = held + joined;
+  counts.approach_resumed = resumed;
+  counts.camera_motion -= resumed;
+  counts.foreground += held + joined + resumed;
+  if (!p.components) counts.accepted = counts.foreground;
+}
+
 // Steps 6 and 7, one row at a time.
 //
 // Step 6 (paper: "updated according to a per-pixel learning-rate"): with the rate a the label
@@ -1494,6 +1611,10 @@ void BackgroundAttentionImpl::process_into(const Frame& frame, SaliencyMap& out)
   if (counts.compensated && !counts.warped && counts.foreground + counts.farther > 0) {
     match_edges(frame, p, counts);
   }
+
+  // An object closing in within the match band (motion compensation, on frames whose model is
+  // in this viewpoint: without odometry a moving sensor's whole scene closes in).
+  if (config_.heuristics && counts.compensated) hold_trends(frame, p, counts);
 
   // Step 4 (paper: "detection of overall scene motion"): the share of the valid pixels with a
   // model that are still candidates after step 2.

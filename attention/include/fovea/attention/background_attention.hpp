@@ -54,6 +54,11 @@ struct BackgroundFrameCounts {
   int receding = 0;             ///< step 3, warped frames: farther candidates on a surface that
                                 ///< stands in front of what is beside it (an object moving
                                 ///< away): accepted, not in `farther`
+  int approaching = 0;          ///< step 6 (motion compensation): matches closer than their
+                                ///< model on 3 frames in a row, and second-frame ones next to
+                                ///< a candidate: closer candidates, in `foreground`
+  int approach_resumed = 0;     ///< of them, candidates only step 2's tolerance explained on a
+                                ///< pixel accepted on the previous frame
   int accepted = 0;             ///< step 5: foreground pixels in accepted components (salient)
   int noise = 0;                ///< step 5: foreground pixels in too small components
   int misclassified = 0;        ///< step 5: foreground pixels in too large or too thin (fill)

@@ -17,7 +17,9 @@
 //                                   of what is beside it is an object moving away)
 //   4 overall scene motion          too many candidates: relearn the whole image
 //   5 connected components          filter candidate regions by size and shape
-//   6 model update                  per-pixel learning rates chosen by steps 1-5
+//   6 model update                  per-pixel learning rates chosen by steps 1-5 (with
+//                                   motion compensation, a match closer than its model on
+//                                   three frames in a row is a closer candidate instead)
 //   7 saliency                      new range against the updated model
 //
 // "sigma" below is the model's standard deviation floored at min_sigma_m:
