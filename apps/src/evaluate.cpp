@@ -15,12 +15,14 @@
 #include "fovea/sensor/scenes.hpp"
 
 #include "fovea/reports/reports.hpp"
+#include "options.hpp"
 #include "render.hpp"
 
 namespace fovea::app {
 
 EvaluatedSource evaluate_one(const std::string& source, const EvaluateOptions& options) {
   loop::SourceSpec spec = loop::resolve_source(source);
+  warn_if_motion_unknown(spec, options.config);
   if (options.flyback_s) {
     spec.scanner.flyback_s = *options.flyback_s;
     spec.scanner.validate();
@@ -88,6 +90,14 @@ EvaluatedSource evaluate_one(const std::string& source, const EvaluateOptions& o
       spdlog::warn("{}: frames {} / {} were not reached, no Figure 4", spec.name, figure_uniform,
                    figure_zoomed);
     }
+  }
+  return out;
+}
+
+std::vector<eval::SourceEvaluation> with_truth(const std::vector<eval::SourceEvaluation>& all) {
+  std::vector<eval::SourceEvaluation> out;
+  for (const auto& e : all) {
+    if (e.has_truth) out.push_back(e);
   }
   return out;
 }

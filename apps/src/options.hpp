@@ -10,6 +10,7 @@
 #include <CLI/CLI.hpp>
 
 #include "fovea/loop/foveation_loop.hpp"
+#include "fovea/loop/source.hpp"
 
 namespace fovea::app {
 
@@ -20,7 +21,8 @@ namespace fovea::app {
 inline constexpr const char* kDefaultMethod = "motion";
 std::vector<std::string> method_names();
 /// `base` with the choices of method `name` (attention and planner algorithm, steering,
-/// pipeline depth, refinement); throws ConfigError("method", ...) for an unknown name.
+/// pipeline depth, refinement, ego-motion); throws ConfigError("method", ...) for an unknown
+/// name.
 loop::LoopConfig apply_method(const std::string& name, loop::LoopConfig base);
 
 struct LoopOptions {
@@ -35,7 +37,8 @@ struct LoopOptions {
   CLI::Option* depth = nullptr;
   CLI::Option* steering_option = nullptr;
   CLI::Option* refine = nullptr;
-  std::string ego_motion = "off";  ///< --ego-motion off|auto|scan|refine
+  CLI::Option* ego_motion_option = nullptr;
+  std::string ego_motion = "off";  ///< --ego-motion off|auto|scan|refine (when given)
 };
 
 /// Registers --method, --attention, --planner, --steering, --no-heuristics, --pipeline-depth,
@@ -49,6 +52,11 @@ void add_loop_options(CLI::App* command, LoopOptions& options);
 /// --set applied in order, then --no-heuristics (throws ConfigError naming the bad field,
 /// CLI::ValidationError for a --set that is not NAME=VALUE or names no parameter).
 loop::LoopConfig loop_config(const LoopOptions& options);
+
+/// A source whose camera moves but that reports no pose, run with --ego-motion off: the model
+/// then takes the sensor as still, which a new user would not guess. Warns (stderr) and names
+/// --ego-motion auto; returns whether it warned.
+bool warn_if_motion_unknown(const loop::SourceSpec& spec, const loop::LoopConfig& config);
 
 /// Writes `value` (anything with operator<<, e.g. nlohmann::json) and a newline to `path`;
 /// throws std::runtime_error naming the file when it cannot be written.

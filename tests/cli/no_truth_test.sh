@@ -12,11 +12,18 @@ expect_ok "export" "$fovea" export robot-crossing "$work/seq" --frames 24 --widt
 rm -rf "$work/seq/mask"
 expect_ok "info: no ground truth" bash -c "'$fovea' info '$work/seq' | grep -q 'ground truth  0 of 24 frames'"
 expect_ok "run replays it" "$fovea" run "$work/seq" --quiet
+expect_ok "run --http on a short recording says how to watch it" bash -c "
+  '$fovea' run '$work/seq' --quiet --http 127.0.0.1:0 2>&1 | grep -q 'no page was connected while the 24 frames ran'"
+expect_ok "... and not when told to hold" bash -c "
+  ! '$fovea' run '$work/seq' --quiet --http 127.0.0.1:0 --hold-s 0.1 2>&1 | grep -q 'no page was connected'"
 expect_ok "eval --figures succeeds" "$fovea" eval "$work/seq" --frames 24 --warmup 4 --figures "$work/fig" --json "$work/r.json"
 cp "$work/out" "$work/eval.txt"
 [[ -s "$work/fig/fig5_robot-crossing.png" ]] && pass "figure 5 written" || fail "no figure 5"
 [[ -s "$work/fig/fig4_robot-crossing.png" ]] && pass "figure 4 written" || fail "no figure 4"
 expect_ok "the label-free table has a measured salient share" bash -c "grep -E '^\| robot-crossing \| no \| 0\.[0-9]{3} \(' '$work/eval.txt'"
+expect_ok "eval: no Table 2 and no recall by direction of blanks, 'No labels' said once" bash -c "
+  ! grep -q 'Table 2' '$work/eval.txt' && ! grep -q 'recall by direction along' '$work/eval.txt' &&
+  [[ \$(grep -c '^No labels: robot-crossing ' '$work/eval.txt') == 1 ]]"
 expect_ok "JSON: no labelled scores, a label-free salient share and plan share, per frame too" python3 -c "
 import json, sys
 r = json.load(open('$work/r.json'))[0]
@@ -59,12 +66,27 @@ expect_ok "... Table 2 has the scene only, the label-free table both" bash -c "
   [[ \$(sed -n '/^## Table 2, fovea, method .motion./,/^## /p' \"\$md\" | grep -c '^| robot-crossing |') == 1 ]] &&
   sed -n '/^## Without labels, method .motion./,/^## /p' \"\$md\" | grep -q '^| robot-crossing | yes |' &&
   sed -n '/^## Without labels, method .motion./,/^## /p' \"\$md\" | grep -q '^| robot-crossing | no |'"
+expect_ok "eval of a scene and the sequence" "$fovea" eval 0 "$work/seq" --frames 12 --warmup 2
+cp "$work/out" "$work/mixed_eval.txt"
+expect_ok "... Table 2 and the recall by direction list the scene only, the label-free table both" bash -c "
+  [[ \$(sed -n '/^Table 2/,/^No labels/p' '$work/mixed_eval.txt' | grep -c '^| robot-crossing |') == 1 ]] &&
+  [[ \$(sed -n '/^Object recall by direction/,/^Stage times/p' '$work/mixed_eval.txt' | grep -c '^| robot-crossing |') == 1 ]] &&
+  sed -n '/^Without labels/,/^Object recall/p' '$work/mixed_eval.txt' | grep -q '^| robot-crossing | yes |' &&
+  sed -n '/^Without labels/,/^Object recall/p' '$work/mixed_eval.txt' | grep -q '^| robot-crossing | no |'"
 expect_error "demo: sources or --all-scenes, not both" 108 "excludes" "$fovea" demo 0 --all-scenes
 
 # Sweeps imported without labels or poses, straight into the demo.
 mkdir -p "$work/sweeps"
 for k in $(seq 0 11); do write_sweep "$k" >"$work/sweeps/$(printf %06d "$k").pcd"; done
 expect_ok "import the sweeps" "$fovea" import "$work/sweeps" "$work/swept" --frame-rate 10
+expect_ok "eval of the import (moving, no poses, --ego-motion off) names --ego-motion auto" bash -c "
+  '$fovea' eval '$work/swept' --warmup 2 --ego-motion off 2>&1 | grep -q 'reports no pose.*--ego-motion auto'"
+expect_ok "... not when the motion is estimated (the default)" bash -c "
+  ! '$fovea' eval '$work/swept' --warmup 2 2>&1 | grep -q 'reports no pose'"
+expect_ok "... nor for a moving sensor's sequence with poses" bash -c "
+  '$fovea' export robot-crossing-moving '$work/moving' --frames 8 --width 92 --height 64 >/dev/null &&
+  grep -q '\"camera_motion\": \"moving\"' '$work/moving/sequence.json' && [[ -s '$work/moving/poses.txt' ]] &&
+  ! '$fovea' eval '$work/moving' --warmup 2 2>&1 | grep -q 'reports no pose'"
 expect_ok "demo of the import" "$fovea" demo "$work/swept" --out "$work/swept_demo" --warmup 2
 cp "$work/out" "$work/swept_demo.txt"
 expect_ok "... label-free row of the import, figures" bash -c "
