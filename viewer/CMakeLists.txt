@@ -3,7 +3,7 @@
 find_package(Boost 1.74 REQUIRED)
 fovea_add_module(NAME viewer
   PUBLIC_DEPS fovea::loop fovea::eval
-  PRIVATE_DEPS fovea::net Boost::headers Threads::Threads nlohmann_json::nlohmann_json opencv_imgproc)
+  PRIVATE_DEPS fovea::net fovea::viz Boost::headers Threads::Threads nlohmann_json::nlohmann_json opencv_imgproc)
 if(TARGET fovea_viewer)
   set(web_files
     ${CMAKE_CURRENT_SOURCE_DIR}/web/index.html

@@ -49,10 +49,12 @@ void run_preview(const PreviewOptions& o) {
     const std::uint64_t uniform = f - f % 2;
     const Frame scanned = receiver::assemble(g, source->scan(uniform, nullptr));
     const cv::Mat3b panel = viz::vconcat_padded(
-        {frame_panel(dense, g.fov_h_rad(), g.fov_v_rad(), display_range_m(dense, info.max_range_m),
+        {frame_panel(dense, g.fov_h_rad(), g.fov_v_rad(),
+                     viz::display_range_m(dense.range_m, dense.valid, info.max_range_m),
                      "dense " + std::to_string(grid.width) + "x" + std::to_string(grid.height) +
                          " frame " + std::to_string(f)),
-         frame_panel(scanned, g.fov_h_rad(), g.fov_v_rad(), display_range_m(dense, info.max_range_m),
+         frame_panel(scanned, g.fov_h_rad(), g.fov_v_rad(),
+                     viz::display_range_m(dense.range_m, dense.valid, info.max_range_m),
                      "scanned uniform frame " + std::to_string(uniform) + " (" +
                          std::to_string(g.lines_per_frame()) + " lines)")},
         8);

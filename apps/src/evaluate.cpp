@@ -15,6 +15,7 @@
 #include "fovea/sensor/scenes.hpp"
 
 #include "fovea/reports/reports.hpp"
+#include "fovea/viz/render.hpp"
 #include "options.hpp"
 #include "render.hpp"
 
@@ -53,7 +54,8 @@ EvaluatedSource evaluate_one(const std::string& source, const EvaluateOptions& o
         fig4->saliency.saliency = step.saliency->saliency.clone();
         fig4->density_per_deg = step.plan->density_per_deg;
         fig4->regions = step.plan->regions;
-        fig4->max_range_m = display_range_m(step.frame, spec.world->info().max_range_m);
+        fig4->max_range_m = viz::display_range_m(step.frame.range_m, step.frame.valid,
+                                                 spec.world->info().max_range_m);
       }
       if (step.frame.number == figure_zoomed && fig4) {
         fig4->zoomed = deep_copy(step.frame);
@@ -77,14 +79,14 @@ EvaluatedSource evaluate_one(const std::string& source, const EvaluateOptions& o
     std::filesystem::create_directories(*options.figures);
     const auto fig5 = *options.figures / ("fig5_" + spec.name + ".png");
     reports::write_figure5(fig5, out.evaluation.with_heuristics,
-                        spec.name + ": maximum possible vs achieved frame-rate increase");
+                           spec.name + ": maximum possible vs achieved frame-rate increase");
     out.figures.push_back(fig5);
     if (fig4 && have_zoomed) {
       const auto path = *options.figures / ("fig4_" + spec.name + ".png");
       const ScanGeometry geometry(spec.scanner);
       reports::write_figure4(path, *fig4, geometry,
-                          spec.name + ": uniform frame " + std::to_string(figure_uniform) +
-                              " -> zoomed frame " + std::to_string(figure_zoomed));
+                             spec.name + ": uniform frame " + std::to_string(figure_uniform) +
+                                 " -> zoomed frame " + std::to_string(figure_zoomed));
       out.figures.push_back(path);
     } else {
       spdlog::warn("{}: frames {} / {} were not reached, no Figure 4", spec.name, figure_uniform,
@@ -111,7 +113,6 @@ std::string paper_table2_markdown() {
          "| 3 | .6 (.2) | .04 (.02) | 2.0 (2.2) | 6.7 | 30 | 16 |\n"
          "| 4 | .5 (.3) | .04 (.02) | 5.3 (4.2) | 5.4 | 97 | 17 |\n";
 }
-
 
 namespace {
 
@@ -152,23 +153,29 @@ void add_improvement_options(CLI::App* command, loop::LoopConfig& config,
                              ImprovementOptions& options) {
   command->add_flag("--predict", options.predict,
                     "track the regions and plan for where they will be (fovea)");
-  command->add_option("--transport-latency-ms", config.transport_latency_ms,
-                      "immediate steering: plan transport time added to the compute time")
+  command
+      ->add_option("--transport-latency-ms", config.transport_latency_ms,
+                   "immediate steering: plan transport time added to the compute time")
       ->capture_default_str();
-  command->add_option("--flyback-ms", options.flyback_ms,
-                      "vertical mirror flyback of the scanner, ms (the immediate window)")
+  command
+      ->add_option("--flyback-ms", options.flyback_ms,
+                   "vertical mirror flyback of the scanner, ms (the immediate window)")
       ->capture_default_str();
-  command->add_option("--min-outside-share", config.planner.multi.min_outside_share,
-                      "multi planner: share of lines kept outside the regions")
+  command
+      ->add_option("--min-outside-share", config.planner.multi.min_outside_share,
+                   "multi planner: share of lines kept outside the regions")
       ->capture_default_str();
-  command->add_option("--max-regions", config.planner.multi.max_regions,
-                      "multi planner: regions served at most")
+  command
+      ->add_option("--max-regions", config.planner.multi.max_regions,
+                   "multi planner: regions served at most")
       ->capture_default_str();
-  command->add_option("--widen-sigmas", config.planner.predict.widen_sigmas,
-                      "prediction: band widened by this many sigmas of its growth")
+  command
+      ->add_option("--widen-sigmas", config.planner.predict.widen_sigmas,
+                   "prediction: band widened by this many sigmas of its growth")
       ->capture_default_str();
-  command->add_option("--accel-sigma-deg-s2", config.planner.predict.accel_sigma_deg_s2,
-                      "prediction: process noise (deg/s^2)")
+  command
+      ->add_option("--accel-sigma-deg-s2", config.planner.predict.accel_sigma_deg_s2,
+                   "prediction: process noise (deg/s^2)")
       ->capture_default_str();
 }
 
@@ -329,7 +336,8 @@ std::string ablation_markdown(const std::vector<AblationCell>& cells,
   // Means over the static-sensor and moving-sensor scenes of the per-scene mean share.
   out << "\nMean share of potential over scenes (targets: static sensor >= 97%, moving sensor "
          ">= 80%), and mean object / background saliency (targets >= 0.8, <= 0.02):\n\n"
-      << "| Method | static sensor | moving sensor | Obj.sal | Bckgr.sal |\n|---|---|---|---|---|\n";
+      << "| Method | static sensor | moving sensor | Obj.sal | Bckgr.sal "
+         "|\n|---|---|---|---|---|\n";
   for (const AblationVariant& v : variants) {
     double st = 0, mv = 0, os = 0, bs = 0;
     int nst = 0, nmv = 0, nos = 0, nbs = 0;

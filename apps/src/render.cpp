@@ -9,8 +9,8 @@
 
 namespace fovea::app {
 
-cv::Mat3b frame_panel(const Frame& frame, double fov_h_rad, double fov_v_rad,
-                      double max_range_m, const std::string& caption) {
+cv::Mat3b frame_panel(const Frame& frame, double fov_h_rad, double fov_v_rad, double max_range_m,
+                      const std::string& caption) {
   auto view = [&](const cv::Mat3b& image) {
     cv::Mat3b v = viz::as_scanned(image, fov_h_rad, fov_v_rad, 2);
     if (frame.has_truth()) viz::draw_truth_outline(v, frame.truth);
@@ -24,20 +24,6 @@ cv::Mat3b frame_panel(const Frame& frame, double fov_h_rad, double fov_v_rad,
 
 // The colour scale's far end for range images: the 98th percentile of the frame's valid
 // ranges (a room's far wall, not the sensor's 20 m limit that no return reaches).
-double display_range_m(const Frame& frame, double max_range_m) {
-  std::vector<float> values;
-  for (int r = 0; r < frame.height(); ++r) {
-    for (int c = 0; c < frame.width(); ++c) {
-      if (frame.valid(r, c)) values.push_back(frame.range_m(r, c));
-    }
-  }
-  if (values.empty()) return max_range_m;
-  const auto k = static_cast<std::ptrdiff_t>(0.98 * static_cast<double>(values.size() - 1));
-  std::nth_element(values.begin(), values.begin() + k, values.end());
-  return std::clamp(static_cast<double>(values[static_cast<std::size_t>(k)]), 1.0, max_range_m);
-}
-
-
 void write_png(const std::filesystem::path& path, const cv::Mat& image) {
   if (!cv::imwrite(path.string(), image)) {
     throw std::runtime_error("cannot write " + path.string());
@@ -48,8 +34,9 @@ void write_step_png(const std::filesystem::path& folder, const loop::SourceSpec&
                     const loop::StepResult& step, const ScanGeometry& g) {
   const Frame& f = step.frame;
   const std::string caption = std::string(to_string(f.kind)) + " frame " + std::to_string(f.number);
-  std::vector<cv::Mat3b> rows{
-      frame_panel(f, g.fov_h_rad(), g.fov_v_rad(), display_range_m(f, spec.world->info().max_range_m), caption)};
+  std::vector<cv::Mat3b> rows{frame_panel(
+      f, g.fov_h_rad(), g.fov_v_rad(),
+      viz::display_range_m(f.range_m, f.valid, spec.world->info().max_range_m), caption)};
   if (step.saliency) {
     cv::Mat3b sal = viz::as_scanned(viz::colorize_saliency(step.saliency->saliency), g.fov_h_rad(),
                                     g.fov_v_rad(), 2);

@@ -19,10 +19,6 @@ cv::Mat3b frame_panel(const Frame& frame, double fov_h_rad, double fov_v_rad,
 void write_step_png(const std::filesystem::path& folder, const loop::SourceSpec& spec,
                     const loop::StepResult& step, const ScanGeometry& geometry);
 
-/// The colour scale's far end for range images: the 98th percentile of the frame's valid
-/// ranges, within [1 m, max_range_m].
-double display_range_m(const Frame& frame, double max_range_m);
-
 /// Writes `image` or throws std::runtime_error naming the file.
 void write_png(const std::filesystem::path& path, const cv::Mat& image);
 

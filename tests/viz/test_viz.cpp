@@ -43,6 +43,20 @@ TEST(Colorize, RangeWithoutValidMaskUsesPositiveRange) {
   EXPECT_NE(out(0, 1), cv::Vec3b(0, 0, 0));
 }
 
+TEST(DisplayRange, IsThe98thPercentileOfTheValidRangesWithinOneMetreAndTheMaximum) {
+  // 100 valid ranges 1..100 m and one far invalid return: the scale ends near 98 m.
+  cv::Mat1f range(1, 101, 0.0f);
+  cv::Mat1b valid(1, 101, 255);
+  for (int c = 0; c < 100; ++c) range(0, c) = static_cast<float>(c + 1);
+  range(0, 100) = 5000.0f;
+  valid(0, 100) = 0;
+  EXPECT_NEAR(display_range_m(range, valid, 200.0), 98.0, 1.0);
+  EXPECT_DOUBLE_EQ(display_range_m(range, valid, 50.0), 50.0);
+  EXPECT_DOUBLE_EQ(display_range_m(cv::Mat1f(2, 2, 0.2f), cv::Mat1b(2, 2, 255), 50.0), 1.0);
+  EXPECT_DOUBLE_EQ(display_range_m(range, cv::Mat1b(1, 101, uchar{0}), 30.0), 30.0);
+  EXPECT_THROW(display_range_m(range, cv::Mat1b(1, 100, 255), 30.0), std::invalid_argument);
+}
+
 TEST(Colorize, IntensityIsGrey) {
   cv::Mat1f intensity(1, 4);
   intensity << 0.0f, 0.5f, 1.0f, 0.8f;

@@ -5,6 +5,7 @@
 #include <limits>
 
 #include "fovea/core/errors.hpp"
+#include "fovea/viz/render.hpp"
 
 namespace fovea::viewer {
 namespace {
@@ -21,20 +22,6 @@ void trim_front(std::vector<T>& v, std::size_t keep) {
 }
 
 }  // namespace
-
-double display_range_m(const Frame& frame, double max_range_m) {
-  std::vector<float> values;
-  values.reserve(frame.range_m.total());
-  for (int r = 0; r < frame.height(); ++r) {
-    for (int c = 0; c < frame.width(); ++c) {
-      if (frame.valid(r, c)) values.push_back(frame.range_m(r, c));
-    }
-  }
-  if (values.empty()) return max_range_m;
-  const auto k = static_cast<std::ptrdiff_t>(0.98 * static_cast<double>(values.size() - 1));
-  std::nth_element(values.begin(), values.begin() + k, values.end());
-  return std::clamp(static_cast<double>(values[static_cast<std::size_t>(k)]), 1.0, max_range_m);
-}
 
 FrameView make_frame_view(const Frame& frame, double range_scale_m) {
   FrameView v;
@@ -78,7 +65,8 @@ void SnapshotBuilder::add(const loop::StepResult& step,
 void SnapshotBuilder::add_uniform(const Frame& frame, const SaliencyMap& saliency,
                                   const planner::PlanResult& plan,
                                   std::optional<std::uint64_t> plan_target) {
-  snapshot_.uniform = make_frame_view(frame, display_range_m(frame, max_range_m_));
+  snapshot_.uniform =
+      make_frame_view(frame, viz::display_range_m(frame.range_m, frame.valid, max_range_m_));
   snapshot_.saliency = encode_unit(saliency.saliency);
   snapshot_.salient = plan.salient;
   snapshot_.regions.clear();
@@ -94,8 +82,9 @@ void SnapshotBuilder::add_uniform(const Frame& frame, const SaliencyMap& salienc
 void SnapshotBuilder::add_zoomed(const Frame& frame,
                                  const std::optional<eval::IncreaseScores>& increase) {
   // Same colour scale as the uniform frame it was planned from, so both read alike.
-  const double scale =
-      snapshot_.uniform ? snapshot_.uniform->range_scale_m : display_range_m(frame, max_range_m_);
+  const double scale = snapshot_.uniform
+                           ? snapshot_.uniform->range_scale_m
+                           : viz::display_range_m(frame.range_m, frame.valid, max_range_m_);
   snapshot_.zoomed = make_frame_view(frame, scale);
   snapshot_.increase_achieved.reset();
   snapshot_.increase_maximum.reset();

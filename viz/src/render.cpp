@@ -67,6 +67,21 @@ cv::Mat3b colorize_range(const cv::Mat1f& range_m, const cv::Mat1b& valid, doubl
   return map_to_colour(range_m, -255.0 / max_range_m, 255.0, cv::COLORMAP_TURBO, mask);
 }
 
+double display_range_m(const cv::Mat1f& range_m, const cv::Mat1b& valid, double max_range_m) {
+  require_same_size("display_range_m", "valid", range_m, valid);
+  std::vector<float> values;
+  values.reserve(range_m.total());
+  for (int r = 0; r < range_m.rows; ++r) {
+    for (int c = 0; c < range_m.cols; ++c) {
+      if (valid(r, c)) values.push_back(range_m(r, c));
+    }
+  }
+  if (values.empty()) return max_range_m;
+  const auto k = static_cast<std::ptrdiff_t>(0.98 * static_cast<double>(values.size() - 1));
+  std::nth_element(values.begin(), values.begin() + k, values.end());
+  return std::clamp(static_cast<double>(values[static_cast<std::size_t>(k)]), 1.0, max_range_m);
+}
+
 cv::Mat3b colorize_intensity(const cv::Mat1f& intensity, const cv::Mat1b& valid) {
   if (!valid.empty()) require_same_size("colorize_intensity", "valid", intensity, valid);
   return map_to_colour(intensity, 255.0, 0.0, -1, valid);

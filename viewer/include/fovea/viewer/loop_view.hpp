@@ -32,10 +32,6 @@ struct StageBudgets {
 /// of valid ranges, as `fovea preview` uses).
 FrameView make_frame_view(const Frame& frame, double range_scale_m);
 
-/// The 98th percentile of a frame's valid ranges, clamped to [1, max_range_m] (max_range_m
-/// when nothing is valid). Matches the apps' display_range_m.
-double display_range_m(const Frame& frame, double max_range_m);
-
 class SnapshotBuilder {
  public:
   /// history_points: length of the running plots, [1, 100000]; throws ConfigError

@@ -54,6 +54,11 @@ cv::Mat3b colorize(const cv::Mat1f& values, double lo, double hi, cv::ColormapTy
 /// max_range_m <= 0 or the sizes differ.
 cv::Mat3b colorize_range(const cv::Mat1f& range_m, const cv::Mat1b& valid, double max_range_m);
 
+/// A range colour scale's far end for one image: the 98th percentile of its valid ranges,
+/// clamped to [1, max_range_m] (max_range_m when nothing is valid), so that a few far returns
+/// do not wash the near scene into one colour. Throws when the sizes differ.
+double display_range_m(const cv::Mat1f& range_m, const cv::Mat1b& valid, double max_range_m);
+
 /// Intensity in [0, 1] as grey (1 white); pixels where `valid` is 0 black (`valid` may be empty:
 /// every pixel valid).
 cv::Mat3b colorize_intensity(const cv::Mat1f& intensity, const cv::Mat1b& valid);
