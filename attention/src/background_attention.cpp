@@ -571,7 +571,8 @@ class BackgroundAttentionImpl final : public BackgroundAttention {
   std::vector<Label> previous_label_;  // the previous processed frame's (kInvalid after a reset)
   std::vector<float> predicted_, band_;      // step 2: model pixels' prediction and band (by row)
   std::vector<std::uint8_t> row_predicted_;  // per row: predicted_ and band_ hold this frame's
-  std::vector<int> explained_;               // step 2: candidates the neighbourhood test explained
+  std::vector<int> explained_;  // scratch pixel list: step 2's candidates the neighbourhood
+                                // test explained; step 6's matches joining an approaching object
   std::vector<std::uint8_t> no_missing_;     // a row of zeros for frames without a missing mask
   std::vector<std::int32_t> row_ok_, row_code_;  // the kernels' 32-bit row scratch
   std::vector<std::uint8_t> row_moving_;  // per row: classify left foreground or farther there
@@ -1263,9 +1264,10 @@ void BackgroundAttentionImpl::filter_components(const Frame& frame, BackgroundFr
 // Step 5: slivers 8-connected to an accepted component at least kMinAttachRows tall, directly
 // or through other slivers (with motion compensation, each step between pixels on one surface:
 // ranges within kAttachRangeShare), are part of that object (a thin post on a robot, an arm's
-// thin gripper): accepted. Returns how many. A flood fill over the sliver pixels of the band, seeded from the
-// pixels of the accepted components' runs (the last labelling's): the sliver pixels touching a
-// pixel are those of the three rows around it, from one column before to one after.
+// thin gripper): accepted. Returns how many. A flood fill over the sliver pixels of the band,
+// seeded from the pixels of the accepted components' runs (the last labelling's): the sliver
+// pixels touching a pixel are those of the three rows around it, from one column before to one
+// after.
 int BackgroundAttentionImpl::attach_slivers(const Frame& frame, const cv::Range& band) {
   flood_.clear();
   int attached = 0;
@@ -1319,9 +1321,9 @@ int BackgroundAttentionImpl::attach_slivers(const Frame& frame, const cv::Range&
 // frames' least width, kMinFill, kMaxComponentShare), is at least kMinAttachRows tall (a band one
 // or two rows high is what a horizontal edge leaves when the mount jitters vertically), and, on
 // its left and on its right, more than kOccludingShare of its neighbours outside it are farther
-// than a surface step or return nothing. Horizontal neighbours only: a band of ground seen at grazing incidence has a
-// farther neighbour above and a nearer one below whatever moved, but the same surface to its sides.
-// Missing neighbours do not count.
+// than a surface step or return nothing. Horizontal neighbours only: a band of ground seen at
+// grazing incidence has a farther neighbour above and a nearer one below whatever moved, but the
+// same surface to its sides. Missing neighbours do not count.
 void BackgroundAttentionImpl::accept_receding(const Frame& frame, BackgroundFrameCounts& counts) {
   const float row_angle = rows_per_rad_ != 0.0f ? 1.0f / std::fabs(rows_per_rad_) : 0.0f;
   const auto col_angle = [&](int y) {

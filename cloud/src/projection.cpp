@@ -244,9 +244,7 @@ ScanOrderRings find_scan_order_rings(const Sweep& sweep) {
       current = std::max(current, k);
       elevations[current].push_back(deg(std::atan2(p.z(), std::hypot(p.x(), p.y()))));
     }
-    if (rings.first_point.size() < current + 1) {
-      while (rings.first_point.size() < current + 1) rings.first_point.push_back(i);
-    }
+    while (rings.first_point.size() < current + 1) rings.first_point.push_back(i);
   }
   // Every turn holds a good share of the typical one's points (no laser is a handful of
   // points: those are jitter, or a cloud in another order).

@@ -466,8 +466,13 @@ EgoMotionEstimate EgoMotionEstimator::register_points(std::span<const Eigen::Vec
     return reject(RegistrationStatus::too_few_points, stats_.too_few_points);
   }
 
-  // Adds the frame's points to the map at `pose`.
-  const auto insert = [&](const Pose& pose) {
+  // The track continues from `pose`: it is the last and the last registered pose, and the
+  // frame's points enter the map there.
+  const auto settle = [&](const Pose& pose) {
+    s.last_pose = pose;
+    s.last_accepted = pose;
+    s.rejections = 0;
+    s.last_prior = good_prior;
     s.moved.resize(kept.size());
     for (std::size_t i = 0; i < kept.size(); ++i) s.moved[i] = pose * kept[i];
     s.map.add(s.moved);
@@ -489,11 +494,7 @@ EgoMotionEstimate EgoMotionEstimator::register_points(std::span<const Eigen::Vec
                                step.translation() / frames)
                                   .finished());
     }
-    s.last_pose = pose;
-    s.last_accepted = pose;
-    s.rejections = 0;
-    s.last_prior = good_prior;
-    insert(pose);
+    settle(pose);
     return estimate;
   };
   if (s.map.empty()) {
@@ -615,11 +616,7 @@ EgoMotionEstimate EgoMotionEstimator::register_points(std::span<const Eigen::Vec
     s.map.clear(s.voxel_size_m);
     s.residual_ref = 0.0;
     s.residual_samples = 0;
-    s.last_pose = prediction;
-    s.last_accepted = prediction;
-    s.rejections = 0;
-    s.last_prior = good_prior;
-    insert(prediction);
+    settle(prediction);
     return estimate;
   }
   s.residual_ref = s.residual_samples == 0 ? icp.residual_m

@@ -13,15 +13,22 @@ constexpr double kMaxPlaneThickness = 0.1;
 // Fewest points a voxel's plane is fitted to.
 constexpr std::size_t kMinPlanePoints = 5;
 
-}  // namespace
-
-namespace {
-
 // Slots for `count` entries at most half full: at least 64, a power of two.
 int table_bits(std::size_t count) {
   int bits = 6;
   while ((std::size_t{1} << bits) < 2 * count + 1) ++bits;
   return bits;
+}
+
+// A set entry: the hash's high 32 bits (1 where they are 0, the empty mark).
+std::uint32_t set_key(const Voxel& v) {
+  const auto key = static_cast<std::uint32_t>(voxel_hash(v) >> 32);
+  return key == 0 ? 1u : key;
+}
+// The set's start slot of an entry: its bits mixed again (the entry is the hash's top bits,
+// which a table would otherwise also index by).
+std::size_t set_slot(std::uint32_t key, int shift) {
+  return static_cast<std::size_t>(fibonacci_mix(key) >> shift);
 }
 
 }  // namespace
@@ -32,19 +39,6 @@ void VoxelSet::clear(std::size_t capacity) {
   shift_ = 64 - bits;
   count_ = 0;
 }
-
-namespace {
-// A set entry: the hash's high 32 bits (1 where they are 0, the empty mark).
-std::uint32_t set_key(const Voxel& v) {
-  const auto key = static_cast<std::uint32_t>(voxel_hash(v) >> 32);
-  return key == 0 ? 1u : key;
-}
-// The set's start slot of an entry: its bits mixed again (the entry is the hash's top bits,
-// which a table would otherwise also index by).
-std::size_t set_slot(std::uint32_t key, int shift) {
-  return static_cast<std::size_t>((std::uint64_t{key} * 0x9E3779B97F4A7C15ull) >> shift);
-}
-}  // namespace
 
 bool VoxelSet::insert(const Voxel& v) {
   if (2 * (count_ + 1) > slots_.size()) grow();

@@ -40,10 +40,13 @@ inline std::uint64_t voxel_key(const Voxel& v) noexcept {
          (bits(v.z()) & kMask);
 }
 
-/// A voxel's table hash (Fibonacci hashing of its key); tables keep the high bits.
-inline std::uint64_t voxel_hash(const Voxel& v) noexcept {
-  return voxel_key(v) * 0x9E3779B97F4A7C15ull;
+/// Fibonacci hashing's multiply (2^64 / the golden ratio): its high bits index a table.
+inline std::uint64_t fibonacci_mix(std::uint64_t key) noexcept {
+  return key * 0x9E3779B97F4A7C15ull;
 }
+
+/// A voxel's table hash (Fibonacci hashing of its key); tables keep the high bits.
+inline std::uint64_t voxel_hash(const Voxel& v) noexcept { return fibonacci_mix(voxel_key(v)); }
 
 /// A set of voxels in one flat open-addressed table (the downsampling's, refilled per frame),
 /// grown when half full so that it stays as small (and in cache) as the frame's voxels allow.
