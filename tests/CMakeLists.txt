@@ -9,8 +9,8 @@ set(fovea_test_fixtures_replay fovea::io)  # records the sequences it replays
 set(fovea_test_fixtures_attention fovea::sensor fovea::receiver)
 # The improvement tests score runs with the metrics; the source tests record a sequence.
 set(fovea_test_fixtures_loop fovea::eval fovea::io)
-# tests/apps drive the fovea binary and read what it writes.
-set(fovea_test_fixtures_apps fovea::io nlohmann_json::nlohmann_json)
+# tests/apps drive the fovea binary, read what it writes and write MCAP sources for import.
+set(fovea_test_fixtures_apps fovea::io fovea::mcap fovea::ros nlohmann_json::nlohmann_json)
 foreach(m ${fovea_modules} apps)
   file(GLOB srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${m}/*.cpp)
   if(NOT srcs)

@@ -23,15 +23,29 @@ struct ImportArgs {
   std::string topic;  ///< MCAP sources: the PointCloud2 topic
 };
 
+// The data and lasers lines of either importer's summary.
+template <typename Summary>
+void print_data_and_lasers(const Summary& s) {
+  std::printf("  data          elevation %.2f .. %.2f deg, azimuth coverage %.0f%%, max range %.2f m%s\n",
+              s.extent.el_min_deg, s.extent.el_max_deg, 100.0 * s.extent.azimuth_coverage(),
+              s.extent.range_max_m, s.extent.has_intensity ? ", intensity" : "");
+  if (s.laser_rows_found > 0)
+    std::printf("  lasers        %zu distinct rings in the first sweep%s\n", s.laser_rows_found,
+                s.rings_from_scan_order ? " (from the scan order: no ring field)" : "");
+  else
+    std::printf("  lasers        no distinct rings in the first sweep (only --rows even)\n");
+  if (s.sweeps_without_scan_rings > 0)
+    std::printf("  lasers        %zu sweeps whose scan order showed no rings (nearest row)\n",
+                s.sweeps_without_scan_rings);
+}
+
 void print_mcap_import(const ImportArgs& a, const McapImportSummary& s, double seconds) {
   const cloud::ProjectionConfig& p = s.projection;
   const cloud::ProjectionStats& st = s.stats;
   std::printf("imported %zu PointCloud2 messages of %s from %s into %s in %.2f s\n", s.sweeps,
               a.topic.c_str(), a.source.c_str(), a.folder.c_str(), seconds);
   std::printf("  frame         %s\n", s.frame_id.c_str());
-  std::printf("  data          elevation %.2f .. %.2f deg, azimuth coverage %.0f%%, max range %.2f m%s\n",
-              s.extent.el_min_deg, s.extent.el_max_deg, 100.0 * s.extent.azimuth_coverage(),
-              s.extent.range_max_m, s.extent.has_intensity ? ", intensity" : "");
+  print_data_and_lasers(s);
   std::printf("  window        %g x %g deg centred at az %g el %g deg\n", p.fov_h_deg, p.fov_v_deg,
               p.az_center_deg, p.el_center_deg);
   std::printf("  image         %d x %d, range unit %g m, max range %g m\n", p.width, p.height,
@@ -75,17 +89,7 @@ void run_import(ImportArgs a) {
   if (!s.ignored.empty())
     std::printf("  ignored       %zu files that are not sweeps (e.g. %s)\n", s.ignored.size(),
                 s.ignored.front().filename().string().c_str());
-  std::printf("  data          elevation %.2f .. %.2f deg, azimuth coverage %.0f%%, max range %.2f m%s\n",
-              s.extent.el_min_deg, s.extent.el_max_deg, 100.0 * s.extent.azimuth_coverage(),
-              s.extent.range_max_m, s.extent.has_intensity ? ", intensity" : "");
-  if (s.laser_rows_found > 0)
-    std::printf("  lasers        %zu distinct rings in the first sweep%s\n", s.laser_rows_found,
-                s.rings_from_scan_order ? " (from the scan order: no ring field)" : "");
-  else
-    std::printf("  lasers        no distinct rings in the first sweep (only --rows even)\n");
-  if (s.sweeps_without_scan_rings > 0)
-    std::printf("  lasers        %zu sweeps whose scan order showed no rings (nearest row)\n",
-                s.sweeps_without_scan_rings);
+  print_data_and_lasers(s);
   std::printf("  window        %g x %g deg centred at az %g el %g deg\n", p.fov_h_deg, p.fov_v_deg,
               p.az_center_deg, p.el_center_deg);
   std::printf("  image         %d x %d (%.3f deg per column, %s rows), range unit %g m, max range %g m\n",

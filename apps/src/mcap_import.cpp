@@ -33,19 +33,20 @@ McapImportSummary import_mcap(const std::filesystem::path& file,
     cloud::Sweep sweep;
     sweep.points = std::move(c.points);
     sweep.intensity = std::move(c.intensity);
+    sweep.ring = std::move(c.ring);
     sweep.time_s = c.stamp.seconds();
     return std::pair{std::move(sweep), std::move(c)};
   };
 
   // Pass 1: decode every message, measure the data, collect the stamps.
   std::vector<double> times;
-  std::vector<double> laser_rows;
+  cloud::LaserRings lasers;
   reader.read_messages([&](const mcap::MessageView& m) {
     if (!on_topic(m)) return;
     auto [sweep, c] = sweep_of(m, times.size());
     if (times.empty()) {
       s.frame_id = c.frame_id;
-      laser_rows = cloud::find_laser_rows(sweep);
+      lasers = cloud::LaserRings(sweep);
     }
     s.non_finite += c.non_finite;
     times.push_back(*sweep.time_s);
@@ -69,7 +70,10 @@ McapImportSummary import_mcap(const std::filesystem::path& file,
     s.frame_rate_hz = cloud::frame_rate_from_times(times, name + " " + topic + " header stamps");
     s.frame_rate_source = "the messages' header stamps";
   }
-  s.projection = cloud::derive_projection(s.extent, o.projection, laser_rows);
+  s.laser_rows_found = lasers.rows_deg().size();
+  s.rings_from_scan_order = lasers.from_scan_order();
+  s.projection =
+      cloud::derive_projection(s.extent, o.projection, lasers.rows_deg(), lasers.ring_rows());
 
   // Pass 2: project and write.
   const cloud::Projector projector(s.projection);
@@ -89,6 +93,7 @@ McapImportSummary import_mcap(const std::filesystem::path& file,
   reader.read_messages([&](const mcap::MessageView& m) {
     if (!on_topic(m)) return;
     auto [sweep, c] = sweep_of(m, k++);
+    if (!lasers.apply(sweep)) ++s.sweeps_without_scan_rings;  // nearest row for its points
     s.stats += writer.write(sweep);
   });
   writer.finish();

@@ -16,6 +16,9 @@ struct McapImportSummary {
   std::size_t non_finite = 0;  ///< NaN points of organised clouds, left out by the decoder
   std::string frame_id;        ///< of the first message
   cloud::ProjectionConfig projection;
+  std::size_t laser_rows_found = 0;     ///< as cloud::ImportSummary's, from the first message
+  bool rings_from_scan_order = false;
+  std::size_t sweeps_without_scan_rings = 0;
   double frame_rate_hz = 0.0;
   std::string frame_rate_source;
   cloud::ProjectionStats stats;

@@ -58,19 +58,13 @@ ImportSummary import_folder(const fs::path& source, const fs::path& destination,
   }
 
   // Pass 1: every sweep parses, all share the first one's layout; measure the data.
-  std::vector<double> laser_rows;
-  std::vector<int> ring_rows;
-  // Without a ring field, the lasers of the first sweep's scan order (when it shows them) are
-  // every sweep's rings.
-  std::vector<double> scan_rings;
+  LaserRings lasers;
   for (std::size_t k = 0; k < s.sweeps; ++k) {
     SweepFile f = read_sweep(folder.files[k]);
     if (k == 0) {
       s.layout = f.layout;
-      scan_rings = find_scan_order_rings(f.sweep).elevation_deg;
-      s.rings_from_scan_order = assign_scan_order_rings(f.sweep, scan_rings);
-      laser_rows = find_laser_rows(f.sweep);
-      ring_rows = find_ring_rows(f.sweep, laser_rows);
+      lasers = LaserRings(f.sweep);
+      s.rings_from_scan_order = lasers.from_scan_order();
     } else if (!same_layout(f.layout, s.layout)) {
       throw FormatError(folder.files[k].string(),
                         "layout " + describe(f.layout) + " differs from the first sweep's (" +
@@ -84,10 +78,10 @@ ImportSummary import_folder(const fs::path& source, const fs::path& destination,
     }
     s.extent.add(f.sweep);
   }
-  s.laser_rows_found = laser_rows.size();
+  s.laser_rows_found = lasers.rows_deg().size();
   if (s.extent.points == 0)
     throw FormatError(source.string(), "no sweep holds a point with a positive finite range");
-  s.projection = derive_projection(s.extent, o.projection, laser_rows, ring_rows);
+  s.projection = derive_projection(s.extent, o.projection, lasers.rows_deg(), lasers.ring_rows());
 
   // Pass 2: project and write.
   const Projector projector(s.projection);
@@ -106,7 +100,7 @@ ImportSummary import_folder(const fs::path& source, const fs::path& destination,
   SweepSequenceWriter writer(destination, projector, so);
   for (std::size_t k = 0; k < s.sweeps; ++k) {
     SweepFile f = read_sweep(folder.files[k]);
-    if (s.rings_from_scan_order && !assign_scan_order_rings(f.sweep, scan_rings))
+    if (!lasers.apply(f.sweep))
       ++s.sweeps_without_scan_rings;  // its points go to the row nearest their elevation
     std::optional<StampedPose> pose;
     if (poses) {

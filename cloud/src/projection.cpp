@@ -270,10 +270,11 @@ ScanOrderRings find_scan_order_rings(const Sweep& sweep) {
   return rings;
 }
 
-bool assign_scan_order_rings(Sweep& sweep, const std::vector<double>& ring_elevation_deg) {
-  if (ring_elevation_deg.empty() || ring_elevation_deg.size() > 65536) return false;
-  const ScanOrderRings rings = find_scan_order_rings(sweep);
-  if (rings.empty()) return false;
+namespace {
+
+// Each run of `rings` takes the index of the nearest of `ring_elevation_deg`.
+void label_runs(Sweep& sweep, const ScanOrderRings& rings,
+                const std::vector<double>& ring_elevation_deg) {
   sweep.ring.assign(sweep.points.size(), 0);
   for (std::size_t k = 0; k < rings.first_point.size(); ++k) {
     std::size_t best = 0;
@@ -289,7 +290,31 @@ bool assign_scan_order_rings(Sweep& sweep, const std::vector<double>& ring_eleva
               sweep.ring.begin() + static_cast<std::ptrdiff_t>(end),
               static_cast<std::uint16_t>(best));
   }
+}
+
+}  // namespace
+
+bool assign_scan_order_rings(Sweep& sweep, const std::vector<double>& ring_elevation_deg) {
+  if (ring_elevation_deg.empty() || ring_elevation_deg.size() > 65536) return false;
+  const ScanOrderRings rings = find_scan_order_rings(sweep);
+  if (rings.empty()) return false;
+  label_runs(sweep, rings, ring_elevation_deg);
   return true;
+}
+
+LaserRings::LaserRings(Sweep& first) {
+  const ScanOrderRings runs = find_scan_order_rings(first);
+  if (!runs.empty()) {
+    scan_ring_elevation_deg_ = runs.elevation_deg;
+    label_runs(first, runs, scan_ring_elevation_deg_);
+    from_scan_order_ = true;
+  }
+  rows_deg_ = find_laser_rows(first);
+  ring_rows_ = find_ring_rows(first, rows_deg_);
+}
+
+bool LaserRings::apply(Sweep& sweep) const {
+  return !from_scan_order_ || assign_scan_order_rings(sweep, scan_ring_elevation_deg_);
 }
 
 std::vector<int> find_ring_rows(const Sweep& sweep, const std::vector<double>& rows_deg) {

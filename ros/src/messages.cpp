@@ -518,7 +518,7 @@ PointCloud decode_point_cloud(std::span<const std::uint8_t> cdr, const std::stri
   cloud.height = r.u32();
   cloud.width = r.u32();
   const std::uint32_t nfields = r.sequence_length(9);
-  std::optional<Field> x, y, z, intensity;
+  std::optional<Field> x, y, z, intensity, ring;
   int intensity_rank = 99;  // lower is preferred
   struct Named { std::string name; Field field; std::uint32_t count; };
   std::vector<Named> fields;
@@ -552,6 +552,7 @@ PointCloud decode_point_cloud(std::span<const std::uint8_t> cdr, const std::stri
     if (f.name == "x") x = f.field;
     if (f.name == "y") y = f.field;
     if (f.name == "z") z = f.field;
+    if (f.name == "ring") ring = f.field;
     for (int k = 0; k < 4; ++k) {
       if (f.name == kIntensityNames[k] && k < intensity_rank) {
         intensity = f.field;
@@ -576,6 +577,7 @@ PointCloud decode_point_cloud(std::span<const std::uint8_t> cdr, const std::stri
   const std::size_t n = std::size_t(cloud.width) * cloud.height;
   cloud.points.reserve(n);
   if (intensity) cloud.intensity.reserve(n);
+  if (ring) cloud.ring.reserve(n);
   for (std::uint32_t row = 0; row < cloud.height; ++row) {
     const std::uint8_t* base = data.data() + std::size_t(row) * row_step;
     for (std::uint32_t col = 0; col < cloud.width; ++col) {
@@ -591,6 +593,16 @@ PointCloud decode_point_cloud(std::span<const std::uint8_t> cdr, const std::stri
       if (intensity) {
         cloud.intensity.push_back(
             static_cast<float>(read_value(p + intensity->offset, intensity->datatype)));
+      }
+      if (ring) {
+        const double laser = read_value(p + ring->offset, ring->datatype);
+        if (!(laser >= 0.0 && laser <= 65535.0 && laser == std::floor(laser))) {
+          const std::size_t index = std::size_t(row) * cloud.width + col;
+          throw FormatError(what, "PointCloud2: point " + std::to_string(index) + " has ring " +
+                                      std::to_string(laser) +
+                                      " (a laser index, a whole number 0 .. 65535)");
+        }
+        cloud.ring.push_back(static_cast<std::uint16_t>(laser));
       }
     }
   }

@@ -205,6 +205,7 @@ TEST(PointCloudDecoder, OrganisedOddOrderDoublesAndRowPadding) {
       put<std::uint8_t>(data, at + 2, static_cast<std::uint8_t>(10 * (r * 2 + c)));
       put<float>(data, at + 16, static_cast<float>(c));
       put<float>(data, at + 20, 3.0f + r);
+      put<std::uint16_t>(data, at, static_cast<std::uint16_t>(r * 2 + c));
     }
   put<float>(data, 80 + 32 + 20, std::numeric_limits<float>::quiet_NaN());
   const PointCloud cloud = decode_point_cloud(foreign_cloud(fields, 2, 2, 32, 80, data), "bag");
@@ -217,6 +218,7 @@ TEST(PointCloudDecoder, OrganisedOddOrderDoublesAndRowPadding) {
   EXPECT_EQ(cloud.points[2], Eigen::Vector3f(4.0f, 0.0f, 0.5f));
   ASSERT_EQ(cloud.intensity.size(), 3u);
   EXPECT_EQ(cloud.intensity[2], 20.0f);
+  EXPECT_EQ(cloud.ring, (std::vector<std::uint16_t>{0, 1, 2}));  // the NaN point (3) is left out
 }
 
 TEST(PointCloudDecoder, UnorganisedWithoutIntensity) {
@@ -251,6 +253,12 @@ TEST(PointCloudDecoder, BadInputsAreNamedErrors) {
                "unknown datatype");
   expect_error(foreign_cloud(xyz, 2, 1, 12, 20, data), "row_step");
   expect_error(foreign_cloud(xyz, 3, 1, 12, 36, data), "data holds 24 bytes");
+  std::vector<std::uint8_t> ring_data(32, 0);
+  put<float>(ring_data, 12, 1.0f);
+  put<float>(ring_data, 28, 2.5f);  // point 1's ring
+  expect_error(foreign_cloud({{"x", 0, 7}, {"y", 4, 7}, {"z", 8, 7}, {"ring", 12, 7}}, 2, 1, 16,
+                             32, ring_data),
+               "point 1 has ring 2.5");
   auto msg = foreign_cloud(xyz, 2, 1, 12, 24, data);
   msg.resize(msg.size() - 10);
   expect_error(msg, "truncated");

@@ -134,6 +134,29 @@ ScanOrderRings find_scan_order_rings(const Sweep& sweep);
 /// the sweep unchanged, when it has a ring field or its order shows no rings.
 bool assign_scan_order_rings(Sweep& sweep, const std::vector<double>& ring_elevation_deg);
 
+/// A recording's lasers, learnt from its first sweep and given to every sweep, as both importers
+/// need them: the rows (find_laser_rows), each ring index's row (find_ring_rows) and, for sweeps
+/// without a ring field whose points come laser by laser, the first sweep's scan-order rings.
+class LaserRings {
+ public:
+  LaserRings() = default;
+  /// Learns from a recording's first sweep, which gets its scan-order ring field when its order
+  /// shows one (assign_scan_order_rings).
+  explicit LaserRings(Sweep& first);
+  /// Gives a later sweep the first sweep's scan-order rings. False when the rings come from the
+  /// scan order and this sweep's order does not show them (its points go to the nearest row).
+  bool apply(Sweep& sweep) const;
+  const std::vector<double>& rows_deg() const noexcept { return rows_deg_; }  ///< empty: none
+  const std::vector<int>& ring_rows() const noexcept { return ring_rows_; }
+  bool from_scan_order() const noexcept { return from_scan_order_; }
+
+ private:
+  std::vector<double> rows_deg_;
+  std::vector<int> ring_rows_;
+  bool from_scan_order_ = false;
+  std::vector<double> scan_ring_elevation_deg_;
+};
+
 /// Counts of one projected sweep.
 struct ProjectionStats {
   std::size_t points = 0;

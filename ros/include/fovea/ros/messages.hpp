@@ -92,13 +92,15 @@ struct PointCloud {
   /// cloud's "no return") are left out and counted.
   std::vector<Eigen::Vector3f> points;
   std::vector<float> intensity;  ///< empty without an intensity field, else one per point
+  std::vector<std::uint16_t> ring;  ///< empty without a "ring" field, else one laser index per point
   std::size_t non_finite = 0;
 };
 /// Decodes a PointCloud2 in any field order and point_step. x, y, z required (any numeric
 /// type, count 1); intensity optional (the field named "intensity", else "reflectivity",
-/// "reflectance" or "i"). Throws FormatError naming `what` and the problem: bad CDR, a missing
-/// field, a field outside the point, unknown datatype, is_bigendian set, row_step shorter
-/// than a row, or data not row_step * height bytes.
+/// "reflectance" or "i"); ring optional (the laser index Velodyne, Ouster and Hesai drivers
+/// write, a whole number 0 .. 65535). Throws FormatError naming `what` and the problem: bad CDR,
+/// a missing field, a field outside the point, unknown datatype, is_bigendian set, row_step
+/// shorter than a row, data not row_step * height bytes, or a ring that is no laser index.
 PointCloud decode_point_cloud(std::span<const std::uint8_t> cdr, const std::string& what);
 
 }  // namespace fovea::ros
