@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <charconv>
 #include <cstdlib>
+#include <mutex>
+#include <set>
 #include <sstream>
 
 #include <spdlog/spdlog.h>
@@ -169,6 +171,13 @@ bool warn_if_motion_unknown(const loop::SourceSpec& spec, const loop::LoopConfig
   if (!info.camera_moving || config.ego_motion.mode != odometry::EgoMotionMode::off ||
       spec.world->true_pose(0.0, 0).has_value())
     return false;
+  // Once per source: demo and eval run a source with several methods, some in parallel.
+  static std::mutex mutex;
+  static std::set<std::string> warned;
+  {
+    const std::lock_guard lock(mutex);
+    if (!warned.insert(spec.name).second) return false;
+  }
   spdlog::warn("{}: the sensor moves but the source reports no pose, so the background model "
                "takes it as still; --ego-motion auto estimates its motion from the scans",
                spec.name);

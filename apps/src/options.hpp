@@ -54,8 +54,8 @@ void add_loop_options(CLI::App* command, LoopOptions& options);
 loop::LoopConfig loop_config(const LoopOptions& options);
 
 /// A source whose camera moves but that reports no pose, run with --ego-motion off: the model
-/// then takes the sensor as still, which a new user would not guess. Warns (stderr) and names
-/// --ego-motion auto; returns whether it warned.
+/// then takes the sensor as still, which a new user would not guess. Warns (stderr, once per
+/// source and process) and names --ego-motion auto; returns whether it warned.
 bool warn_if_motion_unknown(const loop::SourceSpec& spec, const loop::LoopConfig& config);
 
 /// Writes `value` (anything with operator<<, e.g. nlohmann::json) and a newline to `path`;

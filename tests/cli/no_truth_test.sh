@@ -87,6 +87,8 @@ expect_ok "... nor for a moving sensor's sequence with poses" bash -c "
   '$fovea' export robot-crossing-moving '$work/moving' --frames 8 --width 92 --height 64 >/dev/null &&
   grep -q '\"camera_motion\": \"moving\"' '$work/moving/sequence.json' && [[ -s '$work/moving/poses.txt' ]] &&
   ! '$fovea' eval '$work/moving' --warmup 2 2>&1 | grep -q 'reports no pose'"
+expect_ok "demo of the import with --ego-motion off warns of the missing poses once, not per method" bash -c "
+  [[ \$('$fovea' demo '$work/swept' --out '$work/swept_off' --warmup 2 --ego-motion off 2>&1 | grep -c 'reports no pose') == 1 ]]"
 expect_ok "demo of the import" "$fovea" demo "$work/swept" --out "$work/swept_demo" --warmup 2
 cp "$work/out" "$work/swept_demo.txt"
 expect_ok "... label-free row of the import, figures" bash -c "
