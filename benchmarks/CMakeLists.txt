@@ -10,6 +10,9 @@ foreach(src ${bench_sources})
   if(TARGET fovea_mcap)
     target_link_libraries(${name} PRIVATE fovea::mcap)
   endif()
+  if(name STREQUAL "bench_pan_rate")
+    target_link_libraries(${name} PRIVATE fovea::eval)  # scores the runs as `fovea eval` does
+  endif()
   if(name STREQUAL "bench_foxglove")
     find_package(Boost 1.74 REQUIRED)
     target_link_libraries(${name} PRIVATE fovea::foxglove Boost::headers Threads::Threads

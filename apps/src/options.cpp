@@ -12,29 +12,6 @@
 
 namespace fovea::app {
 
-std::vector<std::string> method_names() { return {"paper", "motion"}; }
-
-loop::LoopConfig apply_method(const std::string& name, loop::LoopConfig c) {
-  c.planner.algorithm = "wta";
-  c.pipeline_depth = 1;
-  if (name == "paper") {
-    c.attention.algorithm = "background";
-    c.steering = loop::Steering::pipelined;
-    c.refine.enabled = false;
-    c.ego_motion.mode = odometry::EgoMotionMode::off;
-  } else if (name == "motion") {
-    c.attention.algorithm = "background-mc";
-    c.steering = loop::Steering::immediate;
-    c.refine.enabled = true;
-    // The scan estimate where a source has no odometry (replays without poses); sources with
-    // odometry are untouched and pay nothing.
-    c.ego_motion.mode = odometry::EgoMotionMode::automatic;
-  } else {
-    throw ConfigError("method", "unknown method '" + name + "', must be paper or motion");
-  }
-  return c;
-}
-
 void add_loop_options(CLI::App* command, LoopOptions& options) {
   auto& c = options.config;
   command

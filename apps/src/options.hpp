@@ -10,20 +10,15 @@
 #include <CLI/CLI.hpp>
 
 #include "fovea/loop/foveation_loop.hpp"
+#include "fovea/loop/methods.hpp"
 #include "fovea/loop/source.hpp"
 
 namespace fovea::app {
 
-/// The named methods of --method (docs/foveation-step.md):
-///   paper   the paper's: background model, winner-takes-all, pipelined at depth 1
-///   motion  fovea's best for the motion task (the ablation's `motion` row): the
-///           motion-compensated background model, immediate steering, zoom refinement
+/// The default of --method (the methods: fovea/loop/methods.hpp).
 inline constexpr const char* kDefaultMethod = "motion";
-std::vector<std::string> method_names();
-/// `base` with the choices of method `name` (attention and planner algorithm, steering,
-/// pipeline depth, refinement, ego-motion); throws ConfigError("method", ...) for an unknown
-/// name.
-loop::LoopConfig apply_method(const std::string& name, loop::LoopConfig base);
+using loop::apply_method;
+using loop::method_names;
 
 struct LoopOptions {
   loop::LoopConfig config;
