@@ -2,7 +2,7 @@
 // noise and exact odometry) with its sensor track replaced by a pan from the same start pose at
 // each rate, run through the loop as `fovea eval` runs a scene (method `motion`, warm-up 10
 // sensor frames, with heuristics), with immediate steering in a 2 ms flyback window and with
-// pipelined steering. Prints, per rate, the share of potential, object and background saliency
+// pipelined steering (the scene's own flyback). Prints, per rate, the share of potential, object and background saliency
 // and each object's recall and share, and the machine it ran on. Run in a Release build:
 //   build/benchmarks/bench_pan_rate [--rates 0,10,15,20] [--flyback-ms 2] [--frames N]
 // docs/benchmarks.md has the table.
@@ -49,8 +49,10 @@ sensor::PoseTrack pan_track(const sensor::Scene& scene, double rate_deg_s) {
   return sensor::PoseTrack({{0.0, start}, {duration, end}}, "pan");
 }
 
-// The built-in scene with its sensor track replaced: same objects, noise, odometry, scanner.
-loop::SourceSpec pan_source(const sensor::SceneSpec& base, double rate_deg_s, double flyback_s) {
+// The built-in scene with its sensor track replaced: same objects, noise, odometry, scanner
+// (with `flyback_s` when given, as `fovea eval --flyback-ms`).
+loop::SourceSpec pan_source(const sensor::SceneSpec& base, double rate_deg_s,
+                            std::optional<double> flyback_s) {
   const sensor::Scene& scene = scene_of(base);
   sensor::SceneDefinition d = scene.definition();
   d.sensor = pan_track(scene, rate_deg_s);
@@ -60,7 +62,7 @@ loop::SourceSpec pan_source(const sensor::SceneSpec& base, double rate_deg_s, do
   spec.name = name;
   spec.world = std::make_shared<const sensor::Scene>(std::move(d));
   spec.scanner = base.scanner;
-  spec.scanner.flyback_s = flyback_s;
+  if (flyback_s) spec.scanner.flyback_s = *flyback_s;
   spec.scanner.validate();
   spec.noise = base.noise;
   spec.odometry = base.odometry;
@@ -185,21 +187,22 @@ int main(int argc, char** argv) try {
       "fast-pan's yard and objects, the sensor panning left from the same start at each rate "
       "(fast-pan itself: %g deg/s); method motion, warm-up 10 sensor frames, with heuristics.\n"
       "Immediate: --flyback-ms %g (its plans depend on the measured compute time, so on the "
-      "load); pipelined: --steering pipelined (deterministic).\n"
+      "load); pipelined: --steering pipelined with the scene's flyback (deterministic).\n"
       "Per object: recall / share of potential, pipelined.\n\n",
       builtin_rate, flyback_ms);
   std::printf(
       "| pan deg/s | %%w immediate | %%w pipelined | Obj.sal imm. / pip. | Bckgr.sal imm. / pip. "
       "| per object (pipelined) |\n|---|---|---|---|---|---|\n");
   for (const double rate : rates) {
-    const loop::SourceSpec spec = pan_source(base, rate, 1e-3 * flyback_ms);
     eval::EvalOptions options;
     options.frames = frames;
-    loop::LoopConfig immediate = loop::apply_method("motion", loop::LoopConfig{});
+    const loop::LoopConfig immediate = loop::apply_method("motion", loop::LoopConfig{});
     loop::LoopConfig pipelined = immediate;
     pipelined.steering = loop::Steering::pipelined;
-    const eval::RunSummary a = eval::summarize_run(eval::run_and_score(spec, immediate, options));
-    const eval::RunSummary b = eval::summarize_run(eval::run_and_score(spec, pipelined, options));
+    const eval::RunSummary a = eval::summarize_run(
+        eval::run_and_score(pan_source(base, rate, 1e-3 * flyback_ms), immediate, options));
+    const eval::RunSummary b = eval::summarize_run(
+        eval::run_and_score(pan_source(base, rate, std::nullopt), pipelined, options));
     std::printf("| %g | %s | %s | %s / %s | %s / %s | %s |\n", rate,
                 pct(a.share_of_potential).c_str(), pct(b.share_of_potential).c_str(),
                 fixed(a.object_saliency, 2).c_str(), fixed(b.object_saliency, 2).c_str(),
