@@ -120,6 +120,14 @@ constexpr double kOccludingShare = 0.5;
 // 0.16^3).
 constexpr double kTrendSigmas = 1.0;
 constexpr int kTrendFrames = 3;
+// Step 6's trend rule, holes: a run of at most kMaxTrendHole pixels closer than mean -
+// kTrendSigmas sigma on this frame, between two closer candidates along a row or a column, is
+// a candidate (fill_trend_holes).
+constexpr int kMaxTrendHole = 3;
+// Step 6's trend rule: the sensor is in place (still, or turning about itself) when it moved by
+// at most this since the previous frame: a carried model then has no range error from the
+// odometry (a pan head's optical centre a few centimetres off its axis moves about 1 mm).
+constexpr double kInPlaceStepM = 0.01;
 constexpr float kMaxRange = std::numeric_limits<float>::max();
 
 // Per-frame constants of the kernels, in float.
@@ -551,7 +559,9 @@ class BackgroundAttentionImpl final : public BackgroundAttention {
   void filter_components(const Frame& frame, BackgroundFrameCounts& counts);
   void mark_sized(int count, const cv::Range& band);
   void accept_receding(const Frame& frame, BackgroundFrameCounts& counts);
-  void hold_trends(const Frame& frame, const KernelParams& p, BackgroundFrameCounts& counts);
+  void hold_trends(const Frame& frame, const KernelParams& p, bool in_place,
+                   BackgroundFrameCounts& counts);
+  void fill_trend_holes(const KernelParams& p, BackgroundFrameCounts& counts);
   bool sized(int component) const { return sized_[static_cast<std::size_t>(component)] != 0; }
   void update_and_score(const Frame& frame, const KernelParams& p, cv::Mat1f& saliency);
   cv::Mat1f plane_copy(int plane, bool square_root) const;
@@ -1432,6 +1442,12 @@ void BackgroundAttentionImpl::accept_receding(const Frame& frame, BackgroundFram
 //    kCloserTwice; the previous labels move with the warped model), and on the kTrendFrames-th
 //    frame in a row it is a closer candidate (foreground: step 5 decides, and an accepted pixel
 //    halts, so its lag grows until it is salient);
+//  - on a sensor that stays in place (in_place: still, or turning about itself, as a pan head),
+//    such a match on a pixel accepted on the previous frame stays a candidate: its model has
+//    halted, and the object would otherwise be dropped for two frames each time it is found,
+//    relearnt and never salient (saliency starts at match_sigmas sigma). A translating
+//    sensor's odometry error moves whole surfaces closer by a sigma or so (parallax), which
+//    this would hold as objects; a turning one's moves them sideways only;
 //  - a closer candidate that only step 2's tolerance explained (odometry_tolerance_m beyond the
 //    band: on a compensated frame the model is already in this viewpoint) stays a candidate
 //    when its pixel was accepted on the previous frame: an object closing in
@@ -1442,7 +1458,7 @@ void BackgroundAttentionImpl::accept_receding(const Frame& frame, BackgroundFram
 // Cost: one pass over the rows; a pixel is tested further only when r - mean < -kTrendSigmas
 // min_sigma_m (no square root otherwise); the joining pass visits the kCloserTwice pixels.
 void BackgroundAttentionImpl::hold_trends(const Frame& frame, const KernelParams& p,
-                                          BackgroundFrameCounts& counts) {
+                                          bool in_place, BackgroundFrameCounts& counts) {
   static_assert(kTrendFrames == 3, "the labels count a run of three frames");
   const float k = static_cast<float>(kTrendSigmas);
   const float least = -k * p.min_sigma_m;
@@ -1478,7 +1494,7 @@ void BackgroundAttentionImpl::hold_trends(const Frame& frame, const KernelParams
       }
       const float sigma = std::max(std::sqrt(v[x]), p.min_sigma_m);
       if (!(d < -k * sigma)) continue;
-      if (before == kCloserTwice) {
+      if (before == kCloserTwice || (in_place && before == kAccepted)) {
         label[x] = foreground_label;
         mask[x] = 255;
         ++held;
@@ -1522,6 +1538,69 @@ void BackgroundAttentionImpl::hold_trends(const Frame& frame, const KernelParams
   counts.approach_resumed = resumed;
   counts.camera_motion -= resumed;
   counts.foreground += held + joined + resumed;
+  if (!p.components) counts.accepted = counts.foreground;
+}
+
+// Step 6's trend rule, holes (motion compensation, after hold_trends, on a sensor in place as
+// for the previous-frame rule there). An object closing in on
+// a model that has absorbed part of its approach is a patchwork: candidates, with matches
+// between them that are closer than their model too but whose run of such frames is short.
+// Step 5 then cuts the patchwork into slivers and noise and relearns them, so the object
+// never builds the lag that would make it a whole. A run of at most kMaxTrendHole pixels
+// closer than mean - kTrendSigmas sigma (kCloserOnce, kCloserTwice) with a closer candidate
+// at both ends, along a row or along a column, is a hole in one approaching surface: a
+// candidate (step 5 decides). Both ends are required, so a candidate's edge never grows
+// outwards (a one-column sliver stays one column) and noise alone, whose closer matches are
+// scattered, fills a hole only between candidates already there. Rows, then columns, then
+// rows again: a hole may end at one filled in the pass before, never outside the candidates.
+void BackgroundAttentionImpl::fill_trend_holes(const KernelParams& p,
+                                               BackgroundFrameCounts& counts) {
+  if (first_foreground_row_ < 0) return;
+  const Label foreground_label = p.components ? kForeground : kAccepted;
+  const auto closer = [&](int y, int x) {
+    const Label l = label_[static_cast<std::size_t>(y) * width_ + x];
+    return l == kCloserOnce || l == kCloserTwice;
+  };
+  const auto candidate = [&](int y, int x) { return foreground_mask_(y, x) != 0; };
+  int filled = 0;
+  const auto fill = [&](int y, int x) {
+    label_[static_cast<std::size_t>(y) * width_ + x] = foreground_label;
+    foreground_mask_(y, x) = 255;
+    row_moving_[static_cast<std::size_t>(y)] = 1;
+    ++filled;
+  };
+  const int y0 = first_foreground_row_, y1 = last_foreground_row_;
+  const auto along_rows = [&] {
+    for (int y = y0; y <= y1; ++y) {
+      for (int x = 1; x + 1 < width_; ++x) {
+        if (!closer(y, x) || !candidate(y, x - 1)) continue;
+        int end = x;
+        while (end < width_ && end - x < kMaxTrendHole && closer(y, end)) ++end;
+        if (end < width_ && candidate(y, end)) {
+          for (int k = x; k < end; ++k) fill(y, k);
+        }
+        x = end - 1;
+      }
+    }
+  };
+  const auto along_columns = [&] {
+    for (int x = 0; x < width_; ++x) {
+      for (int y = y0 + 1; y < y1; ++y) {
+        if (!closer(y, x) || !candidate(y - 1, x)) continue;
+        int end = y;
+        while (end <= y1 && end - y < kMaxTrendHole && closer(end, x)) ++end;
+        if (end <= y1 && candidate(end, x)) {
+          for (int k = y; k < end; ++k) fill(k, x);
+        }
+        y = end - 1;
+      }
+    }
+  };
+  along_rows();
+  along_columns();
+  along_rows();
+  counts.approaching += filled;
+  counts.foreground += filled;
   if (!p.components) counts.accepted = counts.foreground;
 }
 
@@ -1640,7 +1719,11 @@ void BackgroundAttentionImpl::process_into(const Frame& frame, SaliencyMap& out)
 
   // An object closing in within the match band (motion compensation, on frames whose model is
   // in this viewpoint: without odometry a moving sensor's whole scene closes in).
-  if (config_.heuristics && counts.compensated) hold_trends(frame, p, counts);
+  if (config_.heuristics && counts.compensated) {
+    const bool in_place = motion && motion->translation().norm() <= kInPlaceStepM;
+    hold_trends(frame, p, in_place, counts);
+    if (in_place) fill_trend_holes(p, counts);
+  }
 
   // Step 4 (paper: "detection of overall scene motion"): the share of the valid pixels with a
   // model that are still candidates after step 2.

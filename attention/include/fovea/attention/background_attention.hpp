@@ -55,8 +55,10 @@ struct BackgroundFrameCounts {
                                 ///< stands in front of what is beside it (an object moving
                                 ///< away): accepted, not in `farther`
   int approaching = 0;          ///< step 6 (motion compensation): matches closer than their
-                                ///< model on 3 frames in a row, and second-frame ones next to
-                                ///< a candidate: closer candidates, in `foreground`
+                                ///< model on 3 frames in a row (or, on a sensor in place, after
+                                ///< being accepted), second-frame ones next to a candidate and,
+                                ///< on a sensor in place, holes between candidates: closer
+                                ///< candidates, in `foreground`
   int approach_resumed = 0;     ///< of them, candidates only step 2's tolerance explained on a
                                 ///< pixel accepted on the previous frame
   int accepted = 0;             ///< step 5: foreground pixels in accepted components (salient)
