@@ -46,6 +46,15 @@ const std::vector<Frame>& moving_frames() {
   return frames;
 }
 
+/// street-traffic's uniform frames (a car-mounted sensor at 8 m/s, 10 Hz, odometry).
+const std::vector<Frame>& street_frames() {
+  static const std::vector<Frame> frames = [] {
+    cv::setNumThreads(1);
+    return peers::record_scene("street-traffic", loop::LoopConfig{}).uniform;
+  }();
+  return frames;
+}
+
 /// Scene 0's uniform frames at size index s (0: as received).
 const std::vector<Frame>& frames(int s) {
   static std::vector<Frame> cache[3];
@@ -153,6 +162,17 @@ BENCHMARK_CAPTURE(BM_AttentionMoving, background, std::string("background"))
     ->Unit(benchmark::kMicrosecond);
 BENCHMARK_CAPTURE(BM_AttentionMoving, background_mc, std::string("background-mc"))
     ->Unit(benchmark::kMicrosecond);
+
+/// background-mc on street-traffic (its frame size, traffic both ways, the receding and
+/// closing-trend rules at work): the attention step immediate steering must fit in 2 ms.
+void BM_AttentionStreet(benchmark::State& state) {
+  const auto& fs = street_frames();
+  attention::AttentionConfig config;
+  config.algorithm = "background-mc";
+  auto a = attention::make_attention(config);
+  time_steady_state(state, *a, fs);
+}
+BENCHMARK(BM_AttentionStreet)->Unit(benchmark::kMicrosecond);
 
 /// Motion compensation's warp alone (background-mc's largest step): a model learnt on one
 /// uniform frame of robot-crossing-moving (mean = its range where valid) carried by the

@@ -1351,17 +1351,20 @@ void BackgroundAttentionImpl::accept_receding(const Frame& frame, BackgroundFram
       for (std::size_t k = 0; k < surface_.size(); ++k) {
         const int y = surface_[k] / width_, x = surface_[k] % width_;
         const float r = frame.range_m(y, x);
+        const float across = col_angle(y);
         top = std::min(top, y);
         bottom = std::max(bottom, y);
         left = std::min(left, x);
         right = std::max(right, x);
         for (int yy = std::max(0, y - 1); yy <= std::min(height_ - 1, y + 1); ++yy) {
+          const float* range_row = frame.range_m.ptr<float>(yy);
+          const std::size_t o = static_cast<std::size_t>(yy) * width_;
           for (int xx = std::max(0, x - 1); xx <= std::min(width_ - 1, x + 1); ++xx) {
-            const auto j = static_cast<std::size_t>(yy) * width_ + xx;
+            const std::size_t j = o + static_cast<std::size_t>(xx);
             if (label_[j] != kFarther || surface_id_[j] != 0) continue;
-            const float rq = frame.range_m(yy, xx);
+            const float rq = range_row[xx];
             const float angle = static_cast<float>(std::abs(yy - y)) * row_angle +
-                                static_cast<float>(std::abs(xx - x)) * col_angle(y);
+                                static_cast<float>(std::abs(xx - x)) * across;
             if (std::fabs(rq - r) > step(std::min(r, rq), angle)) continue;
             surface_id_[j] = id;
             surface_.push_back(static_cast<int>(j));
@@ -1722,14 +1725,16 @@ int BackgroundAttentionImpl::count_matches(const Frame& frame, const float* mean
     const std::size_t o = static_cast<std::size_t>(y) * width_;
     const float* range = frame.range_m.ptr<float>(y);
     const std::uint8_t* valid = frame.valid.ptr<std::uint8_t>(y);
-    const std::uint8_t* missing = has_missing ? frame.missing.ptr<std::uint8_t>(y) : nullptr;
-    const float* m = mean_plane + o;
-    const float* v = variance_plane + o;
-    const float* n = samples_plane + o;
+    // No missing plane reads as a row of zeros, so that the loop has no branch and vectorises.
+    const std::uint8_t* __restrict missing =
+        has_missing ? frame.missing.ptr<std::uint8_t>(y) : no_missing_.data();
+    const float* __restrict m = mean_plane + o;
+    const float* __restrict v = variance_plane + o;
+    const float* __restrict n = samples_plane + o;
     for (int x = 0; x < width_; ++x) {
       const float r = range[x];
-      const bool ok = (valid[x] != 0) & (missing == nullptr || missing[x] == 0) & (r > 0.0f) &
-                      (r <= kMaxRange) & (n[x] > 0.0f);
+      const bool ok = (valid[x] != 0) & (missing[x] == 0) & (r > 0.0f) & (r <= kMaxRange) &
+                      (n[x] > 0.0f);
       const float band = k * std::max(std::sqrt(v[x]), floor) + tolerance;
       matches += ok & (std::fabs(r - m[x]) <= band);
     }

@@ -240,7 +240,8 @@ void ModelWarp::set_grid(const std::vector<double>& row_elevation_rad,
   u_.assign(w, 0.0f);
   v_.assign(w, 0.0f);
   range_.assign(w, 0.0f);
-  won_.assign(n, 0);
+  won_.assign(n, 0u);
+  stamp_ = 0;
   ray_x_.assign(w, 0.0f);
   ray_y_.assign(w, 0.0f);
   ray_z_.assign(w, 0.0f);
@@ -294,8 +295,8 @@ FOVEA_WARP_INLINE ModelWarpCounts ModelWarp::warp_body(const Pose& current_from_
   // fraction of a pixel, and which of two points wins on their ranges, neither predictable; as
   // branches they cost about 60% of the warp. A candidate that is not reached writes its cell
   // back as it was. Only the grid's bounds are a branch (false only along the border).
-  std::fill(depth_.begin(), depth_.end(), kNoDepth);
-  std::fill(offset_.begin(), offset_.end(), 0.0f);
+  // Only the sources are reset: a cell without one is won by its first reaching point whatever
+  // its depth and offset hold, and no later pass reads those where there is no source.
   std::fill(source_.begin(), source_.end(), -1);
   const Eigen::Matrix3f r = current_from_previous.linear().cast<float>();
   const Eigen::Vector3f t = current_from_previous.translation().cast<float>();
@@ -450,14 +451,15 @@ FOVEA_WARP_INLINE ModelWarpCounts ModelWarp::warp_body(const Pose& current_from_
       counts.outside += !inside;
     }
   }
-  // Points that won no pixel: hidden behind a nearer surface (or crowded out by their own).
-  std::fill(won_.begin(), won_.end(), std::uint8_t{0});
-  for (std::size_t k = 0; k < n; ++k) {
-    if (source_[k] >= 0) won_[static_cast<std::size_t>(source_[k])] = 1;
+  // Points that won no pixel are hidden behind a nearer surface (or crowded out by their own):
+  // the winners are counted in the pass below, each point once (won_ holds this warp's stamp).
+  if (++stamp_ == 0) {  // wrapped: no cell may hold a stale stamp equal to the new one
+    std::fill(won_.begin(), won_.end(), 0u);
+    stamp_ = 1;
   }
+  const std::uint32_t stamp = stamp_;
+  std::uint32_t* const won = won_.data();
   int winners = 0;
-  for (std::size_t i = 0; i < n; ++i) winners += won_[i];
-  counts.occluded = counts.projected - counts.outside - winners;
 
   // The warped planes. A crack between two opposite reached neighbours on one surface (ranges
   // within 10% of each other) takes their mean range, the larger variance and the fewer
@@ -473,6 +475,8 @@ FOVEA_WARP_INLINE ModelWarpCounts ModelWarp::warp_body(const Pose& current_from_
       if (s >= 0) {
         ++counts.reached;
         const auto k = static_cast<std::size_t>(s);
+        winners += won[k] != stamp;
+        won[k] = stamp;
         out_mean[i] = depth_[i];
         out_variance[i] = variance[k];
         out_samples[i] = samples[k];
@@ -516,6 +520,7 @@ FOVEA_WARP_INLINE ModelWarpCounts ModelWarp::warp_body(const Pose& current_from_
       }
     }
   }
+  counts.occluded = counts.projected - counts.outside - winners;
   return counts;
 }
 
