@@ -107,6 +107,21 @@ constexpr double kFastRelearnRate = 0.5;    // step 5: misclassified regions
 // warped frames ask for components at least this tall and wide (the larger test applies).
 constexpr int kWarpedMinRows = 2;
 constexpr int kWarpedMinCols = 4;
+// Step 5 on warped frames, small distant objects: an object's size in pixels falls with its
+// range (a pedestrian at 40 m is 3 columns wide), so the size and width tests also pass in
+// metres, at the nearest range of the component (of the run). A component is not noise when
+// its pixels cover kMinObjectAreaM2 there (and number at least kMinFarPixels); a run is not a
+// sliver when it is kMinObjectWidthM wide there (and at least kMinFarCols long). Either only
+// when most of its pixels are unexplained by the model beside them (edge_match: no model within
+// kEdgeMatchCols in the row holds their range): a depth edge the warp misregisters by a pixel
+// or two has its own surface's model next to it, at any range; a new object in front does not.
+// And only for a component at most kMaxSmallObjectM tall there: a strip many metres tall is a
+// misregistered vertical edge (a facade seen at grazing incidence, a post), not a small object.
+constexpr double kMinObjectAreaM2 = 0.05;
+constexpr double kMinObjectWidthM = 0.15;
+constexpr double kMaxSmallObjectM = 3.0;
+constexpr int kMinFarPixels = 4;
+constexpr int kMinFarCols = 2;
 // Step 3 on warped frames, receding objects: neighbouring farther pixels are one surface when
 // their ranges differ by at most kSurfaceSlope (a surface within 45 deg of facing the sensor)
 // times the range times the angle between their rays, plus kSurfaceNoiseM; such a surface is
@@ -547,6 +562,11 @@ class BackgroundAttentionImpl final : public BackgroundAttention {
   bool edge_match(int y, int x, float r, const KernelParams& p) const;
   void refresh_foreground_rows(Label foreground_label);
   int cut_slivers(const cv::Range& band);
+  float pixel_width_m(int y, float range) const;
+  bool wide_at_range(int y, int begin, int end, int component) const;
+  bool small_at_range(int component) const;
+  int explained_pixels(int y, int begin, int end) const;
+  void size_at_range(int count, const cv::Range& band);
   int attach_slivers(const Frame& frame, const cv::Range& band);
   void filter_components(const Frame& frame, BackgroundFrameCounts& counts);
   void mark_sized(int count, const cv::Range& band);
@@ -581,6 +601,9 @@ class BackgroundAttentionImpl final : public BackgroundAttention {
   std::vector<ComponentStats> component_stats_;  // step 5: per component of the last labelling
   std::vector<Label> component_label_;
   std::vector<std::uint8_t> sized_;  // step 5: per component of the last labelling: not noise
+  std::vector<float> component_near_;  // step 5: per component, its nearest range (metres)
+  std::vector<int> component_explained_;  // step 5: per component, pixels edge_match explains
+  const Frame* sizing_frame_ = nullptr;  // step 5: the frame whose sizes count in metres, if any
   std::vector<int> flood_;           // step 5: pixels to visit while attaching slivers
   std::vector<int> surface_id_;  // step 3, receding: per pixel, the farther surface it is in (0:
                                  // none; all 0 between frames)
@@ -634,6 +657,8 @@ void BackgroundAttentionImpl::adopt_grid(const Frame& frame) {
   const std::size_t most_components = ((h + 1) / 2) * ((w + 1) / 2) + 1;
   component_stats_.reserve(most_components);
   sized_.reserve(most_components);
+  component_near_.reserve(most_components);
+  component_explained_.reserve(most_components);
   row_cos_.resize(h);
   row_sin_.resize(h);
   for (std::size_t i = 0; i < h; ++i) {
@@ -1146,6 +1171,7 @@ int BackgroundAttentionImpl::cut_slivers(const cv::Range& band) {
       const int length = run.end - run.begin;
       if (length >= min_cols || !sized(run.component)) continue;
       const int y = band.start + run.row;
+      if (wide_at_range(y, run.begin, run.end, run.component)) continue;
       cut_run(foreground_mask_.ptr<std::uint8_t>(y) + run.begin,
               label_.data() + static_cast<std::size_t>(y) * width_ + run.begin, length, 1);
     }
@@ -1172,12 +1198,76 @@ int BackgroundAttentionImpl::cut_slivers(const cv::Range& band) {
 
 // Step 5's size test for the last labelling (`count` labels): sized_[c] when component c has
 // min_component_pixels.
-void BackgroundAttentionImpl::mark_sized(int count, const cv::Range&) {
+void BackgroundAttentionImpl::mark_sized(int count, const cv::Range& band) {
   sized_.assign(static_cast<std::size_t>(std::max(count, 1)), 0);  // capacity reserved
   const int min_pixels = config_.min_component_pixels;
   for (int c = 1; c < count; ++c) {
     sized_[static_cast<std::size_t>(c)] =
         component_stats_[static_cast<std::size_t>(c)].area >= min_pixels;
+  }
+  if (sizing_frame_ != nullptr) size_at_range(count, band);
+}
+
+// The width of one column of row y at `range`, metres.
+float BackgroundAttentionImpl::pixel_width_m(int y, float range) const {
+  const float cols_per_rad = std::fabs(row_cols_per_rad_[static_cast<std::size_t>(y)]);
+  return cols_per_rad != 0.0f ? range / cols_per_rad : 0.0f;
+}
+
+// Step 5 on warped frames: whether the run [begin, end) of row y, too short in pixels, is
+// kMinObjectWidthM wide at its nearest range (small distant objects; see kMinObjectWidthM).
+bool BackgroundAttentionImpl::wide_at_range(int y, int begin, int end, int component) const {
+  if (sizing_frame_ == nullptr || end - begin < kMinFarCols) return false;
+  if (!small_at_range(component)) return false;
+  const float* r = sizing_frame_->range_m.ptr<float>(y);
+  const float nearest = *std::min_element(r + begin, r + end);
+  if (static_cast<double>(pixel_width_m(y, nearest)) * (end - begin) < kMinObjectWidthM) {
+    return false;
+  }
+  return 2 * explained_pixels(y, begin, end) < end - begin;
+}
+
+// Whether component c of the last labelling is at most kMaxSmallObjectM tall at its nearest
+// range (size_at_range's component_near_).
+bool BackgroundAttentionImpl::small_at_range(int c) const {
+  const auto k = static_cast<std::size_t>(c);
+  const float row_height_rad = rows_per_rad_ != 0.0f ? 1.0f / std::fabs(rows_per_rad_) : 0.0f;
+  return static_cast<double>(component_near_[k] * row_height_rad) * component_stats_[k].height <=
+         kMaxSmallObjectM;
+}
+
+// How many pixels of the run [begin, end) of row y the model beside them explains (edge_match
+// with this frame's ranges).
+int BackgroundAttentionImpl::explained_pixels(int y, int begin, int end) const {
+  const KernelParams p = kernel_params();
+  const float* r = sizing_frame_->range_m.ptr<float>(y);
+  int explained = 0;
+  for (int x = begin; x < end; ++x) explained += edge_match(y, x, r[x], p) ? 1 : 0;
+  return explained;
+}
+
+// Step 5 on warped frames: a component below min_component_pixels is sized when its pixels,
+// at its nearest range, cover kMinObjectAreaM2 (and number at least kMinFarPixels).
+void BackgroundAttentionImpl::size_at_range(int count, const cv::Range& band) {
+  component_near_.assign(static_cast<std::size_t>(std::max(count, 1)), kMaxRange);
+  component_explained_.assign(static_cast<std::size_t>(std::max(count, 1)), 0);
+  for (const ComponentRun& run : labeller_.runs()) {
+    const auto c = static_cast<std::size_t>(run.component);
+    const float* r = sizing_frame_->range_m.ptr<float>(band.start + run.row);
+    component_near_[c] = std::min(component_near_[c], *std::min_element(r + run.begin, r + run.end));
+    if (sized_[c] != 0 || component_stats_[c].area < kMinFarPixels) continue;
+    component_explained_[c] += explained_pixels(band.start + run.row, run.begin, run.end);
+  }
+  const float row_height_rad = rows_per_rad_ != 0.0f ? 1.0f / std::fabs(rows_per_rad_) : 0.0f;
+  for (int c = 1; c < count; ++c) {
+    const auto k = static_cast<std::size_t>(c);
+    const ComponentStats& s = component_stats_[k];
+    if (sized_[k] != 0 || s.area < kMinFarPixels) continue;
+    const float r = component_near_[k];
+    const double pixel_m2 = static_cast<double>(pixel_width_m(s.top + band.start, r)) *
+                            static_cast<double>(r * row_height_rad);
+    sized_[k] = pixel_m2 * s.area >= kMinObjectAreaM2 && 2 * component_explained_[k] < s.area &&
+                small_at_range(c);
   }
 }
 
@@ -1201,6 +1291,8 @@ void BackgroundAttentionImpl::filter_components(const Frame& frame, BackgroundFr
   // change); the band's mask is a view into the preallocated one, so nothing reallocates.
   const cv::Range band(first_foreground_row_, last_foreground_row_ + 1);
   cv::Mat1b mask = foreground_mask_.rowRange(band);
+  // Sizes also count in metres on warped frames (small distant objects, kMinObjectAreaM2).
+  sizing_frame_ = counts.warped ? &frame : nullptr;
   const auto fill_run = [&](const ComponentRun& run, Label l) {
     const std::size_t o = static_cast<std::size_t>(band.start + run.row) * width_;
     std::fill(label_.begin() + static_cast<std::ptrdiff_t>(o + run.begin),
@@ -1657,6 +1749,7 @@ void BackgroundAttentionImpl::process_into(const Frame& frame, SaliencyMap& out)
     ++stats_.scene_motion_events;
   } else {
     if (p.components && counts.foreground > 0) filter_components(frame, counts);
+    sizing_frame_ = nullptr;  // set by filter_components for this frame only
     if (p.components && counts.warped && counts.farther > 0) accept_receding(frame, counts);
   }
   update_and_score(frame, p, out.saliency);
