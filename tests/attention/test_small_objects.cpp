@@ -86,5 +86,32 @@ TEST(SmallObjects, RangeNoiseAloneIsNotSalient) {
   EXPECT_EQ(o.rest_saliency, 0.0);
 }
 
+// A strip as narrow (2 columns at 36 m) but 3.6 m tall, moving the same way: what a facade's
+// edge misregistered by the warp looks like, many metres tall. It stays a sliver.
+TEST(SmallObjects, TallNarrowStripStaysASliver) {
+  const Grid grid = default_grid(450, 200);
+  std::mt19937 rng{11};
+  BackgroundModelConfig c;
+  c.motion_compensation = true;
+  auto a = make_background_attention(c);
+  double strip_saliency = 0.0;
+  int scored = 0;
+  for (int k = 0; k < kFrames; ++k) {
+    const Pose pose = translation(kDrive * k);
+    const cv::Mat1f wall = wall_range(grid, kWallX, pose);
+    cv::Mat1f r = wall.clone();
+    const double x = kDrive * k + kPatchX - kPatchClose * k;
+    const double y = -1.0 + kPatchSide * k;
+    paste_plane_rect(r, grid, pose, x, y, y + 0.25, -1.8, 1.8);
+    add_noise(r, rng, 0.012);
+    const Frame f = make_frame(grid, static_cast<std::uint64_t>(k), r, pose);
+    const SaliencyMap map = a->process(f);
+    if (k < 8) continue;
+    strip_saliency += mean_in(map.saliency, f.range_m < (wall - 5.0f));
+    ++scored;
+  }
+  EXPECT_EQ(strip_saliency / scored, 0.0);
+}
+
 }  // namespace
 }  // namespace fovea::attention
