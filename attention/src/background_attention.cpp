@@ -44,6 +44,7 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <numbers>
 #include <optional>
 #include <stdexcept>
 #include <vector>
@@ -95,6 +96,10 @@ constexpr int kSearchMaxRows = 2;   // and half-height (rows are about 4 times c
 constexpr int kEdgeMatchCols = 2;
 constexpr double kFartherRate = 0.5;        // step 3: where the background moved away
 constexpr double kSceneRelearnRate = 1.0;   // step 4: the model restarts from the new view
+// Step 4 with motion compensation: on a frame whose model is in its viewpoint, the candidates
+// must exceed scene_motion_share also outside the densest azimuth span holding this share of the
+// modelled pixels (one object, however close, fills a compact span; missed motion moves it all).
+constexpr double kSceneObjectSpan = 0.5;
 constexpr double kMaxComponentShare = 0.25;  // step 5: larger components are background
 constexpr double kMinFill = 0.15;           // step 5: sparser components are slivers
 constexpr int kMinAttachRows = 3;  // step 5: slivers attach only to objects this tall
@@ -552,6 +557,7 @@ class BackgroundAttentionImpl final : public BackgroundAttention {
   void mark_sized(int count, const cv::Range& band);
   void accept_receding(const Frame& frame, BackgroundFrameCounts& counts);
   void hold_trends(const Frame& frame, const KernelParams& p, BackgroundFrameCounts& counts);
+  bool scene_motion_spread();
   bool sized(int component) const { return sized_[static_cast<std::size_t>(component)] != 0; }
   void update_and_score(const Frame& frame, const KernelParams& p, cv::Mat1f& saliency);
   cv::Mat1f plane_copy(int plane, bool square_root) const;
@@ -585,6 +591,7 @@ class BackgroundAttentionImpl final : public BackgroundAttention {
   std::vector<int> surface_id_;  // step 3, receding: per pixel, the farther surface it is in (0:
                                  // none; all 0 between frames)
   std::vector<int> surface_;     // step 3, receding: the pixels of the surface being grouped
+  std::vector<int> scene_columns_;  // step 4, spread: per-column prefix sums (scene_motion_spread)
   int first_foreground_row_ = -1;    // rows [first, last] hold every foreground pixel; -1: none
   int last_foreground_row_ = -1;
 
@@ -682,6 +689,7 @@ void BackgroundAttentionImpl::adopt_grid(const Frame& frame) {
   surface_id_.assign(pixels(), 0);
   surface_.clear();
   surface_.reserve(pixels());
+  scene_columns_.assign(4 * w + 2, 0);
   previous_pose_.reset();
   warp_ready_ = false;
   if (config_.motion_compensation) {
@@ -1566,6 +1574,53 @@ void BackgroundAttentionImpl::update_and_score(const Frame& frame, const KernelP
   }
 }
 
+// Step 4 with motion compensation: whether the candidates (foreground and farther) exceed
+// scene_motion_share of the modelled pixels also outside the contiguous span of columns that
+// holds kSceneObjectSpan of the modelled pixels and the most candidates. The span is searched
+// with two pointers over per-column prefix sums, round the seam when the columns make a full
+// turn. Missed sensor motion moves depth edges and slopes over the whole field; an object
+// passing close covers one span of azimuth, and what it uncovers lies beside it.
+bool BackgroundAttentionImpl::scene_motion_spread() {
+  const double pitch =
+      width_ > 1 ? std::abs(col_azimuth_rad_.back() - col_azimuth_rad_.front()) / (width_ - 1) : 0;
+  const bool full_turn = width_ > 1 && width_ * pitch >= 2.0 * std::numbers::pi - 0.5 * pitch;
+  const int columns = full_turn ? 2 * width_ : width_;
+  int* modelled = scene_columns_.data();                 // [0, columns]
+  int* moving = scene_columns_.data() + 2 * width_ + 1;  // [0, columns]
+  std::fill(modelled, modelled + columns + 1, 0);
+  std::fill(moving, moving + columns + 1, 0);
+  for (int y = 0; y < height_; ++y) {
+    const Label* label = label_.data() + static_cast<std::size_t>(y) * width_;
+    for (int x = 0; x < width_; ++x) {
+      const Label l = label[x];
+      modelled[x + 1] += (l != kInvalid) & (l != kLearnt);
+      moving[x + 1] += (l == kForeground) | (l == kFarther);
+    }
+  }
+  for (int x = 0; x < width_; ++x) {
+    modelled[x + 1] += modelled[x];
+    moving[x + 1] += moving[x];
+  }
+  const int all_modelled = modelled[width_];
+  const int all_moving = moving[width_];
+  for (int x = width_ + 1; x <= columns; ++x) {  // the second turn
+    modelled[x] = all_modelled + modelled[x - width_];
+    moving[x] = all_moving + moving[x - width_];
+  }
+  const double span = kSceneObjectSpan * all_modelled;
+  int densest = 0, densest_modelled = 0;  // the whole field is such a span: one is found
+  for (int begin = 0, end = 0; begin < width_; ++begin) {
+    end = std::max(end, begin);
+    while (end < columns && end - begin < width_ && modelled[end] - modelled[begin] < span) ++end;
+    if (modelled[end] - modelled[begin] < span) break;
+    if (moving[end] - moving[begin] > densest) {
+      densest = moving[end] - moving[begin];
+      densest_modelled = modelled[end] - modelled[begin];
+    }
+  }
+  return all_moving - densest > config_.scene_motion_share * (all_modelled - densest_modelled);
+}
+
 void BackgroundAttentionImpl::process_into(const Frame& frame, SaliencyMap& out) {
   const auto start = std::chrono::steady_clock::now();
   const auto finish = [&] {
@@ -1644,10 +1699,17 @@ void BackgroundAttentionImpl::process_into(const Frame& frame, SaliencyMap& out)
 
   // Step 4 (paper: "detection of overall scene motion"): the share of the valid pixels with a
   // model that are still candidates after step 2.
+  // With motion compensation, on a frame whose model is in this viewpoint (warped, or a still
+  // sensor), the candidates must also be spread over the field (scene_motion_spread): one big
+  // close object is not scene motion.
   const int moving = counts.foreground + counts.farther;
   const int modelled = counts.valid - counts.learnt;
-  if (config_.heuristics && modelled > 0 &&
-      moving > config_.scene_motion_share * modelled) {
+  bool scene = config_.heuristics && modelled > 0 && moving > config_.scene_motion_share * modelled;
+  if (scene && config_.motion_compensation && counts.compensated && !scene_motion_spread()) {
+    scene = false;
+    counts.scene_motion_compact = true;
+  }
+  if (scene) {
     p.scene = true;
     counts.scene_motion = true;
     counts.accepted = 0;

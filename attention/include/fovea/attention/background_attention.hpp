@@ -72,6 +72,8 @@ struct BackgroundFrameCounts {
   int search_cols = 0;          ///< step 2: the largest window half-width used on this frame
   int search_rows = 0;          ///< step 2: the largest window half-height used on this frame
   bool scene_motion = false;    ///< step 4 fired on this frame
+  bool scene_motion_compact = false;  ///< step 4 (motion compensation): over the share, but
+                                      ///< the candidates fill one span of azimuth: not fired
   // Motion compensation (motion_compensation on, with odometry):
   bool compensated = false;            ///< the model is in this frame's viewpoint (warped, or
                                        ///< the sensor was still)

@@ -15,7 +15,9 @@
 //   3 closer / farther              closer halts learning, farther relearns fast (with
 //                                   motion compensation, a farther surface standing in front
 //                                   of what is beside it is an object moving away)
-//   4 overall scene motion          too many candidates: relearn the whole image
+//   4 overall scene motion          too many candidates: relearn the whole image (with
+//                                   motion compensation, only when they are spread over
+//                                   the field, not in one span of azimuth)
 //   5 connected components          filter candidate regions by size and shape
 //   6 model update                  per-pixel learning rates chosen by steps 1-5 (with
 //                                   motion compensation, a match closer than its model on
@@ -57,7 +59,9 @@ struct BackgroundModelConfig {
   /// Step 2: odometry error allowed on top of the match band, metres.
   double odometry_tolerance_m = 0.10;
   /// Step 4: when more than this share of the modelled pixels are candidates after step 2,
-  /// the whole image is relearnt (a jolt, a fast turn).
+  /// the whole image is relearnt (a jolt, a fast turn). With motion compensation, on a frame
+  /// whose model is in its viewpoint (warped, or a still sensor), the share must also hold
+  /// outside the densest half of the field by azimuth: one big close object is not scene motion.
   double scene_motion_share = 0.35;
   /// Step 5: components with fewer pixels are noise.
   int min_component_pixels = 12;
