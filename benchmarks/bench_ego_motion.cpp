@@ -49,7 +49,7 @@ void report_accuracy(const std::string& scene, odometry::EgoMotionMode mode, boo
   odometry::EgoMotionConfig config = base_config();
   config.mode = mode;
   odometry::EgoMotionEstimator estimator(config);
-  std::vector<double> t_mm, r_deg, odo_t_mm, odo_r_deg, iterations;
+  std::vector<double> t_mm, r_deg, odo_t_mm, odo_r_deg, iterations, axis_deg[3];
   std::optional<Pose> previous;
   std::size_t rejected = 0;
   for (std::size_t i = 0; i < data.frames.size(); ++i) {
@@ -65,6 +65,7 @@ void report_accuracy(const std::string& scene, odometry::EgoMotionMode mode, boo
                                        e.pose->world_from_sensor);
       t_mm.push_back(err.translation_mm);
       r_deg.push_back(err.rotation_deg);
+      for (int a = 0; a < 3; ++a) axis_deg[a].push_back(err.axes_deg(a));
       iterations.push_back(e.quality.iterations);
     }
     if (steps) {
@@ -95,6 +96,12 @@ void report_accuracy(const std::string& scene, odometry::EgoMotionMode mode, boo
       scene.c_str(), odometry::to_string(mode), t.n, rejected, t.mean, t.rms, t.max, r.mean, r.rms,
       r.max, it.mean, static_cast<unsigned long long>(estimator.stats().recovered),
       static_cast<unsigned long long>(estimator.stats().reseeds), ot.rms, orr.rms);
+  // The rotation error per sensor axis: mean (a bias) and rms.
+  std::printf("%-22s %-6s rotation deg mean / rms: roll %+.4f / %.4f pitch %+.4f / %.4f yaw %+.4f / %.4f\n",
+              scene.c_str(), odometry::to_string(mode), bench::summarise(axis_deg[0]).mean,
+              bench::summarise(axis_deg[0]).rms, bench::summarise(axis_deg[1]).mean,
+              bench::summarise(axis_deg[1]).rms, bench::summarise(axis_deg[2]).mean,
+              bench::summarise(axis_deg[2]).rms);
 }
 
 // A sequence without poses (a replayed recording): what scan mode registers and the speed it

@@ -54,12 +54,15 @@ inline PosedFrames uniform_frames(const std::string& scene_or_folder, bool need_
 struct StepError {
   double translation_mm = 0.0;
   double rotation_deg = 0.0;
+  /// The error's rotation vector about the sensor's x (roll), y (pitch) and z (yaw) axes, deg.
+  Eigen::Vector3d axes_deg = Eigen::Vector3d::Zero();
 };
 inline StepError relative_pose_error(const Pose& truth_a, const Pose& truth_b, const Pose& est_a,
                                      const Pose& est_b) {
   const Pose e = (truth_a.inverse() * truth_b).inverse() * (est_a.inverse() * est_b);
-  return {1e3 * e.translation().norm(),
-          Eigen::AngleAxisd(e.rotation()).angle() * 180.0 / 3.14159265358979323846};
+  constexpr double kDeg = 180.0 / 3.14159265358979323846;
+  const Eigen::AngleAxisd r(e.rotation());
+  return {1e3 * e.translation().norm(), r.angle() * kDeg, r.angle() * kDeg * r.axis()};
 }
 
 /// Mean, RMS and max of a list.

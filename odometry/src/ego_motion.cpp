@@ -68,6 +68,7 @@ double model_error(const Pose& deviation, double max_range_m) {
 
 struct IcpResult {
   Pose pose = Pose::Identity();
+  Eigen::Vector3d rate = Eigen::Vector3d::Zero();  ///< the sensor's angular rate, rad/s
   int iterations = 0;
   bool converged = false;
   std::size_t inliers = 0;
@@ -150,6 +151,8 @@ ParamTable<EgoMotionConfig> EgoMotionConfig::params() {
            "mean residual over that of recent registrations: above, inconsistent"),
       real("retry_residual_growth", &C::retry_residual_growth, closed(1.0, 100.0),
            "mean residual over the recent one above which the retries are tried too"),
+      real("rate_prior", &C::rate_prior, closed(0.0, 1000.0),
+           "weight holding the frame's angular rate to the last one's (0: rigid frames)"),
       integer("reseed_after_rejections", &C::reseed_after_rejections, closed(0, 1000),
               "consecutive rejections after which the map restarts from the frame (0: never)"),
   };
@@ -185,6 +188,9 @@ struct EgoMotionEstimator::State {
   detail::VoxelSet seen, seen_coarse;
   std::size_t kept_hint = 0, source_hint = 0;  ///< the last frame's counts, to size the sets
   std::vector<Eigen::Vector3f> frame_points;
+  std::vector<float> frame_offsets;  ///< each frame point's time from the mid time, s
+  std::vector<double> kept_offsets, source_offsets;  ///< kept's and source's times, s
+  Eigen::Vector3d rate = Eigen::Vector3d::Zero();    ///< the last registered angular rate
   std::vector<float> cos_az, sin_az;
 };
 
@@ -204,7 +210,9 @@ EgoMotionEstimate EgoMotionEstimator::register_frame(const Frame& frame,
                                                      const std::optional<Pose>& prior) {
   // frame_points with the ray directions tabled per row and column (one sincos each).
   std::vector<Eigen::Vector3f>& points = state_->frame_points;
+  std::vector<float>& offsets = state_->frame_offsets;
   points.clear();
+  offsets.clear();
   const int width = frame.width(), height = frame.height();
   const bool grid_ok = width > 0 && height > 0 &&
                        frame.col_azimuth_rad.size() == static_cast<std::size_t>(width) &&
@@ -222,7 +230,12 @@ EgoMotionEstimate EgoMotionEstimator::register_frame(const Frame& frame,
           static_cast<float>(std::sin(frame.col_azimuth_rad[static_cast<std::size_t>(c)]));
     }
     points.reserve(static_cast<std::size_t>(width) * static_cast<std::size_t>(height));
+    offsets.reserve(points.capacity());
+    // Rows are scanned top first, one line each, over the frame: row r at about
+    // (r + 1/2) / height of the frame period.
+    const double period = frame.end_time_s - frame.start_time_s;
     for (int r = 0; r < height; ++r) {
+      const auto offset = static_cast<float>(period * ((r + 0.5) / height - 0.5));
       const double el = frame.row_elevation_rad[static_cast<std::size_t>(r)];
       const float ce = static_cast<float>(std::cos(el)), se = static_cast<float>(std::sin(el));
       const float* range = frame.range_m.ptr<float>(r);
@@ -232,41 +245,101 @@ EgoMotionEstimate EgoMotionEstimator::register_frame(const Frame& frame,
         const float rc = range[c] * ce;
         points.emplace_back(rc * ca[static_cast<std::size_t>(c)],
                             rc * sa[static_cast<std::size_t>(c)], range[c] * se);
+        offsets.push_back(offset);
       }
     }
   }
-  return register_points(points, 0.5 * (frame.start_time_s + frame.end_time_s), prior);
+  return register_points(points, offsets, 0.5 * (frame.start_time_s + frame.end_time_s), prior);
+}
+
+EgoMotionEstimate EgoMotionEstimator::register_points(std::span<const Eigen::Vector3f> points,
+                                                      double time_s,
+                                                      const std::optional<Pose>& prior) {
+  return register_points(points, {}, time_s, prior);
 }
 
 namespace {
 
+// A frame's source points for ICP: sensor-frame points and, when the frame's rows were
+// scanned at different times, each point's time from the frame's mid time (empty: all at it).
+struct Source {
+  std::span<const Eigen::Vector3d> points;
+  std::span<const double> offsets_s;
+};
+
+// Where one ICP run starts: the mid-time pose and the sensor's angular rate (sensor frame,
+// rad/s), which is also the centre of the rate's prior.
+struct IcpStart {
+  Pose pose = Pose::Identity();
+  Eigen::Vector3d rate = Eigen::Vector3d::Zero();
+};
+
+// A point taken at `offset_s` from the mid time, in the mid-time sensor frame (first order:
+// the rotation within a frame is a tenth of a degree).
+inline Eigen::Vector3d deskewed(const Eigen::Vector3d& s, double offset_s,
+                                const Eigen::Vector3d& rate) {
+  return s + offset_s * rate.cross(s);
+}
+
 // ICP with a Geman-McClure kernel (KISS-ICP, Equations (5)-(7)): source points in the sensor
-// frame, registered from `initial` against the map. Point-to-plane: the residual to the plane
-// of the map voxel the point falls in, gated at 3 sigma; point-to-point (KISS-ICP's): the
-// difference to the nearest map point within 3 sigma. Also the constraint ratio
-// (EgoMotionConfig) at the last iteration: point-to-plane information (kernel-weighted for
-// point-to-plane), lever arms from the sensor divided by the mean range so that rotation and
-// translation compare.
-IcpResult align(const detail::VoxelMap& map, std::span<const Eigen::Vector3d> source,
-                const Pose& initial, double sigma, double voxel_size_m,
-                double scale_range_m, const EgoMotionConfig& config) {
+// frame, registered from `start` against the map. Point-to-plane: the residual to the plane
+// of the map voxel the point falls in, gated at 3 sigma; with point times, the sensor's angular
+// rate over the frame is estimated with the pose (the rolling shutter), held to `start.rate`
+// by a prior of `rate_weight` per point. Point-to-point (KISS-ICP's): the difference to the
+// nearest map point within 3 sigma, rigid. Also the constraint ratio (EgoMotionConfig) at the
+// last iteration: point-to-plane information of the pose (kernel-weighted for point-to-plane),
+// lever arms from the sensor divided by the mean range so that rotation and translation compare.
+IcpResult align(const detail::VoxelMap& map, const Source& source, const IcpStart& start,
+                double sigma, double voxel_size_m, double scale_range_m,
+                const EgoMotionConfig& config) {
+  using Vector9d = Eigen::Matrix<double, 9, 1>;
+  using Matrix9d = Eigen::Matrix<double, 9, 9>;
   const double max_distance = 3.0 * sigma;
   const double max_d2 = max_distance * max_distance;
   const double kernel = sigma / 3.0;
   const bool to_plane = config.metric == IcpMetric::point_to_plane;
+  const bool with_rate = to_plane && !source.offsets_s.empty() && config.rate_prior > 0.0 &&
+                         source.offsets_s.size() == source.points.size();
+  const std::size_t n_points = source.points.size();
+  // The largest point time, for the convergence test of the rate.
+  double max_offset = 0.0;
+  if (with_rate) {
+    for (const double t : source.offsets_s) max_offset = std::max(max_offset, std::abs(t));
+  }
   IcpResult result;
-  result.pose = initial;
+  result.pose = start.pose;
+  result.rate = start.rate;
+  // The pose block's information of the last iteration, for the constraint ratio.
+  Matrix6d last_info = Matrix6d::Zero();
+  double last_scale = 0.0;
+  bool have_info = false;
+  const auto finish = [&]() {
+    result.constraint_ratio = 0.0;
+    if (!have_info) return result;
+    // Rotation rows and columns scaled by 1 / mean range (lever arms in units of it).
+    Vector6d d;
+    d << last_scale, last_scale, last_scale, 1.0, 1.0, 1.0;
+    const Matrix6d scaled = d.asDiagonal() * last_info * d.asDiagonal();
+    Eigen::SelfAdjointEigenSolver<Matrix6d> eig(scaled, Eigen::EigenvaluesOnly);
+    const Vector6d& values = eig.eigenvalues();
+    if (values(5) > 0.0) result.constraint_ratio = std::max(0.0, values(0)) / values(5);
+    return result;
+  };
   for (int it = 0; it < config.max_iterations; ++it) {
     // A pose gone that far has diverged (and its points' voxels would overflow).
-    if (!(result.pose.translation().norm() < detail::kMaxTranslationM)) return result;
-    Matrix6d jtj = Matrix6d::Zero();
-    Vector6d jtr = Vector6d::Zero();
+    if (!(result.pose.translation().norm() < detail::kMaxTranslationM)) return finish();
+    Matrix9d jtj = Matrix9d::Zero();
+    Vector9d jtr = Vector9d::Zero();
     Matrix6d info = Matrix6d::Zero();
     double range_sum = 0.0, residual_sum = 0.0, cost_sum = 0.0;
     std::size_t inliers = 0, planar = 0;
     const Eigen::Vector3d origin = result.pose.translation();
-    for (const Eigen::Vector3d& s : source) {
-      const Eigen::Vector3d p = result.pose * s;
+    const Eigen::Matrix3d rotation = result.pose.linear();
+    for (std::size_t i = 0; i < n_points; ++i) {
+      const Eigen::Vector3d& s = source.points[i];
+      const double offset = with_rate ? source.offsets_s[i] : 0.0;
+      const Eigen::Vector3d p =
+          result.pose * (with_rate ? deskewed(s, offset, result.rate) : s);
       // Point-to-plane: the plane of the map voxel the point falls in (one lookup, gated by
       // the residual); point-to-point: the nearest map point within 3 sigma.
       detail::Neighbour n;
@@ -289,18 +362,22 @@ IcpResult align(const detail::VoxelMap& map, std::span<const Eigen::Vector3d> so
         if (!has_normal) continue;
         // r = n.(p - c) to the voxel's plane (its centroid c, not the nearest noisy point, which
         // would pull the residual towards zero); an update exp(dx) moves p by w x p + t:
-        // dr = (p x n).w + n.t.
+        // dr = (p x n).w + n.t; a rate change d moves it by R (offset d x s):
+        // dr = offset (s x R^T n).d.
         const double r = normal.dot(p - n.voxel->centroid);
         residual_sum += std::abs(r);
-        cost_sum += r * r / (kernel * kernel + r * r);
-        Vector6d j;
+        const double r2 = r * r;
+        cost_sum += r2 / (kernel * kernel + r2);
+        Vector9d j;
         j.head<3>() = p.cross(normal);
-        j.tail<3>() = normal;
-        const double denom = kernel + r * r;
+        j.segment<3>(3) = normal;
+        j.tail<3>() = with_rate ? (offset * s.cross(rotation.transpose() * normal)).eval()
+                                : Eigen::Vector3d::Zero();
+        // Geman-McClure: rho(r) = r^2 / (k^2 + r^2), weight k^2 / (k^2 + r^2)^2.
+        const double denom = kernel * kernel + r2;
         const double w = kernel * kernel / (denom * denom);
-        const Vector6d wj = w * j;
-        jtj.noalias() += wj * j.transpose();
-        jtr.noalias() += r * wj;
+        jtj.selfadjointView<Eigen::Upper>().rankUpdate(j, w);
+        jtr.noalias() += (w * r) * j;
       } else {
         if (has_normal) {
           Vector6d a;
@@ -317,59 +394,70 @@ IcpResult align(const detail::VoxelMap& map, std::span<const Eigen::Vector3d> so
         j.block<3, 3>(0, 3).setIdentity();
         const double denom = kernel + r.squaredNorm();
         const double w = kernel * kernel / (denom * denom);
-        jtj.selfadjointView<Eigen::Upper>().rankUpdate(j.transpose(), w);
-        jtr.noalias() += j.transpose() * w * r;
+        jtj.topLeftCorner<6, 6>().selfadjointView<Eigen::Upper>().rankUpdate(j.transpose(), w);
+        jtr.head<6>().noalias() += j.transpose() * w * r;
       }
       ++inliers;
     }
     result.inliers = inliers;
     result.iterations = it + 1;
     result.residual_m = inliers > 0 ? residual_sum / static_cast<double>(inliers) : 0.0;
-    result.cost = source.empty() ? 1.0
-                                 : (cost_sum + static_cast<double>(source.size() - inliers)) /
-                                       static_cast<double>(source.size());
-    if (inliers < 6) return result;
-    // Point-to-plane accumulates the whole matrix, point-to-point its upper triangle.
-    if (!to_plane) jtj.triangularView<Eigen::StrictlyLower>() = jtj.transpose();
+    result.cost = n_points == 0 ? 1.0
+                                : (cost_sum + static_cast<double>(n_points - inliers)) /
+                                      static_cast<double>(n_points);
+    if (inliers < 6) return finish();
+    jtj.triangularView<Eigen::StrictlyLower>() = jtj.transpose();
     if (to_plane) {
       // The same information about the sensor: j_sensor = [I -[o]x; 0 I] j (the point-to-plane
       // Jacobian with lever arms p - o), here weighted by the kernel.
       Matrix6d a = Matrix6d::Identity();
       a.block<3, 3>(0, 3) << 0.0, origin.z(), -origin.y(), -origin.z(), 0.0, origin.x(),
           origin.y(), -origin.x(), 0.0;
-      info = a * jtj * a.transpose();
+      info = a * jtj.topLeftCorner<6, 6>() * a.transpose();
     } else {
       info.triangularView<Eigen::StrictlyLower>() = info.transpose();
     }
-    result.constraint_ratio = 0.0;
-    if (planar >= 6) {
-      // Rotation rows and columns scaled by 1 / mean range (lever arms in units of it).
-      const double scale = static_cast<double>(planar) / range_sum;
-      Vector6d d;
-      d << scale, scale, scale, 1.0, 1.0, 1.0;
-      const Matrix6d scaled = d.asDiagonal() * info * d.asDiagonal();
-      Eigen::SelfAdjointEigenSolver<Matrix6d> eig(scaled, Eigen::EigenvaluesOnly);
-      const Vector6d& values = eig.eigenvalues();
-      if (values(5) > 0.0) result.constraint_ratio = std::max(0.0, values(0)) / values(5);
+    have_info = planar >= 6;
+    if (have_info) {
+      last_info = info;
+      last_scale = static_cast<double>(planar) / range_sum;
     }
-    const Vector6d dx = jtj.ldlt().solve(-jtr);
-    if (!dx.allFinite()) return result;
-    result.pose = exp_update(dx) * result.pose;
-    if (dx.tail<3>().norm() + dx.head<3>().norm() * scale_range_m <
+    Vector9d dx = Vector9d::Zero();
+    if (with_rate) {
+      // The rate's prior: rate_prior points' worth of the kernel's weight per (rad/s)^2 of
+      // rate change, times the largest point time squared and the scale range squared
+      // (the displacement a rate change causes at the frame's ends and the scale range).
+      const double lever = max_offset * scale_range_m;
+      const double lambda = config.rate_prior * static_cast<double>(n_points) * lever * lever /
+                            (kernel * kernel);
+      jtj.bottomRightCorner<3, 3>().diagonal().array() += lambda;
+      jtr.tail<3>() += lambda * (result.rate - start.rate);
+      dx = jtj.ldlt().solve(-jtr);
+    } else {
+      dx.head<6>() = jtj.topLeftCorner<6, 6>().ldlt().solve(-jtr.head<6>());
+    }
+    if (!dx.allFinite()) return finish();
+    result.pose = exp_update(dx.head<6>()) * result.pose;
+    result.rate += dx.tail<3>();
+    if (dx.segment<3>(3).norm() +
+            (dx.head<3>().norm() + dx.tail<3>().norm() * max_offset) * scale_range_m <
         config.convergence_voxels * voxel_size_m) {
       result.converged = true;
-      return result;
+      return finish();
     }
   }
-  return result;
+  return finish();
 }
 
 }  // namespace
 
 EgoMotionEstimate EgoMotionEstimator::register_points(std::span<const Eigen::Vector3f> points,
+                                                      std::span<const float> offsets_s,
                                                       double time_s,
                                                       const std::optional<Pose>& prior) {
   State& s = *state_;
+  // Point times only when there is one per point.
+  const bool timed = !offsets_s.empty() && offsets_s.size() == points.size();
   const EgoMotionConfig& c = config_;
   ++stats_.frames;
   EgoMotionEstimate estimate;
@@ -415,8 +503,12 @@ EgoMotionEstimate EgoMotionEstimator::register_points(std::span<const Eigen::Vec
   // (so that one table lookup per point serves both).
   std::vector<Eigen::Vector3d>& kept = s.kept;
   std::vector<Eigen::Vector3d>& source = s.source;
+  std::vector<double>& kept_offsets = s.kept_offsets;
+  std::vector<double>& source_offsets = s.source_offsets;
   kept.clear();
   source.clear();
+  kept_offsets.clear();
+  source_offsets.clear();
   // Sized from the last frame's counts, with room for a frame a half larger.
   s.seen.clear(s.kept_hint > 0 ? s.kept_hint + s.kept_hint / 2 : points.size() / 2);
   s.seen_coarse.clear(s.source_hint > 0 ? s.source_hint + s.source_hint / 2 : points.size() / 8);
@@ -427,8 +519,8 @@ EgoMotionEstimate EgoMotionEstimator::register_points(std::span<const Eigen::Vec
   std::size_t usable_points = 0;
   // Neighbouring cells of a row mostly share a voxel: those skip the tables.
   detail::Voxel last(std::numeric_limits<int>::min(), 0, 0);
-  for (const Eigen::Vector3f& pf : points) {
-    const Eigen::Vector3d p = pf.cast<double>();
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    const Eigen::Vector3d p = points[i].cast<double>();
     if (!usable(p)) continue;
     ++usable_points;
     const detail::Voxel v = detail::voxel_of(p, inv);
@@ -436,8 +528,11 @@ EgoMotionEstimate EgoMotionEstimator::register_points(std::span<const Eigen::Vec
     last = v;
     if (!s.seen.insert(v)) continue;
     kept.push_back(p);
+    const double offset = timed ? static_cast<double>(offsets_s[i]) : 0.0;
+    kept_offsets.push_back(offset);
     if (s.seen_coarse.insert(detail::Voxel(nest(v.x()), nest(v.y()), nest(v.z())))) {
       source.push_back(p);
+      source_offsets.push_back(offset);
     }
   }
   q.rejected_points = points.size() - usable_points;
@@ -468,17 +563,21 @@ EgoMotionEstimate EgoMotionEstimator::register_points(std::span<const Eigen::Vec
 
   // The track continues from `pose`: it is the last and the last registered pose, and the
   // frame's points enter the map there.
-  const auto settle = [&](const Pose& pose) {
+  // With the angular rate over the frame, each point enters where it was at the mid time.
+  const auto settle = [&](const Pose& pose, const Eigen::Vector3d& rate) {
     s.last_pose = pose;
     s.last_accepted = pose;
     s.rejections = 0;
     s.last_prior = good_prior;
+    s.rate = rate;
     s.moved.resize(kept.size());
-    for (std::size_t i = 0; i < kept.size(); ++i) s.moved[i] = pose * kept[i];
+    for (std::size_t i = 0; i < kept.size(); ++i)
+      s.moved[i] = pose * deskewed(kept[i], kept_offsets[i], rate);
     s.map.add(s.moved);
     s.map.remove_far(pose.translation(), kMapRadiusScales * s.scale_range_m);
   };
-  const auto accept = [&](const Pose& solution, RegistrationStatus status) {
+  const auto accept = [&](const Pose& solution, const Eigen::Vector3d& rate,
+                          RegistrationStatus status) {
     const Pose pose = orthonormalized(solution);
     ++stats_.registered;
     estimate.status = status;
@@ -494,13 +593,13 @@ EgoMotionEstimate EgoMotionEstimator::register_points(std::span<const Eigen::Vec
                                step.translation() / frames)
                                   .finished());
     }
-    settle(pose);
+    settle(pose, rate);
     return estimate;
   };
   if (s.map.empty()) {
     s.last_pose = good_prior.value_or(Pose::Identity());
     s.last_accepted = s.last_pose;
-    return accept(s.last_pose, RegistrationStatus::first_frame);
+    return accept(s.last_pose, Eigen::Vector3d::Zero(), RegistrationStatus::first_frame);
   }
 
   // The adaptive threshold (KISS-ICP Section III-C): sigma from past prediction errors.
@@ -542,23 +641,27 @@ EgoMotionEstimate EgoMotionEstimator::register_points(std::span<const Eigen::Vec
   // steps of kStartSteps voxels along each sensor axis, and the best-fitting solution (the
   // lowest robust cost over all the points) is where registration starts.
   const bool uninformed = s.model_samples == 0 && !from_prior;
-  Pose icp_start = prediction;
+  const Source src{source, timed ? std::span<const double>(source_offsets)
+                                 : std::span<const double>()};
+  // The rate starts from (and is held to) the last registered one.
+  const auto from = [&](const Pose& pose) { return IcpStart{pose, s.rate}; };
+  IcpStart icp_start = from(prediction);
   if (uninformed) {
-    IcpResult best = align(s.map, source, prediction, sigma, voxel, s.scale_range_m, c);
+    IcpResult best = align(s.map, src, from(prediction), sigma, voxel, s.scale_range_m, c);
     for (const double step : kStartSteps) {
       for (int axis = 0; axis < 6; ++axis) {
         Pose hypothesis = prediction;
         hypothesis.translation() +=
             prediction.linear() * ((axis < 3 ? 1.0 : -1.0) * step * voxel *
                                    Eigen::Vector3d::Unit(axis % 3));
-        const IcpResult trial = align(s.map, source, hypothesis, sigma, voxel,
-                                      s.scale_range_m, c);
+        const IcpResult trial =
+            align(s.map, src, from(hypothesis), sigma, voxel, s.scale_range_m, c);
         if (trial.converged && trial.cost < best.cost) best = trial;
       }
     }
-    icp_start = best.pose;
+    icp_start = from(best.pose);
   }
-  IcpResult icp = align(s.map, source, icp_start, sigma, voxel, s.scale_range_m, c);
+  IcpResult icp = align(s.map, src, icp_start, sigma, voxel, s.scale_range_m, c);
   RegistrationStatus status = judge(icp);
   report(icp);
   bool recovered = false;
@@ -580,9 +683,9 @@ EgoMotionEstimate EgoMotionEstimator::register_points(std::span<const Eigen::Vec
     const Pose starts[] = {level, s.last_accepted};
     for (int i = 0; i < (lost && !from_prior ? 2 : 1); ++i) {
       const Pose& start = starts[i];
-      const IcpResult wide =
-          align(s.map, source, start, 2.0 * sigma, voxel, s.scale_range_m, c);
-      const IcpResult retry = align(s.map, source, wide.pose, sigma, voxel, s.scale_range_m, c);
+      const IcpResult wide = align(s.map, src, from(start), 2.0 * sigma, voxel, s.scale_range_m, c);
+      const IcpResult retry =
+          align(s.map, src, IcpStart{wide.pose, wide.rate}, sigma, voxel, s.scale_range_m, c);
       if (judge(retry) != RegistrationStatus::registered) continue;
       // The level start differs from the prediction in rotation only: a solution whose
       // correction to the prediction is beyond the correspondence gate (3 sigma) slid along
@@ -616,7 +719,7 @@ EgoMotionEstimate EgoMotionEstimator::register_points(std::span<const Eigen::Vec
     s.map.clear(s.voxel_size_m);
     s.residual_ref = 0.0;
     s.residual_samples = 0;
-    settle(prediction);
+    settle(prediction, s.rate);
     return estimate;
   }
   s.residual_ref = s.residual_samples == 0 ? icp.residual_m
@@ -629,7 +732,7 @@ EgoMotionEstimate EgoMotionEstimator::register_points(std::span<const Eigen::Vec
     s.model_sse += error * error;
     ++s.model_samples;
   }
-  return accept(icp.pose, RegistrationStatus::registered);
+  return accept(icp.pose, icp.rate, RegistrationStatus::registered);
 }
 
 std::optional<EgoMotionEstimate> apply_ego_motion(const EgoMotionConfig& config,

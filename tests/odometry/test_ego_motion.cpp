@@ -68,9 +68,12 @@ double cast(const World& w, const Eigen::Vector3d& o, const Eigen::Vector3d& d) 
   return best;
 }
 
-/// Frame `number` seen from world_from_sensor `pose`, range noise N(0, sigma) seeded by number.
+/// Frame `number` seen from world_from_sensor `pose` (at the frame's mid time), range noise
+/// N(0, sigma) seeded by number. With `rate_rad_s` (sensor frame), a rolling shutter: row r is
+/// scanned at (r + 1/2) / 80 of the 40 ms frame, the sensor turning at that rate meanwhile.
 Frame render(const World& w, const Pose& pose, std::uint64_t number, double sigma_m = 0.0,
-             double max_range_m = 20.0) {
+             double max_range_m = 20.0,
+             const Eigen::Vector3d& rate_rad_s = Eigen::Vector3d::Zero()) {
   constexpr int kWidth = 450, kHeight = 80;
   Frame f;
   f.number = number;
@@ -86,9 +89,13 @@ Frame render(const World& w, const Pose& pose, std::uint64_t number, double sigm
   std::mt19937 rng(static_cast<unsigned>(number + 17));
   std::normal_distribution<double> noise(0.0, sigma_m);
   for (int r = 0; r < kHeight; ++r) {
+    const double t = 0.04 * ((r + 0.5) / kHeight - 0.5);
+    Eigen::Matrix3d row_rotation = pose.linear();
+    if (rate_rad_s.norm() > 0.0)
+      row_rotation *= Eigen::AngleAxisd(rate_rad_s.norm() * t, rate_rad_s.normalized()).matrix();
     for (int c = 0; c < kWidth; ++c) {
       const Eigen::Vector3d d =
-          pose.linear() * ray_direction(f.col_azimuth_rad[c], f.row_elevation_rad[r]);
+          row_rotation * ray_direction(f.col_azimuth_rad[c], f.row_elevation_rad[r]);
       double range = cast(w, pose.translation(), d);
       if (!std::isfinite(range) || range > max_range_m) continue;
       if (sigma_m > 0.0) range += noise(rng);
@@ -192,6 +199,44 @@ TEST(EgoMotion, FindsALargeFirstStepFromNothingKnown) {
     previous = e.pose->world_from_sensor;
     truth = truth * step;
   }
+}
+
+// A sensor tilting back and forth on a bumpy floor turns during each frame at a rate that
+// changes from frame to frame: the rows are scanned at different tilts. Registered as rigid
+// frames, the tilt steps are off by a large share of the tilt within a frame; with the rate
+// estimated with the pose they are not.
+TEST(EgoMotion, FollowsTheTiltWithinAFrame) {
+  const World room = furnished_room();
+  const Pose step = motion(0.02, 0.0, 0.0, 0.3, 0.0, 0.0);
+  const auto run = [&](double rate_prior) {
+    EgoMotionConfig config = scan_config();
+    config.rate_prior = rate_prior;
+    EgoMotionEstimator estimator(config);
+    Pose truth = kStart;
+    std::optional<Pose> previous;
+    double sse = 0.0;
+    int steps = 0;
+    for (std::uint64_t k = 0; k < 10; ++k) {
+      const Eigen::Vector3d rate =
+          Eigen::Vector3d(8.0 * std::cos(0.9 * k), 10.0 * std::sin(1.3 * k), 0.0) * kDeg;
+      const EgoMotionEstimate e =
+          estimator.register_frame(render(room, truth, 2 * k, 0.005, 20.0, rate));
+      EXPECT_TRUE(e.pose) << "frame " << k << ": " << to_string(e.status);
+      if (!e.pose) return 1e9;
+      if (previous) {
+        const double deg = step_error(step, previous->inverse() * e.pose->world_from_sensor).deg;
+        sse += deg * deg;
+        ++steps;
+      }
+      previous = e.pose->world_from_sensor;
+      truth = truth * step;
+    }
+    return std::sqrt(sse / steps);
+  };
+  const double rigid = run(0.0), with_rate = run(EgoMotionConfig{}.rate_prior);
+  EXPECT_GT(rigid, 0.1);
+  EXPECT_LT(with_rate, 0.05);
+  EXPECT_LT(with_rate, 0.3 * rigid);
 }
 
 // The loop checks every pose it is given (is_valid_pose, 1e-6): a long track of composed

@@ -67,6 +67,10 @@ struct EgoMotionConfig {
   /// A registration whose mean residual exceeds this times the recent one (but passes) is
   /// retried from the other starts too, as a rejected one always is, and the best fit taken.
   double retry_residual_growth = 1.2;
+  /// The rolling shutter: with point times (register_frame's rows), the sensor's angular rate
+  /// over the frame is estimated with the pose, held to the last frame's by a prior of this
+  /// weight (a share of the most the points can tell of it); 0: the frame is rigid.
+  double rate_prior = 0.001;
   /// After this many consecutive rejected frames the map restarts from the current frame
   /// (which still gets no pose); 0: never.
   int reseed_after_rejections = 3;
@@ -135,6 +139,11 @@ class EgoMotionEstimator {
 
   /// As register_frame, for sensor-frame points stamped `time_s` (an unorganised sweep).
   EgoMotionEstimate register_points(std::span<const Eigen::Vector3f> points, double time_s,
+                                    const std::optional<Pose>& prior = {});
+  /// As register_points, each point taken at `offsets_s[i]` from `time_s` (one per point, or
+  /// empty: all at `time_s`); the pose is the one at `time_s`.
+  EgoMotionEstimate register_points(std::span<const Eigen::Vector3f> points,
+                                    std::span<const float> offsets_s, double time_s,
                                     const std::optional<Pose>& prior = {});
 
   /// Forgets the map, the motion model and the threshold; keeps the counters.
