@@ -66,6 +66,13 @@ double model_error(const Pose& deviation, double max_range_m) {
   return deviation.translation().norm() + 2.0 * max_range_m * std::sin(0.5 * angle);
 }
 
+// Per-point buffers of align, reused across calls.
+struct IcpScratch {
+  std::vector<double> ranges;
+  std::vector<detail::Voxel> voxels;
+  std::vector<const detail::Bucket*> buckets;
+};
+
 struct IcpResult {
   Pose pose = Pose::Identity();
   Eigen::Vector3d rate = Eigen::Vector3d::Zero();  ///< the sensor's angular rate, rad/s
@@ -192,6 +199,7 @@ struct EgoMotionEstimator::State {
   std::vector<double> kept_offsets, source_offsets;  ///< kept's and source's times, s
   Eigen::Vector3d rate = Eigen::Vector3d::Zero();    ///< the last registered angular rate
   std::vector<float> cos_az, sin_az;
+  IcpScratch icp;
 };
 
 EgoMotionEstimator::EgoMotionEstimator(const EgoMotionConfig& config)
@@ -291,7 +299,7 @@ inline Eigen::Vector3d deskewed(const Eigen::Vector3d& s, double offset_s,
 // lever arms from the sensor divided by the mean range so that rotation and translation compare.
 IcpResult align(const detail::VoxelMap& map, const Source& source, const IcpStart& start,
                 double sigma, double voxel_size_m, double scale_range_m,
-                const EgoMotionConfig& config) {
+                const EgoMotionConfig& config, IcpScratch& scratch) {
   using Vector9d = Eigen::Matrix<double, 9, 1>;
   using Matrix9d = Eigen::Matrix<double, 9, 9>;
   const double max_distance = 3.0 * sigma;
@@ -306,6 +314,12 @@ IcpResult align(const detail::VoxelMap& map, const Source& source, const IcpStar
   if (with_rate) {
     for (const double t : source.offsets_s) max_offset = std::max(max_offset, std::abs(t));
   }
+  // Each point's range, and the voxel it fell in at the last iteration with that voxel's
+  // bucket: after the first iterations the updates are small and most points stay in theirs.
+  scratch.ranges.resize(n_points);
+  for (std::size_t i = 0; i < n_points; ++i) scratch.ranges[i] = source.points[i].norm();
+  scratch.voxels.assign(n_points, detail::Voxel::Constant(std::numeric_limits<int>::min()));
+  scratch.buckets.assign(n_points, nullptr);
   IcpResult result;
   result.pose = start.pose;
   result.rate = start.rate;
@@ -344,7 +358,12 @@ IcpResult align(const detail::VoxelMap& map, const Source& source, const IcpStar
       // the residual); point-to-point: the nearest map point within 3 sigma.
       detail::Neighbour n;
       if (to_plane) {
-        n.voxel = map.at(p);
+        const detail::Voxel v = map.voxel(p);
+        if (v != scratch.voxels[i]) {
+          scratch.voxels[i] = v;
+          scratch.buckets[i] = map.at(v);
+        }
+        n.voxel = scratch.buckets[i];
       } else {
         n = map.nearest(p, max_d2);
       }
@@ -355,7 +374,7 @@ IcpResult align(const detail::VoxelMap& map, const Source& source, const IcpStar
         continue;
       }
       if (has_normal) {
-        range_sum += s.norm();
+        range_sum += scratch.ranges[i];
         ++planar;
       }
       if (to_plane) {
@@ -519,14 +538,24 @@ EgoMotionEstimate EgoMotionEstimator::register_points(std::span<const Eigen::Vec
   std::size_t usable_points = 0;
   // Neighbouring cells of a row mostly share a voxel: those skip the tables.
   detail::Voxel last(std::numeric_limits<int>::min(), 0, 0);
+  // In single precision until a point is kept (most are not): a non-finite coordinate makes
+  // the squared range NaN or infinite, which the range test drops.
+  const auto min2f = static_cast<float>(min2), max2f = static_cast<float>(max2);
+  const auto invf = static_cast<float>(inv);
+  const auto floor_f = [](float x) {
+    const int i = static_cast<int>(x);
+    return i - static_cast<int>(x < static_cast<float>(i));
+  };
   for (std::size_t i = 0; i < points.size(); ++i) {
-    const Eigen::Vector3d p = points[i].cast<double>();
-    if (!usable(p)) continue;
+    const Eigen::Vector3f& pf = points[i];
+    const float r2 = pf.squaredNorm();
+    if (!(r2 >= min2f && r2 <= max2f)) continue;
     ++usable_points;
-    const detail::Voxel v = detail::voxel_of(p, inv);
+    const detail::Voxel v(floor_f(pf.x() * invf), floor_f(pf.y() * invf), floor_f(pf.z() * invf));
     if (v == last) continue;
     last = v;
     if (!s.seen.insert(v)) continue;
+    const Eigen::Vector3d p = pf.cast<double>();
     kept.push_back(p);
     const double offset = timed ? static_cast<double>(offsets_s[i]) : 0.0;
     kept_offsets.push_back(offset);
@@ -647,7 +676,7 @@ EgoMotionEstimate EgoMotionEstimator::register_points(std::span<const Eigen::Vec
   const auto from = [&](const Pose& pose) { return IcpStart{pose, s.rate}; };
   IcpStart icp_start = from(prediction);
   if (uninformed) {
-    IcpResult best = align(s.map, src, from(prediction), sigma, voxel, s.scale_range_m, c);
+    IcpResult best = align(s.map, src, from(prediction), sigma, voxel, s.scale_range_m, c, s.icp);
     for (const double step : kStartSteps) {
       for (int axis = 0; axis < 6; ++axis) {
         Pose hypothesis = prediction;
@@ -655,13 +684,13 @@ EgoMotionEstimate EgoMotionEstimator::register_points(std::span<const Eigen::Vec
             prediction.linear() * ((axis < 3 ? 1.0 : -1.0) * step * voxel *
                                    Eigen::Vector3d::Unit(axis % 3));
         const IcpResult trial =
-            align(s.map, src, from(hypothesis), sigma, voxel, s.scale_range_m, c);
+            align(s.map, src, from(hypothesis), sigma, voxel, s.scale_range_m, c, s.icp);
         if (trial.converged && trial.cost < best.cost) best = trial;
       }
     }
     icp_start = from(best.pose);
   }
-  IcpResult icp = align(s.map, src, icp_start, sigma, voxel, s.scale_range_m, c);
+  IcpResult icp = align(s.map, src, icp_start, sigma, voxel, s.scale_range_m, c, s.icp);
   RegistrationStatus status = judge(icp);
   report(icp);
   bool recovered = false;
@@ -683,9 +712,9 @@ EgoMotionEstimate EgoMotionEstimator::register_points(std::span<const Eigen::Vec
     const Pose starts[] = {level, s.last_accepted};
     for (int i = 0; i < (lost && !from_prior ? 2 : 1); ++i) {
       const Pose& start = starts[i];
-      const IcpResult wide = align(s.map, src, from(start), 2.0 * sigma, voxel, s.scale_range_m, c);
+      const IcpResult wide = align(s.map, src, from(start), 2.0 * sigma, voxel, s.scale_range_m, c, s.icp);
       const IcpResult retry =
-          align(s.map, src, IcpStart{wide.pose, wide.rate}, sigma, voxel, s.scale_range_m, c);
+          align(s.map, src, IcpStart{wide.pose, wide.rate}, sigma, voxel, s.scale_range_m, c, s.icp);
       if (judge(retry) != RegistrationStatus::registered) continue;
       // The level start differs from the prediction in rotation only: a solution whose
       // correction to the prediction is beyond the correspondence gate (3 sigma) slid along

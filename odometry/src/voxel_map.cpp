@@ -20,54 +20,45 @@ int table_bits(std::size_t count) {
   return bits;
 }
 
-// A set entry: the hash's high 32 bits (1 where they are 0, the empty mark).
-std::uint32_t set_key(const Voxel& v) {
-  const auto key = static_cast<std::uint32_t>(voxel_hash(v) >> 32);
-  return key == 0 ? 1u : key;
-}
-// The set's start slot of an entry: its bits mixed again (the entry is the hash's top bits,
-// which a table would otherwise also index by).
-std::size_t set_slot(std::uint32_t key, int shift) {
-  return static_cast<std::size_t>(fibonacci_mix(key) >> shift);
-}
-
 }  // namespace
 
 void VoxelSet::clear(std::size_t capacity) {
-  const int bits = table_bits(capacity);
-  slots_.assign(std::size_t{1} << bits, 0);
+  // A block holds a few to a few tens of a frame's voxels (a surface crossing it).
+  const int bits = table_bits(capacity / 8);
+  slots_.assign(std::size_t{1} << bits, Slot{});
   shift_ = 64 - bits;
   count_ = 0;
+  blocks_ = 0;
+  last_ = nullptr;
 }
 
-bool VoxelSet::insert(const Voxel& v) {
-  if (2 * (count_ + 1) > slots_.size()) grow();
-  const std::uint32_t key = set_key(v);
+VoxelSet::Slot& VoxelSet::slot(const Voxel& block) {
+  if (2 * (blocks_ + 1) > slots_.size()) grow();
   const std::size_t mask = slots_.size() - 1;
-  for (std::size_t i = set_slot(key, shift_);; i = (i + 1) & mask) {
-    if (slots_[i] == key) return false;
-    if (slots_[i] == 0) {
-      slots_[i] = key;
-      ++count_;
-      return true;
+  for (std::size_t i = voxel_hash(block) >> shift_;; i = (i + 1) & mask) {
+    Slot& s = slots_[i];
+    if (s.mask != 0 && s.block == block) return s;
+    if (s.mask == 0) {
+      s.block = block;
+      ++blocks_;
+      return s;
     }
   }
 }
 
-void VoxelSet::insert_key(std::uint32_t key) {
-  const std::size_t mask = slots_.size() - 1;
-  std::size_t i = set_slot(key, shift_);
-  while (slots_[i] != 0) i = (i + 1) & mask;
-  slots_[i] = key;
-  ++count_;
-}
-
 void VoxelSet::grow() {
-  std::vector<std::uint32_t> old = std::move(slots_);
-  clear(old.size());
-  for (const std::uint32_t key : old) {
-    if (key != 0) insert_key(key);
+  std::vector<Slot> old = std::move(slots_);
+  const int bits = table_bits(2 * old.size());
+  slots_.assign(std::size_t{1} << bits, Slot{});
+  shift_ = 64 - bits;
+  const std::size_t mask = slots_.size() - 1;
+  for (const Slot& s : old) {
+    if (s.mask == 0) continue;
+    std::size_t i = voxel_hash(s.block) >> shift_;
+    while (slots_[i].mask != 0) i = (i + 1) & mask;
+    slots_[i] = s;
   }
+  last_ = nullptr;
 }
 
 const Eigen::Vector3d& Bucket::fit_plane(double min_extent_m) const {
@@ -118,8 +109,20 @@ void VoxelMap::reindex(std::size_t voxels) {
 }
 
 void VoxelMap::add(std::span<const Eigen::Vector3d> points) {
+  // Points in scan order mostly fall in the voxel of the one before: that one skips the index.
+  Voxel last(std::numeric_limits<int>::min(), 0, 0);
+  int last_bucket = -1;
   for (const Eigen::Vector3d& p : points) {
     const Voxel v = voxel_of(p, inv_size_);
+    if (last_bucket >= 0 && v == last) {
+      Bucket& bucket = buckets_[static_cast<std::size_t>(last_bucket)];
+      if (bucket.points.size() < max_points_) {
+        bucket.points.push_back(p);
+        bucket.normal_ready = false;
+        ++points_;
+      }
+      continue;
+    }
     const std::size_t mask = index_.size() - 1;
     std::size_t i = voxel_hash(v) >> shift_;
     for (; index_[i] >= 0; i = (i + 1) & mask) {
@@ -143,6 +146,8 @@ void VoxelMap::add(std::span<const Eigen::Vector3d> points) {
         index_[i] = b;
       }
     }
+    last = v;
+    last_bucket = b;
     Bucket& bucket = buckets_[static_cast<std::size_t>(b)];
     if (bucket.points.size() < max_points_) {
       bucket.points.push_back(p);

@@ -48,24 +48,41 @@ inline std::uint64_t fibonacci_mix(std::uint64_t key) noexcept {
 /// A voxel's table hash (Fibonacci hashing of its key); tables keep the high bits.
 inline std::uint64_t voxel_hash(const Voxel& v) noexcept { return fibonacci_mix(voxel_key(v)); }
 
-/// A set of voxels in one flat open-addressed table (the downsampling's, refilled per frame),
-/// grown when half full so that it stays as small (and in cache) as the frame's voxels allow.
-/// It keeps 32 bits of each voxel's hash, so two voxels may count as one (about one pair in a
-/// frame of 15,000 voxels in 500 frames): for downsampling that only drops a point.
+/// A set of voxels (the downsampling's, refilled per frame): blocks of 4 x 4 x 4 voxels in one
+/// flat open-addressed table, each with a bit per voxel. Points in scan order fall mostly in
+/// the block of the point before, and a frame's blocks are few enough for the table to stay
+/// in cache.
 class VoxelSet {
  public:
   /// Empties the set, sized for about `capacity` voxels (it grows beyond when needed).
   void clear(std::size_t capacity);
   /// True when `v` was not in the set.
-  bool insert(const Voxel& v);
+  bool insert(const Voxel& v) {
+    // Arithmetic shifts: floor division by 4, negative coordinates included.
+    const Voxel block(v.x() >> 2, v.y() >> 2, v.z() >> 2);
+    const std::uint64_t bit = std::uint64_t{1} << (((v.x() & 3) << 4) | ((v.y() & 3) << 2) |
+                                                   (v.z() & 3));
+    if (last_ == nullptr || last_->block != block) last_ = &slot(block);
+    if (last_->mask & bit) return false;
+    last_->mask |= bit;
+    ++count_;
+    return true;
+  }
   std::size_t size() const noexcept { return count_; }
 
  private:
-  void insert_key(std::uint32_t key);
+  struct Slot {
+    Voxel block = Voxel::Zero();
+    std::uint64_t mask = 0;  ///< 0: empty slot
+  };
+  /// The slot of `block`, a new one when it has none.
+  Slot& slot(const Voxel& block);
   void grow();
-  std::vector<std::uint32_t> slots_;  ///< 0: empty
-  std::size_t count_ = 0;
-  int shift_ = 58;  ///< 64 - log2(slots)
+  std::vector<Slot> slots_;
+  Slot* last_ = nullptr;       ///< the slot of the last insert's block
+  std::size_t count_ = 0;      ///< voxels
+  std::size_t blocks_ = 0;     ///< slots in use
+  int shift_ = 58;             ///< 64 - log2(slots)
 };
 
 /// A voxel's points and the normal of their best-fit plane (computed when first asked for
@@ -106,10 +123,14 @@ class VoxelMap {
   /// Drops voxels whose first point is farther than `radius` from `origin`.
   void remove_far(const Eigen::Vector3d& origin, double radius);
   /// The voxel holding `point`, or nullptr when it is empty.
-  const Bucket* at(const Eigen::Vector3d& point) const {
-    const int i = find(voxel_of(point, inv_size_));
+  const Bucket* at(const Eigen::Vector3d& point) const { return at(voxel(point)); }
+  /// The bucket of voxel `v`, or nullptr when it is empty.
+  const Bucket* at(const Voxel& v) const {
+    const int i = find(v);
     return i < 0 ? nullptr : &buckets_[static_cast<std::size_t>(i)];
   }
+  /// The map voxel `point` falls in.
+  Voxel voxel(const Eigen::Vector3d& point) const { return voxel_of(point, inv_size_); }
   /// Calls f(point) for every map point.
   template <class F>
   void for_each_point(F&& f) const {

@@ -54,7 +54,7 @@ struct EgoMotionConfig {
   double initial_threshold_voxels = 2.5;
   double min_threshold_voxels = 0.25;
   int max_iterations = 50;
-  double convergence_voxels = 0.01;
+  double convergence_voxels = 0.02;
   int min_points = 100;
   double min_inlier_share = 0.1;
   /// Smallest over largest eigenvalue of the point-to-plane information at the solution
