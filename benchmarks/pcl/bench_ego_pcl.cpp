@@ -56,13 +56,17 @@ Cloud::Ptr downsample(const Cloud::Ptr& in, float leaf) {
 }
 
 // A frame-to-frame registration: returns world_from_sensor poses, or nullopt per rejected frame.
-using Estimator = std::function<std::optional<Pose>(const std::vector<Eigen::Vector3f>&, double)>;
+// The points' times from `time_s` (the simulated frames' rows; empty: all at it) reach fovea
+// only: PCL registers rigid clouds.
+using Estimator = std::function<std::optional<Pose>(const std::vector<Eigen::Vector3f>&,
+                                                    const std::vector<float>&, double)>;
 
 Estimator fovea_estimator(const odometry::EgoMotionConfig& config, bool verbose = false) {
   auto estimator = std::make_shared<odometry::EgoMotionEstimator>(config);
   return [estimator, verbose](const std::vector<Eigen::Vector3f>& points,
+                              const std::vector<float>& offsets_s,
                               double time_s) -> std::optional<Pose> {
-    const odometry::EgoMotionEstimate e = estimator->register_points(points, time_s);
+    const odometry::EgoMotionEstimate e = estimator->register_points(points, offsets_s, time_s);
     if (verbose && !e.pose && e.status != odometry::RegistrationStatus::first_frame) {
       std::printf("  fovea: %s (points %zu, inliers %zu, iterations %d, constraint ratio %.5f)\n",
                   odometry::to_string(e.status), e.quality.points, e.quality.inliers,
@@ -80,7 +84,8 @@ Estimator pcl_estimator(float leaf, double max_correspondence_m, int max_iterati
     Pose pose = Pose::Identity(), velocity = Pose::Identity();
   };
   auto state = std::make_shared<State>();
-  return [=](const std::vector<Eigen::Vector3f>& points, double) -> std::optional<Pose> {
+  return [=](const std::vector<Eigen::Vector3f>& points, const std::vector<float>&,
+             double) -> std::optional<Pose> {
     Cloud::Ptr cloud = downsample(to_cloud(points), leaf);
     if (!state->previous) {
       state->previous = cloud;
@@ -111,6 +116,20 @@ struct Row {
   std::size_t rejected = 0;
 };
 
+// Each of frame_points(f)'s points' time from the frame's mid time, as register_frame takes
+// them: row r at (r + 1/2) / height of the frame period.
+std::vector<float> row_offsets(const Frame& f) {
+  std::vector<float> out;
+  const double period = f.end_time_s - f.start_time_s;
+  for (int r = 0; r < f.height(); ++r) {
+    const auto offset = static_cast<float>(period * ((r + 0.5) / f.height() - 0.5));
+    for (int c = 0; c < f.width(); ++c) {
+      if (f.valid(r, c)) out.push_back(offset);
+    }
+  }
+  return out;
+}
+
 Row run_scene(const std::string& name, const bench::PosedFrames& data, Estimator estimate) {
   Row row;
   row.method = name;
@@ -119,8 +138,10 @@ Row run_scene(const std::string& name, const bench::PosedFrames& data, Estimator
   for (std::size_t i = 0; i < data.frames.size(); ++i) {
     const Frame& f = data.frames[i];
     const std::vector<Eigen::Vector3f> points = frame_points(f);
+    const std::vector<float> offsets = row_offsets(f);
     const double t0 = thread_cpu_ms();
-    const std::optional<Pose> pose = estimate(points, 0.5 * (f.start_time_s + f.end_time_s));
+    const std::optional<Pose> pose =
+        estimate(points, offsets, 0.5 * (f.start_time_s + f.end_time_s));
     ms.push_back(thread_cpu_ms() - t0);
     if (!pose) ++row.rejected;
     if (pose && previous) {
@@ -199,7 +220,7 @@ void run_kitti(const std::string& folder, double min_constraint_ratio) {
       std::size_t rejected = 0;
       for (std::size_t i = 0; i < sweeps.size(); ++i) {
         const double t0 = thread_cpu_ms();
-        const std::optional<Pose> pose = estimate(sweeps[i], 0.1 * static_cast<double>(i));
+        const std::optional<Pose> pose = estimate(sweeps[i], {}, 0.1 * static_cast<double>(i));
         if (i > 0) ms.push_back(thread_cpu_ms() - t0);
         if (!pose) ++rejected;
         if (pose && previous)

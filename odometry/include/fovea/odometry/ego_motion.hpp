@@ -2,6 +2,7 @@
 // Ego-motion from the scans, after KISS-ICP (Vizzo et al., RA-L 2023): each frame's points,
 // voxel-downsampled, are registered to a local map of the recent past (a voxel hash in world
 // coordinates) by point-to-plane ICP (or KISS-ICP's point-to-point) with a Geman-McClure kernel,
+// estimating with the pose the sensor's angular rate over the frame (the rolling shutter),
 // from a constant-velocity prediction (or the odometry's delta in refine mode; the first, with
 // nothing known, from several starts) and a threshold that adapts to how wrong the predictions
 // have been. docs/ego-motion.md has the method and its measured accuracy and cost.
@@ -132,7 +133,8 @@ class EgoMotionEstimator {
   /// Throws ConfigError when `config` is invalid (the mode is not read here).
   explicit EgoMotionEstimator(const EgoMotionConfig& config);
 
-  /// Registers a frame's valid cells (frame_points) at its mid time. `prior` (the source's
+  /// Registers a frame's valid cells (frame_points) at its mid time, row r taken at
+  /// (r + 1/2) / height of the frame period (rows scanned top first). `prior` (the source's
   /// odometry, refine mode) makes the prediction the prior's delta since the previous prior;
   /// nullopt or an invalid pose (counted) falls back to constant velocity. Never throws on data.
   EgoMotionEstimate register_frame(const Frame& frame, const std::optional<Pose>& prior = {});
