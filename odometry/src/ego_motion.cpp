@@ -293,7 +293,7 @@ inline Eigen::Vector3d deskewed(const Eigen::Vector3d& s, double offset_s,
 // frame, registered from `start` against the map. Point-to-plane: the residual to the plane
 // of the map voxel the point falls in, gated at 3 sigma; with point times, the sensor's angular
 // rate over the frame is estimated with the pose (the rolling shutter), held to `start.rate`
-// by a prior of `rate_weight` per point. Point-to-point (KISS-ICP's): the difference to the
+// by a prior of weight `config.rate_prior`. Point-to-point (KISS-ICP's): the difference to the
 // nearest map point within 3 sigma, rigid. Also the constraint ratio (EgoMotionConfig) at the
 // last iteration: point-to-plane information of the pose (kernel-weighted for point-to-plane),
 // lever arms from the sensor divided by the mean range so that rotation and translation compare.
