@@ -54,6 +54,7 @@ class ReplayWorld final : public sensor::World {
     info_.max_range_m = m.max_range_m;
     info_.has_truth = reader_.frames_with_truth() > 0;
     info_.camera_moving = m.camera_motion == "moving";
+    info_.moves_within_frame = false;
     // Preload: every frame decoded once, here, and kept (validates them too).
     const std::size_t bytes_per_frame =
         static_cast<std::size_t>(m.width) * m.height * (sizeof(float) * 2 + 1);

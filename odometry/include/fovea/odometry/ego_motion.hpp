@@ -70,7 +70,8 @@ struct EgoMotionConfig {
   double retry_residual_growth = 1.2;
   /// The rolling shutter: with point times (register_frame's rows), the sensor's angular rate
   /// over the frame is estimated with the pose, held to the last frame's by a prior of this
-  /// weight (a share of the most the points can tell of it); 0: the frame is rigid.
+  /// weight (a share of the most the points can tell of it); 0: the frame is rigid (as the
+  /// loop registers a replayed recording's frames, each one instant).
   double rate_prior = 0.001;
   /// After this many consecutive rejected frames the map restarts from the current frame
   /// (which still gets no pose); 0: never.

@@ -110,6 +110,9 @@ class SampleSource {
   virtual ScannedFrame scan(std::uint64_t frame, const MirrorPlan* plan) = 0;
   /// Zoomed slots scanned uniform for lack of a valid plan.
   virtual std::uint64_t fallbacks() const = 0;
+  /// Whether the scene moves while a frame's rows are scanned (WorldInfo::moves_within_frame);
+  /// a live sensor's does.
+  virtual bool moves_within_frame() const { return true; }
 };
 
 /// The simulator: a World seen through the TACO scanner model (see the file comment).
@@ -134,6 +137,7 @@ class SimulatedScanner final : public SampleSource {
   /// world is asked about.
   ScannedFrame scan(std::uint64_t frame, const MirrorPlan* plan) override;
   std::uint64_t fallbacks() const override { return fallbacks_; }
+  bool moves_within_frame() const override { return world_->info().moves_within_frame; }
   const World& world() const { return *world_; }
   const NoiseConfig& noise() const noexcept { return noise_; }
   const OdometryConfig& odometry() const noexcept { return odometry_; }

@@ -36,6 +36,9 @@ struct WorldInfo {
   double max_range_m = 20.0;
   bool has_truth = false;         ///< per-ray truth and moving_extent are available
   bool camera_moving = false;
+  /// False where each frame is one instant (a replayed recording: the range-sequence format
+  /// has no sample times), so nothing moves between the rows the scanner takes of it.
+  bool moves_within_frame = true;
 };
 
 /// The vertical extent of one moving object (all parts sharing a ground-truth id).
