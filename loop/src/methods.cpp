@@ -14,10 +14,13 @@ LoopConfig apply_method(const std::string& name, LoopConfig c) {
     c.steering = Steering::pipelined;
     c.refine.enabled = false;
     c.ego_motion.mode = odometry::EgoMotionMode::off;
+    c.planner.wta.merge_runs = false;
   } else if (name == "motion") {
     c.attention.algorithm = "background-mc";
     c.steering = Steering::immediate;
     c.refine.enabled = true;
+    // Objects close in elevation share one band when it puts more lines on them.
+    c.planner.wta.merge_runs = true;
     // The scan estimate where a source has no odometry (replays without poses); sources with
     // odometry are untouched and pay nothing.
     c.ego_motion.mode = odometry::EgoMotionMode::automatic;

@@ -20,6 +20,9 @@ ParamTable<WtaConfig> WtaConfig::params() {
       real("margin_deg", &C::margin_deg, closed(0, 30), "band grown by this at each end, degrees"),
       real("outside_share", &C::outside_share, closed(0, 0.9),
            "share of lines spread evenly outside the band"),
+      flag("merge_runs", &C::merge_runs,
+           "one band over the winner and nearby runs when that has more salient mass per degree "
+           "(method motion: 1)"),
   };
   return table;
 }

@@ -252,10 +252,23 @@ void WtaPlanner::plan_into(const SaliencyMap& map, const ScanGeometry& geometry,
       lay_out_multi(bands_, band_reach_, weights_, geometry, result);
     }
   } else if (std::optional<Run> run = winning_run()) {
-    // Steps 3-5: the winning run, its band, the lines.
+    // Steps 3-5: the winning run (or the span over it and its neighbours), its band, the lines.
     trim_to_raw(*run);
     const ElevationInterval field = geometry.field_band();
     const double margin = deg_to_rad(config_.margin_deg);
+    if (config_.merge_runs && runs_.size() > 1) {
+      const int n_lines = geometry.lines_per_frame();
+      const int inside = std::clamp(
+          static_cast<int>(std::lround((1.0 - config_.outside_share) * n_lines)), 1, n_lines);
+      const double min_spacing = std::min(deg_to_rad(geometry.config().optical_resolution_deg),
+                                          geometry.fov_v_rad() / n_lines);
+      const double needed = std::min(inside * min_spacing, geometry.fov_v_rad());
+      const auto winner = static_cast<std::size_t>(
+          std::find_if(runs_.begin(), runs_.end(),
+                       [&](const Run& r) { return r.last >= run->first; }) -
+          runs_.begin());
+      *run = merged_run(winner, field, margin, needed);
+    }
     HintedEnds hinted;
     const ElevationInterval band = band_of(*run, el, margin, field, context.edge_hints,
                                            context.target_time_s, result.refined_ends, hinted);
@@ -343,6 +356,55 @@ std::optional<WtaPlanner::Run> WtaPlanner::winning_run() {
     }
   }
   return best;
+}
+
+// Step 3's merge: every span runs_[i..j] with i <= winner <= j, its band as steps 4-5 lay it
+// out without hints (cells grown by the margin, widened about the centre to `needed_rad`,
+// shifted inwards at the field's edges); the most salient mass per degree wins, the winner
+// alone on ties. O(runs^2 rows), with a handful of runs in practice.
+WtaPlanner::Run WtaPlanner::merged_run(std::size_t winner, const ElevationInterval& field,
+                                       double margin, double needed_rad) const {
+  const auto density = [&](Run span) {
+    trim_to_raw(span);
+    double top = std::clamp(bound_rad_[static_cast<std::size_t>(span.first)] + margin,
+                            field.bottom_rad, field.top_rad);
+    double bottom = std::clamp(bound_rad_[static_cast<std::size_t>(span.last) + 1] - margin,
+                               field.bottom_rad, field.top_rad);
+    const double needed = std::min(needed_rad, field.extent_rad());
+    if (top - bottom < needed) {
+      const double centre = 0.5 * (top + bottom);
+      top = std::min(centre + 0.5 * needed, field.top_rad);
+      bottom = std::max(top - needed, field.bottom_rad);
+      top = bottom + needed;
+    }
+    return std::pair{span, top > bottom ? salient_mass(top, bottom) / (top - bottom) : 0.0};
+  };
+  auto [best, best_density] = density(runs_[winner]);
+  for (std::size_t i = 0; i <= winner; ++i) {
+    double total = 0.0;  // the span's runs' totals (its gaps score below the threshold)
+    for (std::size_t k = i; k < winner; ++k) total += runs_[k].total;
+    for (std::size_t j = winner; j < runs_.size(); ++j) {
+      total += runs_[j].total;
+      if (i == winner && j == winner) continue;
+      const auto [trimmed, d] = density(Run{runs_[i].first, runs_[j].last, total});
+      if (d > best_density) {
+        best = trimmed;
+        best_density = d;
+      }
+    }
+  }
+  return best;
+}
+
+double WtaPlanner::salient_mass(double top_rad, double bottom_rad) const {
+  double mass = 0.0;
+  for (std::size_t i = 0; i < row_max_.size(); ++i) {
+    if (row_max_[i] < config_.threshold) continue;
+    const double overlap =
+        std::min(top_rad, bound_rad_[i]) - std::max(bottom_rad, bound_rad_[i + 1]);
+    if (overlap > 0.0) mass += overlap * row_max_[i];
+  }
+  return mass;
 }
 
 // Every salient run, top first.

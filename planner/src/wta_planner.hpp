@@ -37,6 +37,13 @@ class WtaPlanner final : public Planner {
   void row_maxima(const cv::Mat1f& saliency);
   void smooth_rows(double sigma_rows);
   std::optional<Run> winning_run();  ///< fills runs_ (scratch)
+  /// Step 3's merge (WtaConfig::merge_runs): the span over consecutive runs of runs_ that
+  /// includes runs_[winner] with the most salient mass per degree of its band, trimmed.
+  Run merged_run(std::size_t winner, const ElevationInterval& field, double margin,
+                 double needed_rad) const;
+  /// Sum over the rows' cells of their overlap with [bottom, top] times the row's unsmoothed
+  /// maximum (0 below the threshold), radians.
+  double salient_mass(double top_rad, double bottom_rad) const;
   void all_runs(std::vector<Run>& runs) const;
   void lay_out_multi(const std::vector<ElevationInterval>& bands,
                      const std::vector<ElevationInterval>& reaches,

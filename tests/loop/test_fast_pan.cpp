@@ -38,5 +38,23 @@ TEST(FastPan, TheRobotInViewFromStartUpIsFoundOnMostFrames) {
   EXPECT_LE(*s.background_saliency.mean, 0.001);
 }
 
+// While the robot is a few rows below the pedestrian's upper half (zoomed frames 11-27), one
+// band over both puts more lines on them than the winner's band widened for its lines
+// (WtaConfig::merge_runs, on in the default method).
+TEST(FastPan, NearbyObjectsShareOneBand) {
+  const SourceSpec spec = resolve_source("fast-pan");
+  LoopConfig config = apply_method("motion", LoopConfig{});
+  config.steering = Steering::pipelined;
+  const eval::RunSummary merged = eval::summarize_run(eval::run_and_score(spec, config, {}));
+  config.planner.wta.merge_runs = false;
+  const eval::RunSummary alone = eval::summarize_run(eval::run_and_score(spec, config, {}));
+  ASSERT_TRUE(merged.share_of_potential.mean);
+  ASSERT_TRUE(alone.share_of_potential.mean);
+  std::printf("share of potential %.4f, winner alone %.4f\n", *merged.share_of_potential.mean,
+              *alone.share_of_potential.mean);
+  EXPECT_GE(*merged.share_of_potential.mean, 0.85);  // 0.825 with the winner alone
+  EXPECT_GT(*merged.share_of_potential.mean, *alone.share_of_potential.mean + 0.03);
+}
+
 }  // namespace
 }  // namespace fovea::loop

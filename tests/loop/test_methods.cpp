@@ -14,9 +14,11 @@ TEST(Methods, PaperIsThePapersLoop) {
   base.refine.enabled = true;
   base.pipeline_depth = 3;
   base.transport_latency_ms = 2.0;
+  base.planner.wta.merge_runs = true;
   const LoopConfig c = apply_method("paper", base);
   EXPECT_EQ(c.attention.algorithm, "background");
   EXPECT_EQ(c.planner.algorithm, "wta");
+  EXPECT_FALSE(c.planner.wta.merge_runs);  // the paper's winner alone
   EXPECT_EQ(c.steering, Steering::pipelined);
   EXPECT_EQ(c.pipeline_depth, 1);
   EXPECT_FALSE(c.refine.enabled);
@@ -31,6 +33,7 @@ TEST(Methods, MotionIsFoveasDefault) {
   const LoopConfig c = apply_method("motion", base);
   EXPECT_EQ(c.attention.algorithm, "background-mc");
   EXPECT_EQ(c.planner.algorithm, "wta");
+  EXPECT_TRUE(c.planner.wta.merge_runs);
   EXPECT_EQ(c.steering, Steering::immediate);
   EXPECT_EQ(c.pipeline_depth, 1);
   EXPECT_TRUE(c.refine.enabled);

@@ -12,6 +12,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <new>
+#include <string>
 
 #include "fovea/planner/planner.hpp"
 
@@ -52,24 +53,28 @@ TEST(PlannerAllocation, SteadyStateAllocatesOnlyTheResult) {
 }
 
 /// plan_into() with one PlanResult kept across calls: nothing at all in steady state, for the
-/// winner-takes-all and the multi-region planner, salient maps and an empty one alike; and
-/// the same plans as plan().
+/// winner-takes-all planner (with and without merge_runs) and the multi-region planner,
+/// salient maps and an empty one alike; and the same plans as plan().
 TEST(PlannerAllocation, PlanIntoAReusedResultAllocatesNothing) {
   const ScanGeometry g;
-  for (const char* algorithm : {"wta", "multi"}) {
+  for (const char* algorithm : {"wta", "wta merge_runs", "multi"}) {
     PlannerConfig config;
-    config.algorithm = algorithm;
+    config.algorithm = std::string(algorithm).substr(0, std::string(algorithm).find(' '));
+    config.wta.merge_runs = std::string(algorithm).ends_with("merge_runs");
     auto p = make_planner(config);
     auto reference = make_planner(config);
     SaliencyMap quiet = block_map(g, 30, 10);
     quiet.saliency.setTo(0.0f);
+    SaliencyMap two = block_map(g, 36, 4);  // two short runs 3 rows apart: merged
+    two.saliency(cv::Rect(300, 43, 40, 4)).setTo(0.9f);
     const SaliencyMap maps[] = {block_map(g, 30, 10), block_map(g, 32, 12), quiet,
-                                block_map(g, 50, 6)};
+                                block_map(g, 50, 6), two};
+    constexpr int kMaps = 5;
     PlanResult r;
     std::uint64_t seq = 1;
-    for (int k = 0; k < 4; ++k) p->plan_into(maps[k], g, seq++, PlanContext{}, r);  // warm-up
-    for (int k = 0; k < 8; ++k) {
-      const SaliencyMap& m = maps[k % 4];
+    for (int k = 0; k < kMaps; ++k) p->plan_into(maps[k], g, seq++, PlanContext{}, r);  // warm-up
+    for (int k = 0; k < 2 * kMaps; ++k) {
+      const SaliencyMap& m = maps[k % kMaps];
       const std::size_t before = g_allocations.load();
       p->plan_into(m, g, seq, PlanContext{}, r);
       const std::size_t n = g_allocations.load() - before;

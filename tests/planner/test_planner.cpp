@@ -430,6 +430,7 @@ TEST(WtaPlanner, RandomMapsAlwaysGiveValidPlans) {
     c.threshold = 0.05 + 0.9 * unit(rng);
     c.margin_deg = 5.0 * unit(rng);
     c.outside_share = trial % 2 == 0 ? 0.0 : 0.9 * unit(rng);
+    c.merge_runs = trial % 3 == 2;
     const int rows = 1 + static_cast<int>(unit(rng) * 120);
     SaliencyMap map;
     map.saliency = cv::Mat1f(rows, 16, 0.0f);
@@ -616,6 +617,85 @@ TEST(WtaPlanner, TrimsTheSmoothedRunToRowsTheObjectReaches) {
   ASSERT_TRUE(trimmed.salient);
   EXPECT_NEAR(rad_to_deg(trimmed.regions[0].top_rad), row_top_deg(30) + 0.4, 1e-9);
   EXPECT_NEAR(rad_to_deg(trimmed.regions[0].bottom_rad), row_bottom_deg(39) - 0.4, 1e-9);
+}
+
+// Step 3's merge (merge_runs), default margin 0.4 deg. Two 4-row blobs at 1.0, rows 36-39 and
+// 43-46 (3.125 deg each, as fast-pan's pedestrian and robot): smoothed runs 35-40 and 42-47
+// (row 41 scores about 0.12), equal totals, so the upper one wins. Alone its band, 3.125 + 0.8
+// deg, is widened to the 6.56 deg its 80 lines need: 3.125 deg of salient rows in 6.56 deg,
+// 0.48 per degree. One band over both: rows 36-46 + 2 x 0.4 = 9.39 deg holding 6.25 deg, 0.67
+// per degree, so it is served instead and about 53 lines fall on the blobs' rows, not 38.
+TEST(WtaPlanner, MergeRunsServesTwoShortNearbyRunsWithOneBand) {
+  const ScanGeometry g;
+  SaliencyMap map = uniform_map(g);
+  paint(map, 36, 39, 10, 20, 1.0f);
+  paint(map, 43, 46, 50, 60, 1.0f);
+  const ElevationInterval upper{deg_to_rad(row_top_deg(36)), deg_to_rad(row_bottom_deg(39))};
+  const ElevationInterval lower{deg_to_rad(row_top_deg(43)), deg_to_rad(row_bottom_deg(46))};
+  WtaConfig c;
+  const PlanResult alone = wta(c)->plan(map, g, 1);
+  expect_valid(alone, g);
+  ASSERT_EQ(alone.regions.size(), 1u);
+  EXPECT_NEAR(rad_to_deg(alone.regions[0].extent_rad()), 80 * 0.082, 1e-9);
+  EXPECT_EQ(count_in(alone.plan.elevation_rad, lower), 0);
+  const int alone_on_blobs =
+      count_in(alone.plan.elevation_rad, upper) + count_in(alone.plan.elevation_rad, lower);
+  EXPECT_NEAR(alone_on_blobs, 80 * 3.125 / 6.56, 1.0);
+
+  c.merge_runs = true;
+  const PlanResult merged = wta(c)->plan(map, g, 1);
+  expect_valid(merged, g);
+  ASSERT_EQ(merged.regions.size(), 1u);
+  EXPECT_NEAR(rad_to_deg(merged.regions[0].top_rad), row_top_deg(36) + 0.4, 1e-9);
+  EXPECT_NEAR(rad_to_deg(merged.regions[0].bottom_rad), row_bottom_deg(46) - 0.4, 1e-9);
+  const int merged_on_blobs =
+      count_in(merged.plan.elevation_rad, upper) + count_in(merged.plan.elevation_rad, lower);
+  EXPECT_NEAR(merged_on_blobs, 80 * 6.25 / (11 * kSpacingDeg + 0.8), 1.0);
+  EXPECT_GT(merged_on_blobs, alone_on_blobs + 10);
+  EXPECT_GT(count_in(merged.plan.elevation_rad, lower), 20);
+}
+
+// Where merging would spend degrees on nothing, the winner alone stays (merge_runs on).
+TEST(WtaPlanner, MergeRunsKeepsAWinnerThatFillsItsBandOrIsFarFromTheOthers) {
+  const ScanGeometry g;
+  const auto same_band = [&](const SaliencyMap& map) {
+    WtaConfig on;
+    on.merge_runs = true;
+    const PlanResult merged = wta(on)->plan(map, g, 1);
+    const PlanResult paper = wta(WtaConfig{})->plan(map, g, 1);
+    expect_valid(merged, g);
+    ASSERT_EQ(merged.regions.size(), 1u);
+    ASSERT_EQ(paper.regions.size(), 1u);
+    EXPECT_EQ(merged.regions[0].top_rad, paper.regions[0].top_rad);
+    EXPECT_EQ(merged.regions[0].bottom_rad, paper.regions[0].bottom_rad);
+    EXPECT_EQ(merged.plan.elevation_rad, paper.plan.elevation_rad);
+  };
+  {
+    // A 12-row winner (9.375 + 0.8 deg, no widening: 0.92 per degree) 3 rows above a 4-row
+    // run: one band over rows 30-48 holds 12.5 deg in 15.6 deg, 0.80 per degree.
+    SaliencyMap map = uniform_map(g);
+    paint(map, 30, 41, 10, 20, 1.0f);
+    paint(map, 45, 48, 50, 60, 1.0f);
+    SCOPED_TRACE("long winner");
+    same_band(map);
+  }
+  {
+    // Two 4-row blobs 26 rows apart: 6.25 deg in 27.3 deg (0.23) against 0.48 alone.
+    SaliencyMap map = uniform_map(g);
+    paint(map, 20, 23, 10, 20, 1.0f);
+    paint(map, 50, 53, 50, 60, 1.0f);
+    SCOPED_TRACE("far apart");
+    same_band(map);
+  }
+  {
+    // A one-row blip (a noise run, row maximum 1.0) 6 rows below a 5-row winner: rows 35-45
+    // would hold 4.7 deg in 9.4 deg (0.50) against the winner's 3.9 deg in 6.56 deg (0.60).
+    SaliencyMap map = uniform_map(g);
+    paint(map, 35, 39, 10, 20, 1.0f);
+    paint(map, 45, 45, 50, 52, 1.0f);
+    SCOPED_TRACE("noise run");
+    same_band(map);
+  }
 }
 
 TEST(WtaPlanner, DefaultMarginIsAboutHalfAUniformSpacing) {

@@ -29,6 +29,15 @@ namespace fovea::planner {
 ///     "not salient");
 ///  3. rows scoring >= threshold are salient; each vertical run of salient rows is a candidate
 ///     and the one with the largest sum of smoothed scores wins (ties: the topmost);
+///     with merge_runs (fovea's addition, off in the paper's planner), the winner and its
+///     neighbouring runs may then be served by one band: among the spans over consecutive runs
+///     that include the winner, the one with the most salient mass per degree wins, each span
+///     taken as steps 4-5 will lay it out (its cells grown by the margin, widened about its
+///     centre to what its lines need at the optical resolution) and its mass the sum over the
+///     rows it covers of each row's unsmoothed maximum (rows below the threshold count 0). A
+///     winner that fills its own band is never merged (a gap adds degrees without mass); one
+///     too short for its lines is, when a neighbour close enough fills the degrees the
+///     widening would spend on nothing;
 ///  4. the band is the winning rows' span (each row covers half the distance to its neighbours
 ///     above and below), trimmed at both ends to the first and last rows whose UNSMOOTHED
 ///     maximum reaches the threshold (smoothing decides which region wins, but it
@@ -59,6 +68,9 @@ struct WtaConfig {
   /// and the first non-salient one is still covered.
   double margin_deg = 0.4;
   double outside_share = 0.0;  ///< share of lines spread evenly outside the band, [0, 0.9]
+  /// Step 3: one band over the winner and neighbouring runs when it holds more salient mass
+  /// per degree (off: the paper's winner alone; the default method turns it on).
+  bool merge_runs = false;
   /// The parameters: names, ranges and meanings (validate(), --set and the docs list).
   static ParamTable<WtaConfig> params();
   void validate() const;  ///< throws ConfigError("planner.wta.<field>", ...)
