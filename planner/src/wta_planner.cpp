@@ -511,14 +511,15 @@ void WtaPlanner::lay_out_multi(const std::vector<ElevationInterval>& bands_in,
   // the room the gaps beside it need for their own lines.
   if (!fallback) {
     for (std::size_t i = 0; i < bands.size(); ++i) {
-      const double top_limit =
+      const double grow_top =
           (i == 0 ? top_limit : bands[i - 1].bottom_rad) - gap_lines[i] * min_spacing;
-      const double bottom_limit = (i + 1 == bands.size() ? bottom_limit : bands[i + 1].top_rad) +
-                                  gap_lines[i + 1] * min_spacing;
+      const double grow_bottom =
+          (i + 1 == bands.size() ? bottom_limit : bands[i + 1].top_rad) +
+          gap_lines[i + 1] * min_spacing;
       grow_towards(bands[i].top_rad, bands[i].bottom_rad,
                    std::min(band_lines[i] * min_spacing, fov) - bands[i].extent_rad(),
-                   std::min(reaches[i].top_rad, top_limit),
-                   std::max(reaches[i].bottom_rad, bottom_limit));
+                   std::min(reaches[i].top_rad, grow_top),
+                   std::max(reaches[i].bottom_rad, grow_bottom));
     }
   }
 
