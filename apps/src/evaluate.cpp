@@ -190,6 +190,7 @@ std::vector<AblationVariant> ablation_variants(const loop::LoopConfig& base) {
   paper.attention.background.heuristics = true;
   paper.attention.completion.enabled = false;
   paper.planner.algorithm = "wta";
+  paper.planner.wta.merge_runs = false;
   paper.planner.predict.enabled = false;
   paper.pipeline_depth = 1;
   paper.steering = loop::Steering::pipelined;
@@ -253,11 +254,12 @@ std::vector<AblationVariant> ablation_variants(const loop::LoopConfig& base) {
     // outside the region.
     AblationVariant a{"motion", "", paper};
     a.description = std::string(mc ? "background-mc, " : "") +
-                    "immediate steering, zoom refinement: all but prediction and multi-region "
-                    "(for avoiding moving obstacles)";
+                    "immediate steering, zoom refinement, nearby runs in one band: all but "
+                    "prediction and multi-region (for avoiding moving obstacles)";
     if (mc) a.config.attention.algorithm = "background-mc";
     a.config.steering = loop::Steering::immediate;
     a.config.refine.enabled = true;
+    a.config.planner.wta.merge_runs = true;
     v.push_back(a);
     // The same with completion: the whole object in the band, not only its moving part
     // (guaranteed increase and object saliency up, share of potential down: the band now

@@ -513,9 +513,8 @@ void WtaPlanner::lay_out_multi(const std::vector<ElevationInterval>& bands_in,
     for (std::size_t i = 0; i < bands.size(); ++i) {
       const double grow_top =
           (i == 0 ? top_limit : bands[i - 1].bottom_rad) - gap_lines[i] * min_spacing;
-      const double grow_bottom =
-          (i + 1 == bands.size() ? bottom_limit : bands[i + 1].top_rad) +
-          gap_lines[i + 1] * min_spacing;
+      const double grow_bottom = (i + 1 == bands.size() ? bottom_limit : bands[i + 1].top_rad) +
+                                 gap_lines[i + 1] * min_spacing;
       grow_towards(bands[i].top_rad, bands[i].bottom_rad,
                    std::min(band_lines[i] * min_spacing, fov) - bands[i].extent_rad(),
                    std::min(reaches[i].top_rad, grow_top),
