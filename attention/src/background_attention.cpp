@@ -44,6 +44,7 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <numbers>
 #include <optional>
 #include <stdexcept>
 #include <vector>
@@ -95,6 +96,10 @@ constexpr int kSearchMaxRows = 2;   // and half-height (rows are about 4 times c
 constexpr int kEdgeMatchCols = 2;
 constexpr double kFartherRate = 0.5;        // step 3: where the background moved away
 constexpr double kSceneRelearnRate = 1.0;   // step 4: the model restarts from the new view
+// Step 4 with motion compensation: on a frame whose model is in its viewpoint, the candidates
+// must exceed scene_motion_share also outside the densest azimuth span holding this share of the
+// modelled pixels (one object, however close, fills a compact span; missed motion moves it all).
+constexpr double kSceneObjectSpan = 0.5;
 constexpr double kMaxComponentShare = 0.25;  // step 5: larger components are background
 constexpr double kMinFill = 0.15;           // step 5: sparser components are slivers
 constexpr int kMinAttachRows = 3;  // step 5: slivers attach only to objects this tall
@@ -107,6 +112,21 @@ constexpr double kFastRelearnRate = 0.5;    // step 5: misclassified regions
 // warped frames ask for components at least this tall and wide (the larger test applies).
 constexpr int kWarpedMinRows = 2;
 constexpr int kWarpedMinCols = 4;
+// Step 5 on warped frames, small distant objects: an object's size in pixels falls with its
+// range (a pedestrian at 40 m is 3 columns wide), so the size and width tests also pass in
+// metres, at the nearest range of the component (of the run). A component is not noise when
+// its pixels cover kMinObjectAreaM2 there (and number at least kMinFarPixels); a run is not a
+// sliver when it is kMinObjectWidthM wide there (and at least kMinFarCols long). Either only
+// when most of its pixels are unexplained by the model beside them (edge_match: no model within
+// kEdgeMatchCols in the row holds their range): a depth edge the warp misregisters by a pixel
+// or two has its own surface's model next to it, at any range; a new object in front does not.
+// And only for a component at most kMaxSmallObjectM tall there: a strip many metres tall is a
+// misregistered vertical edge (a facade seen at grazing incidence, a post), not a small object.
+constexpr double kMinObjectAreaM2 = 0.05;
+constexpr double kMinObjectWidthM = 0.15;
+constexpr double kMaxSmallObjectM = 3.0;
+constexpr int kMinFarPixels = 4;
+constexpr int kMinFarCols = 2;
 // Step 3 on warped frames, receding objects: neighbouring farther pixels are one surface when
 // their ranges differ by at most kSurfaceSlope (a surface within 45 deg of facing the sensor)
 // times the range times the angle between their rays, plus kSurfaceNoiseM; such a surface is
@@ -555,6 +575,11 @@ class BackgroundAttentionImpl final : public BackgroundAttention {
   bool edge_match(int y, int x, float r, const KernelParams& p) const;
   void refresh_foreground_rows(Label foreground_label);
   int cut_slivers(const cv::Range& band);
+  float pixel_width_m(int y, float range) const;
+  bool wide_at_range(int y, int begin, int end, int component) const;
+  bool small_at_range(int component) const;
+  int explained_pixels(int y, int begin, int end) const;
+  void size_at_range(int count, const cv::Range& band);
   int attach_slivers(const Frame& frame, const cv::Range& band);
   void filter_components(const Frame& frame, BackgroundFrameCounts& counts);
   void mark_sized(int count, const cv::Range& band);
@@ -562,6 +587,7 @@ class BackgroundAttentionImpl final : public BackgroundAttention {
   void hold_trends(const Frame& frame, const KernelParams& p, bool in_place,
                    BackgroundFrameCounts& counts);
   void fill_trend_holes(const KernelParams& p, BackgroundFrameCounts& counts);
+  bool scene_motion_spread();
   bool sized(int component) const { return sized_[static_cast<std::size_t>(component)] != 0; }
   void update_and_score(const Frame& frame, const KernelParams& p, cv::Mat1f& saliency);
   cv::Mat1f plane_copy(int plane, bool square_root) const;
@@ -591,10 +617,14 @@ class BackgroundAttentionImpl final : public BackgroundAttention {
   std::vector<ComponentStats> component_stats_;  // step 5: per component of the last labelling
   std::vector<Label> component_label_;
   std::vector<std::uint8_t> sized_;  // step 5: per component of the last labelling: not noise
+  std::vector<float> component_near_;  // step 5: per component, its nearest range (metres)
+  std::vector<int> component_explained_;  // step 5: per component, pixels edge_match explains
+  const Frame* sizing_frame_ = nullptr;  // step 5: the frame whose sizes count in metres, if any
   std::vector<int> flood_;           // step 5: pixels to visit while attaching slivers
   std::vector<int> surface_id_;  // step 3, receding: per pixel, the farther surface it is in (0:
                                  // none; all 0 between frames)
   std::vector<int> surface_;     // step 3, receding: the pixels of the surface being grouped
+  std::vector<int> scene_columns_;  // step 4, spread: per-column prefix sums (scene_motion_spread)
   int first_foreground_row_ = -1;    // rows [first, last] hold every foreground pixel; -1: none
   int last_foreground_row_ = -1;
 
@@ -644,6 +674,8 @@ void BackgroundAttentionImpl::adopt_grid(const Frame& frame) {
   const std::size_t most_components = ((h + 1) / 2) * ((w + 1) / 2) + 1;
   component_stats_.reserve(most_components);
   sized_.reserve(most_components);
+  component_near_.reserve(most_components);
+  component_explained_.reserve(most_components);
   row_cos_.resize(h);
   row_sin_.resize(h);
   for (std::size_t i = 0; i < h; ++i) {
@@ -692,6 +724,7 @@ void BackgroundAttentionImpl::adopt_grid(const Frame& frame) {
   surface_id_.assign(pixels(), 0);
   surface_.clear();
   surface_.reserve(pixels());
+  scene_columns_.assign(4 * w + 2, 0);
   previous_pose_.reset();
   warp_ready_ = false;
   if (config_.motion_compensation) {
@@ -1156,6 +1189,7 @@ int BackgroundAttentionImpl::cut_slivers(const cv::Range& band) {
       const int length = run.end - run.begin;
       if (length >= min_cols || !sized(run.component)) continue;
       const int y = band.start + run.row;
+      if (wide_at_range(y, run.begin, run.end, run.component)) continue;
       cut_run(foreground_mask_.ptr<std::uint8_t>(y) + run.begin,
               label_.data() + static_cast<std::size_t>(y) * width_ + run.begin, length, 1);
     }
@@ -1182,12 +1216,76 @@ int BackgroundAttentionImpl::cut_slivers(const cv::Range& band) {
 
 // Step 5's size test for the last labelling (`count` labels): sized_[c] when component c has
 // min_component_pixels.
-void BackgroundAttentionImpl::mark_sized(int count, const cv::Range&) {
+void BackgroundAttentionImpl::mark_sized(int count, const cv::Range& band) {
   sized_.assign(static_cast<std::size_t>(std::max(count, 1)), 0);  // capacity reserved
   const int min_pixels = config_.min_component_pixels;
   for (int c = 1; c < count; ++c) {
     sized_[static_cast<std::size_t>(c)] =
         component_stats_[static_cast<std::size_t>(c)].area >= min_pixels;
+  }
+  if (sizing_frame_ != nullptr) size_at_range(count, band);
+}
+
+// The width of one column of row y at `range`, metres.
+float BackgroundAttentionImpl::pixel_width_m(int y, float range) const {
+  const float cols_per_rad = std::fabs(row_cols_per_rad_[static_cast<std::size_t>(y)]);
+  return cols_per_rad != 0.0f ? range / cols_per_rad : 0.0f;
+}
+
+// Step 5 on warped frames: whether the run [begin, end) of row y, too short in pixels, is
+// kMinObjectWidthM wide at its nearest range (small distant objects; see kMinObjectWidthM).
+bool BackgroundAttentionImpl::wide_at_range(int y, int begin, int end, int component) const {
+  if (sizing_frame_ == nullptr || end - begin < kMinFarCols) return false;
+  if (!small_at_range(component)) return false;
+  const float* r = sizing_frame_->range_m.ptr<float>(y);
+  const float nearest = *std::min_element(r + begin, r + end);
+  if (static_cast<double>(pixel_width_m(y, nearest)) * (end - begin) < kMinObjectWidthM) {
+    return false;
+  }
+  return 2 * explained_pixels(y, begin, end) < end - begin;
+}
+
+// Whether component c of the last labelling is at most kMaxSmallObjectM tall at its nearest
+// range (size_at_range's component_near_).
+bool BackgroundAttentionImpl::small_at_range(int c) const {
+  const auto k = static_cast<std::size_t>(c);
+  const float row_height_rad = rows_per_rad_ != 0.0f ? 1.0f / std::fabs(rows_per_rad_) : 0.0f;
+  return static_cast<double>(component_near_[k] * row_height_rad) * component_stats_[k].height <=
+         kMaxSmallObjectM;
+}
+
+// How many pixels of the run [begin, end) of row y the model beside them explains (edge_match
+// with this frame's ranges).
+int BackgroundAttentionImpl::explained_pixels(int y, int begin, int end) const {
+  const KernelParams p = kernel_params();
+  const float* r = sizing_frame_->range_m.ptr<float>(y);
+  int explained = 0;
+  for (int x = begin; x < end; ++x) explained += edge_match(y, x, r[x], p) ? 1 : 0;
+  return explained;
+}
+
+// Step 5 on warped frames: a component below min_component_pixels is sized when its pixels,
+// at its nearest range, cover kMinObjectAreaM2 (and number at least kMinFarPixels).
+void BackgroundAttentionImpl::size_at_range(int count, const cv::Range& band) {
+  component_near_.assign(static_cast<std::size_t>(std::max(count, 1)), kMaxRange);
+  component_explained_.assign(static_cast<std::size_t>(std::max(count, 1)), 0);
+  for (const ComponentRun& run : labeller_.runs()) {
+    const auto c = static_cast<std::size_t>(run.component);
+    const float* r = sizing_frame_->range_m.ptr<float>(band.start + run.row);
+    component_near_[c] = std::min(component_near_[c], *std::min_element(r + run.begin, r + run.end));
+    if (sized_[c] != 0 || component_stats_[c].area < kMinFarPixels) continue;
+    component_explained_[c] += explained_pixels(band.start + run.row, run.begin, run.end);
+  }
+  const float row_height_rad = rows_per_rad_ != 0.0f ? 1.0f / std::fabs(rows_per_rad_) : 0.0f;
+  for (int c = 1; c < count; ++c) {
+    const auto k = static_cast<std::size_t>(c);
+    const ComponentStats& s = component_stats_[k];
+    if (sized_[k] != 0 || s.area < kMinFarPixels) continue;
+    const float r = component_near_[k];
+    const double pixel_m2 = static_cast<double>(pixel_width_m(s.top + band.start, r)) *
+                            static_cast<double>(r * row_height_rad);
+    sized_[k] = pixel_m2 * s.area >= kMinObjectAreaM2 && 2 * component_explained_[k] < s.area &&
+                small_at_range(c);
   }
 }
 
@@ -1211,6 +1309,8 @@ void BackgroundAttentionImpl::filter_components(const Frame& frame, BackgroundFr
   // change); the band's mask is a view into the preallocated one, so nothing reallocates.
   const cv::Range band(first_foreground_row_, last_foreground_row_ + 1);
   cv::Mat1b mask = foreground_mask_.rowRange(band);
+  // Sizes also count in metres on warped frames (small distant objects, kMinObjectAreaM2).
+  sizing_frame_ = counts.warped ? &frame : nullptr;
   const auto fill_run = [&](const ComponentRun& run, Label l) {
     const std::size_t o = static_cast<std::size_t>(band.start + run.row) * width_;
     std::fill(label_.begin() + static_cast<std::ptrdiff_t>(o + run.begin),
@@ -1361,17 +1461,20 @@ void BackgroundAttentionImpl::accept_receding(const Frame& frame, BackgroundFram
       for (std::size_t k = 0; k < surface_.size(); ++k) {
         const int y = surface_[k] / width_, x = surface_[k] % width_;
         const float r = frame.range_m(y, x);
+        const float across = col_angle(y);
         top = std::min(top, y);
         bottom = std::max(bottom, y);
         left = std::min(left, x);
         right = std::max(right, x);
         for (int yy = std::max(0, y - 1); yy <= std::min(height_ - 1, y + 1); ++yy) {
+          const float* range_row = frame.range_m.ptr<float>(yy);
+          const std::size_t o = static_cast<std::size_t>(yy) * width_;
           for (int xx = std::max(0, x - 1); xx <= std::min(width_ - 1, x + 1); ++xx) {
-            const auto j = static_cast<std::size_t>(yy) * width_ + xx;
+            const std::size_t j = o + static_cast<std::size_t>(xx);
             if (label_[j] != kFarther || surface_id_[j] != 0) continue;
-            const float rq = frame.range_m(yy, xx);
+            const float rq = range_row[xx];
             const float angle = static_cast<float>(std::abs(yy - y)) * row_angle +
-                                static_cast<float>(std::abs(xx - x)) * col_angle(y);
+                                static_cast<float>(std::abs(xx - x)) * across;
             if (std::fabs(rq - r) > step(std::min(r, rq), angle)) continue;
             surface_id_[j] = id;
             surface_.push_back(static_cast<int>(j));
@@ -1645,6 +1748,53 @@ void BackgroundAttentionImpl::update_and_score(const Frame& frame, const KernelP
   }
 }
 
+// Step 4 with motion compensation: whether the candidates (foreground and farther) exceed
+// scene_motion_share of the modelled pixels also outside the contiguous span of columns that
+// holds kSceneObjectSpan of the modelled pixels and the most candidates. The span is searched
+// with two pointers over per-column prefix sums, round the seam when the columns make a full
+// turn. Missed sensor motion moves depth edges and slopes over the whole field; an object
+// passing close covers one span of azimuth, and what it uncovers lies beside it.
+bool BackgroundAttentionImpl::scene_motion_spread() {
+  const double pitch =
+      width_ > 1 ? std::abs(col_azimuth_rad_.back() - col_azimuth_rad_.front()) / (width_ - 1) : 0;
+  const bool full_turn = width_ > 1 && width_ * pitch >= 2.0 * std::numbers::pi - 0.5 * pitch;
+  const int columns = full_turn ? 2 * width_ : width_;
+  int* modelled = scene_columns_.data();                 // [0, columns]
+  int* moving = scene_columns_.data() + 2 * width_ + 1;  // [0, columns]
+  std::fill(modelled, modelled + columns + 1, 0);
+  std::fill(moving, moving + columns + 1, 0);
+  for (int y = 0; y < height_; ++y) {
+    const Label* label = label_.data() + static_cast<std::size_t>(y) * width_;
+    for (int x = 0; x < width_; ++x) {
+      const Label l = label[x];
+      modelled[x + 1] += (l != kInvalid) & (l != kLearnt);
+      moving[x + 1] += (l == kForeground) | (l == kFarther);
+    }
+  }
+  for (int x = 0; x < width_; ++x) {
+    modelled[x + 1] += modelled[x];
+    moving[x + 1] += moving[x];
+  }
+  const int all_modelled = modelled[width_];
+  const int all_moving = moving[width_];
+  for (int x = width_ + 1; x <= columns; ++x) {  // the second turn
+    modelled[x] = all_modelled + modelled[x - width_];
+    moving[x] = all_moving + moving[x - width_];
+  }
+  const double span = kSceneObjectSpan * all_modelled;
+  int densest = 0, densest_modelled = 0;  // the whole field is such a span: one is found
+  for (int begin = 0, end = 0; begin < width_; ++begin) {
+    end = std::max(end, begin);
+    while (end < columns && end - begin < width_ && modelled[end] - modelled[begin] < span) ++end;
+    if (modelled[end] - modelled[begin] < span) break;
+    if (moving[end] - moving[begin] > densest) {
+      densest = moving[end] - moving[begin];
+      densest_modelled = modelled[end] - modelled[begin];
+    }
+  }
+  return all_moving - densest > config_.scene_motion_share * (all_modelled - densest_modelled);
+}
+
 void BackgroundAttentionImpl::process_into(const Frame& frame, SaliencyMap& out) {
   const auto start = std::chrono::steady_clock::now();
   const auto finish = [&] {
@@ -1727,16 +1877,24 @@ void BackgroundAttentionImpl::process_into(const Frame& frame, SaliencyMap& out)
 
   // Step 4 (paper: "detection of overall scene motion"): the share of the valid pixels with a
   // model that are still candidates after step 2.
+  // With motion compensation, on a frame whose model is in this viewpoint (warped, or a still
+  // sensor), the candidates must also be spread over the field (scene_motion_spread): one big
+  // close object is not scene motion.
   const int moving = counts.foreground + counts.farther;
   const int modelled = counts.valid - counts.learnt;
-  if (config_.heuristics && modelled > 0 &&
-      moving > config_.scene_motion_share * modelled) {
+  bool scene = config_.heuristics && modelled > 0 && moving > config_.scene_motion_share * modelled;
+  if (scene && config_.motion_compensation && counts.compensated && !scene_motion_spread()) {
+    scene = false;
+    counts.scene_motion_compact = true;
+  }
+  if (scene) {
     p.scene = true;
     counts.scene_motion = true;
     counts.accepted = 0;
     ++stats_.scene_motion_events;
   } else {
     if (p.components && counts.foreground > 0) filter_components(frame, counts);
+    sizing_frame_ = nullptr;  // set by filter_components for this frame only
     if (p.components && counts.warped && counts.farther > 0) accept_receding(frame, counts);
   }
   update_and_score(frame, p, out.saliency);
@@ -1805,14 +1963,16 @@ int BackgroundAttentionImpl::count_matches(const Frame& frame, const float* mean
     const std::size_t o = static_cast<std::size_t>(y) * width_;
     const float* range = frame.range_m.ptr<float>(y);
     const std::uint8_t* valid = frame.valid.ptr<std::uint8_t>(y);
-    const std::uint8_t* missing = has_missing ? frame.missing.ptr<std::uint8_t>(y) : nullptr;
-    const float* m = mean_plane + o;
-    const float* v = variance_plane + o;
-    const float* n = samples_plane + o;
+    // No missing plane reads as a row of zeros, so that the loop has no branch and vectorises.
+    const std::uint8_t* __restrict missing =
+        has_missing ? frame.missing.ptr<std::uint8_t>(y) : no_missing_.data();
+    const float* __restrict m = mean_plane + o;
+    const float* __restrict v = variance_plane + o;
+    const float* __restrict n = samples_plane + o;
     for (int x = 0; x < width_; ++x) {
       const float r = range[x];
-      const bool ok = (valid[x] != 0) & (missing == nullptr || missing[x] == 0) & (r > 0.0f) &
-                      (r <= kMaxRange) & (n[x] > 0.0f);
+      const bool ok = (valid[x] != 0) & (missing[x] == 0) & (r > 0.0f) & (r <= kMaxRange) &
+                      (n[x] > 0.0f);
       const float band = k * std::max(std::sqrt(v[x]), floor) + tolerance;
       matches += ok & (std::fabs(r - m[x]) <= band);
     }

@@ -2,6 +2,7 @@
 // Ego-motion from the scans, after KISS-ICP (Vizzo et al., RA-L 2023): each frame's points,
 // voxel-downsampled, are registered to a local map of the recent past (a voxel hash in world
 // coordinates) by point-to-plane ICP (or KISS-ICP's point-to-point) with a Geman-McClure kernel,
+// estimating with the pose the sensor's angular rate over the frame (the rolling shutter),
 // from a constant-velocity prediction (or the odometry's delta in refine mode; the first, with
 // nothing known, from several starts) and a threshold that adapts to how wrong the predictions
 // have been. docs/ego-motion.md has the method and its measured accuracy and cost.
@@ -54,7 +55,7 @@ struct EgoMotionConfig {
   double initial_threshold_voxels = 2.5;
   double min_threshold_voxels = 0.25;
   int max_iterations = 50;
-  double convergence_voxels = 0.01;
+  double convergence_voxels = 0.02;
   int min_points = 100;
   double min_inlier_share = 0.1;
   /// Smallest over largest eigenvalue of the point-to-plane information at the solution
@@ -67,6 +68,10 @@ struct EgoMotionConfig {
   /// A registration whose mean residual exceeds this times the recent one (but passes) is
   /// retried from the other starts too, as a rejected one always is, and the best fit taken.
   double retry_residual_growth = 1.2;
+  /// The rolling shutter: with point times (register_frame's rows), the sensor's angular rate
+  /// over the frame is estimated with the pose, held to the last frame's by a prior of this
+  /// weight (a share of the most the points can tell of it); 0: the frame is rigid.
+  double rate_prior = 0.001;
   /// After this many consecutive rejected frames the map restarts from the current frame
   /// (which still gets no pose); 0: never.
   int reseed_after_rejections = 3;
@@ -128,13 +133,19 @@ class EgoMotionEstimator {
   /// Throws ConfigError when `config` is invalid (the mode is not read here).
   explicit EgoMotionEstimator(const EgoMotionConfig& config);
 
-  /// Registers a frame's valid cells (frame_points) at its mid time. `prior` (the source's
+  /// Registers a frame's valid cells (frame_points) at its mid time, row r taken at
+  /// (r + 1/2) / height of the frame period (rows scanned top first). `prior` (the source's
   /// odometry, refine mode) makes the prediction the prior's delta since the previous prior;
   /// nullopt or an invalid pose (counted) falls back to constant velocity. Never throws on data.
   EgoMotionEstimate register_frame(const Frame& frame, const std::optional<Pose>& prior = {});
 
   /// As register_frame, for sensor-frame points stamped `time_s` (an unorganised sweep).
   EgoMotionEstimate register_points(std::span<const Eigen::Vector3f> points, double time_s,
+                                    const std::optional<Pose>& prior = {});
+  /// As register_points, each point taken at `offsets_s[i]` from `time_s` (one per point, or
+  /// empty: all at `time_s`); the pose is the one at `time_s`.
+  EgoMotionEstimate register_points(std::span<const Eigen::Vector3f> points,
+                                    std::span<const float> offsets_s, double time_s,
                                     const std::optional<Pose>& prior = {});
 
   /// Forgets the map, the motion model and the threshold; keeps the counters.
