@@ -18,6 +18,7 @@
 #include <thread>
 #include <vector>
 
+#include "fovea/core/machine.hpp"
 #include "fovea/core/units.hpp"
 #include "fovea/eval/evaluation.hpp"
 #include "fovea/eval/runner.hpp"
@@ -106,25 +107,6 @@ std::vector<double> parse_rates(const std::string& text) {
   }
   if (rates.empty()) throw std::invalid_argument("--rates: no rate given");
   return rates;
-}
-
-std::string cpu_model() {
-  std::ifstream in("/proc/cpuinfo");
-  std::string line;
-  while (std::getline(in, line)) {
-    if (line.rfind("model name", 0) == 0) {
-      const auto colon = line.find(':');
-      if (colon != std::string::npos) return line.substr(line.find_first_not_of(" \t", colon + 1));
-    }
-  }
-  return "unknown";
-}
-
-std::string load_average() {
-  std::ifstream in("/proc/loadavg");
-  std::string one, five, fifteen;
-  in >> one >> five >> fifteen;
-  return in ? one + " " + five + " " + fifteen : std::string("unknown");
 }
 
 std::string pct(const eval::Summary& s) {

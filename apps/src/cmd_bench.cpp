@@ -22,6 +22,7 @@
 
 #include "commands.hpp"
 #include "fovea/core/errors.hpp"
+#include "fovea/core/machine.hpp"
 #include "fovea/eval/metrics.hpp"
 #include "fovea/peers/peers.hpp"
 #include "fovea/peers/workload.hpp"
@@ -69,23 +70,12 @@ struct BenchOptions {
   std::string json;
 };
 
-std::string cpu_model() {
-  std::ifstream in("/proc/cpuinfo");
-  std::string line;
-  while (std::getline(in, line)) {
-    if (line.rfind("model name", 0) == 0) {
-      const auto colon = line.find(':');
-      if (colon != std::string::npos) return line.substr(line.find_first_not_of(" \t", colon + 1));
-    }
-  }
-  return "unknown";
-}
-
-std::string load_average() {
-  std::ifstream in("/proc/loadavg");
+// "1 min, 5 min" of fovea::load_average().
+std::string load_average_1_5() {
+  std::istringstream in(load_average());
   std::string one, five;
   in >> one >> five;
-  return in ? one + " (1 min), " + five + " (5 min)" : std::string("unknown");
+  return five.empty() ? std::string("unknown") : one + " (1 min), " + five + " (5 min)";
 }
 
 std::string build_type() {
@@ -416,7 +406,7 @@ void run_bench(const BenchOptions& o) {
       "fovea: wall-clock median and p99, and the thread's CPU-time median; peers: CPU-time "
       "median (x: peer / fovea CPU)\n\n",
       cpu_model().c_str(), cores, build_type().c_str(), repeat, o.quick ? "0" : o.scenes.c_str(),
-      o.quick ? " (--quick: 24 frames)" : "", load_average().c_str());
+      o.quick ? " (--quick: 24 frames)" : "", load_average_1_5().c_str());
   std::printf("| stage | grid | fovea median ms | fovea p99 ms | fovea CPU median ms |");
   for (const auto& p : peer_list) std::printf(" %s CPU ms (x) |", p.name.c_str());
   std::printf(" note |\n|---|---|---|---|---|");

@@ -8,6 +8,7 @@
 
 #include "commands.hpp"
 #include "evaluate.hpp"
+#include "fovea/core/machine.hpp"
 #include "fovea/reports/reports.hpp"
 #include "fovea/sensor/scenes.hpp"
 #include "fovea/viewer/loop_view.hpp"
@@ -34,15 +35,7 @@ struct DemoOptions {
 };
 
 std::string machine_description() {
-  std::ifstream cpuinfo("/proc/cpuinfo");
-  std::string line, model = "unknown CPU";
-  while (std::getline(cpuinfo, line)) {
-    if (line.rfind("model name", 0) == 0) {
-      model = line.substr(line.find(':') + 2);
-      break;
-    }
-  }
-  return model + ", " + std::to_string(std::thread::hardware_concurrency()) + " cores";
+  return cpu_model() + ", " + std::to_string(std::thread::hardware_concurrency()) + " cores";
 }
 
 void run_demo(const DemoOptions& o) {
