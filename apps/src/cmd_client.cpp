@@ -29,11 +29,7 @@ struct ClientOptions {
   std::string roi;
   std::uint32_t roi_frames = 0;
   bool withdraw = false;
-  std::uint64_t frames = 0;
-  double duration_s = 0.0;
-  bool stats = false;
-  double stats_every_s = 5.0;
-  std::string stats_json;
+  StopOptions stop;
   RecordOptions record;
 };
 
@@ -129,9 +125,6 @@ void run_client(const ClientOptions& o) {
   client.start();
   std::printf("fovea client: connected to %s\n", runtime::to_string(config.node).c_str());
   std::fflush(stdout);
-  runtime::RunLimits limits;
-  if (o.duration_s > 0) limits.duration = std::chrono::duration<double>(o.duration_s);
-  if (o.stats || recording) limits.report_every = std::chrono::duration<double>(o.stats_every_s);
   std::size_t replies_shown = 0;
   auto show_replies = [&] {
     const auto s = client.stats();
@@ -142,14 +135,14 @@ void run_client(const ClientOptions& o) {
     }
   };
   const auto reason = runtime::run_until(
-      limits,
+      run_limits(o.stop, recording != nullptr),
       [&] {
         show_replies();
         const auto s = client.stats();
-        return (o.frames > 0 && s.frames >= o.frames) || !s.connected;
+        return (o.stop.frames > 0 && s.frames >= o.stop.frames) || !s.connected;
       },
       [&] {
-        if (o.stats) print_stats(client.stats());
+        if (o.stop.stats) print_stats(client.stats());
         if (recording) recording->record_stats("client", to_json(client.stats()));
       });
   client.stop();
@@ -162,7 +155,7 @@ void run_client(const ClientOptions& o) {
   report_stopped("client",
                  std::string(runtime::to_string(reason)) +
                      (stats.connected ? "" : ", " + stats.last_error),
-                 stats, o.stats_json);
+                 stats, o.stop.stats_json);
 }
 
 }  // namespace
@@ -183,13 +176,7 @@ void add_client_command(CLI::App& app) {
   cmd->add_option("--roi-frames", o->roi_frames,
                   "uniform frames the --roi band lasts (0: until withdrawn)");
   cmd->add_flag("--withdraw", o->withdraw, "user input: back to the node's start-up settings");
-  cmd->add_option("--frames", o->frames, "stop after this many frames (0: no limit)");
-  cmd->add_option("--duration", o->duration_s, "stop after this many seconds (0: no limit)");
-  cmd->add_flag("--stats", o->stats, "print statistics every few seconds");
-  cmd->add_option("--stats-every", o->stats_every_s, "seconds between statistics")
-      ->capture_default_str()
-      ->check(CLI::Range(0.1, 3600.0));
-  cmd->add_option("--stats-json", o->stats_json, "write the statistics as JSON at exit");
+  add_stop_options(cmd, o->stop, "stop after this many frames (0: no limit)");
   add_record_options(cmd, o->record);
   cmd->callback([o] { run_client(*o); });
 }

@@ -258,11 +258,12 @@ void add_demo_command(CLI::App& app) {
   auto options = std::make_shared<DemoOptions>();
   auto* cmd = app.add_subcommand(
       "demo",
-      "the main job: the five built-in scenes (or the sources given) through the loop, Table 2 "
-      "(label-free scores for sources without ground truth) and a report");
+      "the main job: the paper's five built-in scenes (or the sources given) through the loop, "
+      "Table 2 (label-free scores for sources without ground truth), the ablation and a report");
   auto* sources = cmd->add_option(
       "sources", options->sources,
-      "built-in scenes (name or number) or range-sequence folders (default: the built-in scenes)");
+      "built-in scenes (name or number) or range-sequence folders (default: the paper's five "
+      "scenes)");
   add_loop_options(cmd, options->loop);
   add_improvement_options(cmd, options->loop.config, options->improvements);
   cmd->add_option("--out", options->out, "report folder")->capture_default_str();
@@ -277,10 +278,13 @@ void add_demo_command(CLI::App& app) {
   cmd->add_flag("--all-scenes", options->all_scenes, "also the scenes beyond the paper's five")
       ->excludes(sources);
   cmd->add_flag("--ablation,!--no-ablation", options->ablation,
-                "the ablation table (paper's method, each improvement, all together)")
+                "the ablation table (paper's method, each improvement, all together; on unless "
+                "--no-ablation): on the paper's five scenes and two-robots, or on the sources "
+                "given that have ground truth")
       ->capture_default_str();
   cmd->add_option("--ablation-flyback-ms", options->ablation_flyback_ms,
-                  "vertical flyback of the ablation's scanner, ms")
+                  "vertical flyback of the ablation's scanner, ms (the window its immediate "
+                  "steering needs)")
       ->capture_default_str()
       ->check(CLI::Range(0.0, 39.0));
   cmd->add_option("--threads", options->threads, "ablation threads (0 = all cores)")

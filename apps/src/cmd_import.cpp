@@ -139,7 +139,8 @@ void add_import_command(CLI::App& app) {
                   "finest spacing that leaves no row nearly empty)");
   cmd->add_option("--rows", r.rows,
                   "even: evenly spaced rows; lasers: one row per laser (from a ring field, else "
-                  "the rings of the elevation histogram), its elevation in lines/")
+                  "the points' scan order, else the rings of the elevation histogram), each "
+                  "row's elevation written to lines/")
       ->capture_default_str();
   cmd->add_option("--range-unit", r.range_unit_m,
                   "metres per PNG count (default: 1, 2, 5 x 10^k mm fitting the largest range)");

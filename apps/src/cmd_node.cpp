@@ -28,12 +28,8 @@ struct NodeOptions {
   double plan_margin_ms = 1.0;
   std::size_t client_queue = 4;
   bool no_reconnect = false;
-  std::uint64_t frames = 0;
-  double duration_s = 0.0;
   double connect_timeout_s = 5.0;
-  bool stats = false;
-  double stats_every_s = 5.0;
-  std::string stats_json;
+  StopOptions stop;
   int rt_priority = 0;
   std::string http;
   RecordOptions record;
@@ -132,11 +128,8 @@ void run_node(const NodeOptions& o) {
     std::fprintf(stderr, "fovea node: warning: runs with ordinary scheduling: %s\n",
                  s.realtime_error.c_str());
   }
-  runtime::RunLimits limits;
-  if (o.duration_s > 0) limits.duration = std::chrono::duration<double>(o.duration_s);
-  if (o.stats || recording) limits.report_every = std::chrono::duration<double>(o.stats_every_s);
   const auto reason = runtime::run_until(
-      limits,
+      run_limits(o.stop, recording != nullptr),
       [&] {
         if (fox) {
           fox_steering->poll(fox->server());
@@ -149,12 +142,12 @@ void run_node(const NodeOptions& o) {
                                           {"clients", static_cast<double>(s.clients_connected)}});
           }
         }
-        if (o.frames > 0 && node.stats().frames >= o.frames) return true;
+        if (o.stop.frames > 0 && node.stats().frames >= o.stop.frames) return true;
         // Without reconnection, the run ends with the sensor link.
         return !config.reconnect && !node.sensor_status().connected;
       },
       [&] {
-        if (o.stats) print_stats(node.stats());
+        if (o.stop.stats) print_stats(node.stats());
         if (recording) recording->record_stats("node", to_json(node.stats()));
       });
   fox_steering.reset();
@@ -164,7 +157,7 @@ void run_node(const NodeOptions& o) {
     recording->record_stats("node", to_json(node.stats()));
     recording->close();
   }
-  report_stopped("node", runtime::to_string(reason), node.stats(), o.stats_json);
+  report_stopped("node", runtime::to_string(reason), node.stats(), o.stop.stats_json);
 }
 
 }  // namespace
@@ -185,13 +178,7 @@ void add_node_command(CLI::App& app) {
   cmd->add_option("--connect-timeout", o->connect_timeout_s, "seconds to reach the sensor at start")
       ->capture_default_str()
       ->check(CLI::Range(0.1, 600.0));
-  cmd->add_option("--frames", o->frames, "stop after this many frames (0: no limit)");
-  cmd->add_option("--duration", o->duration_s, "stop after this many seconds (0: no limit)");
-  cmd->add_flag("--stats", o->stats, "print statistics every few seconds");
-  cmd->add_option("--stats-every", o->stats_every_s, "seconds between statistics")
-      ->capture_default_str()
-      ->check(CLI::Range(0.1, 3600.0));
-  cmd->add_option("--stats-json", o->stats_json, "write the statistics as JSON at exit");
+  add_stop_options(cmd, o->stop, "stop after this many frames (0: no limit)");
   cmd->add_option("--rt-priority", o->rt_priority,
                   "SCHED_FIFO priority of the receiver and attention threads (client thread one "
                   "below; 0: ordinary scheduling; needs root or CAP_SYS_NICE)")

@@ -77,8 +77,10 @@ void add_preview_command(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--out", options->out, "output folder")->capture_default_str();
   cmd->add_option("--dense-width", options->dense_width, "columns of the dense view")
+      ->check(CLI::PositiveNumber)
       ->capture_default_str();
   cmd->add_option("--dense-height", options->dense_height, "rows of the dense view")
+      ->check(CLI::PositiveNumber)
       ->capture_default_str();
   cmd->callback([options] { run_preview(*options); });
 }

@@ -20,11 +20,7 @@ struct SensorOptions {
   std::string scene;
   std::string replay;
   double speed = 1.0;
-  std::uint64_t frames = 0;
-  double duration_s = 0.0;
-  bool stats = false;
-  double stats_every_s = 5.0;
-  std::string stats_json;
+  StopOptions stop;
   int rt_priority = 0;
   int scanner_nice = runtime::SensorServerConfig{}.scanner_nice;
   double flyback_ms = -1.0;  ///< < 0: the source's own
@@ -40,7 +36,7 @@ void run_sensor(const SensorOptions& o) {
   config.speed = o.speed;
   config.realtime_priority = o.rt_priority;
   config.scanner_nice = o.scanner_nice;
-  if (o.frames > 0) config.frames = o.frames;
+  if (o.stop.frames > 0) config.frames = o.stop.frames;
   loop::SourceSpec spec = loop::resolve_source(o.scene.empty() ? o.replay : o.scene);
   if (o.flyback_ms >= 0.0) {
     if (!o.replay.empty()) {
@@ -58,14 +54,11 @@ void run_sensor(const SensorOptions& o) {
       server.geometry().lines_per_frame(), server.geometry().active_samples_per_line(),
       server.geometry().config().frame_rate_hz, config.speed);
   std::fflush(stdout);
-  runtime::RunLimits limits;
-  if (o.duration_s > 0) limits.duration = std::chrono::duration<double>(o.duration_s);
-  if (o.stats) limits.report_every = std::chrono::duration<double>(o.stats_every_s);
   const auto reason = runtime::run_until(
-      limits, [&] { return server.wait_finished(std::chrono::milliseconds(0)); },
+      run_limits(o.stop, false), [&] { return server.wait_finished(std::chrono::milliseconds(0)); },
       [&] { print_stats(server.stats()); });
   server.stop();
-  report_stopped("sensor", runtime::to_string(reason), server.stats(), o.stats_json);
+  report_stopped("sensor", runtime::to_string(reason), server.stats(), o.stop.stats_json);
 }
 
 }  // namespace
@@ -75,21 +68,16 @@ void add_sensor_command(CLI::App& app) {
   auto* cmd = app.add_subcommand("sensor", "the simulated scanner as a network device (TCP)");
   cmd->add_option("--listen", o->listen, "HOST:PORT to listen on (port 0: any free port)")
       ->capture_default_str();
-  cmd->add_option("--scene", o->scene, "built-in scene (name or paper sequence number)");
+  cmd->add_option("--scene", o->scene,
+                  "built-in scene (name or paper sequence number); give --scene or --replay");
   cmd->add_option("--flyback-ms", o->flyback_ms,
                   "vertical mirror flyback at each frame's start, ms: the window of the node's "
-                  "immediate steering (default: the scene's, 0)");
-  cmd->add_option("--replay", o->replay, "range-sequence folder to replay");
+                  "immediate steering (default: the scene's, 0 for every built-in scene; not "
+                  "with --replay)");
+  cmd->add_option("--replay", o->replay, "range-sequence folder to replay, instead of --scene");
   cmd->add_option("--speed", o->speed, "sensor seconds per wall-clock second (pacing factor)")
       ->capture_default_str();
-  cmd->add_option("--frames", o->frames,
-                  "stop after this many frame slots (0: the source's length)");
-  cmd->add_option("--duration", o->duration_s, "stop after this many seconds (0: no limit)");
-  cmd->add_flag("--stats", o->stats, "print statistics every few seconds");
-  cmd->add_option("--stats-every", o->stats_every_s, "seconds between statistics")
-      ->capture_default_str()
-      ->check(CLI::Range(0.1, 3600.0));
-  cmd->add_option("--stats-json", o->stats_json, "write the statistics as JSON at exit");
+  add_stop_options(cmd, o->stop, "stop after this many frame slots (0: the source's length)");
   cmd->add_option("--rt-priority", o->rt_priority,
                   "SCHED_FIFO priority of the I/O thread (plans in, samples out; 0: ordinary "
                   "scheduling; needs root or CAP_SYS_NICE)")

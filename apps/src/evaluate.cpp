@@ -159,7 +159,9 @@ void add_improvement_options(CLI::App* command, loop::LoopConfig& config,
       ->capture_default_str();
   command
       ->add_option("--flyback-ms", options.flyback_ms,
-                   "vertical mirror flyback of the scanner, ms (the immediate window)")
+                   "vertical mirror flyback of the scanner, ms: the window immediate steering "
+                   "needs (0: the source's own, none for the built-in scenes, so every plan "
+                   "falls back to pipelined)")
       ->capture_default_str();
   command
       ->add_option("--min-outside-share", config.planner.multi.min_outside_share,

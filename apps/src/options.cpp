@@ -19,8 +19,8 @@ void add_loop_options(CLI::App* command, LoopOptions& options) {
   command
       ->add_option("--method", options.method,
                    "paper (background + wta, pipelined depth 1) or motion (background-mc, "
-                   "immediate steering, zoom refinement, ego-motion auto); the options below "
-                   "override its choices")
+                   "immediate steering, zoom refinement, nearby runs in one band, ego-motion "
+                   "auto); the options below override its choices")
       ->capture_default_str();
   options.attention =
       command->add_option("--attention", c.attention.algorithm, "attention algorithm (method's)");
