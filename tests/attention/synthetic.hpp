@@ -5,6 +5,7 @@
 
 #include <cmath>
 #include <cstdint>
+#include <memory>
 #include <optional>
 #include <random>
 #include <utility>
@@ -12,6 +13,7 @@
 
 #include <opencv2/core.hpp>
 
+#include "fovea/attention/background_attention.hpp"
 #include "fovea/core/frame.hpp"
 #include "fovea/core/geometry.hpp"
 #include "fovea/core/scan_geometry.hpp"
@@ -180,5 +182,31 @@ inline cv::Mat1b invert(const cv::Mat1b& mask) {
   cv::bitwise_not(mask, out);
   return out;
 }
+
+/// The background model with its defaults, motion compensation on ("background-mc") or off
+/// ("background").
+inline std::unique_ptr<BackgroundAttention> make_background(bool motion_compensation) {
+  BackgroundModelConfig c;
+  c.motion_compensation = motion_compensation;
+  return make_background_attention(c);
+}
+
+/// Mean saliency on an object's pixels and on every other pixel, each a frame's mean averaged
+/// over the frames added.
+struct SplitSaliency {
+  double object_sum = 0.0;
+  double rest_sum = 0.0;
+  int frames = 0;
+
+  /// Adds one frame; `object` marks the object's pixels. With `object_in_view` false only the
+  /// rest is summed (the object's mean then stays 0).
+  void add(const cv::Mat1f& saliency, const cv::Mat1b& object, bool object_in_view = true) {
+    if (object_in_view) object_sum += mean_in(saliency, object);
+    rest_sum += mean_in(saliency, invert(object));
+    ++frames;
+  }
+  double object_mean() const { return object_sum / frames; }
+  double rest_mean() const { return rest_sum / frames; }
+};
 
 }  // namespace fovea::attention::testing

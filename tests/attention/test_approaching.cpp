@@ -19,25 +19,12 @@
 namespace fovea::attention {
 namespace {
 
-using testing::add_noise;
-using testing::default_grid;
-using testing::Grid;
-using testing::make_frame;
-using testing::mean_in;
-using testing::paste_plane_rect;
-using testing::wall_range;
-using testing::yaw;
+using namespace testing;  // the synthetic frames (synthetic.hpp)
 
 constexpr double kWallX = 20.0;
 constexpr double kBoxX = 12.0;       // the box's face at the first frame, metres
 constexpr double kBoxStep = 0.08;    // it comes nearer by this per frame
 constexpr int kFrames = 30;
-
-std::unique_ptr<BackgroundAttention> make(bool compensate) {
-  BackgroundModelConfig c;
-  c.motion_compensation = compensate;
-  return make_background_attention(c);
-}
 
 // The sensor's pose on frame k: still, or panning left by `pan_rad` per frame.
 Pose sensor_at(int k, double pan_rad) { return yaw(pan_rad * k); }
@@ -53,9 +40,9 @@ struct Outcome {
 Outcome run(bool compensate, double pan_rad, bool box) {
   const Grid grid = default_grid();
   std::mt19937 rng{7};
-  auto a = make(compensate);
+  auto a = make_background(compensate);
   Outcome out;
-  int scored = 0;
+  SplitSaliency split;
   for (int k = 0; k < kFrames; ++k) {
     const Pose pose = sensor_at(k, pan_rad);
     cv::Mat1f r = wall_range(grid, kWallX, pose);
@@ -68,13 +55,11 @@ Outcome run(bool compensate, double pan_rad, bool box) {
     const cv::Mat1b on_box = f.range_m < (wall_range(grid, kWallX, pose) - 1.0f);
     if (box) {
       EXPECT_GT(cv::countNonZero(on_box), 20) << k;
-      out.box_saliency += mean_in(map.saliency, on_box);
     }
-    out.rest_saliency += mean_in(map.saliency, testing::invert(on_box));
-    ++scored;
+    split.add(map.saliency, on_box, box);
   }
-  out.box_saliency /= scored;
-  out.rest_saliency /= scored;
+  out.box_saliency = split.object_mean();
+  out.rest_saliency = split.rest_mean();
   return out;
 }
 

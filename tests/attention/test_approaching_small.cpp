@@ -20,13 +20,7 @@
 namespace fovea::attention {
 namespace {
 
-using testing::add_noise;
-using testing::default_grid;
-using testing::Grid;
-using testing::make_frame;
-using testing::paste_plane_rect;
-using testing::wall_range;
-using testing::yaw;
+using namespace testing;  // the synthetic frames (synthetic.hpp)
 
 constexpr double kWallX = 20.0;
 constexpr double kBoxX = 12.7;     // the box's face at the first frame, metres
@@ -45,9 +39,7 @@ struct Outcome {
 Outcome run(double pan_rad, bool box, std::uint32_t seed) {
   const Grid grid = default_grid();
   std::mt19937 rng{seed};
-  BackgroundModelConfig c;
-  c.motion_compensation = true;
-  auto a = make_background_attention(c);
+  auto a = make_background(true);
   Outcome out;
   for (int k = 0; k < kFrames; ++k) {
     const Pose pose = yaw(pan_rad * k);

@@ -16,23 +16,10 @@
 namespace fovea::attention {
 namespace {
 
-using testing::add_noise;
-using testing::default_grid;
-using testing::Grid;
-using testing::make_frame;
-using testing::mean_in;
-using testing::paste_plane_rect;
-using testing::translation;
-using testing::wall_range;
-using testing::yaw;
+using namespace testing;  // the synthetic frames (synthetic.hpp)
 
 class MotionCompensation : public ::testing::Test {
  protected:
-  std::unique_ptr<BackgroundAttention> make(bool compensate) {
-    BackgroundModelConfig c;
-    c.motion_compensation = compensate;
-    return make_background_attention(c);
-  }
   // The static scene seen from `pose`: the wall at 5 m and a 1 m x 1 m box face at 3 m.
   cv::Mat1f scene(const Pose& pose) {
     cv::Mat1f r = wall_range(grid, 5.0, pose);
@@ -57,7 +44,7 @@ class MotionCompensation : public ::testing::Test {
 // after compensation: driving forward 0.024 m per processed frame (0.3 m/s, every second
 // frame at 25 Hz) towards the wall and the box, with exact odometry.
 TEST_F(MotionCompensation, PureTranslationOverAStaticSceneIsNotSalient) {
-  auto compensated = make(true);
+  auto compensated = make_background(true);
   double salient = 0.0;
   for (int k = 0; k < 40; ++k) {
     const Pose pose = translation(0.024 * k);
@@ -76,7 +63,7 @@ TEST_F(MotionCompensation, PureTranslationOverAStaticSceneIsNotSalient) {
 TEST_F(MotionCompensation, MovingObjectIsFoundUnderSensorMotion) {
   double object_saliency[2] = {0.0, 0.0};
   for (bool mc : {true, false}) {
-    auto a = make(mc);
+    auto a = make_background(mc);
     SaliencyMap map;
     Frame f;
     for (int k = 0; k < 25; ++k) {
@@ -107,7 +94,7 @@ TEST_F(MotionCompensation, MovingObjectIsFoundUnderSensorMotion) {
 // Pixels the motion uncovers (the wall behind the box, seen as the sensor moves sideways) have
 // no model: they are learnt, never salient, and the warp counts them.
 TEST_F(MotionCompensation, UncoveredPixelsRelearnWithoutBeingSalient) {
-  auto a = make(true);
+  auto a = make_background(true);
   int uncovered = 0;
   for (int k = 0; k < 12; ++k) {
     const Pose pose = translation(0.0, 0.05 * k);  // sideways, 0.05 m per frame
@@ -129,7 +116,7 @@ TEST_F(MotionCompensation, UncoveredPixelsRelearnWithoutBeingSalient) {
 // from the image: the warped model matches fewer pixels than the unwarped one, the warp is
 // not used, the frames are counted, and the static scene stays quiet.
 TEST_F(MotionCompensation, WrongOdometryIsDetectedAndFallsBack) {
-  auto a = make(true);
+  auto a = make_background(true);
   int salient = 0;
   for (int k = 0; k < 20; ++k) {
     const Pose reported = yaw(3.0 * M_PI / 180.0 * k);
@@ -148,7 +135,7 @@ TEST_F(MotionCompensation, WrongOdometryIsDetectedAndFallsBack) {
 
 // Without odometry nothing is warped (and nothing is counted as rejected).
 TEST_F(MotionCompensation, WithoutOdometryNothingIsWarped) {
-  auto a = make(true);
+  auto a = make_background(true);
   for (int k = 0; k < 5; ++k) {
     a->process(make_frame(grid, static_cast<std::uint64_t>(k), scene(Pose::Identity())));
   }
@@ -160,8 +147,8 @@ TEST_F(MotionCompensation, WithoutOdometryNothingIsWarped) {
 // bit), since the warp is skipped for the identity motion, when no candidate matches a
 // neighbour's model (no depth edge moved: the edge match, test_edge_match.cpp, has nothing to do).
 TEST_F(MotionCompensation, StillSensorGivesExactlyTheBackgroundResult) {
-  auto compensated = make(true);
-  auto plain = make(false);
+  auto compensated = make_background(true);
+  auto plain = make_background(false);
   double highest = 0.0;
   for (int k = 0; k < 15; ++k) {
     cv::Mat1f r = scene(Pose::Identity());

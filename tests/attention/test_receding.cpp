@@ -16,23 +16,10 @@
 namespace fovea::attention {
 namespace {
 
-using testing::add_noise;
-using testing::default_grid;
-using testing::Grid;
-using testing::make_frame;
-using testing::mean_in;
-using testing::paste_plane_rect;
-using testing::translation;
-using testing::wall_range;
+using namespace testing;  // the synthetic frames (synthetic.hpp)
 
 constexpr double kWallX = 40.0;
 constexpr double kSensorStep = 0.5;  // m per frame forward (5 m/s at 10 Hz)
-
-std::unique_ptr<BackgroundAttention> make(bool compensate) {
-  BackgroundModelConfig c;
-  c.motion_compensation = compensate;
-  return make_background_attention(c);
-}
 
 Pose sensor_at(int k) { return translation(kSensorStep * k); }
 
@@ -50,9 +37,8 @@ TEST(Receding, ABoxDrivingAwayAheadOfAMovingSensorStaysSalient) {
   int receding = 0;
   for (const bool mc : {false, true}) {
     std::mt19937 rng{11};
-    auto a = make(mc);
-    double sum = 0.0, rest_sum = 0.0;
-    int scored = 0;
+    auto a = make_background(mc);
+    SplitSaliency split;
     for (int k = 0; k < 24; ++k) {
       const Pose pose = sensor_at(k);
       cv::Mat1f r = wall_range(grid, kWallX, pose);
@@ -63,13 +49,11 @@ TEST(Receding, ABoxDrivingAwayAheadOfAMovingSensorStaysSalient) {
       if (k < 12) continue;
       const cv::Mat1b box = box_pixels(grid, f.range_m, pose);
       ASSERT_GT(cv::countNonZero(box), 100) << k;
-      sum += mean_in(map.saliency, box);
-      rest_sum += mean_in(map.saliency, testing::invert(box));
-      ++scored;
+      split.add(map.saliency, box);
       if (mc) receding += a->stats().last.receding;
     }
-    saliency[mc ? 1 : 0] = sum / scored;
-    rest[mc ? 1 : 0] = rest_sum / scored;
+    saliency[mc ? 1 : 0] = split.object_mean();
+    rest[mc ? 1 : 0] = split.rest_mean();
   }
   std::printf("box saliency: compensated %.3f (rest %.4f), plain step 2 %.3f\n", saliency[1],
               rest[1], saliency[0]);
@@ -85,7 +69,7 @@ TEST(Receding, ABoxDrivingAwayAheadOfAMovingSensorStaysSalient) {
 TEST(Receding, TheWallRevealedWhereABoxWasIsNotSalient) {
   const Grid grid = default_grid();
   std::mt19937 rng{12};
-  auto a = make(true);
+  auto a = make_background(true);
   int farther = 0;
   for (int k = 0; k < 18; ++k) {
     const Pose pose = sensor_at(k);

@@ -17,14 +17,7 @@
 namespace fovea::attention {
 namespace {
 
-using testing::add_noise;
-using testing::default_grid;
-using testing::Grid;
-using testing::make_frame;
-using testing::mean_in;
-using testing::paste_plane_rect;
-using testing::translation;
-using testing::wall_range;
+using namespace testing;  // the synthetic frames (synthetic.hpp)
 
 constexpr double kWallX = 80.0;       // the wall ahead at the first frame, metres
 constexpr double kDrive = 0.8;        // the sensor's forward motion per frame, metres
@@ -38,23 +31,27 @@ struct Outcome {
   double rest_saliency = 0.0;   // mean over every other pixel, the same frames
 };
 
+// Frame k's range from the sensor at `pose` (before noise): the wall and, in front of it, the
+// patch moving sideways and closing in, its face from -half_height_m to +half_height_m.
+cv::Mat1f with_patch(const Grid& grid, const Pose& pose, const cv::Mat1f& wall, int k,
+                     double half_height_m) {
+  cv::Mat1f r = wall.clone();
+  const double x = kDrive * k + kPatchX - kPatchClose * k;
+  const double y = -1.0 + kPatchSide * k;
+  paste_plane_rect(r, grid, pose, x, y, y + 0.25, -half_height_m, half_height_m);
+  return r;
+}
+
 Outcome run(bool patch) {
   const Grid grid = default_grid(450, 200);
   std::mt19937 rng{11};
-  BackgroundModelConfig c;
-  c.motion_compensation = true;
-  auto a = make_background_attention(c);
+  auto a = make_background(true);
   Outcome out;
-  int scored = 0;
+  SplitSaliency split;
   for (int k = 0; k < kFrames; ++k) {
     const Pose pose = translation(kDrive * k);
     const cv::Mat1f wall = wall_range(grid, kWallX, pose);
-    cv::Mat1f r = wall.clone();
-    if (patch) {
-      const double x = kDrive * k + kPatchX - kPatchClose * k;
-      const double y = -1.0 + kPatchSide * k;
-      paste_plane_rect(r, grid, pose, x, y, y + 0.25, -0.25, 0.25);
-    }
+    cv::Mat1f r = patch ? with_patch(grid, pose, wall, k, 0.25) : wall.clone();
     add_noise(r, rng, 0.012);
     const Frame f = make_frame(grid, static_cast<std::uint64_t>(k), r, pose);
     const SaliencyMap map = a->process(f);
@@ -64,13 +61,11 @@ Outcome run(bool patch) {
       const int pixels = cv::countNonZero(on_patch);
       EXPECT_GE(pixels, 4) << k;
       EXPECT_LT(pixels, 12) << k;  // below the noise size in pixels
-      out.patch_saliency += mean_in(map.saliency, on_patch);
     }
-    out.rest_saliency += mean_in(map.saliency, testing::invert(on_patch));
-    ++scored;
+    split.add(map.saliency, on_patch, patch);
   }
-  out.patch_saliency /= scored;
-  out.rest_saliency /= scored;
+  out.patch_saliency = split.object_mean();
+  out.rest_saliency = split.rest_mean();
   return out;
 }
 
@@ -91,26 +86,19 @@ TEST(SmallObjects, RangeNoiseAloneIsNotSalient) {
 TEST(SmallObjects, TallNarrowStripStaysASliver) {
   const Grid grid = default_grid(450, 200);
   std::mt19937 rng{11};
-  BackgroundModelConfig c;
-  c.motion_compensation = true;
-  auto a = make_background_attention(c);
-  double strip_saliency = 0.0;
-  int scored = 0;
+  auto a = make_background(true);
+  SplitSaliency split;
   for (int k = 0; k < kFrames; ++k) {
     const Pose pose = translation(kDrive * k);
     const cv::Mat1f wall = wall_range(grid, kWallX, pose);
-    cv::Mat1f r = wall.clone();
-    const double x = kDrive * k + kPatchX - kPatchClose * k;
-    const double y = -1.0 + kPatchSide * k;
-    paste_plane_rect(r, grid, pose, x, y, y + 0.25, -1.8, 1.8);
+    cv::Mat1f r = with_patch(grid, pose, wall, k, 1.8);
     add_noise(r, rng, 0.012);
     const Frame f = make_frame(grid, static_cast<std::uint64_t>(k), r, pose);
     const SaliencyMap map = a->process(f);
     if (k < 8) continue;
-    strip_saliency += mean_in(map.saliency, f.range_m < (wall - 5.0f));
-    ++scored;
+    split.add(map.saliency, f.range_m < (wall - 5.0f));
   }
-  EXPECT_EQ(strip_saliency / scored, 0.0);
+  EXPECT_EQ(split.object_mean(), 0.0);
 }
 
 }  // namespace
