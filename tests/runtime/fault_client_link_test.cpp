@@ -21,6 +21,18 @@ bool is_range_frame(const std::optional<protocol::Message>& m) {
   return m && std::holds_alternative<protocol::RangeFrame>(*m);
 }
 
+/// A rule that does `fault` to range frame n (from 0) of those the proxy forwards, and passes
+/// every other message.
+FaultRule fault_at_range_frame(std::uint64_t n, FaultAction fault) {
+  return [n, fault, seen = std::uint64_t{0}](std::uint64_t,
+                                             const std::optional<protocol::Message>& m,
+                                             auto) mutable {
+    FaultAction a;
+    if (is_range_frame(m) && seen++ == n) a = fault;
+    return a;
+  };
+}
+
 /// sensor -> node -> proxy -> client; a second, direct client sees the untouched stream.
 struct Rig {
   Rig(FaultRule rule, std::size_t queue_frames)
@@ -42,6 +54,10 @@ struct Rig {
     if (!eventually([&] { return node.stats().clients_subscribed == 2; })) return false;
     sensor.start();
     return sensor.wait_finished(120s);
+  }
+  /// The node's and the proxied client's statistics, for failure messages.
+  std::string stats_text() const {
+    return format_stats(node.stats()) + "\n" + format_stats(client.stats());
   }
   SensorServer sensor;
   NodeConfig nc;
@@ -90,9 +106,7 @@ TEST(FaultClientLink, CorruptedTruncatedAndDuplicatedFramesAreCountedByTheClient
     return s.frames == kFrames && s.frames_delivered == 2 * kFrames &&
            rig.direct.stats().frames == kFrames &&
            rig.client.stats().frames == kFrames - lost.size() + duplicated;
-  })) << format_stats(rig.node.stats())
-      << "\n"
-      << format_stats(rig.client.stats());
+  })) << rig.stats_text();
   const NodeStats ns = rig.node.stats();
   const ClientStats cs = rig.client.stats();
   SCOPED_TRACE(format_stats(ns) + "\n" + format_stats(cs));
@@ -119,23 +133,17 @@ TEST(FaultClientLink, CorruptedTruncatedAndDuplicatedFramesAreCountedByTheClient
 }
 
 TEST(FaultClientLink, StalledReaderIsDroppedForNotWaitedOn) {
-  std::uint64_t frames_seen = 0;
-  Rig rig(
-      [&](std::uint64_t, const std::optional<protocol::Message>& m, auto) {
-        FaultAction a;
-        if (is_range_frame(m) && frames_seen++ == 2) a.stall = 600ms;  // ~60 slots at speed 4
-        return a;
-      },
-      2);  // a short queue: the stalled client's frames must be dropped, not buffered
+  FaultAction stalled;
+  stalled.stall = 600ms;  // ~60 slots at speed 4
+  // A short queue: the stalled client's frames must be dropped, not buffered.
+  Rig rig(fault_at_range_frame(2, stalled), 2);
   ASSERT_TRUE(rig.run());
   ASSERT_TRUE(eventually([&] {
     const NodeStats s = rig.node.stats();
     return s.frames == kFrames && rig.direct.stats().frames == kFrames && books_balance(s) &&
            s.clients_subscribed == 2 &&
            rig.client.stats().frames + rig.client.stats().dropped_by_node == kFrames;
-  })) << format_stats(rig.node.stats())
-      << "\n"
-      << format_stats(rig.client.stats());
+  })) << rig.stats_text();
   const NodeStats ns = rig.node.stats();
   const ClientStats cs = rig.client.stats();
   SCOPED_TRACE(format_stats(ns) + "\n" + format_stats(cs));
@@ -153,22 +161,15 @@ TEST(FaultClientLink, StalledReaderIsDroppedForNotWaitedOn) {
 }
 
 TEST(FaultClientLink, CutMidFrameTheNodeDiscardsAndTheClientSaysWhy) {
-  std::uint64_t frames_seen = 0;
-  Rig rig(
-      [&](std::uint64_t, const std::optional<protocol::Message>& m, auto) {
-        FaultAction a;
-        if (is_range_frame(m) && frames_seen++ == 5) a.kind = FaultAction::Kind::cut;
-        return a;
-      },
-      64);
+  FaultAction cut;
+  cut.kind = FaultAction::Kind::cut;
+  Rig rig(fault_at_range_frame(5, cut), 64);
   ASSERT_TRUE(rig.run());
   ASSERT_TRUE(eventually([&] {
     const NodeStats s = rig.node.stats();
     return s.frames == kFrames && rig.direct.stats().frames == kFrames &&
            s.clients_connected == 1 && books_balance(s) && !rig.client.stats().connected;
-  })) << format_stats(rig.node.stats())
-      << "\n"
-      << format_stats(rig.client.stats());
+  })) << rig.stats_text();
   const NodeStats ns = rig.node.stats();
   const ClientStats cs = rig.client.stats();
   SCOPED_TRACE(format_stats(ns) + "\n" + format_stats(cs));

@@ -23,11 +23,22 @@ bool everything_arrived(const NodeStats& s, const ClientStats& c, std::uint64_t 
          c.regions == s.plans_computed && c.saliency_maps == s.plans_computed;
 }
 
+// A node on `nc` and a robot client subscribed to it that logs every frame and region.
+struct NodeAndClient {
+  explicit NodeAndClient(const NodeConfig& nc)
+      : node(nc), client(logging_client_config(node.port(), log, regions)) {}
+  FoveationNode node;
+  FrameLog log;
+  RegionLog regions;
+  RobotClient client;
+};
+
 // Starts the node and the client (subscribed before frame 0 exists: the sensor listens from
 // construction but streams only once started), streams the sensor's whole session of `frames`
 // slots, waits until everything arrived (held: whether it did), and stops all three.
-void close_the_loop(SensorServer& sensor, FoveationNode& node, RobotClient& client,
-                    std::uint64_t frames, bool& held) {
+void close_the_loop(SensorServer& sensor, NodeAndClient& rig, std::uint64_t frames, bool& held) {
+  FoveationNode& node = rig.node;
+  RobotClient& client = rig.client;
   node.start();
   client.start();
   ASSERT_TRUE(eventually([&] { return node.stats().clients_subscribed == 1; }));
@@ -61,18 +72,15 @@ TEST(RuntimeIntegration, ThreeProgramsCloseTheLoopOverTcp) {
       ++(o.saliency == nullptr ? seen_zoomed : seen_bad);
     }
   };
-  FoveationNode node(nc);
-  FrameLog log;
-  RegionLog regions;
-  RobotClient client(logging_client_config(node.port(), log, regions));
+  NodeAndClient rig(nc);
   // Everything the sensor sent reaches the node and the client; every plan is answered.
   bool settled = false;
-  close_the_loop(sensor, node, client, kFrames, settled);
+  close_the_loop(sensor, rig, kFrames, settled);
   if (HasFatalFailure()) return;
 
   const SensorServerStats ss = sensor.stats();
-  const NodeStats ns = node.stats();
-  const ClientStats cs = client.stats();
+  const NodeStats ns = rig.node.stats();
+  const ClientStats cs = rig.client.stats();
   SCOPED_TRACE(format_stats(ss) + "\n" + format_stats(ns) + "\n" + format_stats(cs));
   ASSERT_TRUE(settled);
   EXPECT_EQ(seen_uniform.load(), ns.plans_computed);
@@ -124,7 +132,7 @@ TEST(RuntimeIntegration, ThreeProgramsCloseTheLoopOverTcp) {
   EXPECT_EQ(cs.regions, ns.plans_computed);
   EXPECT_EQ(cs.latency_ms.count, cs.frames);
 
-  const auto frames = log.snapshot();
+  const auto frames = rig.log.snapshot();
   for (const auto& m : frames) {
     EXPECT_TRUE(m.frame.complete);
     EXPECT_EQ(m.input.input_id, 0u);
@@ -132,7 +140,7 @@ TEST(RuntimeIntegration, ThreeProgramsCloseTheLoopOverTcp) {
   // The zoomed frames were scanned with the plans made from the client's own uniform frames, and
   // every other slot is a miss both sides counted (see audit_plans).
   const std::uint64_t with_plan =
-      audit_plans(frames, regions.snapshot(), ns, ss, nc, geometry, kFrames);
+      audit_plans(frames, rig.regions.snapshot(), ns, ss, nc, geometry, kFrames);
   // The loop closed: with a budget of two simulator scans per plan (harness.hpp), at least half
   // of the 99 plannable slots got their plan.
   EXPECT_GE(with_plan, (kFrames / 2 - 1) / 2);
@@ -153,18 +161,16 @@ TEST(RuntimeIntegration, ZoomRefinementInTheNodeReplaysExactly) {
   NodeConfig nc = node_config(sensor.port());
   nc.client_queue_frames = 128;
   nc.loop.refine.enabled = true;
-  FoveationNode node(nc);
-  FrameLog log;
-  RegionLog regions;
-  RobotClient client(logging_client_config(node.port(), log, regions));
+  NodeAndClient rig(nc);
   bool settled = false;
-  close_the_loop(sensor, node, client, kShort, settled);
+  close_the_loop(sensor, rig, kShort, settled);
   if (HasFatalFailure()) return;
-  const NodeStats ns = node.stats();
+  const NodeStats ns = rig.node.stats();
   SCOPED_TRACE(format_stats(ns));
   ASSERT_TRUE(settled);
   const std::uint64_t with_plan =
-      audit_plans(log.snapshot(), regions.snapshot(), ns, sensor.stats(), nc, geometry, kShort);
+      audit_plans(rig.log.snapshot(), rig.regions.snapshot(), ns, sensor.stats(), nc, geometry,
+                  kShort);
   EXPECT_GE(with_plan, (kShort / 2 - 1) / 2);
   // The robot of scene 0 is in view from the start and its top edge stands against the wall.
   EXPECT_GT(ns.plans_refined, 0u);
@@ -184,15 +190,12 @@ TEST(RuntimeIntegration, ImmediateSteeringAccountsForEveryCandidate) {
   NodeConfig nc = node_config(sensor.port());
   nc.client_queue_frames = 128;
   nc.loop.steering = loop::Steering::immediate;
-  FoveationNode node(nc);
-  FrameLog log;
-  RegionLog regions;
-  RobotClient client(logging_client_config(node.port(), log, regions));
+  NodeAndClient rig(nc);
   bool settled = false;
-  close_the_loop(sensor, node, client, kShort, settled);
+  close_the_loop(sensor, rig, kShort, settled);
   if (HasFatalFailure()) return;
-  const NodeStats ns = node.stats();
-  const ClientStats cs = client.stats();
+  const NodeStats ns = rig.node.stats();
+  const ClientStats cs = rig.client.stats();
   SCOPED_TRACE(format_stats(ns) + "\n" + format_stats(cs));
   ASSERT_TRUE(settled);
   EXPECT_EQ(ns.immediate_unanswered, 0u);
@@ -200,7 +203,7 @@ TEST(RuntimeIntegration, ImmediateSteeringAccountsForEveryCandidate) {
             ns.plans_computed);
   EXPECT_EQ(cs.regions_immediate, ns.immediate_on_time + ns.immediate_missed);
   std::uint64_t scanned_immediate = 0;
-  for (const auto& m : log.snapshot()) {
+  for (const auto& m : rig.log.snapshot()) {
     if (m.frame.kind != FrameKind::zoomed || m.frame.plan_fallback) continue;
     const std::int64_t source = m.frame.plan.source_uniform_frame;
     EXPECT_TRUE(source == static_cast<std::int64_t>(m.frame.number) - 1 ||
