@@ -246,46 +246,66 @@ TEST(SimulatedScanner, RangeNoiseHasTheConfiguredSpread) {
   EXPECT_NEAR(mean, 0.0, 3e-4);
 }
 
-TEST(SimulatedScanner, NoReturnBeyondMaxRange) {
+struct ReturnCounts {
+  int valid = 0;
+  int invalid = 0;
+};
+
+// Scans the wall 5 m ahead once with `noise`. For each sample, x is its commanded ray's x
+// component (the cosine of its incidence on the wall; its range is 5 / x): `returns(x)` says
+// whether it must have a return (nullopt: on the limit, not checked), and each checked sample
+// without one also goes to `dropped` when given. A fatal failure ends the scan.
+void check_returns(const NoiseConfig& noise,
+                   const std::function<std::optional<bool>(double)>& returns,
+                   const std::function<void(const Sample&)>& dropped, ReturnCounts& counts) {
   auto world = std::make_shared<WallWorld>();
-  NoiseConfig noise = noiseless();
-  noise.max_range_m = 6.0;
   SimulatedScanner scanner(world, {}, noise, odometry_off());
   const ScannedFrame f = scanner.scan(0, nullptr);
-  int valid = 0, invalid = 0;
   for (const Sample& s : f.samples) {
     const Angles a = commanded(scanner.geometry(), f.info.plan, 0, s);
-    const double r = 5.0 / ray_x(a.azimuth_rad, a.elevation_rad);
-    if (std::abs(r - 6.0) < 1e-6) continue;
-    ASSERT_EQ(s.valid, r < 6.0) << r;
-    if (!s.valid) {
-      ASSERT_EQ(s.range_m, 0.0f);
-      ASSERT_EQ(s.intensity, 0.0f);
-      ASSERT_EQ(s.truth_object, 3);  // truth says what is there, returned or not
+    const double x = ray_x(a.azimuth_rad, a.elevation_rad);
+    const std::optional<bool> expected = returns(x);
+    if (!expected) continue;
+    ASSERT_EQ(s.valid, *expected) << "ray x " << x << ", range " << 5.0 / x;
+    if (!s.valid && dropped) {
+      dropped(s);
+      if (::testing::Test::HasFatalFailure()) return;
     }
-    (s.valid ? valid : invalid)++;
+    (s.valid ? counts.valid : counts.invalid)++;
   }
-  EXPECT_GT(valid, 1000);
-  EXPECT_GT(invalid, 1000);
+}
+
+TEST(SimulatedScanner, NoReturnBeyondMaxRange) {
+  NoiseConfig noise = noiseless();
+  noise.max_range_m = 6.0;
+  ReturnCounts n;
+  const auto within = [](double x) -> std::optional<bool> {
+    const double r = 5.0 / x;
+    if (std::abs(r - 6.0) < 1e-6) return std::nullopt;
+    return r < 6.0;
+  };
+  const auto carries_no_return = [](const Sample& s) {
+    ASSERT_EQ(s.range_m, 0.0f);
+    ASSERT_EQ(s.intensity, 0.0f);
+    ASSERT_EQ(s.truth_object, 3);  // truth says what is there, returned or not
+  };
+  ASSERT_NO_FATAL_FAILURE(check_returns(noise, within, carries_no_return, n));
+  EXPECT_GT(n.valid, 1000);
+  EXPECT_GT(n.invalid, 1000);
 }
 
 TEST(SimulatedScanner, NoReturnAtGrazingIncidence) {
-  auto world = std::make_shared<WallWorld>();
   NoiseConfig noise = noiseless();
   noise.grazing_limit_deg = 40.0;
-  SimulatedScanner scanner(world, {}, noise, odometry_off());
-  const ScannedFrame f = scanner.scan(0, nullptr);
   const double cos_limit = std::cos(deg_to_rad(40.0));
-  int valid = 0, invalid = 0;
-  for (const Sample& s : f.samples) {
-    const Angles a = commanded(scanner.geometry(), f.info.plan, 0, s);
-    const double c = ray_x(a.azimuth_rad, a.elevation_rad);
-    if (std::abs(c - cos_limit) < 1e-9) continue;
-    ASSERT_EQ(s.valid, c > cos_limit) << c;
-    (s.valid ? valid : invalid)++;
-  }
-  EXPECT_GT(valid, 1000);
-  EXPECT_GT(invalid, 1000);
+  ReturnCounts n;
+  const auto steep_enough = [cos_limit](double x) -> std::optional<bool> {
+    if (std::abs(x - cos_limit) < 1e-9) return std::nullopt;
+    return x > cos_limit;
+  };
+  ASSERT_NO_FATAL_FAILURE(check_returns(noise, steep_enough, nullptr, n));
+  EXPECT_GT(n.valid, 1000);
+  EXPECT_GT(n.invalid, 1000);
 }
 
 TEST(SimulatedScanner, DropoutProbabilityIsHonoured) {
