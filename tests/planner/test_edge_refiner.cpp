@@ -99,10 +99,16 @@ const EdgeHint* find_hint(const std::vector<EdgeHint>& hints, double inner, doub
   return nullptr;
 }
 
-// A refiner (threshold 0.3) that has seen `uniform` with object_map's saliency, then `zoomed`.
-EdgeRefiner observed(const RefineConfig& config, const Frame& uniform, const Frame& zoomed) {
+// A refiner (threshold 0.3) that has seen `uniform` with object_map's saliency.
+EdgeRefiner after_uniform(const RefineConfig& config, const Frame& uniform) {
   EdgeRefiner refiner(config, 0.3);
   refiner.observe_uniform(uniform, object_map(ScanGeometry{}));
+  return refiner;
+}
+
+// The same, then `zoomed`.
+EdgeRefiner observed(const RefineConfig& config, const Frame& uniform, const Frame& zoomed) {
+  EdgeRefiner refiner = after_uniform(config, uniform);
   refiner.observe_zoomed(zoomed);
   return refiner;
 }
@@ -112,8 +118,7 @@ TEST(EdgeRefiner, ZoomedLinesLocateBothEdgesOfAnObjectThatMovedSideways) {
   const std::vector<double> el = uniform_rows(g);
   const Edges e = edges(g);
   RefineConfig config;
-  EdgeRefiner refiner(config, 0.3);
-  refiner.observe_uniform(uniform_frame(g, e.top, e.bottom), object_map(g));
+  EdgeRefiner refiner = after_uniform(config, uniform_frame(g, e.top, e.bottom));
   const Frame z = zoomed_frame(e.from, e.to, e.top, e.bottom, 2);  // 2 columns to the side
   refiner.observe_zoomed(z);
   const double line_step = (e.from - e.to) / (kRows - 1);
@@ -228,8 +233,7 @@ TEST(EdgeRefiner, AnEdgeWithoutADepthStepKeepsTheMargin) {
 TEST(EdgeRefiner, NoHintsWhenTheZoomedFrameCannotTell) {
   const ScanGeometry g;
   const Edges e = edges(g);
-  EdgeRefiner refiner(RefineConfig{}, 0.3);
-  refiner.observe_uniform(uniform_frame(g, e.top, e.bottom), object_map(g));
+  EdgeRefiner refiner = after_uniform(RefineConfig{}, uniform_frame(g, e.top, e.bottom));
   const Frame good = zoomed_frame(e.from, e.to, e.top, e.bottom, 0);
   refiner.observe_zoomed(good);
   ASSERT_EQ(refiner.hints().size(), 2u);
@@ -272,8 +276,7 @@ TEST(EdgeRefiner, AWalkThatRunsOutOfLinesProbesBeyondTheLastLine) {
   const std::vector<double> el = uniform_rows(g);
   const Edges e = edges(g);
   RefineConfig config;
-  EdgeRefiner refiner(config, 0.3);
-  refiner.observe_uniform(uniform_frame(g, e.top, e.bottom), object_map(g));
+  EdgeRefiner refiner = after_uniform(config, uniform_frame(g, e.top, e.bottom));
   const double from = el[30] + deg_to_rad(0.2);
   const Frame z = zoomed_frame(from, e.to, e.top, e.bottom, 0);
   refiner.observe_zoomed(z);
@@ -306,8 +309,7 @@ TEST(EdgeRefiner, AnEdgeThatMovesInwardsFarEnoughIsLedInwards) {
   const double risen = e.bottom + deg_to_rad(0.5);
   {
     RefineConfig config;
-    EdgeRefiner refiner(config, 0.3);
-    refiner.observe_uniform(uniform_frame(g, e.top, e.bottom), object_map(g));
+    EdgeRefiner refiner = after_uniform(config, uniform_frame(g, e.top, e.bottom));
     refiner.observe_zoomed(at_time(zoomed_frame(e.from, e.to, e.top, e.bottom, 0), 1.0));
     const EdgeHint* first = find_hint(refiner.hints(), el[39], el[40]);
     ASSERT_NE(first, nullptr);
@@ -331,8 +333,7 @@ TEST(EdgeRefiner, ATopEndWhoseNextRowGrazesTheObjectIsWalkedPastIt) {
   const Edges e = edges(g);
   const double top = el[29] + deg_to_rad(0.01);
   RefineConfig config;
-  EdgeRefiner refiner(config, 0.3);
-  refiner.observe_uniform(uniform_frame(g, top, e.bottom), object_map(g));
+  EdgeRefiner refiner = after_uniform(config, uniform_frame(g, top, e.bottom));
   ASSERT_FALSE(refiner.reaches().empty()) << "the test needs a reach at the top";
   const Frame z = zoomed_frame(el[27], e.to, top, e.bottom, 0);
   refiner.observe_zoomed(z);
