@@ -23,12 +23,14 @@ void add_loop_options(CLI::App* command, LoopOptions& options) {
                    "auto); the options below override its choices")
       ->capture_default_str();
   options.attention =
-      command->add_option("--attention", c.attention.algorithm, "attention algorithm (method's)");
+      command->add_option("--attention", c.attention.algorithm,
+                          "attention algorithm (method's: paper background, motion background-mc)");
   options.planner =
       command->add_option("--planner", c.planner.algorithm, "planner algorithm (method's: wta)");
   options.steering_option = command->add_option(
       "--steering", options.steering,
-      "pipelined (the paper's) or immediate (when the plan fits the flyback window; method's)");
+      "pipelined (the paper's) or immediate (when the plan fits the flyback window; method's: "
+      "paper pipelined, motion immediate)");
   command->add_flag("--no-heuristics", options.no_heuristics,
                     "plain per-pixel Gaussian model (paper's 'without heuristics')");
   options.depth = command->add_option(
@@ -48,7 +50,8 @@ void add_loop_options(CLI::App* command, LoopOptions& options) {
                     "on (fovea; attention.completion.* with --set)");
   options.refine = command->add_flag(
       "--refine,!--no-refine", c.refine.enabled,
-      "zoom refinement: band ends where the last zoomed frame saw the edges (method's)");
+      "zoom refinement: band ends where the last zoomed frame saw the edges (method's: paper "
+      "off, motion on)");
   command
       ->add_option("--refine-margin-deg", c.refine.margin_deg,
                    "zoom refinement: band grown by this beyond the first line off the object")
