@@ -135,6 +135,13 @@ constexpr int kMinFarCols = 2;
 constexpr double kSurfaceSlope = 1.0;
 constexpr double kSurfaceNoiseM = 0.05;
 constexpr double kOccludingShare = 0.5;
+// Step 3, receding: beside a farther pixel the object may go on with pixels of another label
+// (rejected candidates, uncovered pixels); the side test looks across at most kSideWalkCols more
+// such pixels of one surface for where it ends, and past them asks the scene to be
+// kSideBehindShare of the range farther (a post's edge is a few centimetres in front of its
+// wall).
+constexpr int kSideWalkCols = 4;
+constexpr double kSideBehindShare = 0.05;
 // Step 6's trend rule (motion compensation): a match closer than mean - kTrendSigmas sigma on
 // kTrendFrames frames in a row is approaching, not noise (Gaussian noise does that with odds of
 // 0.16^3).
@@ -1433,7 +1440,14 @@ int BackgroundAttentionImpl::attach_slivers(const Frame& frame, const cv::Range&
 // its left and on its right, more than kOccludingShare of its neighbours outside it are farther
 // than a surface step or return nothing. Horizontal neighbours only: a band of ground seen at
 // grazing incidence has a farther neighbour above and a nearer one below whatever moved, but the
-// same surface to its sides. Missing neighbours do not count.
+// same surface to its sides. Missing neighbours do not count. A neighbour on the surface itself
+// that deviates from its model too (a rejected candidate, an uncovered or relearnt pixel: the
+// object's own pixels with another label) is looked past, across at most kSideWalkCols more
+// such pixels, to where the surface ends; a match stops the walk (the model holds that surface:
+// it is the scene, as along a shelf's edge). A surface that ends, past such pixels, less than
+// kSideBehindShare of the range behind is one structure's relief, not the scene behind. A side
+// where the surface ends at a nearer moving object (accepted, farther or receding: a car in front
+// of the cyclist it overtakes) is not counted.
 void BackgroundAttentionImpl::accept_receding(const Frame& frame, BackgroundFrameCounts& counts) {
   const float row_angle = rows_per_rad_ != 0.0f ? 1.0f / std::fabs(rows_per_rad_) : 0.0f;
   const auto col_angle = [&](int y) {
@@ -1444,6 +1458,10 @@ void BackgroundAttentionImpl::accept_receding(const Frame& frame, BackgroundFram
     return static_cast<float>(kSurfaceSlope) * r * angle + static_cast<float>(kSurfaceNoiseM);
   };
   const bool has_missing = !frame.missing.empty();
+  const auto matched = [](Label l) {
+    return l == kMatch || l == kCarried || l == kEdgeMatch || l == kCloserOnce ||
+           l == kCloserTwice;
+  };
   const double max_area = kMaxComponentShare * static_cast<double>(pixels());
   int id = 0, receding = 0, components = 0, first_row = -1, last_row = -1;
   for (int y0 = 0; y0 < height_; ++y0) {
@@ -1491,17 +1509,49 @@ void BackgroundAttentionImpl::accept_receding(const Frame& frame, BackgroundFram
       int sides[2] = {0, 0}, behind[2] = {0, 0};  // [0] left neighbours, [1] right ones
       for (const int i : surface_) {
         const int y = i / width_, x = i % width_;
-        const float r = frame.range_m(y, x);
+        const float across = col_angle(y);
         for (const int side : {0, 1}) {
-          const int xx = side == 0 ? x - 1 : x + 1;
-          if (xx < 0 || xx >= width_) continue;
-          const auto j = static_cast<std::size_t>(y) * width_ + xx;
-          if (surface_id_[j] == id) continue;
-          if (has_missing && frame.missing(y, xx) != 0) continue;
-          const float rq = frame.range_m(y, xx);
-          const bool returned = frame.valid(y, xx) != 0 && rq > 0.0f && rq <= kMaxRange;
+          const int dx = side == 0 ? -1 : 1;
+          if (x + dx < 0 || x + dx >= width_) continue;
+          const std::size_t o = static_cast<std::size_t>(y) * width_;
+          if (surface_id_[o + static_cast<std::size_t>(x + dx)] == id) continue;
+          // Past the neighbour, while it continues the surface with the object's own
+          // deviating pixels (rejected candidates, uncovered or relearnt ones), to where the
+          // surface ends: at most kSideWalkCols pixels more.
+          float r = frame.range_m(y, x);
+          int xx = x + dx, walked = 0;
+          bool ends = false, returned = true;
+          float rq = 0.0f;
+          for (; xx >= 0 && xx < width_; xx += dx, ++walked) {
+            if (has_missing && frame.missing(y, xx) != 0) break;
+            rq = frame.range_m(y, xx);
+            returned = frame.valid(y, xx) != 0 && rq > 0.0f && rq <= kMaxRange;
+            if (!returned || std::fabs(rq - r) > step(std::min(r, rq), across)) {
+              ends = true;
+              break;
+            }
+            // A match is the scene the model already holds there, not the object.
+            if (walked == kSideWalkCols || matched(label_[o + static_cast<std::size_t>(xx)])) {
+              break;
+            }
+            r = rq;
+          }
+          if (has_missing && xx >= 0 && xx < width_ && frame.missing(y, xx) != 0) continue;
+          if (!ends) {
+            if (xx >= 0 && xx < width_) ++sides[side];  // the surface goes on: not in front
+            continue;
+          }
+          // A moving object in front on this side (accepted, or farther itself) hides what
+          // the surface stands before there: the side says nothing.
+          const Label lq = label_[o + static_cast<std::size_t>(xx)];
+          if (returned && rq < r && (lq == kAccepted || lq == kFarther || lq == kReceding)) {
+            continue;
+          }
           ++sides[side];
-          behind[side] += !returned || rq - r > step(r, col_angle(y));
+          // Past the object's own pixels, a surface only a little farther is the relief of one
+          // structure (a post's edge against its wall), not the scene behind an object.
+          const float margin = walked > 0 ? static_cast<float>(kSideBehindShare) * r : 0.0f;
+          behind[side] += !returned || rq - r > margin;
         }
       }
       // In front of the scene on both sides: the edge of a static surface (misregistered by a
