@@ -1445,9 +1445,7 @@ int BackgroundAttentionImpl::attach_slivers(const Frame& frame, const cv::Range&
 // object's own pixels with another label) is looked past, across at most kSideWalkCols more
 // such pixels, to where the surface ends; a match stops the walk (the model holds that surface:
 // it is the scene, as along a shelf's edge). A surface that ends, past such pixels, less than
-// kSideBehindShare of the range behind is one structure's relief, not the scene behind. A side
-// where the surface ends at a nearer moving object (accepted, farther or receding: a car in front
-// of the cyclist it overtakes) is not counted.
+// kSideBehindShare of the range behind is one structure's relief, not the scene behind.
 void BackgroundAttentionImpl::accept_receding(const Frame& frame, BackgroundFrameCounts& counts) {
   const float row_angle = rows_per_rad_ != 0.0f ? 1.0f / std::fabs(rows_per_rad_) : 0.0f;
   const auto col_angle = [&](int y) {
@@ -1539,12 +1537,6 @@ void BackgroundAttentionImpl::accept_receding(const Frame& frame, BackgroundFram
           if (has_missing && xx >= 0 && xx < width_ && frame.missing(y, xx) != 0) continue;
           if (!ends) {
             if (xx >= 0 && xx < width_) ++sides[side];  // the surface goes on: not in front
-            continue;
-          }
-          // A moving object in front on this side (accepted, or farther itself) hides what
-          // the surface stands before there: the side says nothing.
-          const Label lq = label_[o + static_cast<std::size_t>(xx)];
-          if (returned && rq < r && (lq == kAccepted || lq == kFarther || lq == kReceding)) {
             continue;
           }
           ++sides[side];
