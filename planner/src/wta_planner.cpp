@@ -68,6 +68,19 @@ std::optional<std::string> map_problem(const SaliencyMap& map) {
   return std::nullopt;
 }
 
+// The optical resolution as the least spacing of neighbouring lines, capped at the uniform
+// spacing V / N (the most N lines can get).
+double min_line_spacing(const ScanGeometry& geometry) {
+  return std::min(deg_to_rad(geometry.config().optical_resolution_deg),
+                  geometry.fov_v_rad() / geometry.lines_per_frame());
+}
+
+// The fewest lines over `length` that keep consecutive lines at most `step` (> 0) apart; the
+// slack keeps a length of exactly k steps at k lines.
+int lines_within_step(double length, double step) {
+  return static_cast<int>(std::ceil(length / step * (1.0 - 1e-12)));
+}
+
 void use_uniform_plan(const ScanGeometry& geometry, PlanResult& result) {
   result.plan.kind = FrameKind::uniform;
   const int n = geometry.lines_per_frame();
@@ -251,28 +264,19 @@ void WtaPlanner::plan_into(const SaliencyMap& map, const ScanGeometry& geometry,
       }
       lay_out_multi(bands_, band_reach_, weights_, geometry, result);
     }
-  } else if (std::optional<Run> run = winning_run()) {
+  } else if (const std::optional<std::size_t> winner = winning_run()) {
     // Steps 3-5: the winning run (or the span over it and its neighbours), its band, the lines.
-    trim_to_raw(*run);
+    Run run = runs_[*winner];
+    trim_to_raw(run);
     const ElevationInterval field = geometry.field_band();
     const double margin = deg_to_rad(config_.margin_deg);
     if (config_.merge_runs && runs_.size() > 1) {
-      const int n_lines = geometry.lines_per_frame();
-      const int inside = std::clamp(
-          static_cast<int>(std::lround((1.0 - config_.outside_share) * n_lines)), 1, n_lines);
-      const double min_spacing = std::min(deg_to_rad(geometry.config().optical_resolution_deg),
-                                          geometry.fov_v_rad() / n_lines);
-      const double needed = std::min(inside * min_spacing, geometry.fov_v_rad());
-      const auto winner = static_cast<std::size_t>(
-          std::find_if(runs_.begin(), runs_.end(),
-                       [&](const Run& r) { return r.last >= run->first; }) -
-          runs_.begin());
-      *run = merged_run(winner, field, margin, needed);
+      run = merged_run(*winner, field, margin, band_need(geometry).extent_rad);
     }
     HintedEnds hinted;
-    const ElevationInterval band = band_of(*run, el, margin, field, context.edge_hints,
+    const ElevationInterval band = band_of(run, el, margin, field, context.edge_hints,
                                            context.target_time_s, result.refined_ends, hinted);
-    lay_out_lines(band, reach_of(*run, el, band, context.reach_hints), hinted, geometry, result);
+    lay_out_lines(band, reach_of(run, el, band, context.reach_hints), hinted, geometry, result);
   } else {
     use_uniform_plan(geometry, result);
   }
@@ -345,17 +349,23 @@ void WtaPlanner::smooth_rows(double sigma_rows) {
   }
 }
 
-// The salient run with the largest total (step 3): every run, then the strongest.
-std::optional<WtaPlanner::Run> WtaPlanner::winning_run() {
+std::optional<std::size_t> WtaPlanner::winning_run() {
   all_runs(runs_);
-  std::optional<Run> best;
-  for (const Run& run : runs_) {
-    // Ties: the earlier (upper) run.
-    if (!best || run.total > best->total) {
-      best = run;
-    }
+  std::optional<std::size_t> best;
+  for (std::size_t i = 0; i < runs_.size(); ++i) {
+    if (!best || runs_[i].total > runs_[*best].total) best = i;  // ties: the upper run
   }
   return best;
+}
+
+WtaPlanner::BandNeed WtaPlanner::band_need(const ScanGeometry& geometry) const {
+  const int n_lines = geometry.lines_per_frame();
+  BandNeed need;
+  need.lines = std::clamp(static_cast<int>(std::lround((1.0 - config_.outside_share) * n_lines)), 1,
+                          n_lines);
+  need.min_spacing_rad = min_line_spacing(geometry);
+  need.extent_rad = std::min(need.lines * need.min_spacing_rad, geometry.fov_v_rad());
+  return need;
 }
 
 // Step 3's merge: every span runs_[i..j] with i <= winner <= j, its band as steps 4-5 lay it
@@ -370,13 +380,8 @@ WtaPlanner::Run WtaPlanner::merged_run(std::size_t winner, const ElevationInterv
                             field.bottom_rad, field.top_rad);
     double bottom = std::clamp(bound_rad_[static_cast<std::size_t>(span.last) + 1] - margin,
                                field.bottom_rad, field.top_rad);
-    const double needed = std::min(needed_rad, field.extent_rad());
-    if (top - bottom < needed) {
-      const double centre = 0.5 * (top + bottom);
-      top = std::min(centre + 0.5 * needed, field.top_rad);
-      bottom = std::max(top - needed, field.bottom_rad);
-      top = bottom + needed;
-    }
+    grow_towards(top, bottom, std::min(needed_rad, field.extent_rad()) - (top - bottom),
+                 field.top_rad, field.bottom_rad);
     return std::pair{span, top > bottom ? salient_mass(top, bottom) / (top - bottom) : 0.0};
   };
   auto [best, best_density] = density(runs_[winner]);
@@ -387,7 +392,8 @@ WtaPlanner::Run WtaPlanner::merged_run(std::size_t winner, const ElevationInterv
       total += runs_[j].total;
       if (i == winner && j == winner) continue;
       const auto [trimmed, d] = density(Run{runs_[i].first, runs_[j].last, total});
-      if (d > best_density) {
+      // Slack: spans widened to the same band (as at the field's edge) tie but for rounding.
+      if (d > best_density * (1.0 + 1e-12)) {
         best = trimmed;
         best_density = d;
       }
@@ -437,8 +443,7 @@ void WtaPlanner::lay_out_multi(const std::vector<ElevationInterval>& bands_in,
   const double fov = geometry.fov_v_rad();
   const ElevationInterval field = geometry.field_band();
   const double top_limit = field.top_rad, bottom_limit = field.bottom_rad;
-  const double min_spacing =
-      std::min(deg_to_rad(geometry.config().optical_resolution_deg), fov / n_lines);
+  const double min_spacing = min_line_spacing(geometry);
   const double step = deg_to_rad(geometry.config().max_line_step_deg);
 
   // Merge overlapping bands (top first on input), pooling their weights.
@@ -482,12 +487,10 @@ void WtaPlanner::lay_out_multi(const std::vector<ElevationInterval>& bands_in,
   gap_lines.clear();
   split_by_weight(gap_length, outside, gap_lines);
   if (step > 0.0) {
-    const auto needed = [&](double length) {
-      return static_cast<int>(std::ceil(length / step * (1.0 - 1e-12)));
-    };
     for (std::size_t g = 0; g < gap_lines.size(); ++g) {
       const bool inner = g > 0 && g + 1 < gap_lines.size();
-      if (inner || gap_lines[g] > 0) gap_lines[g] = std::max(gap_lines[g], needed(gap_length[g]));
+      if (inner || gap_lines[g] > 0)
+        gap_lines[g] = std::max(gap_lines[g], lines_within_step(gap_length[g], step));
     }
   }
   int used_outside = 0;
@@ -591,8 +594,7 @@ void WtaPlanner::lay_out_lines(ElevationInterval band, const ElevationInterval& 
   const double fov = geometry.fov_v_rad();
   const ElevationInterval field = geometry.field_band();
   const double top_limit = field.top_rad, bottom_limit = field.bottom_rad;
-  const double min_spacing =
-      std::min(deg_to_rad(geometry.config().optical_resolution_deg), fov / n_lines);
+  const BandNeed need = band_need(geometry);
   const double step = deg_to_rad(geometry.config().max_line_step_deg);
 
   // A step limit below V / N cannot stretch N lines over more than N s: shrink the band about
@@ -603,24 +605,22 @@ void WtaPlanner::lay_out_lines(ElevationInterval band, const ElevationInterval& 
     band.bottom_rad = centre - 0.5 * n_lines * step;
   }
 
-  int inside = std::clamp(static_cast<int>(std::lround((1.0 - config_.outside_share) * n_lines)), 1,
-                          n_lines);
+  int inside = need.lines;
   // Widening along the object (PlanContext::reach_hints): a band too short for its lines at
   // the optical resolution grows first where the object goes on, at most as far as it reaches
   // (half the shortfall at each end, what one end cannot take going to the other);
   // fit_segments widens what is still missing about the centre.
-  const double needed = std::min(inside * min_spacing, fov);
-  grow_towards(band.top_rad, band.bottom_rad, needed - band.extent_rad(),
+  grow_towards(band.top_rad, band.bottom_rad, need.extent_rad - band.extent_rad(),
                std::min(reach.top_rad, top_limit), std::max(reach.bottom_rad, bottom_limit));
   // An end an edge hint placed is where the object ends: what is still missing goes to the
   // other end, up to the field's edge (both ends or neither placed: about the centre, below).
   if (hinted.top != hinted.bottom) {
-    grow_towards(band.top_rad, band.bottom_rad, needed - band.extent_rad(),
+    grow_towards(band.top_rad, band.bottom_rad, need.extent_rad - band.extent_rad(),
                  hinted.top ? band.top_rad : top_limit,
                  hinted.bottom ? band.bottom_rad : bottom_limit);
   }
   segments_.assign(1, Segment{band.top_rad, band.bottom_rad, inside, true});
-  fit_segments(segments_, min_spacing, field);
+  fit_segments(segments_, need.min_spacing_rad, field);
   const double top = segments_.front().top_rad;
   const double bottom = segments_.front().bottom_rad;
 
@@ -631,11 +631,8 @@ void WtaPlanner::lay_out_lines(ElevationInterval band, const ElevationInterval& 
   int n_above = outside > 0 ? static_cast<int>(std::lround(outside * above / (above + below))) : 0;
   int n_below = outside - n_above;
   if (step > 0.0 && outside > 0) {
-    const auto needed = [&](double length) {
-      return static_cast<int>(std::ceil(length / step * (1.0 - 1e-12)));
-    };
-    if (n_above > 0) n_above = std::max(n_above, needed(above));
-    if (n_below > 0) n_below = std::max(n_below, needed(below));
+    if (n_above > 0) n_above = std::max(n_above, lines_within_step(above, step));
+    if (n_below > 0) n_below = std::max(n_below, lines_within_step(below, step));
     if (n_lines - n_above - n_below < 1 || (top - bottom) / (n_lines - n_above - n_below) > step) {
       n_above = n_below = 0;
     }
@@ -646,7 +643,7 @@ void WtaPlanner::lay_out_lines(ElevationInterval band, const ElevationInterval& 
   if (n_above > 0) segments_.push_back(Segment{top_limit, top, n_above, false});
   segments_.push_back(Segment{top, bottom, inside, true});
   if (n_below > 0) segments_.push_back(Segment{bottom, bottom_limit, n_below, false});
-  fit_segments(segments_, min_spacing, field);  // the band again if it gained lines
+  fit_segments(segments_, need.min_spacing_rad, field);  // the band again if it gained lines
 
   result.plan.kind = FrameKind::zoomed;
   result.plan.elevation_rad.clear();

@@ -1,6 +1,7 @@
 #pragma once
 // Winner-takes-all planner (paper Section 4.1). Private: created by make_planner("wta").
 
+#include <cstddef>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -36,7 +37,17 @@ class WtaPlanner final : public Planner {
   void row_bounds(const std::vector<double>& elevation_rad, double fov_v_rad);
   void row_maxima(const cv::Mat1f& saliency);
   void smooth_rows(double sigma_rows);
-  std::optional<Run> winning_run();  ///< fills runs_ (scratch)
+  /// Step 3: the index in runs_ (scratch, filled here: every run, top first) of the run with
+  /// the largest total, the upper one on ties; nullopt without a run.
+  std::optional<std::size_t> winning_run();
+  /// Step 5's lines in one band: (1 - outside_share) N, at least one, and the extent they need
+  /// at the optical resolution (the lines' spacing, at most the uniform V / N), at most V.
+  struct BandNeed {
+    int lines = 0;
+    double min_spacing_rad = 0.0;
+    double extent_rad = 0.0;
+  };
+  BandNeed band_need(const ScanGeometry& geometry) const;
   /// Step 3's merge (WtaConfig::merge_runs): the span over consecutive runs of runs_ that
   /// includes runs_[winner] with the most salient mass per degree of its band, trimmed.
   Run merged_run(std::size_t winner, const ElevationInterval& field, double margin,
@@ -73,9 +84,9 @@ class WtaPlanner final : public Planner {
   WtaConfig config_;
   std::optional<MultiConfig> multi_;
   std::vector<Run> runs_;
-  std::vector<ElevationInterval> bands_;  ///< multi: the kept runs' bands (scratch)
+  std::vector<ElevationInterval> bands_;       ///< multi: the kept runs' bands (scratch)
   std::vector<ElevationInterval> band_reach_;  ///< multi: their reaches (scratch)
-  std::vector<double> weights_;           ///< multi: their totals (scratch)
+  std::vector<double> weights_;                ///< multi: their totals (scratch)
   // lay_out_multi's scratch: merged bands and weights, gap lengths, lines per gap and band.
   std::vector<ElevationInterval> merged_bands_, merged_reaches_;
   std::vector<double> merged_weights_, gap_length_;
