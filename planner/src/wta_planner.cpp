@@ -253,6 +253,7 @@ void WtaPlanner::plan_into(const SaliencyMap& map, const ScanGeometry& geometry,
       const double margin = deg_to_rad(config_.margin_deg);
       bands_.clear();
       band_reach_.clear();
+      band_hinted_.clear();
       weights_.clear();
       for (Run& run : runs_) {
         trim_to_raw(run);
@@ -260,9 +261,10 @@ void WtaPlanner::plan_into(const SaliencyMap& map, const ScanGeometry& geometry,
         bands_.push_back(band_of(run, el, margin, field, context.edge_hints, context.target_time_s,
                                  result.refined_ends, hinted));
         band_reach_.push_back(reach_of(run, el, bands_.back(), context.reach_hints));
+        band_hinted_.push_back(hinted);
         weights_.push_back(run.total);
       }
-      lay_out_multi(bands_, band_reach_, weights_, geometry, result);
+      lay_out_multi(bands_, band_reach_, band_hinted_, weights_, geometry, result);
     }
   } else if (const std::optional<std::size_t> winner = winning_run()) {
     // Steps 3-5: the winning run (or the span over it and its neighbours), its band, the lines.
@@ -437,6 +439,7 @@ void WtaPlanner::all_runs(std::vector<Run>& runs) const {
 // non-salient row overlap once grown by the margin; they are merged first.
 void WtaPlanner::lay_out_multi(const std::vector<ElevationInterval>& bands_in,
                                const std::vector<ElevationInterval>& reaches_in,
+                               const std::vector<HintedEnds>& hinted_in,
                                const std::vector<double>& weights_in, const ScanGeometry& geometry,
                                PlanResult& result) {
   const int n_lines = geometry.lines_per_frame();
@@ -452,16 +455,22 @@ void WtaPlanner::lay_out_multi(const std::vector<ElevationInterval>& bands_in,
   bands.clear();
   std::vector<ElevationInterval>& reaches = merged_reaches_;
   reaches.clear();
+  std::vector<HintedEnds>& hinted = merged_hinted_;
+  hinted.clear();
   std::vector<double>& weights = merged_weights_;
   weights.clear();
   for (std::size_t i = 0; i < bands_in.size(); ++i) {
     if (!bands.empty() && bands_in[i].top_rad >= bands.back().bottom_rad) {
-      bands.back().bottom_rad = std::min(bands.back().bottom_rad, bands_in[i].bottom_rad);
+      if (bands_in[i].bottom_rad < bands.back().bottom_rad) {  // the merged band ends with it
+        bands.back().bottom_rad = bands_in[i].bottom_rad;
+        hinted.back().bottom = hinted_in[i].bottom;
+      }
       reaches.back().bottom_rad = std::min(reaches.back().bottom_rad, reaches_in[i].bottom_rad);
       weights.back() += weights_in[i];
     } else {
       bands.push_back(bands_in[i]);
       reaches.push_back(reaches_in[i]);
+      hinted.push_back(hinted_in[i]);
       weights.push_back(weights_in[i]);
     }
   }
@@ -509,19 +518,16 @@ void WtaPlanner::lay_out_multi(const std::vector<ElevationInterval>& bands_in,
     }
   }
 
-  // Widening along the object (PlanContext::reach_hints), as for one band: a band too short
-  // for its lines grows first where its object goes on, but not into its neighbours nor into
-  // the room the gaps beside it need for their own lines.
+  // Widening as for one band (along the object, then from the end no edge hint placed): a
+  // band too short for its lines grows, but not into its neighbours nor into the room the gaps
+  // beside it need for their own lines.
   if (!fallback) {
     for (std::size_t i = 0; i < bands.size(); ++i) {
-      const double grow_top =
-          (i == 0 ? top_limit : bands[i - 1].bottom_rad) - gap_lines[i] * min_spacing;
-      const double grow_bottom = (i + 1 == bands.size() ? bottom_limit : bands[i + 1].top_rad) +
-                                 gap_lines[i + 1] * min_spacing;
-      grow_towards(bands[i].top_rad, bands[i].bottom_rad,
-                   std::min(band_lines[i] * min_spacing, fov) - bands[i].extent_rad(),
-                   std::min(reaches[i].top_rad, grow_top),
-                   std::max(reaches[i].bottom_rad, grow_bottom));
+      const ElevationInterval limit{
+          (i == 0 ? top_limit : bands[i - 1].bottom_rad) - gap_lines[i] * min_spacing,
+          (i + 1 == bands.size() ? bottom_limit : bands[i + 1].top_rad) +
+              gap_lines[i + 1] * min_spacing};
+      grow_band(bands[i], std::min(band_lines[i] * min_spacing, fov), reaches[i], hinted[i], limit);
     }
   }
 
@@ -606,19 +612,7 @@ void WtaPlanner::lay_out_lines(ElevationInterval band, const ElevationInterval& 
   }
 
   int inside = need.lines;
-  // Widening along the object (PlanContext::reach_hints): a band too short for its lines at
-  // the optical resolution grows first where the object goes on, at most as far as it reaches
-  // (half the shortfall at each end, what one end cannot take going to the other);
-  // fit_segments widens what is still missing about the centre.
-  grow_towards(band.top_rad, band.bottom_rad, need.extent_rad - band.extent_rad(),
-               std::min(reach.top_rad, top_limit), std::max(reach.bottom_rad, bottom_limit));
-  // An end an edge hint placed is where the object ends: what is still missing goes to the
-  // other end, up to the field's edge (both ends or neither placed: about the centre, below).
-  if (hinted.top != hinted.bottom) {
-    grow_towards(band.top_rad, band.bottom_rad, need.extent_rad - band.extent_rad(),
-                 hinted.top ? band.top_rad : top_limit,
-                 hinted.bottom ? band.bottom_rad : bottom_limit);
-  }
+  grow_band(band, need.extent_rad, reach, hinted, field);
   segments_.assign(1, Segment{band.top_rad, band.bottom_rad, inside, true});
   fit_segments(segments_, need.min_spacing_rad, field);
   const double top = segments_.front().top_rad;
@@ -653,6 +647,24 @@ void WtaPlanner::lay_out_lines(ElevationInterval band, const ElevationInterval& 
   result.regions.clear();
   for (const Segment& s : segments_) {
     if (s.marked) result.regions.push_back(ElevationInterval{s.top_rad, s.bottom_rad});
+  }
+}
+
+// Along the object (PlanContext::reach_hints): a band too short for its lines at the optical
+// resolution grows first where the object goes on, at most as far as it reaches (half the
+// shortfall at each end, what one end cannot take going to the other). An end an edge hint
+// placed is where the object ends: what is still missing goes to the other end (both ends or
+// neither placed: fit_segments widens about the centre).
+void WtaPlanner::grow_band(ElevationInterval& band, double needed_rad,
+                           const ElevationInterval& reach, HintedEnds hinted,
+                           const ElevationInterval& limit) {
+  grow_towards(band.top_rad, band.bottom_rad, needed_rad - band.extent_rad(),
+               std::min(reach.top_rad, limit.top_rad),
+               std::max(reach.bottom_rad, limit.bottom_rad));
+  if (hinted.top != hinted.bottom) {
+    grow_towards(band.top_rad, band.bottom_rad, needed_rad - band.extent_rad(),
+                 hinted.top ? band.top_rad : limit.top_rad,
+                 hinted.bottom ? band.bottom_rad : limit.bottom_rad);
   }
 }
 

@@ -56,15 +56,20 @@ class WtaPlanner final : public Planner {
   /// maximum (0 below the threshold), radians.
   double salient_mass(double top_rad, double bottom_rad) const;
   void all_runs(std::vector<Run>& runs) const;
-  void lay_out_multi(const std::vector<ElevationInterval>& bands,
-                     const std::vector<ElevationInterval>& reaches,
-                     const std::vector<double>& weights, const ScanGeometry& geometry,
-                     PlanResult& result);
   void trim_to_raw(Run& run) const;
   /// Which ends of a band an edge hint placed.
   struct HintedEnds {
     bool top = false, bottom = false;
   };
+  void lay_out_multi(const std::vector<ElevationInterval>& bands,
+                     const std::vector<ElevationInterval>& reaches,
+                     const std::vector<HintedEnds>& hinted, const std::vector<double>& weights,
+                     const ScanGeometry& geometry, PlanResult& result);
+  /// Grows `band` towards `needed_rad`: along the object first (up to `reach`), then, when an
+  /// edge hint placed one end only, from the other end; never beyond `limit`. What is still
+  /// missing is left to fit_segments (about the centre).
+  static void grow_band(ElevationInterval& band, double needed_rad, const ElevationInterval& reach,
+                        HintedEnds hinted, const ElevationInterval& limit);
   /// Step 4's band of a run, its ends placed by the edge hints (PlanContext::edge_hints, moved
   /// on to target_time_s) where they match; `refined` counts the ends a hint placed, `hinted`
   /// says which.
@@ -86,9 +91,12 @@ class WtaPlanner final : public Planner {
   std::vector<Run> runs_;
   std::vector<ElevationInterval> bands_;       ///< multi: the kept runs' bands (scratch)
   std::vector<ElevationInterval> band_reach_;  ///< multi: their reaches (scratch)
+  std::vector<HintedEnds> band_hinted_;        ///< multi: their hinted ends (scratch)
   std::vector<double> weights_;                ///< multi: their totals (scratch)
-  // lay_out_multi's scratch: merged bands and weights, gap lengths, lines per gap and band.
+  // lay_out_multi's scratch: merged bands, reaches, hinted ends and weights, gap lengths, lines
+  // per gap and band.
   std::vector<ElevationInterval> merged_bands_, merged_reaches_;
+  std::vector<HintedEnds> merged_hinted_;
   std::vector<double> merged_weights_, gap_length_;
   std::vector<int> gap_lines_, band_lines_;
   // Scratch, one entry per map row unless noted.

@@ -624,8 +624,8 @@ TEST(EdgeHints, AHintFromOtherRowsIsTakenWhereTheMapAgreesAndMovedOnByItsRate) {
   }
 }
 
-// "wta": a band too short for its lines whose top an edge hint placed keeps that top and grows
-// down; "multi" widens about the centre as without hints.
+// A band too short for its lines whose top an edge hint placed keeps that top and grows down,
+// in both planners.
 TEST(EdgeHints, AHintedEndStaysWhenTheBandIsWidenedForTheOpticalResolution) {
   const ScanGeometry g;
   const std::vector<double> el = uniform_rows(g);
@@ -636,19 +636,57 @@ TEST(EdgeHints, AHintedEndStaysWhenTheBandIsWidenedForTheOpticalResolution) {
   ASSERT_LT(top - bottom, needed);
   PlanContext context;
   context.edge_hints = {EdgeHint{el[30], el[29], top}};
+  for (const char* algorithm : {"wta", "multi"}) {
+    SCOPED_TRACE(algorithm);
+    const auto planner = make_planner(config_for(algorithm));
+    const PlanResult kept = planner->plan(arm_map(g), g, 1, context);
+    ASSERT_EQ(kept.regions.size(), 1u);
+    EXPECT_EQ(kept.refined_ends, 1);
+    EXPECT_NEAR(kept.regions[0].top_rad, top, 1e-9);
+    EXPECT_NEAR(kept.regions[0].bottom_rad, top - needed, 1e-9);
+    EXPECT_FALSE(check_plan(kept.plan, g).has_value());
+    for (double line : kept.plan.elevation_rad) EXPECT_LE(line, top + 1e-9);
+  }
+}
 
-  const auto wta = make_planner(config_for("wta"));
-  const PlanResult kept = wta->plan(arm_map(g), g, 1, context);
-  ASSERT_EQ(kept.regions.size(), 1u);
-  EXPECT_NEAR(kept.regions[0].top_rad, top, 1e-9);
-  EXPECT_NEAR(kept.regions[0].bottom_rad, top - needed, 1e-9);
-  EXPECT_FALSE(check_plan(kept.plan, g).has_value());
-  for (double line : kept.plan.elevation_rad) EXPECT_LE(line, top + 1e-9);
+// "multi" with two regions: the lower one's bottom placed by a hint stays, and the band grows
+// up from its top, keeping clear of the region above and the lines of the gap between.
+TEST(EdgeHints, AMultiRegionWithAHintedBottomGrowsUpwards) {
+  const ScanGeometry g;
+  const std::vector<double> el = uniform_rows(g);
+  const double resolution = deg_to_rad(g.config().optical_resolution_deg);
+  SaliencyMap map = arm_map(g);                                   // rows 30..33
+  map.saliency(cv::Range(8, 10), cv::Range(20, 51)).setTo(0.6f);  // a weaker region above
+  PlannerConfig config = config_for("multi");
+  config.multi.min_outside_share = 0.1;  // 8 lines in the gaps
+  const auto planner = make_planner(config);
+  const double margin = deg_to_rad(config.wta.margin_deg);
+  const double default_top = 0.5 * (el[29] + el[30]) + margin;
+  const double bottom = el[33] - deg_to_rad(0.1);
 
-  const auto multi = make_planner(config_for("multi"));
-  const PlanResult centred = multi->plan(arm_map(g), g, 2, context);
-  ASSERT_EQ(centred.regions.size(), 1u);
-  EXPECT_NEAR(centred.regions[0].top_rad, 0.5 * (top + bottom) + 0.5 * needed, 1e-9);
+  const PlanResult plain = planner->plan(map, g, 1, PlanContext{});
+  ASSERT_EQ(plain.regions.size(), 2u);
+  const ElevationInterval& centred = plain.regions[1];
+  ASSERT_GT(centred.top_rad, default_top) << "the test needs a region the resolution widens";
+
+  PlanContext context;
+  context.edge_hints = {EdgeHint{el[33], el[34], bottom}};
+  const PlanResult r = planner->plan(map, g, 2, context);
+  EXPECT_FALSE(check_plan(r.plan, g).has_value());
+  EXPECT_TRUE(r.error.empty()) << r.error;
+  ASSERT_EQ(r.regions.size(), 2u);
+  EXPECT_EQ(r.refined_ends, 1);
+  const ElevationInterval& grown = r.regions[1];
+  const auto lines_in = [&](const ElevationInterval& iv) {
+    return std::count_if(r.plan.elevation_rad.begin(), r.plan.elevation_rad.end(), [&](double e) {
+      return e <= iv.top_rad + 1e-9 && e >= iv.bottom_rad - 1e-9;
+    });
+  };
+  EXPECT_NEAR(grown.bottom_rad, bottom, 1e-9);
+  EXPECT_NEAR(grown.extent_rad(), static_cast<double>(lines_in(grown)) * resolution, 1e-9);
+  EXPECT_GT(grown.top_rad, centred.top_rad);
+  // The gap between the regions keeps lines.
+  EXPECT_GT(lines_in(ElevationInterval{r.regions[0].bottom_rad - 1e-6, grown.top_rad + 1e-6}), 0);
 }
 
 }  // namespace

@@ -87,12 +87,14 @@ struct WtaConfig {
 ///     object anywhere is still seen by the zoomed frame; the other lines go to the regions in
 ///     proportion to each region's total score, so regions of equal saliency get equal line
 ///     density;
-///  7. optical resolution: each group is widened about its centre (overlapping groups merged)
-///     until its lines are that far apart (as spread_lines). Step limit max_line_step_deg = s
-///     > 0: a gap of length L between two regions, or a gap at the field's end that has lines,
-///     gets at least ceil(L / s) lines, taken from the regions; if that is impossible or the
-///     plan still breaks a mirror check, all N lines are spread evenly over the span from the
-///     top region's top to the bottom region's bottom (valid whenever the uniform plan is).
+///  7. optical resolution: each group is widened until its lines are that far apart, a region
+///     first along its reach and from an end no edge hint placed (PlanContext), as the
+///     winner-takes-all band, then about its centre (overlapping groups merged; as
+///     spread_lines). Step limit max_line_step_deg = s > 0: a gap of length L between two
+///     regions, or a gap at the field's end that has lines, gets at least ceil(L / s) lines,
+///     taken from the regions; if that is impossible or the plan still breaks a mirror check,
+///     all N lines are spread evenly over the span from the top region's top to the bottom
+///     region's bottom (valid whenever the uniform plan is).
 /// PlanResult::regions lists every region as its lines were finally spread (top first).
 struct MultiConfig {
   int max_regions = 4;             ///< regions served at most, [1, 16]
@@ -185,9 +187,9 @@ struct PlanContext {
   ///  - otherwise, a hint for the same side (top or bottom) measured on other rows, as when the
   ///    edge has since crossed a row, whose bound lies between the end row and the default end
   ///    (the map agrees: the edge is beyond the end row); the outermost such bound.
-  /// Other hints are ignored. "wta": when the band is too short for its lines at the optical
-  /// resolution and one end was placed by a hint, that end stays and the other end takes the
-  /// widening (after any reach); "multi" widens as without hints.
+  /// Other hints are ignored. When a band is too short for its lines at the optical resolution
+  /// and one end was placed by a hint, that end stays and the other end takes the widening
+  /// (after any reach; "multi": up to the room its neighbours and the gaps' lines leave).
   std::vector<EdgeHint> edge_hints;
   /// "wta" and "multi" (also behind the predictor): where the object goes on beyond a band end
   /// without being salient (EdgeRefiner::reaches(): the map rows beyond the end row that still
