@@ -1,6 +1,7 @@
 #pragma once
 // Winner-takes-all planner (paper Section 4.1). Private: created by make_planner("wta").
 
+#include <cstddef>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -36,7 +37,17 @@ class WtaPlanner final : public Planner {
   void row_bounds(const std::vector<double>& elevation_rad, double fov_v_rad);
   void row_maxima(const cv::Mat1f& saliency);
   void smooth_rows(double sigma_rows);
-  std::optional<Run> winning_run();  ///< fills runs_ (scratch)
+  /// Step 3: the index in runs_ (scratch, filled here: every run, top first) of the run with
+  /// the largest total, the upper one on ties; nullopt without a run.
+  std::optional<std::size_t> winning_run();
+  /// Step 5's lines in one band: (1 - outside_share) N, at least one, and the extent they need
+  /// at the optical resolution (the lines' spacing, at most the uniform V / N), at most V.
+  struct BandNeed {
+    int lines = 0;
+    double min_spacing_rad = 0.0;
+    double extent_rad = 0.0;
+  };
+  BandNeed band_need(const ScanGeometry& geometry) const;
   /// Step 3's merge (WtaConfig::merge_runs): the span over consecutive runs of runs_ that
   /// includes runs_[winner] with the most salient mass per degree of its band, trimmed.
   Run merged_run(std::size_t winner, const ElevationInterval& field, double margin,
@@ -45,15 +56,20 @@ class WtaPlanner final : public Planner {
   /// maximum (0 below the threshold), radians.
   double salient_mass(double top_rad, double bottom_rad) const;
   void all_runs(std::vector<Run>& runs) const;
-  void lay_out_multi(const std::vector<ElevationInterval>& bands,
-                     const std::vector<ElevationInterval>& reaches,
-                     const std::vector<double>& weights, const ScanGeometry& geometry,
-                     PlanResult& result);
   void trim_to_raw(Run& run) const;
   /// Which ends of a band an edge hint placed.
   struct HintedEnds {
     bool top = false, bottom = false;
   };
+  void lay_out_multi(const std::vector<ElevationInterval>& bands,
+                     const std::vector<ElevationInterval>& reaches,
+                     const std::vector<HintedEnds>& hinted, const std::vector<double>& weights,
+                     const ScanGeometry& geometry, PlanResult& result);
+  /// Grows `band` towards `needed_rad`: along the object first (up to `reach`), then, when an
+  /// edge hint placed one end only, from the other end; never beyond `limit`. What is still
+  /// missing is left to fit_segments (about the centre).
+  static void grow_band(ElevationInterval& band, double needed_rad, const ElevationInterval& reach,
+                        HintedEnds hinted, const ElevationInterval& limit);
   /// Step 4's band of a run, its ends placed by the edge hints (PlanContext::edge_hints, moved
   /// on to target_time_s) where they match; `refined` counts the ends a hint placed, `hinted`
   /// says which.
@@ -73,11 +89,14 @@ class WtaPlanner final : public Planner {
   WtaConfig config_;
   std::optional<MultiConfig> multi_;
   std::vector<Run> runs_;
-  std::vector<ElevationInterval> bands_;  ///< multi: the kept runs' bands (scratch)
+  std::vector<ElevationInterval> bands_;       ///< multi: the kept runs' bands (scratch)
   std::vector<ElevationInterval> band_reach_;  ///< multi: their reaches (scratch)
-  std::vector<double> weights_;           ///< multi: their totals (scratch)
-  // lay_out_multi's scratch: merged bands and weights, gap lengths, lines per gap and band.
+  std::vector<HintedEnds> band_hinted_;        ///< multi: their hinted ends (scratch)
+  std::vector<double> weights_;                ///< multi: their totals (scratch)
+  // lay_out_multi's scratch: merged bands, reaches, hinted ends and weights, gap lengths, lines
+  // per gap and band.
   std::vector<ElevationInterval> merged_bands_, merged_reaches_;
+  std::vector<HintedEnds> merged_hinted_;
   std::vector<double> merged_weights_, gap_length_;
   std::vector<int> gap_lines_, band_lines_;
   // Scratch, one entry per map row unless noted.
