@@ -23,7 +23,9 @@ TEST(EgoMotionHook, ScanModeReplacesTheOdometryOfUniformFrames) {
     ASSERT_TRUE(r.ego_motion->pose) << odometry::to_string(r.ego_motion->status);
     ASSERT_TRUE(r.frame.odometry);
     // The first uniform frame starts the scan's world: identity, not the scene's odometry.
-    if (i == 0) EXPECT_TRUE(r.frame.odometry->world_from_sensor.isApprox(Pose::Identity()));
+    if (i == 0) {
+      EXPECT_TRUE(r.frame.odometry->world_from_sensor.isApprox(Pose::Identity()));
+    }
     EXPECT_TRUE(
         r.frame.odometry->world_from_sensor.isApprox(r.ego_motion->pose->world_from_sensor));
     EXPECT_GT(r.times.ego_motion_ms, 0.0);
