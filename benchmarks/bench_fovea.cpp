@@ -175,10 +175,11 @@ void BM_AttentionStreet(benchmark::State& state) {
 BENCHMARK(BM_AttentionStreet)->Unit(benchmark::kMicrosecond);
 
 /// Motion compensation's warp alone (background-mc's largest step): a model learnt on one
-/// uniform frame of robot-crossing-moving (mean = its range where valid) carried by the
-/// odometry's motion to the next uniform frame's viewpoint; avx2: 0 the baseline build, 1 AVX2.
+/// uniform frame (mean = its range where valid) carried by the odometry's motion to the next
+/// uniform frame's viewpoint; wide: 0 the baseline build, 1 the widest this CPU runs (the label
+/// names it); street: 0 robot-crossing-moving (450 x 80), 1 street-traffic (450 x 200, 8 m/s).
 void BM_ModelWarp(benchmark::State& state) {
-  const auto& fs = moving_frames();
+  const auto& fs = state.range(1) != 0 ? street_frames() : moving_frames();
   const Frame& previous = fs.at(fs.size() / 2);
   const Frame& current = fs.at(fs.size() / 2 + 1);
   if (!previous.odometry || !current.odometry) {
@@ -204,6 +205,7 @@ void BM_ModelWarp(benchmark::State& state) {
     state.SkipWithError("this CPU has no AVX2");
     return;
   }
+  state.SetLabel(warp.build_name());
   attention::ModelWarpCounts counts;
   for (auto _ : state) {
     counts = warp.warp(motion, mean.data(), variance.data(), samples.data(), label.data());
@@ -215,7 +217,10 @@ void BM_ModelWarp(benchmark::State& state) {
       benchmark::Counter(static_cast<double>(n), benchmark::Counter::kIsIterationInvariantRate |
                                                      benchmark::Counter::kInvert);
 }
-BENCHMARK(BM_ModelWarp)->ArgName("avx2")->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_ModelWarp)
+    ->ArgNames({"wide", "street"})
+    ->ArgsProduct({{0, 1}, {0, 1}})
+    ->Unit(benchmark::kMicrosecond);
 
 void BM_Peer(benchmark::State& state, std::string name) {
   const auto& fs = frames(static_cast<int>(state.range(0)));

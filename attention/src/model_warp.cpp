@@ -11,16 +11,20 @@
 
 #include "lanes.hpp"
 
-// The warp's one body and its helpers, inlined into each build (baseline and AVX2). GCC x86-64
-// only; elsewhere the baseline alone.
+// The warp's one body and its helpers, inlined into each build (baseline, AVX2 and AVX-512).
+// GCC x86-64 only; elsewhere the baseline alone. The module compiles with -ffp-contract=off, so
+// the AVX-512 build (which has FMA) fuses no multiply-add and gives the baseline's bits.
 #if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__)
 #define FOVEA_WARP_AVX2 1
 #define FOVEA_WARP_INLINE inline __attribute__((always_inline))
 #define FOVEA_WARP_AVX2_TARGET __attribute__((target("avx2")))
+#define FOVEA_WARP_AVX512_TARGET \
+  __attribute__((target("avx2,avx512f,avx512vl,avx512bw,avx512dq,prefer-vector-width=512")))
 #else
 #define FOVEA_WARP_AVX2 0
 #define FOVEA_WARP_INLINE inline
 #define FOVEA_WARP_AVX2_TARGET
+#define FOVEA_WARP_AVX512_TARGET
 #endif
 // GCC's (and Clang's) vector extensions for the scatter's four candidates of a point.
 #if defined(__GNUC__)
@@ -247,23 +251,45 @@ void ModelWarp::set_grid(const std::vector<double>& row_elevation_rad,
   ray_z_.assign(w, 0.0f);
 }
 
-bool ModelWarp::avx2_available() noexcept {
+ModelWarp::Build ModelWarp::widest_build() noexcept {
 #if FOVEA_WARP_AVX2
-  return __builtin_cpu_supports("avx2");
-#else
-  return false;
+  if (__builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512vl") &&
+      __builtin_cpu_supports("avx512bw") && __builtin_cpu_supports("avx512dq")) {
+    return Build::avx512;
+  }
+  if (__builtin_cpu_supports("avx2")) return Build::avx2;
 #endif
+  return Build::baseline;
 }
 
 bool ModelWarp::use_wide_build(bool wide) noexcept {
-  wide_ = wide && avx2_available();
-  return wide_;
+  build_ = wide ? widest_build() : Build::baseline;
+  return build_ != Build::baseline;
+}
+
+const char* ModelWarp::build_name() const noexcept {
+  switch (build_) {
+    case Build::avx512:
+      return "avx512";
+    case Build::avx2:
+      return "avx2";
+    case Build::baseline:
+      break;
+  }
+  return "baseline";
 }
 
 ModelWarpCounts ModelWarp::warp(const Pose& current_from_previous, const float* mean,
                                 const float* variance, const float* samples,
                                 const std::uint8_t* label) {
-  if (wide_) return warp_avx2(current_from_previous, mean, variance, samples, label);
+  switch (build_) {
+    case Build::avx512:
+      return warp_avx512(current_from_previous, mean, variance, samples, label);
+    case Build::avx2:
+      return warp_avx2(current_from_previous, mean, variance, samples, label);
+    case Build::baseline:
+      break;
+  }
   return warp_body(current_from_previous, mean, variance, samples, label);
 }
 
@@ -524,13 +550,23 @@ FOVEA_WARP_INLINE ModelWarpCounts ModelWarp::warp_body(const Pose& current_from_
   return counts;
 }
 
-// Without AVX2 (another compiler or CPU family) this is the baseline build again, never called
-// (use_wide_build keeps wide_ false).
+// Without AVX2 (another compiler or CPU family) these are the baseline build again, never
+// called (widest_build gives the baseline).
 FOVEA_WARP_AVX2_TARGET ModelWarpCounts ModelWarp::warp_avx2(const Pose& current_from_previous,
                                                             const float* mean,
                                                             const float* variance,
                                                             const float* samples,
                                                             const std::uint8_t* label) {
+  return warp_body(current_from_previous, mean, variance, samples, label);
+}
+
+// The AVX-512 build: twice the lanes in the row loops, and mask registers for the scatter's
+// selects.
+FOVEA_WARP_AVX512_TARGET ModelWarpCounts ModelWarp::warp_avx512(const Pose& current_from_previous,
+                                                                const float* mean,
+                                                                const float* variance,
+                                                                const float* samples,
+                                                                const std::uint8_t* label) {
   return warp_body(current_from_previous, mean, variance, samples, label);
 }
 

@@ -78,19 +78,25 @@ class ModelWarp {
   std::vector<std::uint8_t>& label() noexcept { return label_; }
 
   /// The build warp() runs: the same code compiled for the baseline ISA or, on x86-64 with
-  /// GCC, for AVX2 (without FMA, so both give the same bits). By default the widest the CPU
-  /// runs; `wide` = false forces the baseline (tests compare the two). Returns whether the
-  /// AVX2 build is now in use.
+  /// GCC, for AVX2 or AVX-512 (without fused multiply-adds, so all give the same bits). By
+  /// default the widest the CPU runs; `wide` = false forces the baseline (tests compare the
+  /// two). Returns whether a wider build than the baseline is now in use.
   bool use_wide_build(bool wide) noexcept;
+  /// The build in use: "baseline", "avx2" or "avx512".
+  const char* build_name() const noexcept;
 
  private:
+  enum class Build { baseline, avx2, avx512 };
+  static Build widest_build() noexcept;
   ModelWarpCounts warp_body(const Pose& current_from_previous, const float* mean,
                             const float* variance, const float* samples, const std::uint8_t* label);
   ModelWarpCounts warp_avx2(const Pose& current_from_previous, const float* mean,
                             const float* variance, const float* samples, const std::uint8_t* label);
+  ModelWarpCounts warp_avx512(const Pose& current_from_previous, const float* mean,
+                              const float* variance, const float* samples,
+                              const std::uint8_t* label);
 
-  static bool avx2_available() noexcept;
-  bool wide_ = avx2_available();
+  Build build_ = widest_build();
   int width_ = 0;
   int height_ = 0;
   std::vector<double> row_elevation_rad_, col_azimuth_rad_;
