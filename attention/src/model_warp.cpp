@@ -244,8 +244,7 @@ void ModelWarp::set_grid(const std::vector<double>& row_elevation_rad,
   u_.assign(w, 0.0f);
   v_.assign(w, 0.0f);
   range_.assign(w, 0.0f);
-  won_.assign(n, 0u);
-  stamp_ = 0;
+  won_.assign((n + 63) / 64, 0u);
   ray_x_.assign(w, 0.0f);
   ray_y_.assign(w, 0.0f);
   ray_z_.assign(w, 0.0f);
@@ -321,9 +320,9 @@ FOVEA_WARP_INLINE ModelWarpCounts ModelWarp::warp_body(const Pose& current_from_
   // fraction of a pixel, and which of two points wins on their ranges, neither predictable; as
   // branches they cost about 60% of the warp. A candidate that is not reached writes its cell
   // back as it was. Only the grid's bounds are a branch (false only along the border).
-  // Only the sources are reset: a cell without one is won by its first reaching point whatever
-  // its depth and offset hold, and no later pass reads those where there is no source.
-  std::fill(source_.begin(), source_.end(), -1);
+  // Only the sources are reset (the last pass leaves every one -1): a cell without one is won by
+  // its first reaching point whatever its depth and offset hold, and no later pass reads those
+  // where there is no source.
   const Eigen::Matrix3f r = current_from_previous.linear().cast<float>();
   const Eigen::Vector3f t = current_from_previous.translation().cast<float>();
   const float tx = t.x(), ty = t.y(), tz = t.z();
@@ -478,13 +477,10 @@ FOVEA_WARP_INLINE ModelWarpCounts ModelWarp::warp_body(const Pose& current_from_
     }
   }
   // Points that won no pixel are hidden behind a nearer surface (or crowded out by their own):
-  // the winners are counted in the pass below, each point once (won_ holds this warp's stamp).
-  if (++stamp_ == 0) {  // wrapped: no cell may hold a stale stamp equal to the new one
-    std::fill(won_.begin(), won_.end(), 0u);
-    stamp_ = 1;
-  }
-  const std::uint32_t stamp = stamp_;
-  std::uint32_t* const won = won_.data();
+  // the winners are counted in the pass below, each point once (its bit in won_, a plane of bits
+  // that stays in the first-level cache).
+  std::fill(won_.begin(), won_.end(), 0u);
+  std::uint64_t* const won = won_.data();
   int winners = 0;
 
   // The warped planes. A crack between two opposite reached neighbours on one surface (ranges
@@ -501,8 +497,9 @@ FOVEA_WARP_INLINE ModelWarpCounts ModelWarp::warp_body(const Pose& current_from_
       if (s >= 0) {
         ++counts.reached;
         const auto k = static_cast<std::size_t>(s);
-        winners += won[k] != stamp;
-        won[k] = stamp;
+        const std::uint64_t bit = std::uint64_t{1} << (k % 64);
+        winners += (won[k / 64] & bit) == 0;
+        won[k / 64] |= bit;
         out_mean[i] = depth_[i];
         out_variance[i] = variance[k];
         out_samples[i] = samples[k];
@@ -545,7 +542,11 @@ FOVEA_WARP_INLINE ModelWarpCounts ModelWarp::warp_body(const Pose& current_from_
         out_samples[i] = samples[ka];
       }
     }
+    // The row above is read no more (cracks look one row up and down): its sources reset for
+    // the next warp while it is in the cache.
+    if (y > 0) std::fill_n(source_.begin() + static_cast<std::ptrdiff_t>(o - w), w, -1);
   }
+  std::fill_n(source_.begin() + static_cast<std::ptrdiff_t>(n - w), w, -1);
   counts.occluded = counts.projected - counts.outside - winners;
   return counts;
 }

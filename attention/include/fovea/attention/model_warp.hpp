@@ -113,8 +113,7 @@ class ModelWarp {
   std::vector<float> depth_, offset_;
   std::vector<int> source_;
   std::vector<float> u_, v_, range_;          // per column of the row: fractional column, row, |p'|
-  std::vector<std::uint32_t> won_;  // per model pixel: the stamp of the last warp it won a pixel in
-  std::uint32_t stamp_ = 0;
+  std::vector<std::uint64_t> won_;  // a bit per model pixel: won a pixel in this warp
   std::vector<float> ray_x_, ray_y_, ray_z_;  // per column: R (cos az, sin az, 0)
 };
 
