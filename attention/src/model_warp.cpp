@@ -11,16 +11,20 @@
 
 #include "lanes.hpp"
 
-// The warp's one body and its helpers, inlined into each build (baseline and AVX2). GCC x86-64
-// only; elsewhere the baseline alone.
+// The warp's one body and its helpers, inlined into each build (baseline, AVX2 and AVX-512).
+// GCC x86-64 only; elsewhere the baseline alone. The module compiles with -ffp-contract=off, so
+// the AVX-512 build (which has FMA) fuses no multiply-add and gives the baseline's bits.
 #if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__)
 #define FOVEA_WARP_AVX2 1
 #define FOVEA_WARP_INLINE inline __attribute__((always_inline))
 #define FOVEA_WARP_AVX2_TARGET __attribute__((target("avx2")))
+#define FOVEA_WARP_AVX512_TARGET \
+  __attribute__((target("avx2,avx512f,avx512vl,avx512bw,avx512dq,prefer-vector-width=512")))
 #else
 #define FOVEA_WARP_AVX2 0
 #define FOVEA_WARP_INLINE inline
 #define FOVEA_WARP_AVX2_TARGET
+#define FOVEA_WARP_AVX512_TARGET
 #endif
 // GCC's (and Clang's) vector extensions for the scatter's four candidates of a point.
 #if defined(__GNUC__)
@@ -240,30 +244,51 @@ void ModelWarp::set_grid(const std::vector<double>& row_elevation_rad,
   u_.assign(w, 0.0f);
   v_.assign(w, 0.0f);
   range_.assign(w, 0.0f);
-  won_.assign(n, 0u);
-  stamp_ = 0;
+  won_.assign((n + 63) / 64, 0u);
   ray_x_.assign(w, 0.0f);
   ray_y_.assign(w, 0.0f);
   ray_z_.assign(w, 0.0f);
 }
 
-bool ModelWarp::avx2_available() noexcept {
+ModelWarp::Build ModelWarp::widest_build() noexcept {
 #if FOVEA_WARP_AVX2
-  return __builtin_cpu_supports("avx2");
-#else
-  return false;
+  if (__builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512vl") &&
+      __builtin_cpu_supports("avx512bw") && __builtin_cpu_supports("avx512dq")) {
+    return Build::avx512;
+  }
+  if (__builtin_cpu_supports("avx2")) return Build::avx2;
 #endif
+  return Build::baseline;
 }
 
 bool ModelWarp::use_wide_build(bool wide) noexcept {
-  wide_ = wide && avx2_available();
-  return wide_;
+  build_ = wide ? widest_build() : Build::baseline;
+  return build_ != Build::baseline;
+}
+
+const char* ModelWarp::build_name() const noexcept {
+  switch (build_) {
+    case Build::avx512:
+      return "avx512";
+    case Build::avx2:
+      return "avx2";
+    case Build::baseline:
+      break;
+  }
+  return "baseline";
 }
 
 ModelWarpCounts ModelWarp::warp(const Pose& current_from_previous, const float* mean,
                                 const float* variance, const float* samples,
                                 const std::uint8_t* label) {
-  if (wide_) return warp_avx2(current_from_previous, mean, variance, samples, label);
+  switch (build_) {
+    case Build::avx512:
+      return warp_avx512(current_from_previous, mean, variance, samples, label);
+    case Build::avx2:
+      return warp_avx2(current_from_previous, mean, variance, samples, label);
+    case Build::baseline:
+      break;
+  }
   return warp_body(current_from_previous, mean, variance, samples, label);
 }
 
@@ -295,9 +320,9 @@ FOVEA_WARP_INLINE ModelWarpCounts ModelWarp::warp_body(const Pose& current_from_
   // fraction of a pixel, and which of two points wins on their ranges, neither predictable; as
   // branches they cost about 60% of the warp. A candidate that is not reached writes its cell
   // back as it was. Only the grid's bounds are a branch (false only along the border).
-  // Only the sources are reset: a cell without one is won by its first reaching point whatever
-  // its depth and offset hold, and no later pass reads those where there is no source.
-  std::fill(source_.begin(), source_.end(), -1);
+  // Only the sources are reset (the last pass leaves every one -1): a cell without one is won by
+  // its first reaching point whatever its depth and offset hold, and no later pass reads those
+  // where there is no source.
   const Eigen::Matrix3f r = current_from_previous.linear().cast<float>();
   const Eigen::Vector3f t = current_from_previous.translation().cast<float>();
   const float tx = t.x(), ty = t.y(), tz = t.z();
@@ -452,13 +477,10 @@ FOVEA_WARP_INLINE ModelWarpCounts ModelWarp::warp_body(const Pose& current_from_
     }
   }
   // Points that won no pixel are hidden behind a nearer surface (or crowded out by their own):
-  // the winners are counted in the pass below, each point once (won_ holds this warp's stamp).
-  if (++stamp_ == 0) {  // wrapped: no cell may hold a stale stamp equal to the new one
-    std::fill(won_.begin(), won_.end(), 0u);
-    stamp_ = 1;
-  }
-  const std::uint32_t stamp = stamp_;
-  std::uint32_t* const won = won_.data();
+  // the winners are counted in the pass below, each point once (its bit in won_, a plane of bits
+  // that stays in the first-level cache).
+  std::fill(won_.begin(), won_.end(), 0u);
+  std::uint64_t* const won = won_.data();
   int winners = 0;
 
   // The warped planes. A crack between two opposite reached neighbours on one surface (ranges
@@ -475,8 +497,9 @@ FOVEA_WARP_INLINE ModelWarpCounts ModelWarp::warp_body(const Pose& current_from_
       if (s >= 0) {
         ++counts.reached;
         const auto k = static_cast<std::size_t>(s);
-        winners += won[k] != stamp;
-        won[k] = stamp;
+        const std::uint64_t bit = std::uint64_t{1} << (k % 64);
+        winners += (won[k / 64] & bit) == 0;
+        won[k / 64] |= bit;
         out_mean[i] = depth_[i];
         out_variance[i] = variance[k];
         out_samples[i] = samples[k];
@@ -519,18 +542,32 @@ FOVEA_WARP_INLINE ModelWarpCounts ModelWarp::warp_body(const Pose& current_from_
         out_samples[i] = samples[ka];
       }
     }
+    // The row above is read no more (cracks look one row up and down): its sources reset for
+    // the next warp while it is in the cache.
+    if (y > 0) std::fill_n(source_.begin() + static_cast<std::ptrdiff_t>(o - w), w, -1);
   }
+  std::fill_n(source_.begin() + static_cast<std::ptrdiff_t>(n - w), w, -1);
   counts.occluded = counts.projected - counts.outside - winners;
   return counts;
 }
 
-// Without AVX2 (another compiler or CPU family) this is the baseline build again, never called
-// (use_wide_build keeps wide_ false).
+// Without AVX2 (another compiler or CPU family) these are the baseline build again, never
+// called (widest_build gives the baseline).
 FOVEA_WARP_AVX2_TARGET ModelWarpCounts ModelWarp::warp_avx2(const Pose& current_from_previous,
                                                             const float* mean,
                                                             const float* variance,
                                                             const float* samples,
                                                             const std::uint8_t* label) {
+  return warp_body(current_from_previous, mean, variance, samples, label);
+}
+
+// The AVX-512 build: twice the lanes in the row loops, and mask registers for the scatter's
+// selects.
+FOVEA_WARP_AVX512_TARGET ModelWarpCounts ModelWarp::warp_avx512(const Pose& current_from_previous,
+                                                                const float* mean,
+                                                                const float* variance,
+                                                                const float* samples,
+                                                                const std::uint8_t* label) {
   return warp_body(current_from_previous, mean, variance, samples, label);
 }
 

@@ -78,19 +78,25 @@ class ModelWarp {
   std::vector<std::uint8_t>& label() noexcept { return label_; }
 
   /// The build warp() runs: the same code compiled for the baseline ISA or, on x86-64 with
-  /// GCC, for AVX2 (without FMA, so both give the same bits). By default the widest the CPU
-  /// runs; `wide` = false forces the baseline (tests compare the two). Returns whether the
-  /// AVX2 build is now in use.
+  /// GCC, for AVX2 or AVX-512 (without fused multiply-adds, so all give the same bits). By
+  /// default the widest the CPU runs; `wide` = false forces the baseline (tests compare the
+  /// two). Returns whether a wider build than the baseline is now in use.
   bool use_wide_build(bool wide) noexcept;
+  /// The build in use: "baseline", "avx2" or "avx512".
+  const char* build_name() const noexcept;
 
  private:
+  enum class Build { baseline, avx2, avx512 };
+  static Build widest_build() noexcept;
   ModelWarpCounts warp_body(const Pose& current_from_previous, const float* mean,
                             const float* variance, const float* samples, const std::uint8_t* label);
   ModelWarpCounts warp_avx2(const Pose& current_from_previous, const float* mean,
                             const float* variance, const float* samples, const std::uint8_t* label);
+  ModelWarpCounts warp_avx512(const Pose& current_from_previous, const float* mean,
+                              const float* variance, const float* samples,
+                              const std::uint8_t* label);
 
-  static bool avx2_available() noexcept;
-  bool wide_ = avx2_available();
+  Build build_ = widest_build();
   int width_ = 0;
   int height_ = 0;
   std::vector<double> row_elevation_rad_, col_azimuth_rad_;
@@ -107,8 +113,7 @@ class ModelWarp {
   std::vector<float> depth_, offset_;
   std::vector<int> source_;
   std::vector<float> u_, v_, range_;          // per column of the row: fractional column, row, |p'|
-  std::vector<std::uint32_t> won_;  // per model pixel: the stamp of the last warp it won a pixel in
-  std::uint32_t stamp_ = 0;
+  std::vector<std::uint64_t> won_;  // a bit per model pixel: won a pixel in this warp
   std::vector<float> ray_x_, ray_y_, ray_z_;  // per column: R (cos az, sin az, 0)
 };
 
