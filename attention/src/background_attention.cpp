@@ -632,6 +632,7 @@ class BackgroundAttentionImpl final : public BackgroundAttention {
                                  // none; all 0 between frames)
   std::vector<int> surface_;     // step 3, receding: the pixels of the surface being grouped
   std::vector<int> scene_columns_;  // step 4, spread: per-column prefix sums (scene_motion_spread)
+  bool full_turn_ = false;          // the columns make a full turn of azimuth (a 360 deg sweep)
   int first_foreground_row_ = -1;    // rows [first, last] hold every foreground pixel; -1: none
   int last_foreground_row_ = -1;
 
@@ -698,7 +699,6 @@ void BackgroundAttentionImpl::adopt_grid(const Frame& frame) {
   ray_x_.assign(w, 0.0f);
   ray_y_.assign(w, 0.0f);
   ray_z_.assign(w, 0.0f);
-  // The grid's mean pitch (uniform frames are evenly spaced in both axes).
   // The grid's mean pitch, signed (columns per radian of azimuth, rows per radian of
   // elevation: negative on the usual grids, whose azimuth and elevation decrease with the
   // index). Uniform frames are evenly spaced in both axes.
@@ -712,6 +712,9 @@ void BackgroundAttentionImpl::adopt_grid(const Frame& frame) {
     row_cols_per_rad_[i] = across != 0.0 ? static_cast<float>(1.0 / across) : 0.0f;
   }
   rows_per_rad_ = row_pitch_rad != 0.0 ? static_cast<float>(1.0 / row_pitch_rad) : 0.0f;
+  const double col_step = std::abs(col_pitch_rad);
+  full_turn_ =
+      w > 1 && static_cast<double>(w) * col_step >= 2.0 * std::numbers::pi - 0.5 * col_step;
   no_missing_.assign(w, 0);
   row_ok_.assign(w, 0);
   row_moving_.assign(h, 0);
@@ -1797,10 +1800,7 @@ void BackgroundAttentionImpl::update_and_score(const Frame& frame, const KernelP
 // turn. Missed sensor motion moves depth edges and slopes over the whole field; an object
 // passing close covers one span of azimuth, and what it uncovers lies beside it.
 bool BackgroundAttentionImpl::scene_motion_spread() {
-  const double pitch =
-      width_ > 1 ? std::abs(col_azimuth_rad_.back() - col_azimuth_rad_.front()) / (width_ - 1) : 0;
-  const bool full_turn = width_ > 1 && width_ * pitch >= 2.0 * std::numbers::pi - 0.5 * pitch;
-  const int columns = full_turn ? 2 * width_ : width_;
+  const int columns = full_turn_ ? 2 * width_ : width_;
   int* modelled = scene_columns_.data();                 // [0, columns]
   int* moving = scene_columns_.data() + 2 * width_ + 1;  // [0, columns]
   std::fill(modelled, modelled + columns + 1, 0);
