@@ -193,6 +193,8 @@ struct EgoMotionEstimator::State {
   std::vector<Eigen::Vector3d> kept, source, moved;
   std::vector<double> ranges;
   detail::VoxelSet seen, seen_coarse;
+  std::vector<detail::Voxel> cells;  ///< the usable points' map-share voxels
+  std::vector<std::uint32_t> cell_index, kept_cells;  ///< their points; the kept cells
   std::size_t kept_hint = 0, source_hint = 0;  ///< the last frame's counts, to size the sets
   std::vector<Eigen::Vector3f> frame_points;
   std::vector<float> frame_offsets;  ///< each frame point's time from the mid time, s
@@ -535,35 +537,58 @@ EgoMotionEstimate EgoMotionEstimator::register_points(std::span<const Eigen::Vec
   const auto nest = [](int v) {
     return v >= 0 ? v / kSourceNest : -((kSourceNest - 1 - v) / kSourceNest);
   };
-  std::size_t usable_points = 0;
-  // Neighbouring cells of a row mostly share a voxel: those skip the tables.
-  detail::Voxel last(std::numeric_limits<int>::min(), 0, 0);
   // In single precision until a point is kept (most are not): a non-finite coordinate makes
-  // the squared range NaN or infinite, which the range test drops.
+  // the squared range NaN or infinite, which the range test drops. Three passes, each
+  // compacting its output without a branch on the data (which points are usable, and which
+  // voxels new, follows no pattern the branch predictor learns): the usable points' voxels,
+  // the first point of each map voxel, the first of each registration voxel.
   const auto min2f = static_cast<float>(min2), max2f = static_cast<float>(max2);
   const auto invf = static_cast<float>(inv);
   const auto floor_f = [](float x) {
     const int i = static_cast<int>(x);
     return i - static_cast<int>(x < static_cast<float>(i));
   };
+  std::vector<detail::Voxel>& cells = s.cells;
+  std::vector<std::uint32_t>& cell_index = s.cell_index;
+  cells.resize(points.size());
+  cell_index.resize(points.size());
+  std::size_t usable_points = 0;
   for (std::size_t i = 0; i < points.size(); ++i) {
     const Eigen::Vector3f& pf = points[i];
     const float r2 = pf.squaredNorm();
-    if (!(r2 >= min2f && r2 <= max2f)) continue;
-    ++usable_points;
-    const detail::Voxel v(floor_f(pf.x() * invf), floor_f(pf.y() * invf), floor_f(pf.z() * invf));
-    if (v == last) continue;
-    last = v;
-    if (!s.seen.insert(v)) continue;
-    const Eigen::Vector3d p = pf.cast<double>();
-    kept.push_back(p);
-    const double offset = timed ? static_cast<double>(offsets_s[i]) : 0.0;
-    kept_offsets.push_back(offset);
-    if (s.seen_coarse.insert(detail::Voxel(nest(v.x()), nest(v.y()), nest(v.z())))) {
-      source.push_back(p);
-      source_offsets.push_back(offset);
-    }
+    const bool ok = r2 >= min2f && r2 <= max2f;
+    // A dropped point's voxel is computed from 0 (its coordinates may be out of int's range).
+    const float x = ok ? pf.x() : 0.0f, y = ok ? pf.y() : 0.0f, z = ok ? pf.z() : 0.0f;
+    cells[usable_points] = detail::Voxel(floor_f(x * invf), floor_f(y * invf), floor_f(z * invf));
+    cell_index[usable_points] = static_cast<std::uint32_t>(i);
+    usable_points += ok ? 1 : 0;
   }
+  std::vector<std::uint32_t>& kept_cells = s.kept_cells;
+  kept_cells.resize(usable_points);
+  std::size_t n_kept = 0;
+  for (std::size_t j = 0; j < usable_points; ++j) {
+    kept_cells[n_kept] = static_cast<std::uint32_t>(j);
+    n_kept += s.seen.insert_bit(cells[j]);
+  }
+  kept.resize(n_kept);
+  kept_offsets.resize(n_kept);
+  source.resize(n_kept);
+  source_offsets.resize(n_kept);
+  std::size_t n_source = 0;
+  for (std::size_t k = 0; k < n_kept; ++k) {
+    const std::size_t j = kept_cells[k];
+    const std::size_t i = cell_index[j];
+    const detail::Voxel& v = cells[j];
+    const Eigen::Vector3d p = points[i].cast<double>();
+    const double offset = timed ? static_cast<double>(offsets_s[i]) : 0.0;
+    kept[k] = p;
+    kept_offsets[k] = offset;
+    source[n_source] = p;
+    source_offsets[n_source] = offset;
+    n_source += s.seen_coarse.insert_bit(detail::Voxel(nest(v.x()), nest(v.y()), nest(v.z())));
+  }
+  source.resize(n_source);
+  source_offsets.resize(n_source);
   q.rejected_points = points.size() - usable_points;
   s.kept_hint = kept.size();
   s.source_hint = source.size();

@@ -68,6 +68,20 @@ class VoxelSet {
     ++count_;
     return true;
   }
+  /// As insert, without a branch on the answer (1: `v` was not in the set), for loops that
+  /// compact their output by it: which voxels are new does not follow a pattern the branch
+  /// predictor can learn.
+  std::size_t insert_bit(const Voxel& v) {
+    const Voxel block(v.x() >> 2, v.y() >> 2, v.z() >> 2);
+    const std::uint64_t bit = std::uint64_t{1} << (((v.x() & 3) << 4) | ((v.y() & 3) << 2) |
+                                                   (v.z() & 3));
+    if (last_ == nullptr || last_->block != block) last_ = &slot(block);
+    const std::uint64_t mask = last_->mask;
+    const std::size_t fresh = (mask & bit) == 0 ? 1 : 0;
+    last_->mask = mask | bit;
+    count_ += fresh;
+    return fresh;
+  }
   std::size_t size() const noexcept { return count_; }
 
  private:
