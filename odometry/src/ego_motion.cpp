@@ -70,8 +70,21 @@ double model_error(const Pose& deviation, double max_range_m) {
 struct IcpScratch {
   std::vector<double> ranges;
   std::vector<detail::Voxel> voxels;
-  std::vector<const detail::Bucket*> buckets;
+  /// Point-to-plane: the plane of each point's voxel (zero normal: none), so that a point that
+  /// stays in its voxel reads neither the map nor the bucket.
+  std::vector<Eigen::Vector3d> normals, centroids;
 };
+
+// m += w j j^T on the upper triangle, in the order of Eigen's rankUpdate (so the same sums),
+// inlined: for a 9-vector Eigen's call costs more than the arithmetic.
+template <int N>
+inline void add_outer_upper(Eigen::Matrix<double, N, N>& m, const Eigen::Matrix<double, N, 1>& j,
+                            double w) {
+  for (int c = 0; c < N; ++c) {
+    const double a = w * j(c);
+    for (int r = 0; r <= c; ++r) m(r, c) += a * j(r);
+  }
+}
 
 struct IcpResult {
   Pose pose = Pose::Identity();
@@ -317,11 +330,15 @@ IcpResult align(const detail::VoxelMap& map, const Source& source, const IcpStar
     for (const double t : source.offsets_s) max_offset = std::max(max_offset, std::abs(t));
   }
   // Each point's range, and the voxel it fell in at the last iteration with that voxel's
-  // bucket: after the first iterations the updates are small and most points stay in theirs.
+  // plane: after the first iterations the updates are small and most points stay in theirs.
   scratch.ranges.resize(n_points);
   for (std::size_t i = 0; i < n_points; ++i) scratch.ranges[i] = source.points[i].norm();
   scratch.voxels.assign(n_points, detail::Voxel::Constant(std::numeric_limits<int>::min()));
-  scratch.buckets.assign(n_points, nullptr);
+  if (to_plane) {
+    scratch.normals.resize(n_points);
+    scratch.centroids.resize(n_points);
+  }
+  const double min_extent_m = kMinPlaneExtent * voxel_size_m;
   IcpResult result;
   result.pose = start.pose;
   result.rate = start.rate;
@@ -358,34 +375,29 @@ IcpResult align(const detail::VoxelMap& map, const Source& source, const IcpStar
           result.pose * (with_rate ? deskewed(s, offset, result.rate) : s);
       // Point-to-plane: the plane of the map voxel the point falls in (one lookup, gated by
       // the residual); point-to-point: the nearest map point within 3 sigma.
-      detail::Neighbour n;
       if (to_plane) {
         const detail::Voxel v = map.voxel(p);
         if (v != scratch.voxels[i]) {
           scratch.voxels[i] = v;
-          scratch.buckets[i] = map.at(v);
+          const detail::Bucket* bucket = map.at(v);
+          if (bucket != nullptr) {
+            scratch.normals[i] = bucket->plane_normal(min_extent_m);
+            scratch.centroids[i] = bucket->centroid;
+          } else {
+            scratch.normals[i].setZero();
+          }
         }
-        n.voxel = scratch.buckets[i];
-      } else {
-        n = map.nearest(p, max_d2);
-      }
-      if (n.voxel == nullptr) continue;
-      const Eigen::Vector3d& normal = n.voxel->plane_normal(kMinPlaneExtent * voxel_size_m);
-      const bool has_normal = normal.squaredNorm() > 0.0;
-      if (to_plane && has_normal && std::abs(normal.dot(p - n.voxel->centroid)) > max_distance) {
-        continue;
-      }
-      if (has_normal) {
+        const Eigen::Vector3d& normal = scratch.normals[i];
+        if (!(normal.squaredNorm() > 0.0)) continue;
+        const Eigen::Vector3d& centroid = scratch.centroids[i];
+        if (std::abs(normal.dot(p - centroid)) > max_distance) continue;
         range_sum += scratch.ranges[i];
         ++planar;
-      }
-      if (to_plane) {
-        if (!has_normal) continue;
         // r = n.(p - c) to the voxel's plane (its centroid c, not the nearest noisy point, which
         // would pull the residual towards zero); an update exp(dx) moves p by w x p + t:
         // dr = (p x n).w + n.t; a rate change d moves it by R (offset d x s):
         // dr = offset (s x R^T n).d.
-        const double r = normal.dot(p - n.voxel->centroid);
+        const double r = normal.dot(p - centroid);
         residual_sum += std::abs(r);
         const double r2 = r * r;
         cost_sum += r2 / (kernel * kernel + r2);
@@ -397,10 +409,16 @@ IcpResult align(const detail::VoxelMap& map, const Source& source, const IcpStar
         // Geman-McClure: rho(r) = r^2 / (k^2 + r^2), weight k^2 / (k^2 + r^2)^2.
         const double denom = kernel * kernel + r2;
         const double w = kernel * kernel / (denom * denom);
-        jtj.selfadjointView<Eigen::Upper>().rankUpdate(j, w);
+        add_outer_upper(jtj, j, w);
         jtr.noalias() += (w * r) * j;
       } else {
+        const detail::Neighbour n = map.nearest(p, max_d2);
+        if (n.voxel == nullptr) continue;
+        const Eigen::Vector3d& normal = n.voxel->plane_normal(min_extent_m);
+        const bool has_normal = normal.squaredNorm() > 0.0;
         if (has_normal) {
+          range_sum += scratch.ranges[i];
+          ++planar;
           Vector6d a;
           a.head<3>() = (p - origin).cross(normal);
           a.tail<3>() = normal;

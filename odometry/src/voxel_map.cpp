@@ -98,62 +98,61 @@ void VoxelMap::clear(double voxel_size) {
 
 void VoxelMap::reindex(std::size_t voxels) {
   const int bits = table_bits(voxels);
-  index_.assign(std::size_t{1} << bits, -1);
+  index_.assign(std::size_t{1} << bits, IndexSlot{});
   shift_ = 64 - bits;
   const std::size_t mask = index_.size() - 1;
   for (std::size_t b = 0; b < buckets_.size(); ++b) {
-    std::size_t i = voxel_hash(buckets_[b].voxel) >> shift_;
-    while (index_[i] >= 0) i = (i + 1) & mask;
-    index_[i] = static_cast<int>(b);
+    const Bucket& bucket = buckets_[b];
+    std::size_t i = voxel_hash(bucket.voxel) >> shift_;
+    while (index_[i].bucket >= 0) i = (i + 1) & mask;
+    index_[i] = IndexSlot{bucket.voxel, static_cast<int>(b),
+                          bucket.points.size() >= max_points_ ? 1 : 0};
   }
 }
 
 void VoxelMap::add(std::span<const Eigen::Vector3d> points) {
   // Points in scan order mostly fall in the voxel of the one before: that one skips the index.
   Voxel last(std::numeric_limits<int>::min(), 0, 0);
-  int last_bucket = -1;
+  std::size_t last_slot = 0;
+  bool have_last = false;
   for (const Eigen::Vector3d& p : points) {
     const Voxel v = voxel_of(p, inv_size_);
-    if (last_bucket >= 0 && v == last) {
-      Bucket& bucket = buckets_[static_cast<std::size_t>(last_bucket)];
-      if (bucket.points.size() < max_points_) {
-        bucket.points.push_back(p);
-        bucket.normal_ready = false;
-        ++points_;
+    if (!have_last || v != last) {
+      std::size_t i = voxel_hash(v) >> shift_;
+      const std::size_t mask = index_.size() - 1;
+      for (; index_[i].bucket >= 0; i = (i + 1) & mask) {
+        if (index_[i].voxel == v) break;
       }
-      continue;
-    }
-    const std::size_t mask = index_.size() - 1;
-    std::size_t i = voxel_hash(v) >> shift_;
-    for (; index_[i] >= 0; i = (i + 1) & mask) {
-      if (buckets_[static_cast<std::size_t>(index_[i])].voxel == v) break;
-    }
-    int b = index_[i];
-    if (b < 0) {
-      // A new voxel: a bucket (with reused storage when there is some) and its slot.
-      Bucket& fresh = buckets_.emplace_back();
-      fresh.voxel = v;
-      if (!spare_.empty()) {
-        fresh.points = std::move(spare_.back());
-        spare_.pop_back();
-        fresh.points.clear();
+      if (index_[i].bucket < 0) {
+        // A new voxel: a bucket (with reused storage when there is some) and its slot.
+        Bucket& fresh = buckets_.emplace_back();
+        fresh.voxel = v;
+        if (!spare_.empty()) {
+          fresh.points = std::move(spare_.back());
+          spare_.pop_back();
+          fresh.points.clear();
+        }
+        fresh.points.reserve(max_points_);
+        if (2 * buckets_.size() > index_.size()) {
+          reindex(buckets_.size());
+          i = voxel_hash(v) >> shift_;
+          // Rebuilt: the new bucket's slot is found again.
+          while (index_[i].voxel != v) i = (i + 1) & (index_.size() - 1);
+        } else {
+          index_[i] = IndexSlot{v, static_cast<int>(buckets_.size() - 1), 0};
+        }
       }
-      fresh.points.reserve(max_points_);
-      b = static_cast<int>(buckets_.size() - 1);
-      if (2 * buckets_.size() > index_.size()) {
-        reindex(buckets_.size());
-      } else {
-        index_[i] = b;
-      }
+      last = v;
+      last_slot = i;
+      have_last = true;
     }
-    last = v;
-    last_bucket = b;
-    Bucket& bucket = buckets_[static_cast<std::size_t>(b)];
-    if (bucket.points.size() < max_points_) {
-      bucket.points.push_back(p);
-      bucket.normal_ready = false;
-      ++points_;
-    }
+    IndexSlot& slot = index_[last_slot];
+    if (slot.full) continue;
+    Bucket& bucket = buckets_[static_cast<std::size_t>(slot.bucket)];
+    bucket.points.push_back(p);
+    bucket.normal_ready = false;
+    ++points_;
+    if (bucket.points.size() >= max_points_) slot.full = 1;
   }
 }
 

@@ -161,9 +161,9 @@ class VoxelMap {
   int find(const Voxel& v) const noexcept {
     const std::size_t mask = index_.size() - 1;
     for (std::size_t i = voxel_hash(v) >> shift_;; i = (i + 1) & mask) {
-      const int b = index_[i];
-      if (b < 0) return -1;
-      if (buckets_[static_cast<std::size_t>(b)].voxel == v) return b;
+      const IndexSlot& slot = index_[i];
+      if (slot.bucket < 0) return -1;
+      if (slot.voxel == v) return slot.bucket;
     }
   }
   /// Rebuilds the index for the buckets, sized for at least `voxels` of them.
@@ -174,7 +174,14 @@ class VoxelMap {
   std::size_t points_ = 0;
   std::vector<Bucket> buckets_;
   std::vector<std::vector<Eigen::Vector3d>> spare_;  ///< emptied buckets' storage, reused
-  std::vector<int> index_;                           ///< bucket index per slot, -1: empty
+  /// An index slot holds its voxel and whether the bucket is full, so that a lookup and an
+  /// insertion into a full voxel read the index only, not the bucket.
+  struct IndexSlot {
+    Voxel voxel = Voxel::Zero();
+    int bucket = -1;  ///< -1: empty slot
+    int full = 0;     ///< the bucket holds max_points_per_voxel points
+  };
+  std::vector<IndexSlot> index_;
   int shift_ = 58;                                   ///< 64 - log2(index slots)
 };
 
