@@ -35,21 +35,9 @@ void LoopConfig::validate() const {
   ego_motion.validate();
 }
 
-namespace {
-
-// A source whose frames are instants (a replay) has no motion between its rows to estimate:
-// its frames are registered as rigid.
-LoopConfig for_source(LoopConfig config, const sensor::SampleSource& source) {
-  config.validate();
-  if (!source.moves_within_frame()) config.ego_motion.rate_prior = 0.0;
-  return config;
-}
-
-}  // namespace
-
 FoveationLoop::FoveationLoop(std::unique_ptr<sensor::SampleSource> source, const LoopConfig& config)
     : source_(std::move(source)),
-      config_(for_source(config, *source_)),
+      config_((config.validate(), config)),
       assembler_(source_->geometry(), config_.receiver),
       foveation_(config_) {}
 

@@ -255,7 +255,9 @@ EgoMotionEstimate EgoMotionEstimator::register_frame(const Frame& frame,
     points.reserve(static_cast<std::size_t>(width) * static_cast<std::size_t>(height));
     offsets.reserve(points.capacity());
     // Rows are scanned top first, one line each, over the frame: row r at about
-    // (r + 1/2) / height of the frame period.
+    // (r + 1/2) / height of the frame period. A frame that is one instant has no row times:
+    // it is registered rigid.
+    const bool timed = !frame.instant && frame.end_time_s > frame.start_time_s;
     const double period = frame.end_time_s - frame.start_time_s;
     for (int r = 0; r < height; ++r) {
       const auto offset = static_cast<float>(period * ((r + 0.5) / height - 0.5));
@@ -268,7 +270,7 @@ EgoMotionEstimate EgoMotionEstimator::register_frame(const Frame& frame,
         const float rc = range[c] * ce;
         points.emplace_back(rc * ca[static_cast<std::size_t>(c)],
                             rc * sa[static_cast<std::size_t>(c)], range[c] * se);
-        offsets.push_back(offset);
+        if (timed) offsets.push_back(offset);
       }
     }
   }

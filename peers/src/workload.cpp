@@ -33,7 +33,6 @@ class RecordingSource final : public sensor::SampleSource {
     return s;
   }
   std::uint64_t fallbacks() const override { return inner_->fallbacks(); }
-  bool moves_within_frame() const override { return inner_->moves_within_frame(); }
 
  private:
   std::unique_ptr<sensor::SampleSource> inner_;

@@ -443,6 +443,7 @@ void put(Writer& w, const FrameStart& m) {
   w.u64(m.info.frame);
   w.u8(static_cast<std::uint8_t>(m.info.kind));
   w.boolean(m.info.plan_fallback);
+  w.boolean(m.info.instant);
   w.f64(m.info.start_time_s);
   put_plan(w, m.info.plan);
   put_pose(w, m.info.odometry);
@@ -451,6 +452,7 @@ void get(Reader& r, FrameStart& m) {
   m.info.frame = r.u64();
   m.info.kind = get_kind(r, "kind");
   m.info.plan_fallback = r.boolean("plan_fallback");
+  m.info.instant = r.boolean("instant");
   m.info.start_time_s = r.finite("start_time_s");
   m.info.plan = get_plan(r);
   m.info.odometry = get_pose(r, "odometry");

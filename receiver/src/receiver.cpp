@@ -217,6 +217,7 @@ Frame FrameAssembler::finish(Frame reuse) {
   out.kind = info_.kind;
   out.plan = info_.plan;
   out.plan_fallback = info_.plan_fallback;
+  out.instant = info_.instant;
   out.start_time_s = info_.start_time_s;
   out.end_time_s = info_.start_time_s + geometry_.frame_period_s();
   out.row_elevation_rad.assign(info_.plan.elevation_rad.begin(), info_.plan.elevation_rad.end());

@@ -150,6 +150,7 @@ ScannedFrame SimulatedScanner::scan(std::uint64_t frame, const MirrorPlan* plan)
   info.frame = frame;
   info.kind = kind_of_frame(frame);
   info.start_time_s = geometry_.frame_start_s(frame);
+  info.instant = !world_->info().moves_within_frame;
 
   // Slot: uniform frames ignore the plan; zoomed ones fall back when it is missing or invalid.
   const MirrorPlan* scanned = &uniform_;

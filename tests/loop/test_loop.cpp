@@ -98,13 +98,12 @@ TEST(ResolveSource, AReplayKeepsTheRecordingsRangeLimit) {
   ASSERT_GT(step.frame.valid.total(), 0u);
   EXPECT_GT(cv::countNonZero(step.frame.valid), static_cast<int>(step.frame.valid.total() * 9 / 10));
   EXPECT_NEAR(step.frame.range_m(10, 225), 40.0, 0.01);
-  // A recording's frame is one instant: its scan estimate registers the frames as rigid, where
-  // a simulated scene, which moves while its rows are scanned, estimates the turn rate too.
+  // A recording's frame is one instant, and says so (the scan estimate registers it rigid),
+  // where a simulated scene's moves while its rows are scanned.
   EXPECT_FALSE(spec.world->info().moves_within_frame);
-  EXPECT_EQ(fl.config().ego_motion.rate_prior, 0.0);
+  EXPECT_TRUE(step.frame.instant);
   FoveationLoop simulated(make_source(resolve_source("robot-crossing")), LoopConfig{});
-  EXPECT_EQ(simulated.config().ego_motion.rate_prior, LoopConfig{}.ego_motion.rate_prior);
-  EXPECT_GT(simulated.config().ego_motion.rate_prior, 0.0);
+  EXPECT_FALSE(simulated.step().frame.instant);
 }
 
 TEST(EndToEnd, ZoomedFramesPutMostLinesOnTheObject) {

@@ -239,6 +239,50 @@ TEST(EgoMotion, FollowsTheTiltWithinAFrame) {
   EXPECT_LT(with_rate, 0.3 * rigid);
 }
 
+// A frame that is one instant (a replayed recording's, Frame::instant; or one without a
+// period) carries no row times: it is registered rigid, whatever the rate prior, so every
+// consumer of the frame (the loop, a node behind a replaying sensor, the benchmarks) does.
+TEST(EgoMotion, AFrameThatIsOneInstantIsRegisteredRigid) {
+  const World room = furnished_room();
+  const Pose step = motion(0.02, 0.0, 0.0, 0.3, 0.0, 0.0);
+  const auto run = [&](double rate_prior, int instant_how) {
+    EgoMotionConfig config = scan_config();
+    config.rate_prior = rate_prior;
+    EgoMotionEstimator estimator(config);
+    Pose truth = kStart;
+    std::vector<Pose> poses;
+    for (std::uint64_t k = 0; k < 6; ++k) {
+      const Eigen::Vector3d rate =
+          Eigen::Vector3d(8.0 * std::cos(0.9 * k), 10.0 * std::sin(1.3 * k), 0.0) * kDeg;
+      Frame f = render(room, truth, 2 * k, 0.005, 20.0, rate);
+      if (instant_how == 1) f.instant = true;
+      if (instant_how == 2) f.end_time_s = f.start_time_s;
+      const EgoMotionEstimate e = estimator.register_frame(f);
+      EXPECT_TRUE(e.pose) << "frame " << k << ": " << to_string(e.status);
+      if (e.pose) poses.push_back(e.pose->world_from_sensor);
+      truth = truth * step;
+    }
+    return poses;
+  };
+  const double prior = EgoMotionConfig{}.rate_prior;
+  ASSERT_GT(prior, 0.0);
+  const std::vector<Pose> rigid = run(0.0, 0), with_rate = run(prior, 0),
+                          instant = run(prior, 1), no_period = run(prior, 2);
+  ASSERT_EQ(rigid.size(), 6u);
+  ASSERT_EQ(with_rate.size(), 6u);
+  ASSERT_EQ(instant.size(), 6u);
+  ASSERT_EQ(no_period.size(), 6u);
+  double rate_differs = 0.0;
+  for (std::size_t i = 0; i < rigid.size(); ++i) {
+    EXPECT_TRUE(instant[i].isApprox(rigid[i], 1e-12)) << "frame " << i;
+    EXPECT_TRUE(no_period[i].translation().isApprox(rigid[i].translation(), 1e-9))
+        << "frame " << i;
+    rate_differs = std::max(rate_differs, (with_rate[i].translation() - rigid[i].translation()).norm());
+  }
+  // The frames do turn within themselves: fitted with the rate they register elsewhere.
+  EXPECT_GT(rate_differs, 1e-4);
+}
+
 // The loop checks every pose it is given (is_valid_pose, 1e-6): a long track of composed
 // poses must stay a rigid motion, not drift out of orthonormality and be dropped.
 TEST(EgoMotion, ALongTrackStaysARigidMotion) {

@@ -108,6 +108,7 @@ TEST(ProtocolMalformed, ValidFilesDecodeToTheGeneratorsValues) {
     EXPECT_EQ(m.info.frame, 3u);
     EXPECT_EQ(m.info.kind, FrameKind::zoomed);
     EXPECT_DOUBLE_EQ(m.info.start_time_s, 0.12);
+    EXPECT_TRUE(m.info.instant);
     EXPECT_EQ(m.info.plan.sequence, 9u);
     EXPECT_EQ(m.info.plan.source_uniform_frame, 0);
     ASSERT_EQ(m.info.plan.elevation_rad.size(), 80u);

@@ -120,12 +120,14 @@ TEST(ProtocolRoundTrip, FrameStartWithPlanAndOdometry) {
   m.info.kind = FrameKind::zoomed;
   m.info.plan = zoomed_plan();
   m.info.plan_fallback = false;
+  m.info.instant = true;
   m.info.start_time_s = 1.64;
   m.info.odometry = test_pose();
   const FrameStart d = round_trip(m);
   EXPECT_EQ(d.info.frame, 41u);
   EXPECT_EQ(d.info.kind, FrameKind::zoomed);
   EXPECT_FALSE(d.info.plan_fallback);
+  EXPECT_TRUE(d.info.instant);
   EXPECT_EQ(d.info.start_time_s, 1.64);
   EXPECT_EQ(d.info.plan.kind, FrameKind::zoomed);
   EXPECT_EQ(d.info.plan.sequence, 17u);
@@ -143,6 +145,7 @@ TEST(ProtocolRoundTrip, FrameStartWithPlanAndOdometry) {
   fallback.info.plan = uniform_plan(ScanGeometry{});
   const FrameStart f = round_trip(fallback);
   EXPECT_TRUE(f.info.plan_fallback);
+  EXPECT_FALSE(f.info.instant);
   EXPECT_FALSE(f.info.odometry);
   EXPECT_EQ(f.info.plan.source_uniform_frame, -1);
 }

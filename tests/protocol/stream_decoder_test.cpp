@@ -200,13 +200,14 @@ TEST(StreamDecoder, OversizedLengthIsFatal) {
 }
 
 TEST(StreamDecoder, OtherVersionIsFatal) {
-  const auto h = header_only(MessageType::frame_end, 20, 2);
+  const auto h = header_only(MessageType::frame_end, 20, kProtocolVersion + 1);
   StreamDecoder d;
   d.feed(h);
   const auto e = d.next();
   ASSERT_EQ(e.kind, Kind::fatal);
   EXPECT_EQ(e.error.code, DecodeErrorCode::unsupported_version);
-  EXPECT_NE(e.error.reason.find("version 2"), std::string::npos);
+  EXPECT_NE(e.error.reason.find("version " + std::to_string(kProtocolVersion + 1)),
+            std::string::npos);
 }
 
 TEST(StreamDecoder, RandomBytesNeverYieldAMessageAndMemoryStaysBounded) {

@@ -135,6 +135,7 @@ TEST(FrameAssembler, RowsCarryThePlanElevationsAndMetadata) {
   for (const MirrorPlan& plan : {uniform_plan(g, 3), zoomed_plan(g)}) {
     ScannedFrame s = synthetic_scan(g, 5, plan, scene);
     s.info.plan_fallback = plan.kind == FrameKind::uniform;
+    s.info.instant = plan.kind == FrameKind::zoomed;
     StampedPose pose;
     pose.time_s = 0.22;
     pose.world_from_sensor.translation() = Eigen::Vector3d(1.0, 2.0, 3.0);
@@ -147,6 +148,7 @@ TEST(FrameAssembler, RowsCarryThePlanElevationsAndMetadata) {
     EXPECT_EQ(f.plan.sequence, plan.sequence);
     EXPECT_EQ(f.plan.elevation_rad, plan.elevation_rad);
     EXPECT_EQ(f.plan_fallback, plan.kind == FrameKind::uniform);
+    EXPECT_EQ(f.instant, plan.kind == FrameKind::zoomed);
     EXPECT_DOUBLE_EQ(f.start_time_s, 0.2);
     EXPECT_DOUBLE_EQ(f.end_time_s, 0.24);
     ASSERT_TRUE(f.odometry.has_value());

@@ -14,7 +14,7 @@ import zlib
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 MAGIC = 0x41564F46
-VERSION = 1
+VERSION = 2
 T = dict(sensor_hello=0x01, frame_start=0x02, sample_batch=0x03, frame_end=0x04,
          controller_hello=0x10, mirror_plan=0x11, plan_ack=0x12, plan_rejected=0x13,
          controller_refused=0x14, node_hello=0x20, subscribe=0x21, range_frame=0x22,
@@ -62,8 +62,8 @@ def batch(frame_no, samples, count=None):
     return struct.pack('<QI', frame_no, n) + b''.join(samples)
 
 
-def frame_start(frame_no, kind, fallback, start, p, odo):
-    return struct.pack('<QBBd', frame_no, kind, fallback, start) + p + odo
+def frame_start(frame_no, kind, fallback, start, p, odo, instant=0):
+    return struct.pack('<QBBBd', frame_no, kind, fallback, instant, start) + p + odo
 
 
 def input_state(iid=0, attention='background', heur=1, roi=0, top=0.0, bottom=0.0, left=0,
@@ -112,7 +112,8 @@ def main():
     files['valid_sample_batch.bin'] = frame(T['sample_batch'], batch(5, good_samples))
     files['valid_frame_start.bin'] = frame(
         T['frame_start'], frame_start(3, 1, 0, 0.12, plan(1, 9, 0, uniform),
-                                      pose(1, 0.14, (1.0, 2.0, 0.5), (0, 0, 0.6, 0.8))))
+                                      pose(1, 0.14, (1.0, 2.0, 0.5), (0, 0, 0.6, 0.8)),
+                                      instant=1))
     files['valid_user_input.bin'] = frame(
         T['user_input'], struct.pack('<IB', 7, 3) + struct.pack('<ddI', 0.2, -0.1, 12))
     files['valid_range_frame.bin'] = frame(T['range_frame'], range_frame())
@@ -124,8 +125,8 @@ def main():
     corrupt = bytearray(ok)
     corrupt[9] ^= 0x01  # length byte changed, header CRC not updated
     bad('bad_header_crc.bin', bytes(corrupt), 'bad_header_crc', 'header CRC mismatch')
-    bad('bad_version.bin', frame(T['frame_end'], ok[20:], version=2), 'unsupported_version',
-        'version 2')
+    bad('bad_version.bin', frame(T['frame_end'], ok[20:], version=VERSION + 1),
+        'unsupported_version', 'version %d' % (VERSION + 1))
     bad('bad_unknown_type.bin', frame(0x7F, ok[20:]), 'unknown_type', 'unknown type 127')
     bad('bad_flags.bin', frame(T['frame_end'], ok[20:], flags=4), 'bad_flags', 'flags = 4')
     bad('bad_oversized_sample_batch.bin', header(T['sample_batch'], 3_000_000, 0),
@@ -171,6 +172,9 @@ def main():
     bad('bad_frame_start_bool.bin', frame(T['frame_start'], frame_start(
         3, 1, 2, 0.12, plan(0, 0, -1, uniform), pose(0))),
         'bad_field', 'plan_fallback = 2: must be 0 or 1')
+    bad('bad_frame_start_instant_bool.bin', frame(T['frame_start'], frame_start(
+        3, 1, 0, 0.12, plan(0, 0, -1, uniform), pose(0), instant=3)),
+        'bad_field', 'instant = 3: must be 0 or 1')
     bad('bad_frame_start_fallback_uniform.bin', frame(T['frame_start'], frame_start(
         2, 0, 1, 0.08, plan(0, 0, -1, uniform), pose(0))),
         'bad_field', 'plan_fallback set on a uniform slot')

@@ -25,7 +25,9 @@ struct Frame {
   FrameKind kind = FrameKind::uniform;
   MirrorPlan plan;                       ///< plan the frame was scanned with
   bool plan_fallback = false;            ///< zoomed slot scanned uniform (no plan in time)
-  double start_time_s = 0.0;
+  /// One instant (ScanInfo::instant): nothing moved between the rows, whatever the slot's times.
+  bool instant = false;
+  double start_time_s = 0.0;             ///< the slot's schedule (sensor clock)
   double end_time_s = 0.0;
 
   /// Per row (top first, non-increasing): the line's elevation, radians. size() == height.

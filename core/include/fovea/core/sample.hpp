@@ -34,6 +34,9 @@ struct ScanInfo {
   FrameKind kind = FrameKind::uniform;  ///< slot kind (even uniform, odd zoomed)
   MirrorPlan plan;                      ///< the plan actually scanned
   bool plan_fallback = false;  ///< a zoomed slot scanned uniform because no valid plan came in time
+  /// The frame is one instant (a replayed recording: its format has no sample times), so its
+  /// rows carry no times of their own; the samples' times are the slot's schedule only.
+  bool instant = false;
   double start_time_s = 0.0;
   std::optional<StampedPose> odometry;  ///< reported world_from_sensor at the frame's mid time
 };

@@ -70,8 +70,8 @@ struct EgoMotionConfig {
   double retry_residual_growth = 1.2;
   /// The rolling shutter: with point times (register_frame's rows), the sensor's angular rate
   /// over the frame is estimated with the pose, held to the last frame's by a prior of this
-  /// weight (a share of the most the points can tell of it); 0: the frame is rigid (as the
-  /// loop registers a replayed recording's frames, each one instant).
+  /// weight (a share of the most the points can tell of it); 0: every frame is rigid (as a
+  /// frame that is one instant, Frame::instant, always is).
   double rate_prior = 0.001;
   /// After this many consecutive rejected frames the map restarts from the current frame
   /// (which still gets no pose); 0: never.
@@ -135,7 +135,8 @@ class EgoMotionEstimator {
   explicit EgoMotionEstimator(const EgoMotionConfig& config);
 
   /// Registers a frame's valid cells (frame_points) at its mid time, row r taken at
-  /// (r + 1/2) / height of the frame period (rows scanned top first). `prior` (the source's
+  /// (r + 1/2) / height of the frame period (rows scanned top first); a frame that is one
+  /// instant (Frame::instant, or no period) is registered rigid. `prior` (the source's
   /// odometry, refine mode) makes the prediction the prior's delta since the previous prior;
   /// nullopt or an invalid pose (counted) falls back to constant velocity. Never throws on data.
   EgoMotionEstimate register_frame(const Frame& frame, const std::optional<Pose>& prior = {});

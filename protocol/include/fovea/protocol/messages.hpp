@@ -27,7 +27,7 @@ namespace fovea::protocol {
 
 /// The protocol version every header carries. A peer speaking another version is refused
 /// (the decoder reports a fatal error and the connection is closed).
-constexpr std::uint8_t kProtocolVersion = 1;
+constexpr std::uint8_t kProtocolVersion = 2;
 
 /// Message types; the value is the header's type byte.
 enum class MessageType : std::uint8_t {

@@ -40,6 +40,8 @@
 //    is the same whatever was scanned before or in which order, and changing one threshold
 //    does not reshuffle the noise of other samples. (With range_sigma_m = 0 the Gaussian draw
 //    is skipped: the set is fixed per configuration; it costs a third of a replayed sample.)
+//  - Instants. ScanInfo::instant is set when the world's info().moves_within_frame is false
+//    (a replayed recording: each frame is one instant), so consumers take its rows as one time.
 //  - Odometry. ScanInfo::odometry is the world's reported_pose (its true pose less any
 //    unreported mount vibration) at the frame's mid time (start + period / 2): nullopt when
 //    odometry is disabled or the world has no true pose; nullopt and
@@ -110,9 +112,6 @@ class SampleSource {
   virtual ScannedFrame scan(std::uint64_t frame, const MirrorPlan* plan) = 0;
   /// Zoomed slots scanned uniform for lack of a valid plan.
   virtual std::uint64_t fallbacks() const = 0;
-  /// Whether the scene moves while a frame's rows are scanned (WorldInfo::moves_within_frame);
-  /// a live sensor's does.
-  virtual bool moves_within_frame() const { return true; }
 };
 
 /// The simulator: a World seen through the TACO scanner model (see the file comment).
@@ -137,7 +136,6 @@ class SimulatedScanner final : public SampleSource {
   /// world is asked about.
   ScannedFrame scan(std::uint64_t frame, const MirrorPlan* plan) override;
   std::uint64_t fallbacks() const override { return fallbacks_; }
-  bool moves_within_frame() const override { return world_->info().moves_within_frame; }
   const World& world() const { return *world_; }
   const NoiseConfig& noise() const noexcept { return noise_; }
   const OdometryConfig& odometry() const noexcept { return odometry_; }
