@@ -402,15 +402,16 @@ IcpResult align(const detail::VoxelMap& map, const Source& source, const IcpStar
         const double r = normal.dot(p - centroid);
         residual_sum += std::abs(r);
         const double r2 = r * r;
-        cost_sum += r2 / (kernel * kernel + r2);
+        // One division for the cost and the weight.
+        const double inv_denom = 1.0 / (kernel * kernel + r2);
+        cost_sum += r2 * inv_denom;
         Vector9d j;
         j.head<3>() = p.cross(normal);
         j.segment<3>(3) = normal;
         j.tail<3>() = with_rate ? (offset * s.cross(rotation.transpose() * normal)).eval()
                                 : Eigen::Vector3d::Zero();
         // Geman-McClure: rho(r) = r^2 / (k^2 + r^2), weight k^2 / (k^2 + r^2)^2.
-        const double denom = kernel * kernel + r2;
-        const double w = kernel * kernel / (denom * denom);
+        const double w = kernel * kernel * (inv_denom * inv_denom);
         add_outer_upper(jtj, j, w);
         jtr.noalias() += (w * r) * j;
       } else {
