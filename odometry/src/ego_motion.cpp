@@ -70,8 +70,21 @@ double model_error(const Pose& deviation, double max_range_m) {
 struct IcpScratch {
   std::vector<double> ranges;
   std::vector<detail::Voxel> voxels;
-  std::vector<const detail::Bucket*> buckets;
+  /// Point-to-plane: the plane of each point's voxel (zero normal: none), so that a point that
+  /// stays in its voxel reads neither the map nor the bucket.
+  std::vector<Eigen::Vector3d> normals, centroids;
 };
+
+// m += w j j^T on the upper triangle, in the order of Eigen's rankUpdate (so the same sums),
+// inlined: for a 9-vector Eigen's call costs more than the arithmetic.
+template <int N>
+inline void add_outer_upper(Eigen::Matrix<double, N, N>& m, const Eigen::Matrix<double, N, 1>& j,
+                            double w) {
+  for (int c = 0; c < N; ++c) {
+    const double a = w * j(c);
+    for (int r = 0; r <= c; ++r) m(r, c) += a * j(r);
+  }
+}
 
 struct IcpResult {
   Pose pose = Pose::Identity();
@@ -193,6 +206,8 @@ struct EgoMotionEstimator::State {
   std::vector<Eigen::Vector3d> kept, source, moved;
   std::vector<double> ranges;
   detail::VoxelSet seen, seen_coarse;
+  std::vector<detail::Voxel> cells;  ///< the usable points' map-share voxels
+  std::vector<std::uint32_t> cell_index, kept_cells;  ///< their points; the kept cells
   std::size_t kept_hint = 0, source_hint = 0;  ///< the last frame's counts, to size the sets
   std::vector<Eigen::Vector3f> frame_points;
   std::vector<float> frame_offsets;  ///< each frame point's time from the mid time, s
@@ -240,7 +255,9 @@ EgoMotionEstimate EgoMotionEstimator::register_frame(const Frame& frame,
     points.reserve(static_cast<std::size_t>(width) * static_cast<std::size_t>(height));
     offsets.reserve(points.capacity());
     // Rows are scanned top first, one line each, over the frame: row r at about
-    // (r + 1/2) / height of the frame period.
+    // (r + 1/2) / height of the frame period. A frame that is one instant has no row times:
+    // it is registered rigid.
+    const bool timed = !frame.instant && frame.end_time_s > frame.start_time_s;
     const double period = frame.end_time_s - frame.start_time_s;
     for (int r = 0; r < height; ++r) {
       const auto offset = static_cast<float>(period * ((r + 0.5) / height - 0.5));
@@ -253,7 +270,7 @@ EgoMotionEstimate EgoMotionEstimator::register_frame(const Frame& frame,
         const float rc = range[c] * ce;
         points.emplace_back(rc * ca[static_cast<std::size_t>(c)],
                             rc * sa[static_cast<std::size_t>(c)], range[c] * se);
-        offsets.push_back(offset);
+        if (timed) offsets.push_back(offset);
       }
     }
   }
@@ -315,11 +332,15 @@ IcpResult align(const detail::VoxelMap& map, const Source& source, const IcpStar
     for (const double t : source.offsets_s) max_offset = std::max(max_offset, std::abs(t));
   }
   // Each point's range, and the voxel it fell in at the last iteration with that voxel's
-  // bucket: after the first iterations the updates are small and most points stay in theirs.
+  // plane: after the first iterations the updates are small and most points stay in theirs.
   scratch.ranges.resize(n_points);
   for (std::size_t i = 0; i < n_points; ++i) scratch.ranges[i] = source.points[i].norm();
   scratch.voxels.assign(n_points, detail::Voxel::Constant(std::numeric_limits<int>::min()));
-  scratch.buckets.assign(n_points, nullptr);
+  if (to_plane) {
+    scratch.normals.resize(n_points);
+    scratch.centroids.resize(n_points);
+  }
+  const double min_extent_m = kMinPlaneExtent * voxel_size_m;
   IcpResult result;
   result.pose = start.pose;
   result.rate = start.rate;
@@ -356,49 +377,51 @@ IcpResult align(const detail::VoxelMap& map, const Source& source, const IcpStar
           result.pose * (with_rate ? deskewed(s, offset, result.rate) : s);
       // Point-to-plane: the plane of the map voxel the point falls in (one lookup, gated by
       // the residual); point-to-point: the nearest map point within 3 sigma.
-      detail::Neighbour n;
       if (to_plane) {
         const detail::Voxel v = map.voxel(p);
         if (v != scratch.voxels[i]) {
           scratch.voxels[i] = v;
-          scratch.buckets[i] = map.at(v);
+          const detail::Bucket* bucket = map.at(v);
+          if (bucket != nullptr) {
+            scratch.normals[i] = bucket->plane_normal(min_extent_m);
+            scratch.centroids[i] = bucket->centroid;
+          } else {
+            scratch.normals[i].setZero();
+          }
         }
-        n.voxel = scratch.buckets[i];
-      } else {
-        n = map.nearest(p, max_d2);
-      }
-      if (n.voxel == nullptr) continue;
-      const Eigen::Vector3d& normal = n.voxel->plane_normal(kMinPlaneExtent * voxel_size_m);
-      const bool has_normal = normal.squaredNorm() > 0.0;
-      if (to_plane && has_normal && std::abs(normal.dot(p - n.voxel->centroid)) > max_distance) {
-        continue;
-      }
-      if (has_normal) {
+        const Eigen::Vector3d& normal = scratch.normals[i];
+        if (!(normal.squaredNorm() > 0.0)) continue;
+        const Eigen::Vector3d& centroid = scratch.centroids[i];
+        if (std::abs(normal.dot(p - centroid)) > max_distance) continue;
         range_sum += scratch.ranges[i];
         ++planar;
-      }
-      if (to_plane) {
-        if (!has_normal) continue;
         // r = n.(p - c) to the voxel's plane (its centroid c, not the nearest noisy point, which
         // would pull the residual towards zero); an update exp(dx) moves p by w x p + t:
         // dr = (p x n).w + n.t; a rate change d moves it by R (offset d x s):
         // dr = offset (s x R^T n).d.
-        const double r = normal.dot(p - n.voxel->centroid);
+        const double r = normal.dot(p - centroid);
         residual_sum += std::abs(r);
         const double r2 = r * r;
-        cost_sum += r2 / (kernel * kernel + r2);
+        // One division for the cost and the weight.
+        const double inv_denom = 1.0 / (kernel * kernel + r2);
+        cost_sum += r2 * inv_denom;
         Vector9d j;
         j.head<3>() = p.cross(normal);
         j.segment<3>(3) = normal;
         j.tail<3>() = with_rate ? (offset * s.cross(rotation.transpose() * normal)).eval()
                                 : Eigen::Vector3d::Zero();
         // Geman-McClure: rho(r) = r^2 / (k^2 + r^2), weight k^2 / (k^2 + r^2)^2.
-        const double denom = kernel * kernel + r2;
-        const double w = kernel * kernel / (denom * denom);
-        jtj.selfadjointView<Eigen::Upper>().rankUpdate(j, w);
+        const double w = kernel * kernel * (inv_denom * inv_denom);
+        add_outer_upper(jtj, j, w);
         jtr.noalias() += (w * r) * j;
       } else {
+        const detail::Neighbour n = map.nearest(p, max_d2);
+        if (n.voxel == nullptr) continue;
+        const Eigen::Vector3d& normal = n.voxel->plane_normal(min_extent_m);
+        const bool has_normal = normal.squaredNorm() > 0.0;
         if (has_normal) {
+          range_sum += scratch.ranges[i];
+          ++planar;
           Vector6d a;
           a.head<3>() = (p - origin).cross(normal);
           a.tail<3>() = normal;
@@ -535,35 +558,58 @@ EgoMotionEstimate EgoMotionEstimator::register_points(std::span<const Eigen::Vec
   const auto nest = [](int v) {
     return v >= 0 ? v / kSourceNest : -((kSourceNest - 1 - v) / kSourceNest);
   };
-  std::size_t usable_points = 0;
-  // Neighbouring cells of a row mostly share a voxel: those skip the tables.
-  detail::Voxel last(std::numeric_limits<int>::min(), 0, 0);
   // In single precision until a point is kept (most are not): a non-finite coordinate makes
-  // the squared range NaN or infinite, which the range test drops.
+  // the squared range NaN or infinite, which the range test drops. Three passes, each
+  // compacting its output without a branch on the data (which points are usable, and which
+  // voxels new, follows no pattern the branch predictor learns): the usable points' voxels,
+  // the first point of each map voxel, the first of each registration voxel.
   const auto min2f = static_cast<float>(min2), max2f = static_cast<float>(max2);
   const auto invf = static_cast<float>(inv);
   const auto floor_f = [](float x) {
     const int i = static_cast<int>(x);
     return i - static_cast<int>(x < static_cast<float>(i));
   };
+  std::vector<detail::Voxel>& cells = s.cells;
+  std::vector<std::uint32_t>& cell_index = s.cell_index;
+  cells.resize(points.size());
+  cell_index.resize(points.size());
+  std::size_t usable_points = 0;
   for (std::size_t i = 0; i < points.size(); ++i) {
     const Eigen::Vector3f& pf = points[i];
     const float r2 = pf.squaredNorm();
-    if (!(r2 >= min2f && r2 <= max2f)) continue;
-    ++usable_points;
-    const detail::Voxel v(floor_f(pf.x() * invf), floor_f(pf.y() * invf), floor_f(pf.z() * invf));
-    if (v == last) continue;
-    last = v;
-    if (!s.seen.insert(v)) continue;
-    const Eigen::Vector3d p = pf.cast<double>();
-    kept.push_back(p);
-    const double offset = timed ? static_cast<double>(offsets_s[i]) : 0.0;
-    kept_offsets.push_back(offset);
-    if (s.seen_coarse.insert(detail::Voxel(nest(v.x()), nest(v.y()), nest(v.z())))) {
-      source.push_back(p);
-      source_offsets.push_back(offset);
-    }
+    const bool ok = r2 >= min2f && r2 <= max2f;
+    // A dropped point's voxel is computed from 0 (its coordinates may be out of int's range).
+    const float x = ok ? pf.x() : 0.0f, y = ok ? pf.y() : 0.0f, z = ok ? pf.z() : 0.0f;
+    cells[usable_points] = detail::Voxel(floor_f(x * invf), floor_f(y * invf), floor_f(z * invf));
+    cell_index[usable_points] = static_cast<std::uint32_t>(i);
+    usable_points += ok ? 1 : 0;
   }
+  std::vector<std::uint32_t>& kept_cells = s.kept_cells;
+  kept_cells.resize(usable_points);
+  std::size_t n_kept = 0;
+  for (std::size_t j = 0; j < usable_points; ++j) {
+    kept_cells[n_kept] = static_cast<std::uint32_t>(j);
+    n_kept += s.seen.insert_bit(cells[j]);
+  }
+  kept.resize(n_kept);
+  kept_offsets.resize(n_kept);
+  source.resize(n_kept);
+  source_offsets.resize(n_kept);
+  std::size_t n_source = 0;
+  for (std::size_t k = 0; k < n_kept; ++k) {
+    const std::size_t j = kept_cells[k];
+    const std::size_t i = cell_index[j];
+    const detail::Voxel& v = cells[j];
+    const Eigen::Vector3d p = points[i].cast<double>();
+    const double offset = timed ? static_cast<double>(offsets_s[i]) : 0.0;
+    kept[k] = p;
+    kept_offsets[k] = offset;
+    source[n_source] = p;
+    source_offsets[n_source] = offset;
+    n_source += s.seen_coarse.insert_bit(detail::Voxel(nest(v.x()), nest(v.y()), nest(v.z())));
+  }
+  source.resize(n_source);
+  source_offsets.resize(n_source);
   q.rejected_points = points.size() - usable_points;
   s.kept_hint = kept.size();
   s.source_hint = source.size();

@@ -68,6 +68,20 @@ class VoxelSet {
     ++count_;
     return true;
   }
+  /// As insert, without a branch on the answer (1: `v` was not in the set), for loops that
+  /// compact their output by it: which voxels are new does not follow a pattern the branch
+  /// predictor can learn.
+  std::size_t insert_bit(const Voxel& v) {
+    const Voxel block(v.x() >> 2, v.y() >> 2, v.z() >> 2);
+    const std::uint64_t bit = std::uint64_t{1} << (((v.x() & 3) << 4) | ((v.y() & 3) << 2) |
+                                                   (v.z() & 3));
+    if (last_ == nullptr || last_->block != block) last_ = &slot(block);
+    const std::uint64_t mask = last_->mask;
+    const std::size_t fresh = (mask & bit) == 0 ? 1 : 0;
+    last_->mask = mask | bit;
+    count_ += fresh;
+    return fresh;
+  }
   std::size_t size() const noexcept { return count_; }
 
  private:
@@ -147,9 +161,9 @@ class VoxelMap {
   int find(const Voxel& v) const noexcept {
     const std::size_t mask = index_.size() - 1;
     for (std::size_t i = voxel_hash(v) >> shift_;; i = (i + 1) & mask) {
-      const int b = index_[i];
-      if (b < 0) return -1;
-      if (buckets_[static_cast<std::size_t>(b)].voxel == v) return b;
+      const IndexSlot& slot = index_[i];
+      if (slot.bucket < 0) return -1;
+      if (slot.voxel == v) return slot.bucket;
     }
   }
   /// Rebuilds the index for the buckets, sized for at least `voxels` of them.
@@ -160,7 +174,14 @@ class VoxelMap {
   std::size_t points_ = 0;
   std::vector<Bucket> buckets_;
   std::vector<std::vector<Eigen::Vector3d>> spare_;  ///< emptied buckets' storage, reused
-  std::vector<int> index_;                           ///< bucket index per slot, -1: empty
+  /// An index slot holds its voxel and whether the bucket is full, so that a lookup and an
+  /// insertion into a full voxel read the index only, not the bucket.
+  struct IndexSlot {
+    Voxel voxel = Voxel::Zero();
+    int bucket = -1;  ///< -1: empty slot
+    int full = 0;     ///< the bucket holds max_points_per_voxel points
+  };
+  std::vector<IndexSlot> index_;
   int shift_ = 58;                                   ///< 64 - log2(index slots)
 };
 
