@@ -253,7 +253,12 @@ TEST_F(ProcessesTest, SensorNodeClientOverLoopbackBalanceTheirBooks) {
   EXPECT_EQ(offered, n["clients"]["frames_delivered"].get<std::uint64_t>() +
                          n["clients"]["frames_dropped"].get<std::uint64_t>() +
                          n["clients"]["frames_discarded"].get<std::uint64_t>());
-  EXPECT_EQ(c["frames"]["total"], n["clients"]["frames_delivered"]);
+  // A frame whose write was under way when the node closed the link counts as discarded, though
+  // its bytes may have reached the client whole.
+  const auto delivered = n["clients"]["frames_delivered"].get<std::uint64_t>();
+  const auto received = c["frames"]["total"].get<std::uint64_t>();
+  EXPECT_GE(received, delivered);
+  EXPECT_LE(received, delivered + n["clients"]["frames_discarded"].get<std::uint64_t>());
   EXPECT_EQ(c["dropped_by_node"], n["clients"]["frames_dropped"]);
   EXPECT_GT(c["frames"]["total"].get<std::uint64_t>(), 0u);
   EXPECT_EQ(c["rejected_messages"], 0);
