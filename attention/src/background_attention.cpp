@@ -57,6 +57,7 @@
 #include "fovea/core/geometry.hpp"
 
 #include "byte_scan.hpp"
+#include "isa_builds.hpp"
 #include "lanes.hpp"
 
 namespace fovea::attention {
@@ -233,14 +234,6 @@ struct UpdateRow {
   std::int32_t* __restrict code;  // row scratch: the labels as 32-bit lanes
 };
 
-// Where the row kernels get a second, AVX2 build (see RowKernels): x86-64 with GCC.
-#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__)
-#define FOVEA_ATTENTION_AVX2 1
-#define FOVEA_KERNEL_INLINE inline __attribute__((always_inline))
-#else
-#define FOVEA_ATTENTION_AVX2 0
-#define FOVEA_KERNEL_INLINE inline
-#endif
 
 using detail::select;
 
@@ -248,7 +241,7 @@ using detail::select;
 // (ray_* = R (cos az, sin az, 0)), s* = sin_el R e_z, t the translation: |m R ray + t|. The
 // one formula classify_row and predict_row share, so the neighbourhood test sees bit for bit
 // what the per-pixel test saw.
-FOVEA_KERNEL_INLINE float predicted_range(float m, float ce, float rx, float ry, float rz, float sx,
+FOVEA_ISA_INLINE float predicted_range(float m, float ce, float rx, float ry, float rz, float sx,
                                           float sy, float sz, float tx, float ty, float tz) {
   const float px = m * (ce * rx + sx) + tx;
   const float py = m * (ce * ry + sy) + ty;
@@ -257,7 +250,7 @@ FOVEA_KERNEL_INLINE float predicted_range(float m, float ce, float rx, float ry,
 }
 
 // Step 1's match threshold, match_sigmas * sigma.
-FOVEA_KERNEL_INLINE float match_threshold(float variance, const KernelParams& p) {
+FOVEA_ISA_INLINE float match_threshold(float variance, const KernelParams& p) {
   return p.match_sigmas * std::max(std::sqrt(variance), p.min_sigma_m);
 }
 
@@ -271,7 +264,7 @@ FOVEA_KERNEL_INLINE float match_threshold(float variance, const KernelParams& p)
 
 // Steps 1-3 for one row (formulas in BackgroundAttentionImpl::classify).
 template <bool kOdometry>
-FOVEA_KERNEL_INLINE void classify_row(int width, ClassifyRow q, KernelParams p, MotionParams motion,
+FOVEA_ISA_INLINE void classify_row(int width, ClassifyRow q, KernelParams p, MotionParams motion,
                                       ClassifyCounts& counts) {
   for (int x = 0; x < width; ++x) {
     q.ok[x] = (q.valid[x] != 0) & (q.missing[x] == 0);
@@ -342,7 +335,7 @@ FOVEA_KERNEL_INLINE void classify_row(int width, ClassifyRow q, KernelParams p, 
 // all of them and the per-pixel division (a tenth of the frame's time) is not done; the same
 // value, so the same bits. After the first history_frames frames most rows are such rows.
 template <bool kScore, bool kYoung>
-FOVEA_KERNEL_INLINE void update_pixels(int width, UpdateRow q, KernelParams p) {
+FOVEA_ISA_INLINE void update_pixels(int width, UpdateRow q, KernelParams p) {
   // q.code holds the labels (update_row). deviation = max(-e, k e): |e| when two-sided (k = 1),
   // max(-e, 0) on the closer side (k = 0).
   const float k = p.two_sided ? 1.0f : 0.0f;
@@ -395,7 +388,7 @@ FOVEA_KERNEL_INLINE void update_pixels(int width, UpdateRow q, KernelParams p) {
 }
 
 template <bool kScore>
-FOVEA_KERNEL_INLINE void update_row(int width, UpdateRow q, KernelParams p) {
+FOVEA_ISA_INLINE void update_row(int width, UpdateRow q, KernelParams p) {
   for (int x = 0; x < width; ++x) q.code[x] = q.label[x];
   // Every label that learns at the default rate (kMatch, kNoise, kCarried, kAccepted) is above
   // kLearnt: one comparison, so the loop vectorises (GCC turns a test of the four labels into a
@@ -427,7 +420,7 @@ FOVEA_KERNEL_INLINE void update_row(int width, UpdateRow q, KernelParams p) {
 // model as classify left it. A pixel whose mean classify carried (valid, modelled, not
 // explained: its label is neither kInvalid nor kCamera) holds its prediction already; any other
 // still holds the mean the prediction came from. band < 0 where there is no model.
-FOVEA_KERNEL_INLINE void predict_row(int width, PredictRow q, KernelParams p, MotionParams motion) {
+FOVEA_ISA_INLINE void predict_row(int width, PredictRow q, KernelParams p, MotionParams motion) {
   for (int x = 0; x < width; ++x) q.code[x] = q.label[x];
   const float ce = q.cos_el;
   const float sx = q.sin_el * motion.r02, sy = q.sin_el * motion.r12, sz = q.sin_el * motion.r22;
@@ -489,37 +482,19 @@ struct RowKernels {
                                         prefix##_predict,           #prefix};
 
 FOVEA_ROW_KERNELS(baseline, )
-#if FOVEA_ATTENTION_AVX2
-FOVEA_ROW_KERNELS(avx2, __attribute__((target("avx2"))))
-FOVEA_ROW_KERNELS(avx512, __attribute__((target("avx2,avx512f,avx512vl,avx512bw,avx512dq,"
-                                                "prefer-vector-width=512"))))
+#if FOVEA_ISA_BUILDS
+FOVEA_ROW_KERNELS(avx2, FOVEA_TARGET_AVX2)
+FOVEA_ROW_KERNELS(avx512, FOVEA_TARGET_AVX512)
 #endif
 #undef FOVEA_ROW_KERNELS
 
-bool cpu_runs_avx512() {
-#if FOVEA_ATTENTION_AVX2
-  return __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512vl") &&
-         __builtin_cpu_supports("avx512bw") && __builtin_cpu_supports("avx512dq");
-#else
-  return false;
-#endif
-}
-
-bool cpu_runs_avx2() {
-#if FOVEA_ATTENTION_AVX2
-  return __builtin_cpu_supports("avx2");
-#else
-  return false;
-#endif
-}
-
 // The build of the row kernels for this CPU: the widest it runs, at most `build`.
 RowKernels row_kernels(KernelBuild build) {
-#if FOVEA_ATTENTION_AVX2
+#if FOVEA_ISA_BUILDS
   const bool up_to_avx512 = build == KernelBuild::widest || build == KernelBuild::avx512;
   const bool up_to_avx2 = up_to_avx512 || build == KernelBuild::avx2;
-  if (up_to_avx512 && cpu_runs_avx512()) return avx512_kernels;
-  if (up_to_avx2 && cpu_runs_avx2()) return avx2_kernels;
+  if (up_to_avx512 && detail::cpu_runs_avx512()) return avx512_kernels;
+  if (up_to_avx2 && detail::cpu_runs_avx2()) return avx2_kernels;
 #else
   (void)build;
 #endif
@@ -2046,9 +2021,9 @@ bool kernel_build_available(KernelBuild build) {
     case KernelBuild::baseline:
       return true;
     case KernelBuild::avx2:
-      return cpu_runs_avx2();
+      return detail::cpu_runs_avx2();
     case KernelBuild::avx512:
-      return cpu_runs_avx512();
+      return detail::cpu_runs_avx512();
   }
   return false;
 }

@@ -9,23 +9,11 @@
 #include <stdexcept>
 #include <string>
 
+#include "isa_builds.hpp"
 #include "lanes.hpp"
 
-// The warp's one body and its helpers, inlined into each build (baseline, AVX2 and AVX-512).
-// GCC x86-64 only; elsewhere the baseline alone. The module compiles with -ffp-contract=off, so
-// the AVX-512 build (which has FMA) fuses no multiply-add and gives the baseline's bits.
-#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__)
-#define FOVEA_WARP_AVX2 1
-#define FOVEA_WARP_INLINE inline __attribute__((always_inline))
-#define FOVEA_WARP_AVX2_TARGET __attribute__((target("avx2")))
-#define FOVEA_WARP_AVX512_TARGET \
-  __attribute__((target("avx2,avx512f,avx512vl,avx512bw,avx512dq,prefer-vector-width=512")))
-#else
-#define FOVEA_WARP_AVX2 0
-#define FOVEA_WARP_INLINE inline
-#define FOVEA_WARP_AVX2_TARGET
-#define FOVEA_WARP_AVX512_TARGET
-#endif
+// The warp's one body and its helpers are inlined into each build (isa_builds.hpp).
+
 // GCC's (and Clang's) vector extensions for the scatter's four candidates of a point.
 #if defined(__GNUC__)
 #define FOVEA_WARP_VECTOR 1
@@ -42,17 +30,17 @@ constexpr float kNoDepth = std::numeric_limits<float>::infinity();
 using V4f = float __attribute__((vector_size(16)));
 using V4i = std::int32_t __attribute__((vector_size(16)));
 // |x| per lane: the sign bit cleared, as std::fabs does.
-FOVEA_WARP_INLINE V4f abs4(V4f x) noexcept {
+FOVEA_ISA_INLINE V4f abs4(V4f x) noexcept {
   return reinterpret_cast<V4f>(reinterpret_cast<V4i>(x) & 0x7fffffff);
 }
 // A point's 2 x 2 cells of one z-buffer plane as lanes (row 0, col 0), (0, 1), (1, 0), (1, 1):
 // k0 and k1 index the left cell of the upper and the lower row.
 template <typename V, typename T>
-FOVEA_WARP_INLINE V load_2x2(const T* plane, int k0, int k1) noexcept {
+FOVEA_ISA_INLINE V load_2x2(const T* plane, int k0, int k1) noexcept {
   return V{plane[k0], plane[k0 + 1], plane[k1], plane[k1 + 1]};
 }
 template <typename V, typename T>
-FOVEA_WARP_INLINE void store_2x2(T* plane, int k0, int k1, V v) noexcept {
+FOVEA_ISA_INLINE void store_2x2(T* plane, int k0, int k1, V v) noexcept {
   plane[k0] = v[0];
   plane[k0 + 1] = v[1];
   plane[k1] = v[2];
@@ -71,7 +59,7 @@ constexpr float kReachRows = 0.75f;
 // few thousandths of the default grid's 0.2 deg column pitch). std::atan2 would cost about
 // half of the warp's time.
 // Branch-free (selects), so the projection loop vectorises.
-FOVEA_WARP_INLINE float fast_atan2(float y, float x) noexcept {
+FOVEA_ISA_INLINE float fast_atan2(float y, float x) noexcept {
   const float ax = std::fabs(x), ay = std::fabs(y);
   const float big = std::max(ax, ay), small = std::min(ax, ay);
   const float z = small / std::max(big, 1e-30f);
@@ -135,7 +123,7 @@ void check_axis(const std::vector<double>& angles, const char* what) {
 // their means; otherwise any finite value). Every case computed and selected, branch-free, so
 // the row loop vectorises (the branches were mispredicted at every depth edge and cost a
 // quarter of the warp).
-FOVEA_WARP_INLINE float edge_aware_gradient(float m, float b, bool has_b, float a,
+FOVEA_ISA_INLINE float edge_aware_gradient(float m, float b, bool has_b, float a,
                                             bool has_a) noexcept {
   const float back = m - b, ahead = a - m;
   const float larger = std::max(std::fabs(back), std::fabs(ahead));
@@ -161,7 +149,7 @@ struct GradientRow {
 };
 
 // Branch-free over restrict rows, so GCC vectorises it (inside warp() it did not).
-FOVEA_WARP_INLINE void gradient_row(int w, const GradientRow q) noexcept {
+FOVEA_ISA_INLINE void gradient_row(int w, const GradientRow q) noexcept {
   for (int x = 1; x + 1 < w; ++x) {
     const bool modelled = q.n_row[x] > 0.0f;
     const bool has_l = q.n_row[x - 1] > 0.0f, has_r = q.n_row[x + 1] > 0.0f;
@@ -191,7 +179,7 @@ struct ProjectRow {
 };
 
 // Branch-free over restrict rows, so GCC vectorises it (inside warp() it did not).
-FOVEA_WARP_INLINE void project_row(int w, const ProjectRow q) noexcept {
+FOVEA_ISA_INLINE void project_row(int w, const ProjectRow q) noexcept {
   const float nan = std::numeric_limits<float>::quiet_NaN();
   for (int x = 0; x < w; ++x) {
     const float m = q.mean[x];
@@ -251,13 +239,8 @@ void ModelWarp::set_grid(const std::vector<double>& row_elevation_rad,
 }
 
 ModelWarp::Build ModelWarp::widest_build() noexcept {
-#if FOVEA_WARP_AVX2
-  if (__builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512vl") &&
-      __builtin_cpu_supports("avx512bw") && __builtin_cpu_supports("avx512dq")) {
-    return Build::avx512;
-  }
-  if (__builtin_cpu_supports("avx2")) return Build::avx2;
-#endif
+  if (detail::cpu_runs_avx512()) return Build::avx512;
+  if (detail::cpu_runs_avx2()) return Build::avx2;
   return Build::baseline;
 }
 
@@ -292,7 +275,7 @@ ModelWarpCounts ModelWarp::warp(const Pose& current_from_previous, const float* 
   return warp_body(current_from_previous, mean, variance, samples, label);
 }
 
-FOVEA_WARP_INLINE ModelWarpCounts ModelWarp::warp_body(const Pose& current_from_previous,
+FOVEA_ISA_INLINE ModelWarpCounts ModelWarp::warp_body(const Pose& current_from_previous,
                                                        const float* mean, const float* variance,
                                                        const float* samples,
                                                        const std::uint8_t* label) {
@@ -553,7 +536,7 @@ FOVEA_WARP_INLINE ModelWarpCounts ModelWarp::warp_body(const Pose& current_from_
 
 // Without AVX2 (another compiler or CPU family) these are the baseline build again, never
 // called (widest_build gives the baseline).
-FOVEA_WARP_AVX2_TARGET ModelWarpCounts ModelWarp::warp_avx2(const Pose& current_from_previous,
+FOVEA_TARGET_AVX2 ModelWarpCounts ModelWarp::warp_avx2(const Pose& current_from_previous,
                                                             const float* mean,
                                                             const float* variance,
                                                             const float* samples,
@@ -563,7 +546,7 @@ FOVEA_WARP_AVX2_TARGET ModelWarpCounts ModelWarp::warp_avx2(const Pose& current_
 
 // The AVX-512 build: twice the lanes in the row loops, and mask registers for the scatter's
 // selects.
-FOVEA_WARP_AVX512_TARGET ModelWarpCounts ModelWarp::warp_avx512(const Pose& current_from_previous,
+FOVEA_TARGET_AVX512 ModelWarpCounts ModelWarp::warp_avx512(const Pose& current_from_previous,
                                                                 const float* mean,
                                                                 const float* variance,
                                                                 const float* samples,
