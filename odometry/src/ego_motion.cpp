@@ -758,9 +758,10 @@ EgoMotionEstimate EgoMotionEstimator::register_points(std::span<const Eigen::Vec
     const Pose starts[] = {level, s.last_accepted};
     for (int i = 0; i < (lost && !from_prior ? 2 : 1); ++i) {
       const Pose& start = starts[i];
-      const IcpResult wide = align(s.map, src, from(start), 2.0 * sigma, voxel, s.scale_range_m, c, s.icp);
-      const IcpResult retry =
-          align(s.map, src, IcpStart{wide.pose, wide.rate}, sigma, voxel, s.scale_range_m, c, s.icp);
+      const IcpResult wide =
+          align(s.map, src, from(start), 2.0 * sigma, voxel, s.scale_range_m, c, s.icp);
+      const IcpResult retry = align(s.map, src, IcpStart{wide.pose, wide.rate}, sigma, voxel,
+                                    s.scale_range_m, c, s.icp);
       if (judge(retry) != RegistrationStatus::registered) continue;
       // The level start differs from the prediction in rotation only: a solution whose
       // correction to the prediction is beyond the correspondence gate (3 sigma) slid along

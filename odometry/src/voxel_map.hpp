@@ -56,22 +56,11 @@ class VoxelSet {
  public:
   /// Empties the set, sized for about `capacity` voxels (it grows beyond when needed).
   void clear(std::size_t capacity);
-  /// True when `v` was not in the set.
-  bool insert(const Voxel& v) {
-    // Arithmetic shifts: floor division by 4, negative coordinates included.
-    const Voxel block(v.x() >> 2, v.y() >> 2, v.z() >> 2);
-    const std::uint64_t bit = std::uint64_t{1} << (((v.x() & 3) << 4) | ((v.y() & 3) << 2) |
-                                                   (v.z() & 3));
-    if (last_ == nullptr || last_->block != block) last_ = &slot(block);
-    if (last_->mask & bit) return false;
-    last_->mask |= bit;
-    ++count_;
-    return true;
-  }
-  /// As insert, without a branch on the answer (1: `v` was not in the set), for loops that
+  /// Adds `v`: 1 when it was not in the set, else 0. No branch on the answer, for loops that
   /// compact their output by it: which voxels are new does not follow a pattern the branch
   /// predictor can learn.
   std::size_t insert_bit(const Voxel& v) {
+    // Arithmetic shifts: floor division by 4, negative coordinates included.
     const Voxel block(v.x() >> 2, v.y() >> 2, v.z() >> 2);
     const std::uint64_t bit = std::uint64_t{1} << (((v.x() & 3) << 4) | ((v.y() & 3) << 2) |
                                                    (v.z() & 3));
