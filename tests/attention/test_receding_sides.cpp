@@ -15,13 +15,7 @@
 namespace fovea::attention {
 namespace {
 
-using testing::add_noise;
-using testing::default_grid;
-using testing::Grid;
-using testing::make_frame;
-using testing::paste_plane_rect;
-using testing::translation;
-using testing::wall_range;
+using namespace testing;  // the synthetic frames (synthetic.hpp)
 
 constexpr double kWallX = 40.0;
 constexpr double kSensorStep = 0.5;  // m per frame forward
